@@ -1,0 +1,271 @@
+//! Modal analysis, frequency response and response metrics. Functions return plain data;
+//! tables, charts, JSON and CSV are views of it.
+
+use crate::lti::{FrequencyEvaluator, LtiError, StateSpace};
+use crate::mechanics::Mechanics;
+use nalgebra::{Complex, DMatrix, DVector};
+use std::f64::consts::TAU;
+
+/// An undamped mode: `(K − ω² M) φ = 0`.
+#[derive(Debug, Clone)]
+pub struct UndampedMode {
+    pub freq_hz: f64,
+    /// Mass-normalised shape: `φᵀ M φ = 1`.
+    pub shape: DVector<f64>,
+    /// The same shape scaled so that its largest |component| is +1.
+    pub scaled: DVector<f64>,
+}
+
+/// A damped mode from an eigenvalue `λ` of A (one of each complex pair, Im λ ≥ 0).
+#[derive(Debug, Clone)]
+pub struct DampedMode {
+    pub eigenvalue: Complex<f64>,
+    /// Natural frequency `|λ|/2π`, Hz.
+    pub freq_hz: f64,
+    /// Damped frequency `Im λ/2π`, Hz.
+    pub damped_freq_hz: f64,
+    /// `ζ = −Re λ/|λ|`.
+    pub damping_ratio: f64,
+}
+
+/// Both kinds of modes of one model.
+#[derive(Debug, Clone)]
+pub struct Modes {
+    pub dofs: Vec<String>,
+    pub undamped: Vec<UndampedMode>,
+    pub damped: Vec<DampedMode>,
+}
+
+/// Undamped modes of `M q'' + K q = 0` via Cholesky `M = L Lᵀ` and the symmetric eigenproblem
+/// of `L⁻¹ K L⁻ᵀ`; shapes `φ = L⁻ᵀ v` are mass-normalised. Sorted by frequency.
+pub fn undamped_modes(mech: &Mechanics) -> Result<Vec<UndampedMode>, LtiError> {
+    if !mech.m.iter().chain(mech.k.iter()).all(|v| v.is_finite()) {
+        return Err(LtiError::NotFinite);
+    }
+    let chol = mech.m.clone().cholesky().ok_or(LtiError::MassNotPositive)?;
+    let l = chol.l();
+    let linv = l.clone().try_inverse().ok_or(LtiError::MassNotPositive)?;
+    let kt = &linv * &mech.k * linv.transpose();
+    let kt = (&kt + kt.transpose()) * 0.5;
+    let eig = nalgebra::SymmetricEigen::try_new(kt, 1e-15, 10_000).ok_or(LtiError::NoConvergence)?;
+    let mut modes: Vec<UndampedMode> = (0..mech.dofs.len())
+        .map(|i| {
+            let w2 = eig.eigenvalues[i].max(0.0);
+            let shape = linv.transpose() * eig.eigenvectors.column(i);
+            let imax = shape.iamax();
+            let mut shape = shape;
+            if shape[imax] < 0.0 {
+                shape = -shape;
+            }
+            let scaled = &shape / shape[imax];
+            UndampedMode {
+                freq_hz: w2.sqrt() / TAU,
+                shape,
+                scaled,
+            }
+        })
+        .collect();
+    modes.sort_by(|a, b| a.freq_hz.total_cmp(&b.freq_hz));
+    Ok(modes)
+}
+
+/// Damped modes: eigenvalues of A, one of each complex pair, sorted by natural frequency.
+pub fn damped_modes(sys: &StateSpace) -> Result<Vec<DampedMode>, LtiError> {
+    let eigs = sys.eigenvalues()?;
+    let mut modes: Vec<DampedMode> = eigs
+        .into_iter()
+        .filter(|l| l.im >= 0.0)
+        .map(|l| {
+            let wn = l.norm();
+            DampedMode {
+                eigenvalue: l,
+                freq_hz: wn / TAU,
+                damped_freq_hz: l.im / TAU,
+                damping_ratio: if wn > 0.0 { -l.re / wn } else { 1.0 },
+            }
+        })
+        .collect();
+    modes.sort_by(|a, b| a.freq_hz.total_cmp(&b.freq_hz));
+    Ok(modes)
+}
+
+/// Undamped and damped modes together.
+pub fn modes(mech: &Mechanics, sys: &StateSpace) -> Result<Modes, LtiError> {
+    Ok(Modes {
+        dofs: mech.dofs.clone(),
+        undamped: undamped_modes(mech)?,
+        damped: damped_modes(sys)?,
+    })
+}
+
+/// A resonance peak.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Peak {
+    pub f_hz: f64,
+    pub magnitude_db: f64,
+}
+
+/// Frequency response from one input to one output.
+#[derive(Debug, Clone)]
+pub struct FrequencyResponse {
+    pub from: String,
+    pub to: String,
+    /// Unit of the ratio, e.g. "m/m".
+    pub unit: String,
+    pub f_hz: Vec<f64>,
+    pub magnitude_db: Vec<f64>,
+    /// Unwrapped phase, degrees.
+    pub phase_deg: Vec<f64>,
+    pub peaks: Vec<Peak>,
+}
+
+/// `n` log-spaced frequencies from `f_min` to `f_max`, Hz.
+pub fn log_grid(f_min: f64, f_max: f64, n: usize) -> Vec<f64> {
+    let n = n.max(2);
+    let (a, b) = (f_min.log10(), f_max.log10());
+    (0..n).map(|i| 10f64.powf(a + (b - a) * i as f64 / (n - 1) as f64)).collect()
+}
+
+/// Bode magnitude `20 log10 |G(j2πf)|` and unwrapped phase of `G = C(jωI − A)⁻¹B + D` on a log
+/// grid, with resonance peaks (local maxima, refined by golden-section search in log f).
+pub fn bode(sys: &StateSpace, input: usize, output: usize, f_min: f64, f_max: f64, points: usize) -> Result<FrequencyResponse, LtiError> {
+    if !sys.is_finite() {
+        return Err(LtiError::NotFinite);
+    }
+    let mut ev = FrequencyEvaluator::new(sys, input, output);
+    let f_hz = log_grid(f_min, f_max, points);
+    let mut magnitude_db = Vec::with_capacity(f_hz.len());
+    let mut phase_deg = Vec::with_capacity(f_hz.len());
+    let mut prev: Option<f64> = None;
+    for &f in &f_hz {
+        let g = ev.eval(TAU * f);
+        magnitude_db.push(20.0 * g.norm().log10());
+        let mut ph = g.arg().to_degrees();
+        if let Some(p) = prev {
+            ph += 360.0 * ((p - ph) / 360.0).round();
+        }
+        prev = Some(ph);
+        phase_deg.push(ph);
+    }
+    let mut peaks = Vec::new();
+    for i in 1..f_hz.len().saturating_sub(1) {
+        let (a, b, c) = (magnitude_db[i - 1], magnitude_db[i], magnitude_db[i + 1]);
+        if b > a && b >= c && b.is_finite() {
+            peaks.push(refine_peak(&mut ev, f_hz[i - 1], f_hz[i + 1]));
+        }
+    }
+    let in_unit = if input < sys.n_road { "m" } else { "N" };
+    let unit = format!("{}/{in_unit}", sys.output_units.get(output).map_or("", |s| s.as_str()));
+    Ok(FrequencyResponse {
+        from: sys.inputs[input].clone(),
+        to: sys.outputs[output].clone(),
+        unit,
+        f_hz,
+        magnitude_db,
+        phase_deg,
+        peaks,
+    })
+}
+
+/// Golden-section search for the maximum of |G| between `lo` and `hi` Hz (in log f).
+fn refine_peak(ev: &mut FrequencyEvaluator, lo: f64, hi: f64) -> Peak {
+    let mut mag = |lf: f64| ev.eval(TAU * 10f64.powf(lf)).norm();
+    let (mut a, mut b) = (lo.log10(), hi.log10());
+    let g = (5f64.sqrt() - 1.0) / 2.0;
+    let mut c = b - g * (b - a);
+    let mut d = a + g * (b - a);
+    let (mut fc, mut fd) = (mag(c), mag(d));
+    for _ in 0..60 {
+        if fc > fd {
+            b = d;
+            d = c;
+            fd = fc;
+            c = b - g * (b - a);
+            fc = mag(c);
+        } else {
+            a = c;
+            c = d;
+            fc = fd;
+            d = a + g * (b - a);
+            fd = mag(d);
+        }
+    }
+    let lf = 0.5 * (a + b);
+    Peak {
+        f_hz: 10f64.powf(lf),
+        magnitude_db: 20.0 * mag(lf).log10(),
+    }
+}
+
+/// Steady-state (DC) gain `D − C A⁻¹ B`, when A is invertible.
+pub fn dc_gain(sys: &StateSpace) -> Option<DMatrix<f64>> {
+    let lu = sys.a.clone().lu();
+    let x = lu.solve(&sys.b)?;
+    Some(&sys.d - &sys.c * x)
+}
+
+/// Metrics of one response.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Metrics {
+    /// Largest |y| and when.
+    pub peak: f64,
+    pub peak_time: f64,
+    /// Largest y above the final value, % of |final| (0 if the final value is 0).
+    pub overshoot_pct: f64,
+    /// Last time |y − final| exceeds 2 % of the reference band, s (0 if always inside).
+    pub settling_time: f64,
+    pub rms: f64,
+    pub final_value: f64,
+}
+
+/// Metrics of samples `y` at times `t`. `final_value` defaults to the last sample; the 2 %
+/// band is relative to |final| or, when the final value is 0, to the peak.
+pub fn metrics(t: &[f64], y: &[f64], final_value: Option<f64>) -> Metrics {
+    if y.is_empty() || t.len() != y.len() {
+        return Metrics {
+            peak: 0.0,
+            peak_time: 0.0,
+            overshoot_pct: 0.0,
+            settling_time: 0.0,
+            rms: 0.0,
+            final_value: 0.0,
+        };
+    }
+    let fin = final_value.unwrap_or(y[y.len() - 1]);
+    let (mut peak, mut peak_time) = (0.0f64, 0.0);
+    let mut sum2 = 0.0;
+    let mut max_signed = f64::NEG_INFINITY;
+    let mut min_signed = f64::INFINITY;
+    for (&ti, &yi) in t.iter().zip(y) {
+        if yi.abs() > peak {
+            peak = yi.abs();
+            peak_time = ti;
+        }
+        sum2 += yi * yi;
+        max_signed = max_signed.max(yi);
+        min_signed = min_signed.min(yi);
+    }
+    let overshoot_pct = if fin > 0.0 {
+        ((max_signed - fin) / fin * 100.0).max(0.0)
+    } else if fin < 0.0 {
+        ((fin - min_signed) / -fin * 100.0).max(0.0)
+    } else {
+        0.0
+    };
+    let band = 0.02 * if fin != 0.0 { fin.abs() } else { peak };
+    let mut settling_time = 0.0;
+    for i in (0..y.len()).rev() {
+        if (y[i] - fin).abs() > band {
+            settling_time = t[(i + 1).min(y.len() - 1)];
+            break;
+        }
+    }
+    Metrics {
+        peak,
+        peak_time,
+        overshoot_pct,
+        settling_time,
+        rms: (sum2 / y.len() as f64).sqrt(),
+        final_value: fin,
+    }
+}

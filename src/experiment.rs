@@ -1,0 +1,407 @@
+//! The one thing the command line, lessons and sliders all run: a model, parameter values,
+//! and what to compute (a time response, a frequency response or the modes).
+//! A slider changes one parameter and re-runs one experiment; nothing else.
+
+use crate::analysis::{self, FrequencyResponse, Modes};
+use crate::control::{self, ControllerSpec};
+use crate::lti::StateSpace;
+use crate::mechanics::{self, Mechanics};
+use crate::model::Model;
+use crate::road::{RoadSet, RoadSpec};
+use crate::solve::{self, LinearSystem, Method, Solver};
+use nalgebra::{DMatrix, DVector};
+use std::sync::Arc;
+
+/// What an experiment computes.
+#[derive(Debug, Clone)]
+pub enum Kind {
+    Simulate(Simulation),
+    Bode(BodeSpec),
+    Modes,
+}
+
+/// A time response.
+#[derive(Debug, Clone)]
+pub struct Simulation {
+    pub roads: Vec<RoadSpec>,
+    /// Initial displacements (or any state) by name.
+    pub initial: Vec<(String, f64)>,
+    /// Outputs to compute; empty = all of the model's.
+    pub outputs: Vec<String>,
+    pub method: Method,
+    pub dt: f64,
+    pub t_end: f64,
+    /// An optional feedback controller on the model's actuators.
+    pub controller: Option<ControllerSpec>,
+}
+
+impl Default for Simulation {
+    fn default() -> Self {
+        Simulation {
+            roads: Vec::new(),
+            initial: Vec::new(),
+            outputs: Vec::new(),
+            method: Method::Exact,
+            dt: 1e-3,
+            t_end: 5.0,
+            controller: None,
+        }
+    }
+}
+
+/// A frequency response from one input to one output.
+#[derive(Debug, Clone)]
+pub struct BodeSpec {
+    pub from: Option<String>,
+    pub to: Option<String>,
+    pub f_min: f64,
+    pub f_max: f64,
+    pub points: usize,
+}
+
+impl Default for BodeSpec {
+    fn default() -> Self {
+        BodeSpec {
+            from: None,
+            to: None,
+            f_min: 0.1,
+            f_max: 100.0,
+            points: 400,
+        }
+    }
+}
+
+/// A computed time response.
+#[derive(Debug, Clone)]
+pub struct Series {
+    pub model: String,
+    pub method: Method,
+    pub t: Vec<f64>,
+    /// (name, unit, samples)
+    pub outputs: Vec<(String, String, Vec<f64>)>,
+    /// The actuator forces of a controlled run, N: (actuator, samples).
+    pub forces: Vec<(String, Vec<f64>)>,
+    /// Where the solution diverged, s.
+    pub diverged_at: Option<f64>,
+    /// Things the student should know (e.g. "dt is above Euler's stability limit").
+    pub warnings: Vec<String>,
+    /// Largest stable step of the method for this model, s (fixed-step methods).
+    pub stability_limit: Option<f64>,
+    /// The steady-state value of each output for the final road input (DC gain).
+    pub final_values: Vec<Option<f64>>,
+}
+
+impl Series {
+    pub fn output(&self, name: &str) -> Option<&[f64]> {
+        self.outputs.iter().find(|o| o.0 == name).map(|o| o.2.as_slice())
+    }
+}
+
+/// What an experiment produced.
+#[derive(Debug, Clone)]
+pub enum Outcome {
+    Series(Series),
+    Bode(FrequencyResponse),
+    Modes(Modes),
+}
+
+/// Why an experiment could not run; messages are for students.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ExperimentError {
+    #[error("{0}")]
+    Model(String),
+    #[error("{0}")]
+    Input(String),
+    #[error("{0}")]
+    Numerics(String),
+    #[error("{0}")]
+    Unstable(String),
+}
+
+/// One experiment: model + parameter values + kind. Keeps a cache of the sampled road so that
+/// a slider move only re-assembles and re-solves.
+#[derive(Debug, Clone)]
+pub struct Experiment {
+    pub model: Arc<Model>,
+    pub params: Vec<f64>,
+    pub kind: Kind,
+    road_cache: Option<RoadCache>,
+}
+
+#[derive(Debug, Clone)]
+struct RoadCache {
+    key: (Vec<f64>, Vec<f64>, u64, u64, usize),
+    set: RoadSet,
+    samples: DMatrix<f64>,
+}
+
+impl Experiment {
+    pub fn new(model: Arc<Model>, kind: Kind) -> Experiment {
+        let params = model.defaults();
+        Experiment {
+            model,
+            params,
+            kind,
+            road_cache: None,
+        }
+    }
+
+    /// Sets a parameter by name (what a slider does).
+    pub fn set(&mut self, name: &str, value: f64) -> Result<(), ExperimentError> {
+        let i = self
+            .model
+            .param_index(name)
+            .ok_or_else(|| ExperimentError::Input(self.model.unknown_param(name)))?;
+        if !value.is_finite() {
+            return Err(ExperimentError::Input(format!("parameter '{name}' must be finite")));
+        }
+        self.params[i] = value;
+        Ok(())
+    }
+
+    /// Assembles the mechanics and state space at the current parameters.
+    pub fn system(&self) -> Result<(Mechanics, StateSpace), ExperimentError> {
+        let mech = mechanics::assemble(&self.model, &self.params).map_err(|e| ExperimentError::Model(e.to_string()))?;
+        let ss = StateSpace::from_mechanics(&mech).map_err(|e| ExperimentError::Model(e.to_string()))?;
+        if !ss.is_finite() {
+            return Err(ExperimentError::Numerics("the state-space matrices are not finite".into()));
+        }
+        Ok((mech, ss))
+    }
+
+    /// Runs the experiment.
+    pub fn run(&mut self) -> Result<Outcome, ExperimentError> {
+        let (mech, ss) = self.system()?;
+        match self.kind.clone() {
+            Kind::Modes => analysis::modes(&mech, &ss)
+                .map(Outcome::Modes)
+                .map_err(|e| ExperimentError::Numerics(e.to_string())),
+            Kind::Bode(b) => run_bode(&ss, &b).map(Outcome::Bode),
+            Kind::Simulate(s) => self.simulate(&mech, &ss, &s).map(Outcome::Series),
+        }
+    }
+
+    fn simulate(&mut self, mech: &Mechanics, ss: &StateSpace, s: &Simulation) -> Result<Series, ExperimentError> {
+        let out_names: Vec<String> = if s.outputs.is_empty() { ss.outputs.clone() } else { s.outputs.clone() };
+        for o in &out_names {
+            if ss.output_index(o).is_none() {
+                return Err(ExperimentError::Input(unknown("output", o, &ss.outputs, &self.model.id)));
+            }
+        }
+        let sel = ss.select_outputs(&out_names).ok_or_else(|| ExperimentError::Input("bad outputs".into()))?;
+        if !(s.dt > 0.0 && s.dt.is_finite()) {
+            return Err(ExperimentError::Input(format!("dt must be > 0, got {}", s.dt)));
+        }
+        if !(s.t_end > 0.0 && s.t_end.is_finite()) {
+            return Err(ExperimentError::Input(format!("t_end must be > 0, got {}", s.t_end)));
+        }
+        let count = (s.t_end / s.dt + 1e-9).floor() as usize + 1;
+        if count > 2_000_000 {
+            return Err(ExperimentError::Input(format!(
+                "{count} samples are too many; use a larger dt or a shorter t_end"
+            )));
+        }
+        // road samples (cached across slider moves)
+        let key = (
+            mech.road_x.clone(),
+            mech.road_y.clone(),
+            s.dt.to_bits(),
+            s.t_end.to_bits(),
+            s.roads.len(),
+        );
+        let fresh = match &self.road_cache {
+            Some(c) => c.key != key,
+            None => true,
+        };
+        if fresh {
+            let set = RoadSet::new(&s.roads, &ss.inputs[..ss.n_road].to_vec(), &mech.road_x, &mech.road_y)
+                .map_err(|e| ExperimentError::Input(e.0))?;
+            let mut samples = DMatrix::zeros(ss.n_road, count);
+            let mut buf = vec![0.0; ss.n_road];
+            for k in 0..count {
+                set.eval(k as f64 * s.dt, &mut buf);
+                for (i, v) in buf.iter().enumerate() {
+                    samples[(i, k)] = *v;
+                }
+            }
+            self.road_cache = Some(RoadCache { key, set, samples });
+        }
+        let cache = self.road_cache.as_ref().ok_or_else(|| ExperimentError::Numerics("road cache".into()))?;
+        let dt = s.dt;
+        let n_road = ss.n_road;
+        let n_in = ss.inputs.len();
+        let road = |t: f64, w: &mut DVector<f64>| {
+            let k = (t / dt).round();
+            let on_grid = (t - k * dt).abs() < 1e-9 * dt.max(1.0) && k >= 0.0 && (k as usize) < cache.samples.ncols();
+            if on_grid {
+                for i in 0..n_road {
+                    w[i] = cache.samples[(i, k as usize)];
+                }
+            } else {
+                let mut buf = vec![0.0; n_road];
+                cache.set.eval(t, &mut buf);
+                for (i, v) in buf.into_iter().enumerate() {
+                    w[i] = v;
+                }
+            }
+            for i in n_road..n_in {
+                w[i] = 0.0;
+            }
+        };
+        // initial state
+        let n = ss.n_states();
+        let mut x0 = DVector::zeros(n);
+        for (name, v) in &s.initial {
+            let i = ss
+                .states
+                .iter()
+                .position(|st| st == name)
+                .ok_or_else(|| ExperimentError::Input(unknown("DOF or state", name, &ss.states, &self.model.id)))?;
+            if !v.is_finite() {
+                return Err(ExperimentError::Input(format!("initial {name} must be finite")));
+            }
+            x0[i] = *v;
+        }
+        // x2 = q' − M⁻¹ C_r r(0): at rest with q' = 0
+        let mut w0 = DVector::zeros(n_in);
+        road(0.0, &mut w0);
+        let nd = mech.dofs.len();
+        let shift = ss.b.view((0, 0), (nd, n_road)) * w0.rows(0, n_road);
+        for i in 0..nd {
+            x0[nd + i] -= shift[i];
+        }
+        let mut warnings = Vec::new();
+        let solver = s.method.solver();
+        let (traj, forces, a_eff) = match &s.controller {
+            None => {
+                let sys = LinearSystem { a: &ss.a, b: &ss.b, input: &road };
+                let traj = solver.solve(&sys, &x0, s.dt, s.t_end).map_err(|e| ExperimentError::Numerics(e.to_string()))?;
+                (traj, Vec::new(), ss.a.clone())
+            }
+            Some(c) => {
+                let cl = control::closed_loop(mech, ss, c, &road).map_err(ExperimentError::Unstable)?;
+                let traj = solver.solve(cl.dynamics(), &cl.x0(&x0), s.dt, s.t_end).map_err(|e| ExperimentError::Numerics(e.to_string()))?;
+                let forces = cl.forces(&traj);
+                let traj = cl.plant_trajectory(traj);
+                warnings.extend(cl.warnings.clone());
+                let a = cl.a_closed.clone();
+                (traj, forces, a)
+            }
+        };
+        let eigs = crate::lti::eigenvalues(&a_eff).unwrap_or_default();
+        let stability_limit = match s.method {
+            Method::Euler | Method::Rk4 => solve::stability_limit(s.method, &eigs),
+            _ => None,
+        };
+        if let Some(lim) = stability_limit {
+            if s.dt > lim {
+                warnings.push(format!(
+                    "dt = {} s is above the {} stability limit {} s: the numerical solution grows without bound",
+                    crate::fmt_num(s.dt),
+                    s.method.name(),
+                    crate::fmt_sig(lim, 3)
+                ));
+            }
+        }
+        if let Some(t) = traj.diverged_at {
+            warnings.push(format!(
+                "the {} solution diverged at t = {} s (|x| > {:e}); the samples stop there",
+                s.method.name(),
+                crate::fmt_sig(t, 4),
+                solve::DIVERGENCE_BOUND
+            ));
+        }
+        // outputs: Y = C X + D W
+        let y = &sel.c * &traj.x + &sel.d * &traj.w;
+        let dc = analysis::dc_gain(&sel);
+        let w_end = {
+            let mut w = DVector::zeros(n_in);
+            road(s.t_end, &mut w);
+            w
+        };
+        let final_values = (0..sel.outputs.len())
+            .map(|i| dc.as_ref().map(|g| (g.row(i) * &w_end)[0]))
+            .collect();
+        let outputs = sel
+            .outputs
+            .iter()
+            .zip(&sel.output_units)
+            .enumerate()
+            .map(|(i, (n, u))| (n.clone(), u.clone(), y.row(i).iter().copied().collect()))
+            .collect();
+        Ok(Series {
+            model: self.model.id.clone(),
+            method: s.method,
+            t: traj.t,
+            outputs,
+            forces,
+            diverged_at: traj.diverged_at,
+            warnings,
+            stability_limit,
+            final_values,
+        })
+    }
+}
+
+/// Resolves the input and output of a Bode spec and computes the response.
+pub fn run_bode(ss: &StateSpace, b: &BodeSpec) -> Result<FrequencyResponse, ExperimentError> {
+    let input = match &b.from {
+        Some(n) => ss.input_index(n).ok_or_else(|| ExperimentError::Input(unknown("input", n, &ss.inputs, "")))?,
+        None => 0,
+    };
+    let output = match &b.to {
+        Some(n) => ss.output_index(n).ok_or_else(|| ExperimentError::Input(unknown("output", n, &ss.outputs, "")))?,
+        None => 0,
+    };
+    if ss.outputs.is_empty() || ss.inputs.is_empty() {
+        return Err(ExperimentError::Input("the model has no inputs or outputs".into()));
+    }
+    if !(b.f_min > 0.0 && b.f_max > b.f_min && b.f_max.is_finite()) {
+        return Err(ExperimentError::Input(format!(
+            "frequency range must satisfy 0 < f_min < f_max, got {} .. {}",
+            b.f_min, b.f_max
+        )));
+    }
+    if !(2..=100_000).contains(&b.points) {
+        return Err(ExperimentError::Input(format!("points must be 2..100000, got {}", b.points)));
+    }
+    analysis::bode(ss, input, output, b.f_min, b.f_max, b.points).map_err(|e| ExperimentError::Numerics(e.to_string()))
+}
+
+/// "unknown output 'x' in model 'm', did you mean 'y'? (outputs: ...)"
+pub fn unknown(what: &str, name: &str, known: &[String], model: &str) -> String {
+    let refs: Vec<&str> = known.iter().map(|s| s.as_str()).collect();
+    let in_model = if model.is_empty() { String::new() } else { format!(" in model '{model}'") };
+    match crate::diag::did_you_mean(name, &refs) {
+        Some(b) => format!("unknown {what} '{name}'{in_model}, did you mean '{b}'?"),
+        None => format!("unknown {what} '{name}'{in_model} (known: {})", refs.join(", ")),
+    }
+}
+
+/// The work of one slider move, timed by `bench` and the criterion benchmark: re-assemble with
+/// one parameter changed, an exact step response over 5 s at 1 kHz, a 400-point Bode plot and
+/// the modes. Returns a checksum so the work cannot be optimised away.
+pub fn slider_rerun(model: &Arc<Model>, param: usize, value: f64) -> Result<f64, ExperimentError> {
+    let mut params = model.defaults();
+    if let Some(p) = params.get_mut(param) {
+        *p = value;
+    }
+    let mech = mechanics::assemble(model, &params).map_err(|e| ExperimentError::Model(e.to_string()))?;
+    let ss = StateSpace::from_mechanics(&mech).map_err(|e| ExperimentError::Model(e.to_string()))?;
+    let height = 0.05;
+    let road = |t: f64, w: &mut DVector<f64>| {
+        w.fill(0.0);
+        if t >= 0.0 {
+            w[0] = height;
+        }
+    };
+    let sys = LinearSystem { a: &ss.a, b: &ss.b, input: &road };
+    let traj = solve::Exact
+        .solve(&sys, &DVector::zeros(ss.n_states()), 1e-3, 5.0)
+        .map_err(|e| ExperimentError::Numerics(e.to_string()))?;
+    let y = ss.c.row(0) * &traj.x;
+    let fr = analysis::bode(&ss, 0, 0, 0.1, 100.0, 400).map_err(|e| ExperimentError::Numerics(e.to_string()))?;
+    let modes = analysis::modes(&mech, &ss).map_err(|e| ExperimentError::Numerics(e.to_string()))?;
+    Ok(y.sum() + fr.magnitude_db.iter().sum::<f64>() + modes.undamped[0].freq_hz)
+}

@@ -1,0 +1,71 @@
+//! suspension-lab: a terminal teaching lab for vehicle suspension dynamics.
+//!
+//! One pipeline: model file → [`model`] → [`mechanics`] (M, C, K) → [`lti`] (A, B, C, D) →
+//! [`solve`] / [`analysis`] → charts and tables. [`experiment`] is the single thing the command
+//! line, the lessons and the sliders run. The core never depends on the front ends.
+
+pub mod analysis;
+pub mod catalog;
+pub mod cli;
+pub mod control;
+pub mod diag;
+pub mod experiment;
+pub mod expr;
+pub mod lti;
+pub mod report;
+pub mod mechanics;
+pub mod model;
+pub mod road;
+pub mod solve;
+
+/// Formats a number compactly for tables and messages: integers without a fraction, others
+/// with up to 6 significant digits, very large/small values in scientific notation.
+pub fn fmt_num(x: f64) -> String {
+    if x == 0.0 {
+        return "0".into();
+    }
+    if !x.is_finite() {
+        return format!("{x}");
+    }
+    if x.fract() == 0.0 && x.abs() < 1e15 {
+        return format!("{}", x as i64);
+    }
+    fmt_sig(x, 6)
+}
+
+/// `x` with `sig` significant digits, trailing zeros removed.
+pub fn fmt_sig(x: f64, sig: usize) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return if x == 0.0 { "0".into() } else { format!("{x}") };
+    }
+    let mag = x.abs().log10().floor() as i32;
+    if !(-4..15).contains(&mag) {
+        let s = format!("{:.*e}", sig.saturating_sub(1), x);
+        return match s.split_once('e') {
+            Some((m, e)) => {
+                let m = if m.contains('.') { m.trim_end_matches('0').trim_end_matches('.') } else { m };
+                format!("{m}e{e}")
+            }
+            None => s,
+        };
+    }
+    let decimals = (sig as i32 - 1 - mag).max(0) as usize;
+    let s = format!("{:.*}", decimals, x);
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn formats_numbers() {
+        assert_eq!(super::fmt_num(290.0), "290");
+        assert_eq!(super::fmt_num(1.29), "1.29");
+        assert_eq!(super::fmt_num(-0.5), "-0.5");
+        assert_eq!(super::fmt_sig(1.163456789, 4), "1.163");
+        assert_eq!(super::fmt_sig(1.5e-7, 3), "1.5e-7");
+    }
+}

@@ -1,0 +1,28 @@
+//! The `suspension-lab` binary: the command line, and (without a subcommand) the lessons.
+
+use clap::Parser;
+use suspension_lab::catalog::Catalog;
+use suspension_lab::cli::{self, Cli};
+
+fn main() {
+    let args = Cli::parse();
+    let catalog = match Catalog::builtin() {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("error: a built-in model does not load (a bug, please report):\n{e}");
+            std::process::exit(2);
+        }
+    };
+    let code = match &args.command {
+        Some(cmd) => {
+            let stdout = std::io::stdout();
+            let stderr = std::io::stderr();
+            cli::run_command(cmd, &catalog, &mut stdout.lock(), &mut stderr.lock())
+        }
+        None => {
+            eprintln!("the lesson UI is not built yet; try `suspension-lab --help`");
+            1
+        }
+    };
+    std::process::exit(code);
+}

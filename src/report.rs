@@ -1,0 +1,234 @@
+//! Plain-text views of results: aligned tables, named matrices and textplots charts. Used by
+//! the command line and by lesson renders; numbers are rounded here (6 significant digits)
+//! so that output is stable across machines.
+
+use crate::analysis::{FrequencyResponse, Modes};
+use crate::experiment::Series;
+use crate::fmt_sig;
+use nalgebra::DMatrix;
+use std::fmt::Write;
+use textplots::{Chart, LabelBuilder, LabelFormat, Plot, Shape};
+
+/// A number for a table: 6 significant digits, `-0` shown as `0`.
+pub fn num(x: f64) -> String {
+    let s = fmt_sig(x, 6);
+    if s == "-0" {
+        "0".into()
+    } else {
+        s
+    }
+}
+
+/// An aligned table: first column left-aligned, the others right-aligned.
+pub fn table(header: &[&str], rows: &[Vec<String>]) -> String {
+    let ncol = header.len();
+    let mut w: Vec<usize> = header.iter().map(|h| h.chars().count()).collect();
+    for r in rows {
+        for (i, c) in r.iter().enumerate().take(ncol) {
+            w[i] = w[i].max(c.chars().count());
+        }
+    }
+    // numeric columns right-aligned, text columns left-aligned
+    let numeric: Vec<bool> = (0..ncol)
+        .map(|i| {
+            rows.iter().all(|r| {
+                r.get(i).is_none_or(|c| c.is_empty() || c.trim_start_matches('-').starts_with(|ch: char| ch.is_ascii_digit()))
+            })
+        })
+        .collect();
+    let mut out = String::new();
+    let line = |out: &mut String, cells: &[String]| {
+        let mut s = String::new();
+        for (i, c) in cells.iter().enumerate().take(ncol) {
+            let pad = w[i].saturating_sub(c.chars().count());
+            if i == 0 || !numeric[i] {
+                if i > 0 {
+                    s.push_str("  ");
+                }
+                s.push_str(c);
+                s.push_str(&" ".repeat(pad));
+            } else {
+                s.push_str("  ");
+                s.push_str(&" ".repeat(pad));
+                s.push_str(c);
+            }
+        }
+        out.push_str(s.trim_end());
+        out.push('\n');
+    };
+    line(&mut out, &header.iter().map(|s| s.to_string()).collect::<Vec<_>>());
+    let total: usize = w.iter().sum::<usize>() + 2 * (ncol.saturating_sub(1));
+    out.push_str(&"-".repeat(total));
+    out.push('\n');
+    for r in rows {
+        line(&mut out, r);
+    }
+    out
+}
+
+/// A matrix with row and column names.
+pub fn matrix(name: &str, m: &DMatrix<f64>, rows: &[String], cols: &[String]) -> String {
+    let mut header = vec![name.to_string()];
+    header.extend(cols.iter().cloned());
+    let hdr: Vec<&str> = header.iter().map(|s| s.as_str()).collect();
+    let body: Vec<Vec<String>> = (0..m.nrows())
+        .map(|i| {
+            let mut r = vec![rows.get(i).cloned().unwrap_or_default()];
+            r.extend((0..m.ncols()).map(|j| num(m[(i, j)])));
+            r
+        })
+        .collect();
+    table(&hdr, &body)
+}
+
+/// A textplots line chart with a title line and axis labels; `width` ≥ 32 dots.
+pub fn chart(title: &str, x_label: &str, y_label: &str, points: &[(f64, f64)], width: u32, height: u32) -> String {
+    let pts: Vec<(f32, f32)> = points
+        .iter()
+        .filter(|(x, y)| x.is_finite() && y.is_finite())
+        .map(|(x, y)| (*x as f32, *y as f32))
+        .collect();
+    let mut out = format!("{title}  [{y_label} vs {x_label}]\n");
+    if pts.len() < 2 {
+        out.push_str("(no data to plot)\n");
+        return out;
+    }
+    let (xmin, xmax) = pts.iter().fold((f32::MAX, f32::MIN), |(a, b), p| (a.min(p.0), b.max(p.0)));
+    let (mut ymin, mut ymax) = pts.iter().fold((f32::MAX, f32::MIN), |(a, b), p| (a.min(p.1), b.max(p.1)));
+    if (ymax - ymin).abs() < 1e-12 * (1.0 + ymax.abs()) {
+        ymin -= 1.0;
+        ymax += 1.0;
+    }
+    let xmax = if xmax > xmin { xmax } else { xmin + 1.0 };
+    let shape = Shape::Lines(&pts);
+    let mut chart = Chart::new_with_y_range(width.max(32), height.max(3), xmin, xmax, ymin, ymax);
+    let c = chart
+        .lineplot(&shape)
+        .x_label_format(LabelFormat::Custom(Box::new(|v| fmt_sig(v as f64, 3))))
+        .y_label_format(LabelFormat::Custom(Box::new(|v| fmt_sig(v as f64, 3))));
+    c.axis();
+    c.figures();
+    let _ = write!(out, "{c}");
+    out
+}
+
+/// Table of response metrics and one chart per output.
+pub fn series_text(s: &Series) -> String {
+    let mut out = String::new();
+    let rows: Vec<Vec<String>> = s
+        .outputs
+        .iter()
+        .zip(&s.final_values)
+        .map(|((name, unit, y), fin)| {
+            let m = crate::analysis::metrics(&s.t, y, *fin);
+            vec![
+                name.clone(),
+                unit.clone(),
+                num(m.peak),
+                num(m.peak_time),
+                num(m.final_value),
+                num(m.overshoot_pct),
+                num(m.settling_time),
+                num(m.rms),
+            ]
+        })
+        .collect();
+    let _ = writeln!(
+        out,
+        "model {}, method {}, {} samples, t = 0..{} s",
+        s.model,
+        s.method.name(),
+        s.t.len(),
+        num(s.t.last().copied().unwrap_or(0.0))
+    );
+    out.push_str(&table(
+        &["output", "unit", "peak |y|", "t_peak s", "final", "overshoot %", "settle 2% s", "rms"],
+        &rows,
+    ));
+    for (name, unit, y) in &s.outputs {
+        let pts: Vec<(f64, f64)> = s.t.iter().copied().zip(y.iter().copied()).collect();
+        out.push('\n');
+        out.push_str(&chart(name, "t s", unit, &pts, 120, 40));
+    }
+    for w in &s.warnings {
+        let _ = writeln!(out, "warning: {w}");
+    }
+    out
+}
+
+/// Mode tables: undamped (frequency and scaled shape) and damped (eigenvalue, ζ).
+pub fn modes_text(model: &str, m: &Modes) -> String {
+    let mut out = format!("model {model}: undamped modes (K − ω²M)φ = 0, shapes scaled to max |φ| = 1\n");
+    let mut hdr = vec!["mode".to_string(), "f Hz".to_string()];
+    hdr.extend(m.dofs.iter().cloned());
+    let h: Vec<&str> = hdr.iter().map(|s| s.as_str()).collect();
+    let rows: Vec<Vec<String>> = m
+        .undamped
+        .iter()
+        .enumerate()
+        .map(|(i, u)| {
+            let mut r = vec![format!("{}", i + 1), num(u.freq_hz)];
+            r.extend(u.scaled.iter().map(|v| fmt_sig(*v, 4)));
+            r
+        })
+        .collect();
+    out.push_str(&table(&h, &rows));
+    out.push_str("\nmass-normalised shapes (φᵀMφ = 1)\n");
+    let rows: Vec<Vec<String>> = m
+        .undamped
+        .iter()
+        .enumerate()
+        .map(|(i, u)| {
+            let mut r = vec![format!("{}", i + 1), num(u.freq_hz)];
+            r.extend(u.shape.iter().map(|v| fmt_sig(*v, 4)));
+            r
+        })
+        .collect();
+    out.push_str(&table(&h, &rows));
+    out.push_str("\ndamped modes (eigenvalues λ of A; f_n = |λ|/2π, ζ = −Re λ/|λ|)\n");
+    let rows: Vec<Vec<String>> = m
+        .damped
+        .iter()
+        .enumerate()
+        .map(|(i, d)| {
+            vec![
+                format!("{}", i + 1),
+                num(d.eigenvalue.re),
+                num(d.eigenvalue.im),
+                num(d.freq_hz),
+                num(d.damped_freq_hz),
+                fmt_sig(d.damping_ratio, 4),
+            ]
+        })
+        .collect();
+    out.push_str(&table(&["mode", "Re λ 1/s", "Im λ rad/s", "f_n Hz", "f_d Hz", "ζ"], &rows));
+    out
+}
+
+/// Peaks table, a few rows of the response, and magnitude and phase charts (log f axis).
+pub fn bode_text(model: &str, fr: &FrequencyResponse) -> String {
+    let mut out = format!(
+        "model {model}: frequency response {} → {} ({}), {} points, {}..{} Hz\n",
+        fr.from,
+        fr.to,
+        fr.unit,
+        fr.f_hz.len(),
+        num(fr.f_hz.first().copied().unwrap_or(0.0)),
+        num(fr.f_hz.last().copied().unwrap_or(0.0))
+    );
+    let rows: Vec<Vec<String>> = fr
+        .peaks
+        .iter()
+        .enumerate()
+        .map(|(i, p)| vec![format!("{}", i + 1), num(p.f_hz), fmt_sig(p.magnitude_db, 4), fmt_sig(10f64.powf(p.magnitude_db / 20.0), 4)])
+        .collect();
+    out.push_str("resonance peaks\n");
+    out.push_str(&table(&["peak", "f Hz", "|G| dB", "|G|"], &rows));
+    let mag: Vec<(f64, f64)> = fr.f_hz.iter().map(|f| f.log10()).zip(fr.magnitude_db.iter().copied()).collect();
+    let ph: Vec<(f64, f64)> = fr.f_hz.iter().map(|f| f.log10()).zip(fr.phase_deg.iter().copied()).collect();
+    out.push('\n');
+    out.push_str(&chart("magnitude", "log10(f / Hz)", "dB", &mag, 120, 40));
+    out.push('\n');
+    out.push_str(&chart("phase", "log10(f / Hz)", "deg", &ph, 120, 40));
+    out
+}

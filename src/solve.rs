@@ -1,0 +1,478 @@
+//! Time integration of `x' = f(t, x)` behind one trait: forward Euler, classic RK4,
+//! Dormand–Prince 5(4) with error control, and the exact zero-order-hold solution of a linear
+//! system `x' = A x + B w(t)`.
+//!
+//! Every method returns the state at the sample times `t_k = k·dt`, k = 0..=N. Fixed-step
+//! methods step with `h = dt`; their stability limit (largest stable `h` for the eigenvalues of
+//! A) is [`stability_limit`]. A solution that grows past [`DIVERGENCE_BOUND`] or turns
+//! non-finite stops, and the trajectory says where.
+
+use nalgebra::{Complex, DMatrix, DVector};
+
+/// A state magnitude beyond which a solution is reported as diverged.
+pub const DIVERGENCE_BOUND: f64 = 1e6;
+
+/// The right-hand side of an ODE, with inputs `w(t)` exposed for output equations.
+pub trait Dynamics {
+    /// Number of states.
+    fn dim(&self) -> usize;
+    /// Number of inputs.
+    fn n_inputs(&self) -> usize;
+    /// Inputs at time `t`.
+    fn inputs(&self, t: f64, w: &mut DVector<f64>);
+    /// `dx = f(t, x)`.
+    fn deriv(&self, t: f64, x: &DVector<f64>, dx: &mut DVector<f64>);
+    /// `(A, B)` when the system is linear, `x' = A x + B w(t)`: the exact solver needs it.
+    fn linear(&self) -> Option<(&DMatrix<f64>, &DMatrix<f64>)> {
+        None
+    }
+}
+
+/// A linear system driven by an input function.
+pub struct LinearSystem<'a> {
+    pub a: &'a DMatrix<f64>,
+    pub b: &'a DMatrix<f64>,
+    pub input: &'a dyn Fn(f64, &mut DVector<f64>),
+}
+
+impl Dynamics for LinearSystem<'_> {
+    fn dim(&self) -> usize {
+        self.a.nrows()
+    }
+    fn n_inputs(&self) -> usize {
+        self.b.ncols()
+    }
+    fn inputs(&self, t: f64, w: &mut DVector<f64>) {
+        (self.input)(t, w)
+    }
+    fn deriv(&self, t: f64, x: &DVector<f64>, dx: &mut DVector<f64>) {
+        let mut w = DVector::zeros(self.b.ncols());
+        (self.input)(t, &mut w);
+        dx.gemv(1.0, self.a, x, 0.0);
+        dx.gemv(1.0, self.b, &w, 1.0);
+    }
+    fn linear(&self) -> Option<(&DMatrix<f64>, &DMatrix<f64>)> {
+        Some((self.a, self.b))
+    }
+}
+
+/// States and inputs at the sample times.
+#[derive(Debug, Clone)]
+pub struct Trajectory {
+    pub t: Vec<f64>,
+    /// States, one column per sample.
+    pub x: DMatrix<f64>,
+    /// Inputs, one column per sample.
+    pub w: DMatrix<f64>,
+    /// Time at which the solution left [`DIVERGENCE_BOUND`] (samples stop there).
+    pub diverged_at: Option<f64>,
+    /// Accepted and rejected steps (adaptive method), or steps taken.
+    pub steps: usize,
+    pub rejected: usize,
+}
+
+/// Why a solve could not start.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum SolveError {
+    #[error("time step dt must be > 0 and finite, got {0}")]
+    BadStep(f64),
+    #[error("end time must be > 0 and finite, got {0}")]
+    BadEnd(f64),
+    #[error("{0} samples are too many; use a larger dt or a shorter t_end (limit 2,000,000)")]
+    TooManySamples(usize),
+    #[error("the exact solver needs a linear system")]
+    NotLinear,
+    #[error("the system has a non-finite entry (NaN or infinity)")]
+    NotFinite,
+    #[error("the adaptive step fell below {0:e} s at t = {1:.4} s: the problem is too stiff or singular")]
+    StepTooSmall(f64, f64),
+}
+
+/// The integration methods.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Method {
+    Euler,
+    Rk4,
+    Rk45,
+    Exact,
+}
+
+impl Method {
+    pub const ALL: [Method; 4] = [Method::Exact, Method::Rk45, Method::Rk4, Method::Euler];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Euler => "euler",
+            Method::Rk4 => "rk4",
+            Method::Rk45 => "rk45",
+            Method::Exact => "exact",
+        }
+    }
+
+    pub fn parse(s: &str) -> Option<Method> {
+        Method::ALL.into_iter().find(|m| m.name() == s)
+    }
+
+    /// A solver for this method with default tolerances.
+    pub fn solver(self) -> Box<dyn Solver> {
+        match self {
+            Method::Euler => Box::new(Euler),
+            Method::Rk4 => Box::new(Rk4),
+            Method::Rk45 => Box::new(DormandPrince::default()),
+            Method::Exact => Box::new(Exact),
+        }
+    }
+}
+
+/// One integration method.
+pub trait Solver {
+    fn method(&self) -> Method;
+    /// Integrates from `x0` at t = 0 to `t_end`, sampling every `dt`.
+    fn solve(&self, sys: &dyn Dynamics, x0: &DVector<f64>, dt: f64, t_end: f64) -> Result<Trajectory, SolveError>;
+}
+
+/// Sample count, after checking `dt` and `t_end`.
+fn samples(dt: f64, t_end: f64) -> Result<usize, SolveError> {
+    if !(dt > 0.0 && dt.is_finite()) {
+        return Err(SolveError::BadStep(dt));
+    }
+    if !(t_end > 0.0 && t_end.is_finite()) {
+        return Err(SolveError::BadEnd(t_end));
+    }
+    let n = (t_end / dt + 1e-9).floor() as usize + 1;
+    if n > 2_000_000 {
+        return Err(SolveError::TooManySamples(n));
+    }
+    Ok(n)
+}
+
+struct Recorder {
+    t: Vec<f64>,
+    x: DMatrix<f64>,
+    w: DMatrix<f64>,
+    len: usize,
+    wbuf: DVector<f64>,
+}
+
+impl Recorder {
+    fn new(n: usize, m: usize, count: usize) -> Recorder {
+        Recorder {
+            t: Vec::with_capacity(count),
+            x: DMatrix::zeros(n, count),
+            w: DMatrix::zeros(m, count),
+            len: 0,
+            wbuf: DVector::zeros(m),
+        }
+    }
+    /// Stores a sample; false when the state has diverged.
+    fn push(&mut self, sys: &dyn Dynamics, t: f64, x: &DVector<f64>) -> bool {
+        if !x.iter().all(|v| v.is_finite() && v.abs() < DIVERGENCE_BOUND) {
+            return false;
+        }
+        sys.inputs(t, &mut self.wbuf);
+        self.x.set_column(self.len, x);
+        self.w.set_column(self.len, &self.wbuf);
+        self.t.push(t);
+        self.len += 1;
+        true
+    }
+    fn finish(mut self, diverged_at: Option<f64>, steps: usize, rejected: usize) -> Trajectory {
+        if self.len < self.x.ncols() {
+            self.x = self.x.columns(0, self.len).into_owned();
+            self.w = self.w.columns(0, self.len).into_owned();
+        }
+        Trajectory {
+            t: self.t,
+            x: self.x,
+            w: self.w,
+            diverged_at,
+            steps,
+            rejected,
+        }
+    }
+}
+
+/// Forward Euler: `x_{k+1} = x_k + h f(t_k, x_k)`; global error O(h); stable iff
+/// `|1 + hλ| ≤ 1` for every eigenvalue λ.
+pub struct Euler;
+
+impl Solver for Euler {
+    fn method(&self) -> Method {
+        Method::Euler
+    }
+    fn solve(&self, sys: &dyn Dynamics, x0: &DVector<f64>, dt: f64, t_end: f64) -> Result<Trajectory, SolveError> {
+        let count = samples(dt, t_end)?;
+        let mut rec = Recorder::new(sys.dim(), sys.n_inputs(), count);
+        let mut x = x0.clone();
+        let mut dx = DVector::zeros(sys.dim());
+        rec.push(sys, 0.0, &x);
+        for k in 0..count - 1 {
+            let t = k as f64 * dt;
+            sys.deriv(t, &x, &mut dx);
+            x.axpy(dt, &dx, 1.0);
+            if !rec.push(sys, (k + 1) as f64 * dt, &x) {
+                return Ok(rec.finish(Some((k + 1) as f64 * dt), k + 1, 0));
+            }
+        }
+        Ok(rec.finish(None, count - 1, 0))
+    }
+}
+
+/// Classic fourth-order Runge–Kutta with fixed step h = dt; global error O(h⁴).
+pub struct Rk4;
+
+impl Solver for Rk4 {
+    fn method(&self) -> Method {
+        Method::Rk4
+    }
+    fn solve(&self, sys: &dyn Dynamics, x0: &DVector<f64>, dt: f64, t_end: f64) -> Result<Trajectory, SolveError> {
+        let count = samples(dt, t_end)?;
+        let n = sys.dim();
+        let mut rec = Recorder::new(n, sys.n_inputs(), count);
+        let mut x = x0.clone();
+        let (mut k1, mut k2, mut k3, mut k4) = (DVector::zeros(n), DVector::zeros(n), DVector::zeros(n), DVector::zeros(n));
+        let mut tmp = DVector::zeros(n);
+        rec.push(sys, 0.0, &x);
+        for k in 0..count - 1 {
+            let t = k as f64 * dt;
+            sys.deriv(t, &x, &mut k1);
+            tmp.copy_from(&x);
+            tmp.axpy(dt / 2.0, &k1, 1.0);
+            sys.deriv(t + dt / 2.0, &tmp, &mut k2);
+            tmp.copy_from(&x);
+            tmp.axpy(dt / 2.0, &k2, 1.0);
+            sys.deriv(t + dt / 2.0, &tmp, &mut k3);
+            tmp.copy_from(&x);
+            tmp.axpy(dt, &k3, 1.0);
+            sys.deriv(t + dt, &tmp, &mut k4);
+            x.axpy(dt / 6.0, &k1, 1.0);
+            x.axpy(dt / 3.0, &k2, 1.0);
+            x.axpy(dt / 3.0, &k3, 1.0);
+            x.axpy(dt / 6.0, &k4, 1.0);
+            if !rec.push(sys, (k + 1) as f64 * dt, &x) {
+                return Ok(rec.finish(Some((k + 1) as f64 * dt), k + 1, 0));
+            }
+        }
+        Ok(rec.finish(None, count - 1, 0))
+    }
+}
+
+/// Dormand–Prince 5(4) (the ode45 of MATLAB): fifth-order solution, embedded fourth-order error
+/// estimate, step control `h ← h·min(5, max(0.2, 0.9·err^(−1/5)))` with the RMS error norm
+/// `err = ‖e_i / (atol + rtol·max(|x_i|, |x̂_i|))‖`. Steps are cut to land on each sample time.
+///
+/// Reference: Dormand & Prince (1980); Hairer, Nørsett & Wanner, *Solving ODEs I*, II.5.
+pub struct DormandPrince {
+    pub rtol: f64,
+    pub atol: f64,
+}
+
+impl Default for DormandPrince {
+    fn default() -> Self {
+        DormandPrince { rtol: 1e-6, atol: 1e-9 }
+    }
+}
+
+const DP_C: [f64; 7] = [0.0, 1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0, 1.0, 1.0];
+const DP_A: [[f64; 6]; 7] = [
+    [0.0; 6],
+    [1.0 / 5.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+    [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0],
+    [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0],
+    [19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0, 0.0, 0.0],
+    [9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0, 0.0],
+    [35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0],
+];
+/// Fifth-order weights (equal to the last row of A: FSAL) minus fourth-order weights.
+const DP_E: [f64; 7] = [
+    71.0 / 57600.0,
+    0.0,
+    -71.0 / 16695.0,
+    71.0 / 1920.0,
+    -17253.0 / 339200.0,
+    22.0 / 525.0,
+    -1.0 / 40.0,
+];
+
+impl Solver for DormandPrince {
+    fn method(&self) -> Method {
+        Method::Rk45
+    }
+    fn solve(&self, sys: &dyn Dynamics, x0: &DVector<f64>, dt: f64, t_end: f64) -> Result<Trajectory, SolveError> {
+        let count = samples(dt, t_end)?;
+        let n = sys.dim();
+        let mut rec = Recorder::new(n, sys.n_inputs(), count);
+        let mut x = x0.clone();
+        let mut k: Vec<DVector<f64>> = (0..7).map(|_| DVector::zeros(n)).collect();
+        let mut tmp = DVector::zeros(n);
+        let mut t = 0.0;
+        let mut h = dt.min(1e-3);
+        let (mut steps, mut rejected) = (0usize, 0usize);
+        rec.push(sys, 0.0, &x);
+        sys.deriv(t, &x, &mut k[0]);
+        for s in 1..count {
+            let target = s as f64 * dt;
+            while t < target - 1e-12 * target.max(1.0) {
+                let hh = h.min(target - t);
+                if hh < 1e-14 * target.max(1.0) {
+                    return Err(SolveError::StepTooSmall(hh, t));
+                }
+                for stage in 1..7 {
+                    tmp.copy_from(&x);
+                    for (j, kj) in k.iter().enumerate().take(stage) {
+                        let a = DP_A[stage][j];
+                        if a != 0.0 {
+                            tmp.axpy(hh * a, kj, 1.0);
+                        }
+                    }
+                    sys.deriv(t + DP_C[stage] * hh, &tmp, &mut k[stage]);
+                }
+                // tmp holds the 5th-order solution (stage 7 input, FSAL)
+                let mut err = 0.0;
+                for i in 0..n {
+                    let e: f64 = (0..7).map(|j| DP_E[j] * k[j][i]).sum::<f64>() * hh;
+                    let sc = self.atol + self.rtol * x[i].abs().max(tmp[i].abs());
+                    err += (e / sc).powi(2);
+                }
+                let err = (err / n.max(1) as f64).sqrt();
+                if !err.is_finite() {
+                    return Ok(rec.finish(Some(t), steps, rejected));
+                }
+                if err <= 1.0 {
+                    t += hh;
+                    x.copy_from(&tmp);
+                    let (first, rest) = k.split_at_mut(6);
+                    first[0].copy_from(&rest[0]);
+                    steps += 1;
+                    let fac = if err == 0.0 { 5.0 } else { (0.9 * err.powf(-0.2)).clamp(0.2, 5.0) };
+                    // do not let a step cut to land on a sample shrink the next one
+                    h = (hh * fac).max(if hh < h { h } else { 0.0 });
+                } else {
+                    rejected += 1;
+                    h = hh * (0.9 * err.powf(-0.2)).clamp(0.1, 1.0);
+                }
+            }
+            if !rec.push(sys, target, &x) {
+                return Ok(rec.finish(Some(target), steps, rejected));
+            }
+        }
+        Ok(rec.finish(None, steps, rejected))
+    }
+}
+
+/// The exact solution of `x' = A x + B w` for inputs held constant over each sample interval
+/// (zero-order hold): `x_{k+1} = Φ x_k + Γ w(t_k)`, `[[Φ, Γ], [0, I]] = exp([[A, B], [0, 0]]·dt)`.
+/// Exact for steps at sample times; for smooth inputs the hold adds an O(dt) lag.
+pub struct Exact;
+
+impl Solver for Exact {
+    fn method(&self) -> Method {
+        Method::Exact
+    }
+    fn solve(&self, sys: &dyn Dynamics, x0: &DVector<f64>, dt: f64, t_end: f64) -> Result<Trajectory, SolveError> {
+        let (a, b) = sys.linear().ok_or(SolveError::NotLinear)?;
+        let (phi, gamma) = zoh(a, b, dt)?;
+        exact_with(&phi, &gamma, sys, x0, dt, t_end)
+    }
+}
+
+/// `(Φ, Γ)` of the zero-order-hold discretisation.
+pub fn zoh(a: &DMatrix<f64>, b: &DMatrix<f64>, dt: f64) -> Result<(DMatrix<f64>, DMatrix<f64>), SolveError> {
+    if !(dt > 0.0 && dt.is_finite()) {
+        return Err(SolveError::BadStep(dt));
+    }
+    if !a.iter().chain(b.iter()).all(|v| v.is_finite()) {
+        return Err(SolveError::NotFinite);
+    }
+    let (n, m) = (a.nrows(), b.ncols());
+    let mut blk = DMatrix::zeros(n + m, n + m);
+    blk.view_mut((0, 0), (n, n)).copy_from(&(a * dt));
+    blk.view_mut((0, n), (n, m)).copy_from(&(b * dt));
+    let e = blk.exp();
+    Ok((e.view((0, 0), (n, n)).into_owned(), e.view((0, n), (n, m)).into_owned()))
+}
+
+/// The ZOH recursion with a precomputed `(Φ, Γ)`.
+pub fn exact_with(
+    phi: &DMatrix<f64>,
+    gamma: &DMatrix<f64>,
+    sys: &dyn Dynamics,
+    x0: &DVector<f64>,
+    dt: f64,
+    t_end: f64,
+) -> Result<Trajectory, SolveError> {
+    let count = samples(dt, t_end)?;
+    let n = sys.dim();
+    let mut rec = Recorder::new(n, sys.n_inputs(), count);
+    let mut x = x0.clone();
+    let mut next = DVector::zeros(n);
+    rec.push(sys, 0.0, &x);
+    for k in 0..count - 1 {
+        let w = rec.w.column(k);
+        next.gemv(1.0, phi, &x, 0.0);
+        next.gemv(1.0, gamma, &w, 1.0);
+        std::mem::swap(&mut x, &mut next);
+        if !rec.push(sys, (k + 1) as f64 * dt, &x) {
+            return Ok(rec.finish(Some((k + 1) as f64 * dt), k + 1, 0));
+        }
+    }
+    Ok(rec.finish(None, count - 1, 0))
+}
+
+/// Largest stable fixed step of `method` for eigenvalues `eigs`, s. `None` when no step is
+/// stable (an eigenvalue with Re λ ≥ 0, which no explicit method damps) or for methods without
+/// a limit (exact, rk45).
+///
+/// Euler: `|1 + hλ| ≤ 1` ⇔ `h ≤ −2 Re λ / |λ|²`. RK4: the first `h` with `|R(hλ)| = 1`,
+/// `R(z) = 1 + z + z²/2 + z³/6 + z⁴/24`, found by scanning and bisection along the ray.
+pub fn stability_limit(method: Method, eigs: &[Complex<f64>]) -> Option<f64> {
+    let mut limit = f64::INFINITY;
+    for l in eigs {
+        if l.norm() < 1e-12 {
+            continue;
+        }
+        let h = match method {
+            Method::Euler => {
+                if l.re >= 0.0 {
+                    return None;
+                }
+                -2.0 * l.re / l.norm_sqr()
+            }
+            Method::Rk4 => {
+                if l.re > 0.0 {
+                    return None;
+                }
+                let r = |h: f64| {
+                    let z = *l * h;
+                    (Complex::new(1.0, 0.0) + z + z * z / 2.0 + z * z * z / 6.0 + z * z * z * z / 24.0).norm()
+                };
+                let hmax = 4.0 / l.norm();
+                let steps = 400;
+                let mut lo = 0.0;
+                let mut hi = None;
+                for i in 1..=steps {
+                    let h = hmax * i as f64 / steps as f64;
+                    if r(h) > 1.0 + 1e-12 {
+                        hi = Some(h);
+                        break;
+                    }
+                    lo = h;
+                }
+                let Some(mut hi) = hi else { continue };
+                for _ in 0..60 {
+                    let mid = 0.5 * (lo + hi);
+                    if r(mid) > 1.0 + 1e-12 {
+                        hi = mid;
+                    } else {
+                        lo = mid;
+                    }
+                }
+                lo
+            }
+            Method::Rk45 | Method::Exact => return None,
+        };
+        limit = limit.min(h);
+    }
+    limit.is_finite().then_some(limit)
+}
