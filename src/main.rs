@@ -2,7 +2,7 @@
 
 use clap::Parser;
 use suspension_lab::catalog::Catalog;
-use suspension_lab::cli::{self, Cli};
+use suspension_lab::cli::{self, Cli, Command};
 
 fn main() {
     let args = Cli::parse();
@@ -14,6 +14,7 @@ fn main() {
         }
     };
     let code = match &args.command {
+        Some(Command::Lab { model, set }) => lab(&catalog, model, set),
         Some(cmd) => {
             let stdout = std::io::stdout();
             let stderr = std::io::stderr();
@@ -25,4 +26,34 @@ fn main() {
         }
     };
     std::process::exit(code);
+}
+
+/// `suspension-lab lab MODEL`: the terminal sandbox.
+fn lab(catalog: &Catalog, model: &str, set: &[String]) -> i32 {
+    use std::io::IsTerminal;
+    let model = match catalog.resolve(model) {
+        Ok(m) => m,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return 1;
+        }
+    };
+    let overrides = match cli::parse_assignments(set, "--set") {
+        Ok(o) => o,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return 1;
+        }
+    };
+    if !std::io::stdout().is_terminal() {
+        eprintln!("error: the lab needs a terminal (stdout is not one)");
+        return 1;
+    }
+    match suspension_lab::tui::run_lab(model, &overrides) {
+        Ok(()) => 0,
+        Err(e) => {
+            eprintln!("error: {e}");
+            1
+        }
+    }
 }

@@ -1,0 +1,747 @@
+//! The lab's state (`App`), everything that can happen to it (`Message`) and the one place
+//! where it changes (`update`). Rendering (`view`) only reads this state.
+
+use crate::experiment::{BodeSpec, Experiment, Kind, Outcome, Series, Simulation};
+use crate::model::{Model, Parameter, PointRef};
+use crate::road::RoadSpec;
+use crate::solve::Method;
+use std::sync::Arc;
+
+use super::theme::Theme;
+
+/// The experiments of the sandbox. Controllers (PID, LQR) join this list once the control
+/// module provides them: add a variant, its label and its `Kind` in [`Lab::kind`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Choice {
+    Step,
+    Bump,
+    Sine,
+    Random,
+    Bode,
+    Modes,
+}
+
+impl Choice {
+    pub const ALL: [Choice; 6] = [
+        Choice::Step,
+        Choice::Bump,
+        Choice::Sine,
+        Choice::Random,
+        Choice::Bode,
+        Choice::Modes,
+    ];
+
+    pub fn label(self) -> &'static str {
+        match self {
+            Choice::Step => "step",
+            Choice::Bump => "bump",
+            Choice::Sine => "sine",
+            Choice::Random => "random",
+            Choice::Bode => "Bode",
+            Choice::Modes => "modes",
+        }
+    }
+
+    /// The chart title of the experiment.
+    pub fn title(self) -> &'static str {
+        match self {
+            Choice::Step => "Step response (5 cm at 0.5 s)",
+            Choice::Bump => "Bump (5 cm, 2 m long, at 10 m/s)",
+            Choice::Sine => "Sine road (2 cm, 1.5 Hz)",
+            Choice::Random => "Random road (ISO 8608 class C, 20 m/s)",
+            Choice::Bode => "Frequency response",
+            Choice::Modes => "Modes",
+        }
+    }
+
+    /// The road of a time-response experiment, command-line syntax.
+    pub fn road(self) -> Option<&'static str> {
+        match self {
+            Choice::Step => Some("step:height=0.05,at=0.5"),
+            Choice::Bump => Some("bump:height=0.05,length=2,speed=10,at=0.5"),
+            Choice::Sine => Some("sine:amplitude=0.02,freq=1.5"),
+            Choice::Random => Some("random:class=C,speed=20,seed=1"),
+            Choice::Bode | Choice::Modes => None,
+        }
+    }
+
+    pub fn next(self) -> Choice {
+        let i = Choice::ALL.iter().position(|c| *c == self).unwrap_or(0);
+        Choice::ALL[(i + 1) % Choice::ALL.len()]
+    }
+}
+
+/// What a slider changes.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Target {
+    /// A model parameter by name.
+    Param(String),
+    /// The time step of a time response, s.
+    Dt,
+}
+
+/// One slider: a value in a range with a step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Slider {
+    pub name: String,
+    pub label: String,
+    pub unit: String,
+    pub value: f64,
+    pub default: f64,
+    pub min: f64,
+    pub max: f64,
+    pub step: f64,
+    pub target: Target,
+}
+
+impl Slider {
+    pub fn param(p: &Parameter) -> Slider {
+        let step = if p.step > 0.0 && p.step.is_finite() {
+            p.step
+        } else {
+            ((p.max - p.min) / 100.0).abs().max(1e-12)
+        };
+        Slider {
+            name: p.name.clone(),
+            label: p.label.clone(),
+            unit: p.unit.clone(),
+            value: p.value,
+            default: p.value,
+            min: p.min.min(p.value),
+            max: p.max.max(p.value),
+            step,
+            target: Target::Param(p.name.clone()),
+        }
+    }
+
+    pub fn dt(value: f64) -> Slider {
+        Slider {
+            name: "dt".into(),
+            label: "Time step of the solver".into(),
+            unit: "s".into(),
+            value,
+            default: value,
+            min: 0.0001,
+            max: 0.05,
+            step: 0.001,
+            target: Target::Dt,
+        }
+    }
+
+    /// Sets the value, clamped to the range and snapped to a tenth of the step.
+    pub fn set(&mut self, v: f64) {
+        if !v.is_finite() {
+            return;
+        }
+        let fine = self.step / 10.0;
+        let mut v = v.clamp(self.min, self.max);
+        if fine > 0.0 {
+            let k = ((v - self.min) / fine).round();
+            v = (self.min + k * fine).clamp(self.min, self.max);
+            // remove representation noise like 1000.0000000002
+            v = (v / fine).round() * fine;
+            if (v - self.max).abs() < fine * 1e-6 {
+                v = self.max;
+            }
+        }
+        self.value = v.clamp(self.min, self.max);
+    }
+
+    /// Position in the range, 0..=1.
+    pub fn ratio(&self) -> f64 {
+        if self.max > self.min {
+            ((self.value - self.min) / (self.max - self.min)).clamp(0.0, 1.0)
+        } else {
+            0.0
+        }
+    }
+
+    /// Checks a typed value: a finite number within the range.
+    pub fn parse(&self, text: &str) -> Result<f64, String> {
+        let t = text.trim();
+        let v: f64 = t.parse().map_err(|_| {
+            format!(
+                "'{t}' is not a number; type e.g. {}",
+                crate::fmt_num(self.default)
+            )
+        })?;
+        if !v.is_finite() {
+            return Err(format!("{} must be a finite number", self.name));
+        }
+        if v < self.min || v > self.max {
+            return Err(format!(
+                "{} must be between {} and {} {} (got {})",
+                self.name,
+                crate::fmt_num(self.min),
+                crate::fmt_num(self.max),
+                self.unit,
+                crate::fmt_num(v)
+            ));
+        }
+        Ok(v)
+    }
+}
+
+/// Time-window zoom levels: the fraction of the simulated time shown.
+pub const ZOOMS: [f64; 6] = [1.0, 0.5, 0.25, 0.1, 0.05, 0.02];
+
+/// Where the bodies of a model sit in a side view (for the animated mode shapes).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SideView {
+    /// The main body: heave DOF, pitch DOF, longitudinal extent (m).
+    pub body: Option<(usize, Option<usize>, f64, f64)>,
+    /// The other bodies (wheels): DOF index and longitudinal position (m).
+    pub wheels: Vec<(usize, f64)>,
+}
+
+impl SideView {
+    /// Reads the geometry of a model at parameter values.
+    pub fn of(model: &Model, params: &[f64]) -> SideView {
+        let dof = |name: &str| model.dofs.iter().position(|d| d == name);
+        let main = model
+            .bodies
+            .iter()
+            .position(|b| b.pitch_dof.is_some())
+            .unwrap_or(0);
+        let mut wheels = Vec::new();
+        for (bi, b) in model.bodies.iter().enumerate() {
+            if bi == main {
+                continue;
+            }
+            let x = model
+                .tyres
+                .iter()
+                .find(|t| matches!(t.point, PointRef::Body(i, _) if i == bi))
+                .and_then(|t| model.roads.get(t.road))
+                .and_then(|r| model.eval(&r.x, params).ok())
+                .unwrap_or(0.0);
+            if let Some(d) = dof(&b.heave_dof) {
+                wheels.push((d, if x.is_finite() { x } else { 0.0 }));
+            }
+        }
+        let body = model.bodies.get(main).and_then(|b| {
+            let heave = dof(&b.heave_dof)?;
+            let pitch = b.pitch_dof.as_deref().and_then(dof);
+            let xs: Vec<f64> = b
+                .points
+                .iter()
+                .filter_map(|p| model.eval(&p.x, params).ok())
+                .chain(wheels.iter().map(|w| w.1))
+                .filter(|x| x.is_finite())
+                .collect();
+            let lo = xs.iter().copied().fold(0.0f64, f64::min);
+            let hi = xs.iter().copied().fold(0.0f64, f64::max);
+            Some((heave, pitch, lo, hi))
+        });
+        SideView { body, wheels }
+    }
+}
+
+/// A live experiment: an experiment, its sliders and its latest result. The sandbox has one;
+/// a lesson's chart or modes directive has its own.
+#[derive(Debug, Clone)]
+pub struct Live {
+    pub experiment: Experiment,
+    pub sliders: Vec<Slider>,
+    pub focus: usize,
+    /// The latest result, or the message of why it failed.
+    pub result: Result<Outcome, String>,
+    /// The result before the last slider move, drawn faintly.
+    pub ghost: Option<Outcome>,
+    /// Output page of a time response (see [`output_pages`]).
+    pub page: usize,
+    /// Index into [`ZOOMS`].
+    pub zoom: usize,
+    /// The selected mode of the modes view.
+    pub mode: usize,
+    /// Text being typed into the focused slider.
+    pub edit: Option<String>,
+    /// A message under the sliders: (text, is an error).
+    pub message: Option<(String, bool)>,
+    pub geometry: SideView,
+}
+
+impl Live {
+    pub fn new(experiment: Experiment, sliders: Vec<Slider>) -> Live {
+        let mut live = Live {
+            experiment,
+            sliders,
+            focus: 0,
+            result: Err(String::new()),
+            ghost: None,
+            page: 0,
+            zoom: 0,
+            mode: 0,
+            edit: None,
+            message: None,
+            geometry: SideView::default(),
+        };
+        live.solve();
+        live.ghost = None;
+        live
+    }
+
+    /// Pushes the slider values into the experiment and re-runs it. The previous result
+    /// becomes the ghost.
+    pub fn solve(&mut self) {
+        for s in &self.sliders {
+            match &s.target {
+                Target::Param(name) => {
+                    if let Err(e) = self.experiment.set(name, s.value) {
+                        self.result = Err(e.to_string());
+                        return;
+                    }
+                }
+                Target::Dt => {
+                    if let Kind::Simulate(sim) = &mut self.experiment.kind {
+                        sim.dt = s.value;
+                    }
+                }
+            }
+        }
+        self.geometry = SideView::of(&self.experiment.model, &self.experiment.params);
+        let previous = std::mem::replace(&mut self.result, Err(String::new()));
+        match self.experiment.run() {
+            Ok(outcome) => {
+                if let Ok(p) = previous {
+                    if std::mem::discriminant(&p) == std::mem::discriminant(&outcome) {
+                        self.ghost = Some(p);
+                    }
+                }
+                self.result = Ok(outcome);
+            }
+            Err(e) => {
+                if let Ok(p) = previous {
+                    self.ghost = Some(p);
+                }
+                self.result = Err(e.to_string());
+            }
+        }
+    }
+
+    pub fn focused(&self) -> Option<&Slider> {
+        self.sliders.get(self.focus)
+    }
+
+    fn change(&mut self, f: impl FnOnce(&mut Slider)) {
+        let Some(s) = self.sliders.get_mut(self.focus) else {
+            return;
+        };
+        let before = s.value;
+        f(s);
+        if s.value != before {
+            self.message = None;
+            self.solve();
+        }
+    }
+
+    /// The number of output pages (time response) or outputs (Bode) the `o` key cycles through.
+    pub fn page_count(&self) -> usize {
+        match &self.result {
+            Ok(Outcome::Series(s)) => output_pages(s).len().max(1),
+            _ => 1,
+        }
+    }
+}
+
+/// The outputs of a time response grouped for one chart each: same unit, at most four.
+pub fn output_pages(s: &Series) -> Vec<Vec<usize>> {
+    let mut units: Vec<&str> = Vec::new();
+    for (_, u, _) in &s.outputs {
+        if !units.contains(&u.as_str()) {
+            units.push(u);
+        }
+    }
+    let mut pages = Vec::new();
+    for u in units {
+        let idx: Vec<usize> = s
+            .outputs
+            .iter()
+            .enumerate()
+            .filter(|(_, o)| o.1 == u)
+            .map(|(i, _)| i)
+            .collect();
+        for chunk in idx.chunks(4) {
+            pages.push(chunk.to_vec());
+        }
+    }
+    pages
+}
+
+/// The sandbox: one model, every parameter a slider, a choice of experiment.
+#[derive(Debug, Clone)]
+pub struct Lab {
+    pub model: Arc<Model>,
+    pub choice: Choice,
+    pub method: Method,
+    /// Output index of the Bode plot (into the model's outputs).
+    pub bode_output: usize,
+    pub live: Live,
+}
+
+impl Lab {
+    /// Opens the sandbox on a model, with parameter overrides.
+    pub fn new(model: Arc<Model>, overrides: &[(String, f64)]) -> Result<Lab, String> {
+        let params = model.params_with(overrides)?;
+        let mut sliders: Vec<Slider> = model.parameters.iter().map(Slider::param).collect();
+        for (s, v) in sliders.iter_mut().zip(&params) {
+            s.value = *v;
+            s.min = s.min.min(*v);
+            s.max = s.max.max(*v);
+        }
+        sliders.push(Slider::dt(Simulation::default().dt));
+        let choice = Choice::Step;
+        let method = Method::Exact;
+        let experiment = Experiment::new(model.clone(), Lab::kind(&model, choice, method, 0));
+        Ok(Lab {
+            model,
+            choice,
+            method,
+            bode_output: 0,
+            live: Live::new(experiment, sliders),
+        })
+    }
+
+    /// The experiment of a choice.
+    pub fn kind(model: &Model, choice: Choice, method: Method, bode_output: usize) -> Kind {
+        match choice {
+            Choice::Bode => Kind::Bode(BodeSpec {
+                to: model.outputs.get(bode_output).map(|o| o.name.clone()),
+                ..BodeSpec::default()
+            }),
+            Choice::Modes => Kind::Modes,
+            _ => Kind::Simulate(Simulation {
+                roads: choice
+                    .road()
+                    .and_then(|r| RoadSpec::parse(r).ok())
+                    .into_iter()
+                    .collect(),
+                method,
+                ..Simulation::default()
+            }),
+        }
+    }
+
+    /// Rebuilds the experiment (new choice, method or Bode output), keeping the sliders.
+    fn rebuild(&mut self, keep_ghost: bool) {
+        let kind = Lab::kind(&self.model, self.choice, self.method, self.bode_output);
+        let old = std::mem::replace(
+            &mut self.live.experiment,
+            Experiment::new(self.model.clone(), kind),
+        );
+        self.live.experiment.params = old.params;
+        if !keep_ghost {
+            self.live.result = Err(String::new());
+            self.live.ghost = None;
+        }
+        self.live.solve();
+        if !keep_ghost {
+            self.live.ghost = None;
+        }
+        self.live.page = self.live.page.min(self.live.page_count().saturating_sub(1));
+    }
+}
+
+/// A screen of the app; `Back` returns to the one below it.
+#[derive(Debug, Clone)]
+pub enum Screen {
+    Lab(Box<Lab>),
+}
+
+/// The whole state of the terminal app.
+#[derive(Debug, Clone)]
+pub struct App {
+    pub screens: Vec<Screen>,
+    pub help: bool,
+    pub quit: bool,
+    pub theme: Theme,
+    /// Animation frame counter (advanced by `Tick`).
+    pub frame: u64,
+}
+
+/// Everything that can happen to the app.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Message {
+    Quit,
+    /// Close the overlay, cancel typing, or go back a screen (quit from the first).
+    Back,
+    ToggleHelp,
+    FocusNext,
+    FocusPrev,
+    /// Move the focused slider by this many steps (fractions are fine steps).
+    Step(f64),
+    ToMin,
+    ToMax,
+    Reset,
+    ResetAll,
+    EditStart,
+    EditChar(char),
+    EditBackspace,
+    EditCommit,
+    Choose(Choice),
+    NextChoice,
+    NextMethod,
+    NextOutputs,
+    ZoomIn,
+    ZoomOut,
+    NextMode,
+    PrevMode,
+    /// An animation tick (~20 per second while something moves).
+    Tick,
+}
+
+impl App {
+    /// The sandbox on a model.
+    pub fn lab(
+        model: Arc<Model>,
+        overrides: &[(String, f64)],
+        theme: Theme,
+    ) -> Result<App, String> {
+        Ok(App {
+            screens: vec![Screen::Lab(Box::new(Lab::new(model, overrides)?))],
+            help: false,
+            quit: false,
+            theme,
+            frame: 0,
+        })
+    }
+
+    pub fn screen(&self) -> Option<&Screen> {
+        self.screens.last()
+    }
+
+    pub fn live(&self) -> Option<&Live> {
+        match self.screen()? {
+            Screen::Lab(l) => Some(&l.live),
+        }
+    }
+
+    /// Whether the screen animates (the modes view); the run loop ticks only then.
+    pub fn animating(&self) -> bool {
+        !self.help
+            && match self.screen() {
+                Some(Screen::Lab(l)) => {
+                    l.choice == Choice::Modes && matches!(l.live.result, Ok(Outcome::Modes(_)))
+                }
+                None => false,
+            }
+    }
+
+    pub fn editing(&self) -> bool {
+        self.live().is_some_and(|l| l.edit.is_some())
+    }
+}
+
+/// Applies a message to the app.
+pub fn update(app: &mut App, msg: Message) {
+    match msg {
+        Message::Quit => {
+            app.quit = true;
+            return;
+        }
+        Message::ToggleHelp => {
+            app.help = !app.help;
+            return;
+        }
+        Message::Tick => {
+            app.frame = app.frame.wrapping_add(1);
+            return;
+        }
+        Message::Back if app.help => {
+            app.help = false;
+            return;
+        }
+        _ => {}
+    }
+    let Some(screen) = app.screens.last_mut() else {
+        app.quit = true;
+        return;
+    };
+    match screen {
+        Screen::Lab(lab) => {
+            if msg == Message::Back && lab.live.edit.is_none() {
+                app.screens.pop();
+                if app.screens.is_empty() {
+                    app.quit = true;
+                }
+                return;
+            }
+            update_lab(lab, msg);
+        }
+    }
+}
+
+fn update_lab(lab: &mut Lab, msg: Message) {
+    match msg {
+        Message::Choose(c) if c != lab.choice => {
+            lab.choice = c;
+            lab.live.zoom = 0;
+            lab.rebuild(false);
+        }
+        Message::NextChoice => {
+            lab.choice = lab.choice.next();
+            lab.live.zoom = 0;
+            lab.rebuild(false);
+        }
+        Message::NextMethod => {
+            if matches!(lab.choice, Choice::Bode | Choice::Modes) {
+                lab.live.message = Some((
+                    "the solver applies to time responses (keys 1-4)".into(),
+                    false,
+                ));
+                return;
+            }
+            let i = Method::ALL
+                .iter()
+                .position(|m| *m == lab.method)
+                .unwrap_or(0);
+            lab.method = Method::ALL[(i + 1) % Method::ALL.len()];
+            lab.live.message = Some((format!("solver: {}", lab.method.name()), false));
+            lab.rebuild(true);
+        }
+        Message::NextOutputs if lab.choice == Choice::Bode => {
+            let n = lab.model.outputs.len().max(1);
+            lab.bode_output = (lab.bode_output + 1) % n;
+            lab.rebuild(false);
+        }
+        _ => update_live(&mut lab.live, msg),
+    }
+}
+
+/// The messages a live experiment understands (shared by the sandbox and lesson directives).
+pub fn update_live(live: &mut Live, msg: Message) {
+    if live.edit.is_some() {
+        match msg {
+            Message::EditChar(c) => {
+                if let Some(e) = &mut live.edit {
+                    if e.len() < 24 {
+                        e.push(c);
+                    }
+                }
+            }
+            Message::EditBackspace => {
+                if let Some(e) = &mut live.edit {
+                    e.pop();
+                }
+            }
+            Message::Back => {
+                live.edit = None;
+                live.message = None;
+            }
+            Message::EditCommit => {
+                let text = live.edit.clone().unwrap_or_default();
+                let Some(s) = live.focused() else {
+                    live.edit = None;
+                    return;
+                };
+                match s.parse(&text) {
+                    Ok(v) => {
+                        live.edit = None;
+                        live.message = None;
+                        live.change(|s| s.value = v);
+                    }
+                    Err(e) => live.message = Some((e, true)),
+                }
+            }
+            _ => {}
+        }
+        return;
+    }
+    let n = live.sliders.len();
+    match msg {
+        Message::FocusNext if n > 0 => live.focus = (live.focus + 1) % n,
+        Message::FocusPrev if n > 0 => live.focus = (live.focus + n - 1) % n,
+        Message::Step(k) => live.change(|s| {
+            let v = s.value + k * s.step;
+            s.set(v)
+        }),
+        Message::ToMin => live.change(|s| s.value = s.min),
+        Message::ToMax => live.change(|s| s.value = s.max),
+        Message::Reset => live.change(|s| s.value = s.default),
+        Message::ResetAll => {
+            let changed = live.sliders.iter().any(|s| s.value != s.default);
+            for s in &mut live.sliders {
+                s.value = s.default;
+            }
+            if changed {
+                live.solve();
+            }
+        }
+        Message::EditStart => {
+            if let Some(s) = live.focused() {
+                live.message = Some((
+                    format!(
+                        "type {} in {} ({}..{}), Enter to set, Esc to cancel",
+                        s.name,
+                        s.unit,
+                        crate::fmt_num(s.min),
+                        crate::fmt_num(s.max)
+                    ),
+                    false,
+                ));
+                live.edit = Some(String::new());
+            }
+        }
+        Message::NextOutputs => {
+            live.page = (live.page + 1) % live.page_count();
+        }
+        Message::ZoomIn => live.zoom = (live.zoom + 1).min(ZOOMS.len() - 1),
+        Message::ZoomOut => live.zoom = live.zoom.saturating_sub(1),
+        Message::NextMode | Message::PrevMode => {
+            let count = match &live.result {
+                Ok(Outcome::Modes(m)) => m.undamped.len().max(1),
+                _ => 1,
+            };
+            live.mode = if msg == Message::NextMode {
+                (live.mode + 1) % count
+            } else {
+                (live.mode + count - 1) % count
+            };
+        }
+        _ => {}
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn slider() -> Slider {
+        Slider {
+            name: "c".into(),
+            label: "Damping".into(),
+            unit: "N s/m".into(),
+            value: 1000.0,
+            default: 1000.0,
+            min: 0.0,
+            max: 5000.0,
+            step: 100.0,
+            target: Target::Param("c".into()),
+        }
+    }
+
+    #[test]
+    fn slider_clamps_and_snaps() {
+        let mut s = slider();
+        s.set(1000.0 + 0.1 * 100.0 * 3.0);
+        assert_eq!(s.value, 1030.0);
+        s.set(1e9);
+        assert_eq!(s.value, 5000.0);
+        s.set(-3.0);
+        assert_eq!(s.value, 0.0);
+        s.set(f64::NAN);
+        assert_eq!(s.value, 0.0);
+    }
+
+    #[test]
+    fn slider_validates_typed_values() {
+        let s = slider();
+        assert_eq!(s.parse(" 2500 "), Ok(2500.0));
+        assert!(s.parse("abc").unwrap_err().contains("not a number"));
+        assert!(s
+            .parse("9000")
+            .unwrap_err()
+            .contains("between 0 and 5000 N s/m"));
+        assert!(s.parse("inf").is_err());
+    }
+}

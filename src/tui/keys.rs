@@ -1,0 +1,525 @@
+//! The one key map: every key, the message it sends, the screen it applies to and its help
+//! text. The help overlay and the status bar are generated from this table, so they cannot
+//! drift apart from what the keys do.
+
+use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyEventKind, KeyModifiers};
+
+use super::app::{App, Choice, Message};
+
+/// Where a binding applies.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Context {
+    /// Everywhere (unless typing or the help overlay is open).
+    Global,
+    /// A chart with sliders (the sandbox, a lesson's live chart).
+    Sliders,
+    /// The modes view.
+    Modes,
+    /// Typing a value into a slider.
+    Edit,
+    /// The help overlay.
+    Help,
+}
+
+impl Context {
+    pub fn title(self) -> &'static str {
+        match self {
+            Context::Global => "Everywhere",
+            Context::Sliders => "Chart and sliders",
+            Context::Modes => "Modes view",
+            Context::Edit => "Typing a value",
+            Context::Help => "This help",
+        }
+    }
+}
+
+/// One entry of the key map.
+#[derive(Debug, Clone, Copy)]
+pub struct Binding {
+    pub context: Context,
+    /// The keys that send the message (a `Char` matches with or without Shift).
+    pub keys: &'static [(KeyCode, KeyModifiers)],
+    /// How the keys are written in the help and the status bar.
+    pub label: &'static str,
+    /// What it does, for the help overlay.
+    pub help: &'static str,
+    /// A short form for the status bar (None: help overlay only).
+    pub status: Option<&'static str>,
+    /// None: documented only (typing is handled by the Edit fallback).
+    pub message: Option<Message>,
+}
+
+const NONE: KeyModifiers = KeyModifiers::NONE;
+const SHIFT: KeyModifiers = KeyModifiers::SHIFT;
+const CTRL: KeyModifiers = KeyModifiers::CONTROL;
+
+const fn ch(c: char) -> (KeyCode, KeyModifiers) {
+    (KeyCode::Char(c), NONE)
+}
+
+const fn b(
+    context: Context,
+    keys: &'static [(KeyCode, KeyModifiers)],
+    label: &'static str,
+    help: &'static str,
+    status: Option<&'static str>,
+    message: Message,
+) -> Binding {
+    Binding {
+        context,
+        keys,
+        label,
+        help,
+        status,
+        message: Some(message),
+    }
+}
+
+use Context::*;
+
+/// The key map.
+pub static KEYMAP: &[Binding] = &[
+    // typing a value
+    b(
+        Edit,
+        &[(KeyCode::Enter, NONE)],
+        "Enter",
+        "set the typed value",
+        Some("set"),
+        Message::EditCommit,
+    ),
+    b(
+        Edit,
+        &[(KeyCode::Esc, NONE)],
+        "Esc",
+        "cancel typing",
+        Some("cancel"),
+        Message::Back,
+    ),
+    b(
+        Edit,
+        &[(KeyCode::Backspace, NONE)],
+        "Backspace",
+        "delete the last character",
+        None,
+        Message::EditBackspace,
+    ),
+    Binding {
+        context: Edit,
+        keys: &[],
+        label: "0-9 . - e",
+        help: "type a number, e.g. 1.5e3",
+        status: Some("type a number"),
+        message: None,
+    },
+    // the help overlay
+    b(
+        Help,
+        &[(KeyCode::Esc, NONE), ch('?'), ch('q')],
+        "? Esc q",
+        "close this help",
+        Some("close"),
+        Message::Back,
+    ),
+    // sliders and chart
+    b(
+        Sliders,
+        &[(KeyCode::Down, NONE), (KeyCode::Tab, NONE)],
+        "↓ Tab",
+        "focus the next slider",
+        None,
+        Message::FocusNext,
+    ),
+    b(
+        Sliders,
+        &[
+            (KeyCode::Up, NONE),
+            (KeyCode::BackTab, SHIFT),
+            (KeyCode::BackTab, NONE),
+        ],
+        "↑ S-Tab",
+        "focus the previous slider",
+        Some("slider"),
+        Message::FocusPrev,
+    ),
+    b(
+        Sliders,
+        &[(KeyCode::Right, NONE)],
+        "→",
+        "increase by one step",
+        None,
+        Message::Step(1.0),
+    ),
+    b(
+        Sliders,
+        &[(KeyCode::Left, NONE)],
+        "←",
+        "decrease by one step",
+        Some("change"),
+        Message::Step(-1.0),
+    ),
+    b(
+        Sliders,
+        &[(KeyCode::Right, SHIFT)],
+        "S-→",
+        "ten steps up (coarse)",
+        None,
+        Message::Step(10.0),
+    ),
+    b(
+        Sliders,
+        &[(KeyCode::Left, SHIFT)],
+        "S-←",
+        "ten steps down (coarse)",
+        None,
+        Message::Step(-10.0),
+    ),
+    b(
+        Sliders,
+        &[ch(']')],
+        "]",
+        "a tenth step up (fine)",
+        None,
+        Message::Step(0.1),
+    ),
+    b(
+        Sliders,
+        &[ch('[')],
+        "[",
+        "a tenth step down (fine)",
+        None,
+        Message::Step(-0.1),
+    ),
+    b(
+        Sliders,
+        &[(KeyCode::Home, NONE)],
+        "Home",
+        "set to the minimum",
+        None,
+        Message::ToMin,
+    ),
+    b(
+        Sliders,
+        &[(KeyCode::End, NONE)],
+        "End",
+        "set to the maximum",
+        None,
+        Message::ToMax,
+    ),
+    b(
+        Sliders,
+        &[ch('r')],
+        "r",
+        "reset to the default",
+        None,
+        Message::Reset,
+    ),
+    b(
+        Sliders,
+        &[ch('R')],
+        "R",
+        "reset every slider",
+        None,
+        Message::ResetAll,
+    ),
+    b(
+        Sliders,
+        &[(KeyCode::Enter, NONE)],
+        "Enter",
+        "type a value",
+        Some("type"),
+        Message::EditStart,
+    ),
+    b(
+        Sliders,
+        &[ch('1')],
+        "1",
+        "step",
+        Some("experiment"),
+        Message::Choose(Choice::Step),
+    ),
+    b(
+        Sliders,
+        &[ch('2')],
+        "2",
+        "bump",
+        None,
+        Message::Choose(Choice::Bump),
+    ),
+    b(
+        Sliders,
+        &[ch('3')],
+        "3",
+        "sine",
+        None,
+        Message::Choose(Choice::Sine),
+    ),
+    b(
+        Sliders,
+        &[ch('4')],
+        "4",
+        "random",
+        None,
+        Message::Choose(Choice::Random),
+    ),
+    b(
+        Sliders,
+        &[ch('5')],
+        "5",
+        "Bode",
+        None,
+        Message::Choose(Choice::Bode),
+    ),
+    b(
+        Sliders,
+        &[ch('6')],
+        "6",
+        "modes",
+        None,
+        Message::Choose(Choice::Modes),
+    ),
+    b(
+        Sliders,
+        &[ch('e')],
+        "e",
+        "next experiment",
+        None,
+        Message::NextChoice,
+    ),
+    b(
+        Sliders,
+        &[ch('s')],
+        "s",
+        "next solver (exact, rk45…)",
+        Some("solver"),
+        Message::NextMethod,
+    ),
+    b(
+        Sliders,
+        &[ch('o')],
+        "o",
+        "next outputs",
+        Some("outputs"),
+        Message::NextOutputs,
+    ),
+    b(
+        Sliders,
+        &[ch('+'), ch('=')],
+        "+",
+        "zoom in (time window)",
+        Some("zoom"),
+        Message::ZoomIn,
+    ),
+    b(
+        Sliders,
+        &[ch('-')],
+        "-",
+        "zoom out (time window)",
+        None,
+        Message::ZoomOut,
+    ),
+    // modes
+    b(
+        Modes,
+        &[ch('m')],
+        "m",
+        "animate the next mode",
+        Some("mode"),
+        Message::NextMode,
+    ),
+    b(
+        Modes,
+        &[ch('M')],
+        "M",
+        "animate the previous mode",
+        None,
+        Message::PrevMode,
+    ),
+    // everywhere
+    b(
+        Global,
+        &[ch('?')],
+        "?",
+        "show or hide this help",
+        Some("help"),
+        Message::ToggleHelp,
+    ),
+    b(
+        Global,
+        &[ch('q'), (KeyCode::Esc, NONE)],
+        "q Esc",
+        "back, or quit",
+        Some("quit"),
+        Message::Back,
+    ),
+    b(
+        Global,
+        &[(KeyCode::Char('c'), CTRL)],
+        "C-c",
+        "quit at once",
+        None,
+        Message::Quit,
+    ),
+];
+
+/// The contexts in force, most specific first.
+pub fn contexts(app: &App) -> Vec<Context> {
+    if app.help {
+        return vec![Help];
+    }
+    if app.editing() {
+        return vec![Edit];
+    }
+    let mut v = Vec::new();
+    if app.live().is_some() {
+        if app.animating()
+            || app
+                .live()
+                .is_some_and(|l| matches!(l.result, Ok(crate::experiment::Outcome::Modes(_))))
+        {
+            v.push(Modes);
+        }
+        v.push(Sliders);
+    }
+    v.push(Global);
+    v
+}
+
+fn matches(key: &KeyEvent, (code, mods): (KeyCode, KeyModifiers)) -> bool {
+    let relevant = KeyModifiers::SHIFT | KeyModifiers::CONTROL | KeyModifiers::ALT;
+    let have = key.modifiers & relevant;
+    match (key.code, code) {
+        (KeyCode::Char(a), KeyCode::Char(b)) => {
+            a == b && (have - KeyModifiers::SHIFT) == (mods - KeyModifiers::SHIFT)
+        }
+        (a, b) => a == b && have == mods,
+    }
+}
+
+/// The message a key sends in the current state (key presses only; releases and repeats
+/// reported as separate kinds are ignored).
+pub fn message(app: &App, key: KeyEvent) -> Option<Message> {
+    if key.kind != KeyEventKind::Press {
+        return None;
+    }
+    let ctxs = contexts(app);
+    for ctx in &ctxs {
+        for bnd in KEYMAP.iter().filter(|b| b.context == *ctx) {
+            if bnd.keys.iter().any(|k| matches(&key, *k)) {
+                return bnd.message;
+            }
+        }
+    }
+    match ctxs.first() {
+        Some(Edit) => match key.code {
+            KeyCode::Char(c) if !key.modifiers.contains(KeyModifiers::CONTROL) => {
+                Some(Message::EditChar(c))
+            }
+            _ => None,
+        },
+        Some(Help) => Some(Message::Back),
+        _ => None,
+    }
+}
+
+/// The status-bar hints in force: (keys, what), most specific first.
+pub fn status_hints(app: &App) -> Vec<(&'static str, &'static str)> {
+    // the global keys (help, quit) first, so a narrow status bar still shows them
+    let mut ctxs = contexts(app);
+    if let Some(i) = ctxs.iter().position(|c| *c == Global) {
+        ctxs.remove(i);
+        ctxs.insert(0, Global);
+    }
+    let mut out = Vec::new();
+    for ctx in ctxs {
+        for bnd in KEYMAP.iter().filter(|b| b.context == ctx) {
+            if let Some(s) = bnd.status {
+                let label = match bnd.message {
+                    Some(Message::FocusPrev) => "↑↓",
+                    Some(Message::Step(_)) => "←→",
+                    Some(Message::Choose(_)) => "1-6",
+                    _ => bnd.label,
+                };
+                out.push((label, s));
+            }
+        }
+    }
+    out
+}
+
+/// The help overlay's sections: (context title, [(keys, help)]), for the contexts a user can
+/// reach from the current screen. The experiment keys are merged into one line "1-6".
+pub fn help_sections(app: &App) -> Vec<(&'static str, Vec<(String, String)>)> {
+    let mut ctxs = vec![Global];
+    if let Some(live) = app.live() {
+        ctxs = vec![Sliders, Edit, Global];
+        if matches!(live.result, Ok(crate::experiment::Outcome::Modes(_))) {
+            ctxs.insert(1, Modes);
+        }
+    }
+    ctxs.into_iter()
+        .map(|c| {
+            let mut entries: Vec<(String, String)> = Vec::new();
+            let mut choices: Vec<&str> = Vec::new();
+            for bnd in KEYMAP.iter().filter(|b| b.context == c) {
+                if let Some(Message::Choose(_)) = bnd.message {
+                    if choices.is_empty() {
+                        entries.push((String::new(), String::new()));
+                    }
+                    choices.push(bnd.help);
+                    continue;
+                }
+                entries.push((bnd.label.to_string(), bnd.help.to_string()));
+            }
+            if let Some(slot) = entries.iter_mut().find(|e| e.0.is_empty()) {
+                *slot = (
+                    format!("1-{}", choices.len()),
+                    format!("experiment: {}", choices.join(", ")),
+                );
+            }
+            (c.title(), entries)
+        })
+        .collect()
+}
+
+/// Parses a key string as tests and benchmarks write it (gitu style): characters stand for
+/// themselves, `<Name>` for a special key: `<Right> <Left> <Up> <Down> <Enter> <Esc> <Tab>
+/// <BackTab> <Home> <End> <PgUp> <PgDn> <Bs>`, with `S-` (Shift) or `C-` (Ctrl) prefixes, e.g.
+/// `"<Down><Down><S-Right>r"`. An unknown name is an error.
+pub fn parse_keys(s: &str) -> Result<Vec<KeyEvent>, String> {
+    let mut out = Vec::new();
+    let mut chars = s.chars();
+    while let Some(c) = chars.next() {
+        if c != '<' {
+            out.push(KeyEvent::new(KeyCode::Char(c), KeyModifiers::NONE));
+            continue;
+        }
+        let name: String = chars.by_ref().take_while(|c| *c != '>').collect();
+        let (mods, base) = if let Some(b) = name.strip_prefix("S-") {
+            (KeyModifiers::SHIFT, b)
+        } else if let Some(b) = name.strip_prefix("C-") {
+            (KeyModifiers::CONTROL, b)
+        } else {
+            (KeyModifiers::NONE, name.as_str())
+        };
+        let code = match base {
+            "Right" => KeyCode::Right,
+            "Left" => KeyCode::Left,
+            "Up" => KeyCode::Up,
+            "Down" => KeyCode::Down,
+            "Enter" => KeyCode::Enter,
+            "Esc" => KeyCode::Esc,
+            "Tab" => KeyCode::Tab,
+            "BackTab" => KeyCode::BackTab,
+            "Home" => KeyCode::Home,
+            "End" => KeyCode::End,
+            "PgUp" => KeyCode::PageUp,
+            "PgDn" => KeyCode::PageDown,
+            "Bs" => KeyCode::Backspace,
+            b if b.chars().count() == 1 => KeyCode::Char(b.chars().next().unwrap_or(' ')),
+            _ => return Err(format!("unknown key <{name}>")),
+        };
+        out.push(KeyEvent::new(code, mods));
+    }
+    Ok(out)
+}

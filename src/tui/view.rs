@@ -1,0 +1,270 @@
+//! Rendering: a pure function of the app state into a frame. Nothing here changes state.
+
+use ratatui::buffer::Buffer;
+use ratatui::layout::{Constraint, Layout, Rect};
+use ratatui::text::{Line, Span};
+use ratatui::widgets::{Block, Borders, Paragraph, Widget, Wrap};
+use ratatui::Frame;
+
+use super::app::{output_pages, App, Choice, Lab, Live, Screen, ZOOMS};
+use super::keys;
+use super::theme::Theme;
+use super::widgets::chart::{self, BodePart};
+use super::widgets::{help, modes, slider};
+use crate::experiment::Outcome;
+
+/// Draws the app into a frame.
+pub fn view(app: &App, frame: &mut Frame) {
+    let area = frame.area();
+    render(app, area, frame.buffer_mut());
+}
+
+/// Draws the app into any area of a buffer.
+pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
+    let theme = &app.theme;
+    if area.width < help::MIN_WIDTH || area.height < help::MIN_HEIGHT {
+        help::too_small(theme, area, buf);
+        return;
+    }
+    let [header, body, status] = Layout::vertical([
+        Constraint::Length(1),
+        Constraint::Fill(1),
+        Constraint::Length(1),
+    ])
+    .areas(area);
+    match app.screen() {
+        Some(Screen::Lab(lab)) => lab_view(app, lab, header, body, buf),
+        None => {}
+    }
+    status_bar(app, status, buf);
+    if app.help {
+        help::overlay(&keys::help_sections(app), theme, area, buf);
+    }
+}
+
+fn status_bar(app: &App, area: Rect, buf: &mut Buffer) {
+    let theme = &app.theme;
+    let mut spans: Vec<Span> = Vec::new();
+    let mut used = 0usize;
+    for (k, what) in keys::status_hints(app) {
+        let len = k.chars().count() + what.chars().count() + 3;
+        if used + len > area.width as usize {
+            break;
+        }
+        used += len;
+        spans.push(Span::styled(format!(" {k} "), theme.key()));
+        spans.push(Span::raw(format!(" {what}")));
+    }
+    Paragraph::new(Line::from(spans)).render(area, buf);
+}
+
+fn lab_header(app: &App, lab: &Lab, area: Rect, buf: &mut Buffer) {
+    let theme = &app.theme;
+    let mut spans = Vec::new();
+    if area.width >= 100 {
+        spans.push(Span::styled(" suspension-lab ", theme.title()));
+        spans.push(Span::styled("│", theme.dim()));
+    }
+    spans.extend([
+        Span::raw(" "),
+        Span::styled(format!("{} ", lab.model.title), theme.accent()),
+        Span::styled("│", theme.dim()),
+    ]);
+    for (i, c) in Choice::ALL.iter().enumerate() {
+        let text = format!(" {} {} ", i + 1, c.label());
+        if *c == lab.choice {
+            spans.push(Span::styled(text, theme.focus()));
+        } else {
+            spans.push(Span::raw(text));
+        }
+    }
+    if !matches!(lab.choice, Choice::Bode | Choice::Modes) {
+        spans.push(Span::styled("│ solver ", theme.dim()));
+        spans.push(Span::styled(lab.method.name(), theme.title()));
+    }
+    Paragraph::new(Line::from(spans)).render(area, buf);
+}
+
+fn lab_view(app: &App, lab: &Lab, header: Rect, body: Rect, buf: &mut Buffer) {
+    lab_header(app, lab, header, buf);
+    let live = &lab.live;
+    let (chart_area, panel) = split(live, body);
+    let title = match lab.choice {
+        Choice::Bode => match &live.result {
+            Ok(Outcome::Bode(fr)) => format!("Bode: {} → {} (o: next output)", fr.from, fr.to),
+            _ => "Bode".into(),
+        },
+        c => c.title().to_string(),
+    };
+    live_panel(live, &app.theme, &title, app.frame, chart_area, buf);
+    slider::render(
+        live,
+        &app.theme,
+        &format!("Parameters of {}", lab.model.id),
+        panel,
+        buf,
+    );
+}
+
+/// Chart beside the sliders when wide (>= 120 columns), above them otherwise.
+pub fn split(live: &Live, body: Rect) -> (Rect, Rect) {
+    if body.width >= 120 {
+        let [a, b] = Layout::horizontal([Constraint::Fill(1), Constraint::Length(46)]).areas(body);
+        (a, b)
+    } else {
+        let want =
+            slider::wanted_height(live, body.width).min((body.height / 2).saturating_sub(2).max(5));
+        let [a, b] = Layout::vertical([Constraint::Fill(1), Constraint::Length(want)]).areas(body);
+        (a, b)
+    }
+}
+
+/// The chart panel of a live experiment: its result, or why there is none.
+pub fn live_panel(
+    live: &Live,
+    theme: &Theme,
+    title: &str,
+    frame: u64,
+    area: Rect,
+    buf: &mut Buffer,
+) {
+    if area.width == 0 || area.height == 0 {
+        return;
+    }
+    let mut title_spans = vec![Span::styled(format!(" {title} "), theme.title())];
+    if let Ok(Outcome::Series(s)) = &live.result {
+        let pages = output_pages(s).len();
+        if pages > 1 {
+            title_spans.push(Span::styled(
+                format!("outputs {}/{pages} (o) ", live.page % pages + 1),
+                theme.dim(),
+            ));
+        }
+        let z = ZOOMS.get(live.zoom).copied().unwrap_or(1.0);
+        if z < 1.0 {
+            let t_end = s.t.last().copied().unwrap_or(0.0);
+            title_spans.push(Span::styled(
+                format!("window {} s (+/-) ", crate::fmt_sig(t_end * z, 3)),
+                theme.dim(),
+            ));
+        }
+    }
+    let block = Block::default()
+        .borders(Borders::ALL)
+        .title(Line::from(title_spans));
+    let inner = block.inner(area);
+    block.render(area, buf);
+    if inner.width == 0 || inner.height == 0 {
+        return;
+    }
+    match &live.result {
+        Err(msg) => {
+            let text = vec![
+                Line::from(Span::styled(
+                    "This experiment cannot be computed:",
+                    theme.error(),
+                )),
+                Line::from(Span::styled(msg.clone(), theme.error())),
+                Line::from(""),
+                Line::from(Span::styled(
+                    "Change a slider, or press r (R: all) to reset.",
+                    theme.dim(),
+                )),
+            ];
+            Paragraph::new(text)
+                .wrap(Wrap { trim: true })
+                .render(inner, buf);
+        }
+        Ok(Outcome::Series(s)) => {
+            let pages = output_pages(s);
+            let page = pages
+                .get(live.page % pages.len().max(1))
+                .cloned()
+                .unwrap_or_default();
+            let ghost = match &live.ghost {
+                Some(Outcome::Series(g)) => Some(g),
+                _ => None,
+            };
+            let warn: Vec<Line> = s
+                .warnings
+                .iter()
+                .map(|w| Line::from(Span::styled(format!("⚠ {w}"), theme.warning())))
+                .collect();
+            let chart_area = with_messages(warn, inner, buf);
+            let z = ZOOMS.get(live.zoom).copied().unwrap_or(1.0);
+            let plot = chart::series_plot(s, ghost, &page, z, chart_area.width as usize);
+            chart::render(&plot, theme, chart_area, buf);
+        }
+        Ok(Outcome::Bode(fr)) => {
+            let ghost = match &live.ghost {
+                Some(Outcome::Bode(g)) => Some(g),
+                _ => None,
+            };
+            let peaks: Vec<String> = fr
+                .peaks
+                .iter()
+                .take(3)
+                .map(|p| {
+                    format!(
+                        "{} Hz {} dB",
+                        crate::fmt_sig(p.f_hz, 3),
+                        crate::fmt_sig(p.magnitude_db, 3)
+                    )
+                })
+                .collect();
+            let info = if peaks.is_empty() {
+                "no resonance peak".to_string()
+            } else {
+                format!("peaks: {}", peaks.join(", "))
+            };
+            let chart_area = with_messages(
+                vec![Line::from(Span::styled(info, theme.dim()))],
+                inner,
+                buf,
+            );
+            let cols = chart_area.width as usize;
+            if chart_area.height >= 16 {
+                let [top, bottom] =
+                    Layout::vertical([Constraint::Percentage(60), Constraint::Percentage(40)])
+                        .areas(chart_area);
+                chart::render(
+                    &chart::bode_plot(fr, ghost, BodePart::Magnitude, cols),
+                    theme,
+                    top,
+                    buf,
+                );
+                chart::render(
+                    &chart::bode_plot(fr, ghost, BodePart::Phase, cols),
+                    theme,
+                    bottom,
+                    buf,
+                );
+            } else {
+                chart::render(
+                    &chart::bode_plot(fr, ghost, BodePart::Magnitude, cols),
+                    theme,
+                    chart_area,
+                    buf,
+                );
+            }
+        }
+        Ok(Outcome::Modes(m)) => {
+            modes::render(m, &live.geometry, live.mode, frame, theme, inner, buf);
+        }
+    }
+}
+
+/// Draws message lines at the top of `area` (at most half of it) and returns the rest.
+fn with_messages(lines: Vec<Line>, area: Rect, buf: &mut Buffer) -> Rect {
+    if lines.is_empty() || area.height < 2 {
+        return area;
+    }
+    let w = area.width.max(1) as usize;
+    let needed: usize = lines.iter().map(|l| l.width().div_ceil(w).max(1)).sum();
+    let h = (needed as u16).min(area.height / 2);
+    let [top, rest] = Layout::vertical([Constraint::Length(h), Constraint::Fill(1)]).areas(area);
+    Paragraph::new(lines)
+        .wrap(Wrap { trim: true })
+        .render(top, buf);
+    rest
+}

@@ -1,0 +1,314 @@
+//! Line charts of time responses and Bode plots: braille curves with a legend, axes with
+//! units, the previous curve as a faint ghost, a log-frequency axis with decade labels.
+//! `Plot` is plain data built from a result; `render` draws it into any area.
+
+use ratatui::buffer::Buffer;
+use ratatui::layout::Rect;
+use ratatui::text::{Line, Span};
+use ratatui::widgets::{Axis, Chart, Dataset, GraphType, Widget};
+
+use crate::analysis::FrequencyResponse;
+use crate::experiment::Series;
+use crate::tui::theme::Theme;
+
+/// One curve: name and (x, y) points.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Curve {
+    pub name: String,
+    pub points: Vec<(f64, f64)>,
+}
+
+/// Everything a chart shows.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plot {
+    pub x_title: String,
+    pub y_title: String,
+    pub x_bounds: [f64; 2],
+    pub y_bounds: [f64; 2],
+    pub x_labels: Vec<String>,
+    pub y_labels: Vec<String>,
+    pub curves: Vec<Curve>,
+    /// Previous curves, drawn faintly under the current ones.
+    pub ghosts: Vec<Vec<(f64, f64)>>,
+}
+
+/// Keeps at most about `2 * columns` points of `(x, y)` within `[x0, x1]`: the minimum and the
+/// maximum of each column-wide bucket, in order, so peaks survive.
+pub fn downsample(x: &[f64], y: &[f64], x0: f64, x1: f64, columns: usize) -> Vec<(f64, f64)> {
+    let n = x.len().min(y.len());
+    let idx: Vec<usize> = (0..n)
+        .filter(|&i| x[i] >= x0 && x[i] <= x1 && y[i].is_finite() && x[i].is_finite())
+        .collect();
+    let columns = columns.max(1);
+    if idx.len() <= 2 * columns {
+        return idx.iter().map(|&i| (x[i], y[i])).collect();
+    }
+    let mut out = Vec::with_capacity(2 * columns + 2);
+    let per = idx.len() as f64 / columns as f64;
+    for c in 0..columns {
+        let lo = (c as f64 * per) as usize;
+        let hi = (((c + 1) as f64 * per) as usize).min(idx.len());
+        if lo >= hi {
+            continue;
+        }
+        let bucket = &idx[lo..hi];
+        let (mut imin, mut imax) = (bucket[0], bucket[0]);
+        for &i in bucket {
+            if y[i] < y[imin] {
+                imin = i;
+            }
+            if y[i] > y[imax] {
+                imax = i;
+            }
+        }
+        let (a, b) = if imin <= imax {
+            (imin, imax)
+        } else {
+            (imax, imin)
+        };
+        out.push((x[a], y[a]));
+        if b != a {
+            out.push((x[b], y[b]));
+        }
+    }
+    out
+}
+
+/// Bounds around the y values of all curves, padded by 8 %, never empty.
+fn y_bounds<'a>(sets: impl Iterator<Item = &'a [(f64, f64)]>) -> [f64; 2] {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for s in sets {
+        for &(_, y) in s {
+            lo = lo.min(y);
+            hi = hi.max(y);
+        }
+    }
+    if !lo.is_finite() || !hi.is_finite() {
+        return [-1.0, 1.0];
+    }
+    let span = hi - lo;
+    let pad = if span > 1e-12 * hi.abs().max(lo.abs()).max(1e-300) {
+        span * 0.08
+    } else {
+        lo.abs().max(1e-3) * 0.1
+    };
+    [lo - pad, hi + pad]
+}
+
+/// A number for an axis label: 3 significant digits.
+pub fn label(v: f64) -> String {
+    if v.abs() < 1e-12 {
+        "0".into()
+    } else {
+        crate::fmt_sig(v, 3)
+    }
+}
+
+fn three_labels(b: [f64; 2]) -> Vec<String> {
+    vec![label(b[0]), label((b[0] + b[1]) / 2.0), label(b[1])]
+}
+
+/// The chart of some outputs of a time response over the first `window` seconds.
+pub fn series_plot(
+    s: &Series,
+    ghost: Option<&Series>,
+    outputs: &[usize],
+    window: f64,
+    columns: usize,
+) -> Plot {
+    let t_end = s.t.last().copied().unwrap_or(1.0).max(1e-9);
+    let t1 = (t_end * window).max(1e-9);
+    let curves: Vec<Curve> = outputs
+        .iter()
+        .filter_map(|&i| s.outputs.get(i))
+        .map(|(name, _, y)| Curve {
+            name: name.clone(),
+            points: downsample(&s.t, y, 0.0, t1, columns),
+        })
+        .collect();
+    let ghosts: Vec<Vec<(f64, f64)>> = match ghost {
+        Some(g) => curves
+            .iter()
+            .filter_map(|c| {
+                g.output(&c.name)
+                    .map(|y| downsample(&g.t, y, 0.0, t1, columns))
+            })
+            .collect(),
+        None => Vec::new(),
+    };
+    let unit = outputs
+        .first()
+        .and_then(|&i| s.outputs.get(i))
+        .map(|o| o.1.clone())
+        .unwrap_or_default();
+    let yb = y_bounds(
+        curves
+            .iter()
+            .map(|c| c.points.as_slice())
+            .chain(ghosts.iter().map(|g| g.as_slice())),
+    );
+    Plot {
+        x_title: "t [s]".into(),
+        y_title: format!("[{unit}]"),
+        x_bounds: [0.0, t1],
+        y_bounds: yb,
+        x_labels: three_labels([0.0, t1]),
+        y_labels: three_labels(yb),
+        curves,
+        ghosts,
+    }
+}
+
+/// Which half of a Bode plot.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BodePart {
+    Magnitude,
+    Phase,
+}
+
+/// A Bode plot against log10 f, with a label at every decade (0.1, 1, 10, 100 Hz).
+pub fn bode_plot(
+    fr: &FrequencyResponse,
+    ghost: Option<&FrequencyResponse>,
+    part: BodePart,
+    columns: usize,
+) -> Plot {
+    let lx = |f: &[f64]| -> Vec<f64> {
+        f.iter()
+            .map(|v| if *v > 0.0 { v.log10() } else { f64::NAN })
+            .collect()
+    };
+    let pick = |r: &FrequencyResponse| match part {
+        BodePart::Magnitude => r.magnitude_db.clone(),
+        BodePart::Phase => r.phase_deg.clone(),
+    };
+    let fmin = fr.f_hz.first().copied().unwrap_or(0.1).max(1e-6);
+    let fmax = fr.f_hz.last().copied().unwrap_or(100.0).max(fmin * 10.0);
+    let d0 = fmin.log10().floor();
+    let d1 = fmax.log10().ceil().max(d0 + 1.0);
+    let x = lx(&fr.f_hz);
+    let curve = Curve {
+        name: match part {
+            BodePart::Magnitude => format!("|{} / {}|", fr.to, fr.from),
+            BodePart::Phase => "phase".into(),
+        },
+        points: downsample(&x, &pick(fr), d0, d1, columns),
+    };
+    let ghosts: Vec<Vec<(f64, f64)>> = ghost
+        .map(|g| vec![downsample(&lx(&g.f_hz), &pick(g), d0, d1, columns)])
+        .unwrap_or_default();
+    let yb = y_bounds(
+        std::iter::once(curve.points.as_slice()).chain(ghosts.iter().map(|g| g.as_slice())),
+    );
+    let decades = (d1 - d0) as i32;
+    let x_labels = (0..=decades.clamp(1, 12))
+        .map(|k| {
+            let f = 10f64.powi(d0 as i32 + k);
+            crate::fmt_sig(f, 3)
+        })
+        .collect();
+    Plot {
+        x_title: "f [Hz]".into(),
+        y_title: match part {
+            BodePart::Magnitude => "[dB]".into(),
+            BodePart::Phase => "[deg]".into(),
+        },
+        x_bounds: [d0, d1],
+        y_bounds: yb,
+        x_labels,
+        y_labels: three_labels(yb),
+        curves: vec![curve],
+        ghosts,
+    }
+}
+
+/// Draws a plot; any area, down to 0x0.
+pub fn render(plot: &Plot, theme: &Theme, area: Rect, buf: &mut Buffer) {
+    if area.width == 0 || area.height == 0 {
+        return;
+    }
+    // the legend: one line above the chart, so it never hides a curve
+    let area = if area.height >= 4 && !plot.curves.is_empty() {
+        let mut spans: Vec<Span> = Vec::new();
+        for (i, c) in plot.curves.iter().enumerate() {
+            spans.push(Span::styled(
+                format!(" {}━━ ", theme.legend_tag(i)),
+                theme.series(i),
+            ));
+            spans.push(Span::raw(c.name.clone()));
+        }
+        if !plot.ghosts.is_empty() {
+            spans.push(Span::styled("  ━━ before the last change", theme.ghost()));
+        }
+        Line::from(spans).render(Rect { height: 1, ..area }, buf);
+        Rect {
+            y: area.y + 1,
+            height: area.height - 1,
+            ..area
+        }
+    } else {
+        area
+    };
+    let mut datasets: Vec<Dataset> = plot
+        .ghosts
+        .iter()
+        .map(|g| {
+            Dataset::default()
+                .marker(ratatui::symbols::Marker::Braille)
+                .graph_type(GraphType::Line)
+                .style(theme.ghost())
+                .data(g)
+        })
+        .collect();
+    for (i, c) in plot.curves.iter().enumerate() {
+        datasets.push(
+            Dataset::default()
+                .marker(theme.marker(i))
+                .graph_type(GraphType::Line)
+                .style(theme.series(i))
+                .data(&c.points),
+        );
+    }
+    let labels =
+        |v: &[String]| -> Vec<Span<'static>> { v.iter().map(|s| Span::raw(s.clone())).collect() };
+    let chart = Chart::new(datasets)
+        .x_axis(
+            Axis::default()
+                .title(Span::styled(plot.x_title.clone(), theme.dim()))
+                .bounds(plot.x_bounds)
+                .labels(labels(&plot.x_labels)),
+        )
+        .y_axis(
+            Axis::default()
+                .title(Span::styled(plot.y_title.clone(), theme.dim()))
+                .bounds(plot.y_bounds)
+                .labels(labels(&plot.y_labels)),
+        )
+        .legend_position(None);
+    chart.render(area, buf);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn downsample_keeps_peaks_and_bounds_the_count() {
+        let x: Vec<f64> = (0..10_000).map(|i| i as f64 * 1e-3).collect();
+        let mut y = vec![0.0; 10_000];
+        y[5_001] = 7.0;
+        let d = downsample(&x, &y, 0.0, 10.0, 50);
+        assert!(d.len() <= 100);
+        assert!(d.iter().any(|p| p.1 == 7.0));
+        assert!(downsample(&x, &y, 0.0, 10.0, 0).len() <= 2);
+        assert!(downsample(&[], &[], 0.0, 1.0, 10).is_empty());
+    }
+
+    #[test]
+    fn bounds_are_never_empty() {
+        let flat = [(0.0, 2.0), (1.0, 2.0)];
+        let b = y_bounds(std::iter::once(&flat[..]));
+        assert!(b[0] < 2.0 && b[1] > 2.0);
+        assert_eq!(y_bounds(std::iter::empty()), [-1.0, 1.0]);
+    }
+}

@@ -1,0 +1,274 @@
+//! Frames of the terminal lab as a user sees them, rendered into ratatui's TestBackend at
+//! 80x24 and 120x40, after replaying a key string through the real key map and `update`
+//! (gitu style: `session("quarter-car", "<Down><Right>")`). Numbers on screen are rounded by the
+//! view (3-4 significant digits), so the snapshots are stable.
+
+use ratatui::backend::TestBackend;
+use ratatui::Terminal;
+use std::sync::Arc;
+use suspension_lab::catalog::Catalog;
+use suspension_lab::model::Model;
+use suspension_lab::tui::app::{update, App, Message, Screen};
+use suspension_lab::tui::theme::Theme;
+use suspension_lab::tui::{handle_key, keys, view};
+
+fn model(id: &str) -> Arc<Model> {
+    Catalog::builtin()
+        .expect("built-in models load")
+        .get(id)
+        .expect("model exists")
+}
+
+/// The sandbox on a model after a key string.
+fn session(id: &str, keys_: &str) -> App {
+    let mut app = App::lab(model(id), &[], Theme::default()).expect("lab opens");
+    press(&mut app, keys_);
+    app
+}
+
+fn press(app: &mut App, keys_: &str) {
+    for k in keys::parse_keys(keys_).expect("valid key string") {
+        handle_key(app, k);
+    }
+}
+
+fn frame(app: &App, w: u16, h: u16) -> Terminal<TestBackend> {
+    let mut t = Terminal::new(TestBackend::new(w, h)).expect("test terminal");
+    t.draw(|f| view::view(app, f)).expect("draw");
+    t
+}
+
+macro_rules! snap {
+    ($name:ident, $app:expr) => {
+        #[test]
+        fn $name() {
+            let app = $app;
+            insta::assert_snapshot!(
+                concat!(stringify!($name), "_80x24"),
+                frame(&app, 80, 24).backend()
+            );
+            insta::assert_snapshot!(
+                concat!(stringify!($name), "_120x40"),
+                frame(&app, 120, 40).backend()
+            );
+        }
+    };
+}
+
+snap!(lab_quarter_car_step, session("quarter-car", ""));
+snap!(
+    lab_quarter_car_damping_moved,
+    session("quarter-car", "<Down><Down><Down><Right><Right><Right>")
+);
+snap!(bode_quarter_car, session("quarter-car", "5"));
+snap!(modes_quarter_car, {
+    let mut app = session("quarter-car", "6");
+    for _ in 0..7 {
+        update(&mut app, Message::Tick);
+    }
+    app
+});
+snap!(modes_half_car_second_mode, {
+    let mut app = session("half-car", "6m");
+    for _ in 0..7 {
+        update(&mut app, Message::Tick);
+    }
+    app
+});
+snap!(help_overlay, session("quarter-car", "?"));
+snap!(
+    euler_above_stability_limit,
+    session("quarter-car", "sss<Up><Enter>0.02<Enter>")
+);
+snap!(
+    typed_value_rejected,
+    session("quarter-car", "<Down><Down><Down><Enter>9000<Enter>")
+);
+snap!(lab_full_car_random_road, session("full-car", "4"));
+
+#[test]
+fn too_small_terminal() {
+    let app = session("quarter-car", "");
+    insta::assert_snapshot!("too_small_50x15", frame(&app, 50, 15).backend());
+    insta::assert_snapshot!("too_small_59x24", frame(&app, 59, 24).backend());
+}
+
+/// A model whose wheel mass may be set to zero: the chart panel says why nothing can be
+/// computed, and the lab keeps running.
+#[test]
+fn model_that_fails_to_solve() {
+    let text = include_str!("../models/quarter-car.toml").replace(
+        "mu = { value = 60, unit = \"kg\", label = \"Wheel (unsprung) mass\", min = 20,",
+        "mu = { value = 60, unit = \"kg\", label = \"Wheel (unsprung) mass\", min = 0,",
+    );
+    let m = Arc::new(Model::parse(&text, "quarter-car-zero.toml").expect("fixture parses"));
+    let mut app = App::lab(m, &[], Theme::default()).expect("lab opens");
+    press(&mut app, "<Down><Home>");
+    let live = app.live().expect("lab");
+    assert!(live.result.is_err(), "a zero wheel mass must not solve");
+    insta::assert_snapshot!("solve_error_80x24", frame(&app, 80, 24).backend());
+    insta::assert_snapshot!("solve_error_120x40", frame(&app, 120, 40).backend());
+    // and it recovers
+    press(&mut app, "r");
+    assert!(app.live().expect("lab").result.is_ok());
+}
+
+/// The issue's example session: the full car, focus the damping slider, → five times.
+#[test]
+fn full_car_damping_five_steps() {
+    let app = session(
+        "full-car",
+        "<Down><Down><Down><Down><Down><Down><Down><Down><Right><Right><Right><Right><Right>",
+    );
+    let live = app.live().expect("lab");
+    let s = &live.sliders[live.focus];
+    assert_eq!(s.name, "c");
+    assert_eq!(s.value, 4500.0);
+    assert!(live.ghost.is_some(), "the previous curve stays as a ghost");
+    insta::assert_snapshot!(
+        "full_car_damping_five_steps_120x40",
+        frame(&app, 120, 40).backend()
+    );
+}
+
+#[test]
+fn slider_keys_do_what_the_help_says() {
+    let mut app = session("quarter-car", "<Down><Down><Down>");
+    let c = |app: &App| {
+        app.live()
+            .map(|l| l.sliders[l.focus].value)
+            .unwrap_or(f64::NAN)
+    };
+    assert_eq!(c(&app), 1000.0);
+    press(&mut app, "<S-Right>");
+    assert_eq!(c(&app), 2000.0);
+    press(&mut app, "]");
+    assert_eq!(c(&app), 2010.0);
+    press(&mut app, "[[");
+    assert_eq!(c(&app), 1990.0);
+    press(&mut app, "<End>");
+    assert_eq!(c(&app), 5000.0);
+    press(&mut app, "<Right>");
+    assert_eq!(c(&app), 5000.0, "clamped at the maximum");
+    press(&mut app, "<Home>");
+    assert_eq!(c(&app), 0.0);
+    press(&mut app, "r");
+    assert_eq!(c(&app), 1000.0);
+    press(&mut app, "<Enter>25x<Bs>00<Enter>");
+    assert_eq!(c(&app), 2500.0);
+    press(&mut app, "<Enter>abc<Enter>");
+    assert!(app.editing(), "an invalid value keeps the field open");
+    press(&mut app, "<Esc>");
+    assert!(!app.editing());
+    assert_eq!(c(&app), 2500.0);
+    assert!(!app.quit);
+    press(&mut app, "?");
+    assert!(app.help);
+    press(&mut app, "x");
+    assert!(!app.help, "any key closes the help");
+    press(&mut app, "q");
+    assert!(app.quit);
+}
+
+#[test]
+fn key_releases_are_ignored() {
+    use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyEventKind, KeyEventState, KeyModifiers};
+    let mut app = session("quarter-car", "");
+    let release = KeyEvent {
+        code: KeyCode::Char('q'),
+        modifiers: KeyModifiers::NONE,
+        kind: KeyEventKind::Release,
+        state: KeyEventState::NONE,
+    };
+    assert!(!handle_key(&mut app, release));
+    assert!(!app.quit);
+}
+
+#[test]
+fn zoom_and_outputs_change_the_chart() {
+    let mut app = session("quarter-car", "");
+    let before = frame(&app, 80, 24).backend().to_string();
+    press(&mut app, "++");
+    let zoomed = frame(&app, 80, 24).backend().to_string();
+    assert_ne!(before, zoomed);
+    assert!(zoomed.contains("window 1.25 s"), "{zoomed}");
+    press(&mut app, "o");
+    let next = frame(&app, 80, 24).backend().to_string();
+    assert!(next.contains("body_velocity"), "{next}");
+}
+
+#[test]
+fn status_bar_and_help_come_from_the_key_map() {
+    let app = session("quarter-car", "");
+    let screen = frame(&app, 120, 40).backend().to_string();
+    for (k, what) in keys::status_hints(&app).into_iter().take(4) {
+        assert!(
+            screen.contains(k) && screen.contains(what),
+            "status bar lacks {k} {what}"
+        );
+    }
+    let app = session("quarter-car", "?");
+    let screen = frame(&app, 120, 40).backend().to_string();
+    for b in keys::KEYMAP
+        .iter()
+        .filter(|b| b.context == keys::Context::Sliders)
+    {
+        if !matches!(b.message, Some(Message::Choose(_))) {
+            assert!(screen.contains(b.help), "help overlay lacks '{}'", b.help);
+        }
+    }
+}
+
+/// Every screen renders at every small size without panicking.
+#[test]
+fn renders_at_any_size() {
+    let apps = [
+        session("quarter-car", ""),
+        session("quarter-car", "5"),
+        session("full-car", "6m"),
+        session("quarter-car", "?"),
+        session("quarter-car", "<Enter>12"),
+        session("quarter-car", "sss<Up><Enter>0.05<Enter>"),
+    ];
+    for app in &apps {
+        for w in 0..=30u16 {
+            for h in 0..=12u16 {
+                let mut t = Terminal::new(TestBackend::new(w, h)).expect("terminal");
+                t.draw(|f| view::view(app, f)).expect("draw");
+            }
+        }
+        for (w, h) in [
+            (60, 18),
+            (61, 19),
+            (79, 23),
+            (119, 30),
+            (120, 18),
+            (200, 60),
+            (60, 60),
+            (300, 18),
+        ] {
+            let mut t = Terminal::new(TestBackend::new(w, h)).expect("terminal");
+            t.draw(|f| view::view(app, f)).expect("draw");
+        }
+    }
+}
+
+#[test]
+fn every_shipped_model_opens_in_every_experiment() {
+    for m in Catalog::builtin().expect("models").models {
+        let mut app = App::lab(m.clone(), &[], Theme::mono()).expect("lab opens");
+        for k in ["1", "2", "3", "4", "5", "6"] {
+            press(&mut app, k);
+            let Some(Screen::Lab(lab)) = app.screen() else {
+                panic!("lab screen")
+            };
+            assert!(
+                lab.live.result.is_ok(),
+                "{} / {k}: {:?}",
+                m.id,
+                lab.live.result.as_ref().err()
+            );
+            frame(&app, 80, 24);
+        }
+    }
+}
