@@ -48,5 +48,8 @@ pub fn closed_loop<'a>(
     spec: &ControllerSpec,
     _road: &'a dyn Fn(f64, &mut DVector<f64>),
 ) -> Result<ClosedLoop<'a>, String> {
-    Err(format!("controllers are not available yet: '{}'", spec.text))
+    Err(format!(
+        "controllers are not available yet: '{}'",
+        spec.text
+    ))
 }

@@ -19,6 +19,16 @@ pub fn num(x: f64) -> String {
     }
 }
 
+/// Zero for entries below `1e-12·scale`: round-off noise (1e-17) would otherwise differ
+/// between machines and clutter a matrix.
+pub fn clean(x: f64, scale: f64) -> f64 {
+    if x.abs() <= 1e-12 * scale {
+        0.0
+    } else {
+        x
+    }
+}
+
 /// An aligned table: first column left-aligned, the others right-aligned.
 pub fn table(header: &[&str], rows: &[Vec<String>]) -> String {
     let ncol = header.len();
@@ -32,7 +42,11 @@ pub fn table(header: &[&str], rows: &[Vec<String>]) -> String {
     let numeric: Vec<bool> = (0..ncol)
         .map(|i| {
             rows.iter().all(|r| {
-                r.get(i).is_none_or(|c| c.is_empty() || c.trim_start_matches('-').starts_with(|ch: char| ch.is_ascii_digit()))
+                r.get(i).is_none_or(|c| {
+                    c.is_empty()
+                        || c.trim_start_matches('-')
+                            .starts_with(|ch: char| ch.is_ascii_digit())
+                })
             })
         })
         .collect();
@@ -56,7 +70,10 @@ pub fn table(header: &[&str], rows: &[Vec<String>]) -> String {
         out.push_str(s.trim_end());
         out.push('\n');
     };
-    line(&mut out, &header.iter().map(|s| s.to_string()).collect::<Vec<_>>());
+    line(
+        &mut out,
+        &header.iter().map(|s| s.to_string()).collect::<Vec<_>>(),
+    );
     let total: usize = w.iter().sum::<usize>() + 2 * (ncol.saturating_sub(1));
     out.push_str(&"-".repeat(total));
     out.push('\n');
@@ -71,10 +88,11 @@ pub fn matrix(name: &str, m: &DMatrix<f64>, rows: &[String], cols: &[String]) ->
     let mut header = vec![name.to_string()];
     header.extend(cols.iter().cloned());
     let hdr: Vec<&str> = header.iter().map(|s| s.as_str()).collect();
+    let scale = m.amax();
     let body: Vec<Vec<String>> = (0..m.nrows())
         .map(|i| {
             let mut r = vec![rows.get(i).cloned().unwrap_or_default()];
-            r.extend((0..m.ncols()).map(|j| num(m[(i, j)])));
+            r.extend((0..m.ncols()).map(|j| num(clean(m[(i, j)], scale))));
             r
         })
         .collect();
@@ -82,7 +100,14 @@ pub fn matrix(name: &str, m: &DMatrix<f64>, rows: &[String], cols: &[String]) ->
 }
 
 /// A textplots line chart with a title line and axis labels; `width` ≥ 32 dots.
-pub fn chart(title: &str, x_label: &str, y_label: &str, points: &[(f64, f64)], width: u32, height: u32) -> String {
+pub fn chart(
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    points: &[(f64, f64)],
+    width: u32,
+    height: u32,
+) -> String {
     let pts: Vec<(f32, f32)> = points
         .iter()
         .filter(|(x, y)| x.is_finite() && y.is_finite())
@@ -93,8 +118,12 @@ pub fn chart(title: &str, x_label: &str, y_label: &str, points: &[(f64, f64)], w
         out.push_str("(no data to plot)\n");
         return out;
     }
-    let (xmin, xmax) = pts.iter().fold((f32::MAX, f32::MIN), |(a, b), p| (a.min(p.0), b.max(p.0)));
-    let (mut ymin, mut ymax) = pts.iter().fold((f32::MAX, f32::MIN), |(a, b), p| (a.min(p.1), b.max(p.1)));
+    let (xmin, xmax) = pts
+        .iter()
+        .fold((f32::MAX, f32::MIN), |(a, b), p| (a.min(p.0), b.max(p.0)));
+    let (mut ymin, mut ymax) = pts
+        .iter()
+        .fold((f32::MAX, f32::MIN), |(a, b), p| (a.min(p.1), b.max(p.1)));
     if (ymax - ymin).abs() < 1e-12 * (1.0 + ymax.abs()) {
         ymin -= 1.0;
         ymax += 1.0;
@@ -142,7 +171,16 @@ pub fn series_text(s: &Series) -> String {
         num(s.t.last().copied().unwrap_or(0.0))
     );
     out.push_str(&table(
-        &["output", "unit", "peak |y|", "t_peak s", "final", "overshoot %", "settle 2% s", "rms"],
+        &[
+            "output",
+            "unit",
+            "peak |y|",
+            "t_peak s",
+            "final",
+            "overshoot %",
+            "settle 2% s",
+            "rms",
+        ],
         &rows,
     ));
     for (name, unit, y) in &s.outputs {
@@ -150,15 +188,13 @@ pub fn series_text(s: &Series) -> String {
         out.push('\n');
         out.push_str(&chart(name, "t s", unit, &pts, 120, 40));
     }
-    for w in &s.warnings {
-        let _ = writeln!(out, "warning: {w}");
-    }
     out
 }
 
 /// Mode tables: undamped (frequency and scaled shape) and damped (eigenvalue, ζ).
 pub fn modes_text(model: &str, m: &Modes) -> String {
-    let mut out = format!("model {model}: undamped modes (K − ω²M)φ = 0, shapes scaled to max |φ| = 1\n");
+    let mut out =
+        format!("model {model}: undamped modes (K − ω²M)φ = 0, shapes scaled to max |φ| = 1\n");
     let mut hdr = vec!["mode".to_string(), "f Hz".to_string()];
     hdr.extend(m.dofs.iter().cloned());
     let h: Vec<&str> = hdr.iter().map(|s| s.as_str()).collect();
@@ -168,7 +204,7 @@ pub fn modes_text(model: &str, m: &Modes) -> String {
         .enumerate()
         .map(|(i, u)| {
             let mut r = vec![format!("{}", i + 1), num(u.freq_hz)];
-            r.extend(u.scaled.iter().map(|v| fmt_sig(*v, 4)));
+            r.extend(u.scaled.iter().map(|v| fmt_sig(clean(*v, 1e3), 4)));
             r
         })
         .collect();
@@ -180,7 +216,8 @@ pub fn modes_text(model: &str, m: &Modes) -> String {
         .enumerate()
         .map(|(i, u)| {
             let mut r = vec![format!("{}", i + 1), num(u.freq_hz)];
-            r.extend(u.shape.iter().map(|v| fmt_sig(*v, 4)));
+            let sc = u.shape.amax() * 1e3;
+            r.extend(u.shape.iter().map(|v| fmt_sig(clean(*v, sc), 4)));
             r
         })
         .collect();
@@ -201,7 +238,10 @@ pub fn modes_text(model: &str, m: &Modes) -> String {
             ]
         })
         .collect();
-    out.push_str(&table(&["mode", "Re λ 1/s", "Im λ rad/s", "f_n Hz", "f_d Hz", "ζ"], &rows));
+    out.push_str(&table(
+        &["mode", "Re λ 1/s", "Im λ rad/s", "f_n Hz", "f_d Hz", "ζ"],
+        &rows,
+    ));
     out
 }
 
@@ -220,12 +260,29 @@ pub fn bode_text(model: &str, fr: &FrequencyResponse) -> String {
         .peaks
         .iter()
         .enumerate()
-        .map(|(i, p)| vec![format!("{}", i + 1), num(p.f_hz), fmt_sig(p.magnitude_db, 4), fmt_sig(10f64.powf(p.magnitude_db / 20.0), 4)])
+        .map(|(i, p)| {
+            vec![
+                format!("{}", i + 1),
+                num(p.f_hz),
+                fmt_sig(p.magnitude_db, 4),
+                fmt_sig(10f64.powf(p.magnitude_db / 20.0), 4),
+            ]
+        })
         .collect();
     out.push_str("resonance peaks\n");
     out.push_str(&table(&["peak", "f Hz", "|G| dB", "|G|"], &rows));
-    let mag: Vec<(f64, f64)> = fr.f_hz.iter().map(|f| f.log10()).zip(fr.magnitude_db.iter().copied()).collect();
-    let ph: Vec<(f64, f64)> = fr.f_hz.iter().map(|f| f.log10()).zip(fr.phase_deg.iter().copied()).collect();
+    let mag: Vec<(f64, f64)> = fr
+        .f_hz
+        .iter()
+        .map(|f| f.log10())
+        .zip(fr.magnitude_db.iter().copied())
+        .collect();
+    let ph: Vec<(f64, f64)> = fr
+        .f_hz
+        .iter()
+        .map(|f| f.log10())
+        .zip(fr.phase_deg.iter().copied())
+        .collect();
     out.push('\n');
     out.push_str(&chart("magnitude", "log10(f / Hz)", "dB", &mag, 120, 40));
     out.push('\n');
