@@ -128,6 +128,7 @@ pub fn parse(src: &str) -> Result<Expr, ExprError> {
     let mut p = Parser {
         s: src.as_bytes(),
         i: 0,
+        depth: 0,
     };
     let e = p.expr()?;
     p.ws();
@@ -140,7 +141,11 @@ pub fn parse(src: &str) -> Result<Expr, ExprError> {
 struct Parser<'a> {
     s: &'a [u8],
     i: usize,
+    /// Nesting depth, limited so that a hostile file cannot overflow the stack.
+    depth: usize,
 }
+
+const MAX_DEPTH: usize = 100;
 
 impl Parser<'_> {
     fn error(&self, message: String) -> ExprError {
@@ -191,6 +196,15 @@ impl Parser<'_> {
         }
     }
     fn unary(&mut self) -> Result<Expr, ExprError> {
+        self.depth += 1;
+        if self.depth > MAX_DEPTH {
+            return Err(self.error("expression is nested too deeply".into()));
+        }
+        let r = self.unary_inner();
+        self.depth -= 1;
+        r
+    }
+    fn unary_inner(&mut self) -> Result<Expr, ExprError> {
         if self.eat(b'-') {
             return Ok(Expr::Neg(Box::new(self.unary()?)));
         }
@@ -358,5 +372,8 @@ mod tests {
         let e = eval(&parse("q + 1").unwrap(), &Table(&none)).unwrap_err();
         assert!(e.message.contains("unknown parameter 'q'"));
         assert!(eval(&parse("1 / 0").unwrap(), &Table(&none)).is_err());
+        let deep = format!("{}1{}", "(".repeat(100_000), ")".repeat(100_000));
+        assert!(parse(&deep).unwrap_err().message.contains("nested"));
+        assert!(parse(&"-".repeat(100_000)).is_err());
     }
 }
