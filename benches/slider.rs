@@ -11,7 +11,9 @@ fn slider(c: &mut Criterion) {
     let catalog = Catalog::builtin().expect("built-in models load");
     for id in ["quarter-car", "full-car"] {
         let model = catalog.get(id).expect("model exists");
-        let pi = model.param_index("c").expect("model has a damping parameter c");
+        let pi = model
+            .param_index("c")
+            .expect("model has a damping parameter c");
         let c0 = model.parameters[pi].value;
         let mut i = 0u32;
         c.bench_function(&format!("slider_rerun/{id}"), |b| {
