@@ -107,7 +107,9 @@ pub enum Command {
         points: usize,
     },
     /// The terminal sandbox: one model, every parameter a slider, live charts and modes.
-    #[command(after_help = "Example: suspension-lab lab quarter-car --set c=2000\nPress ? in the lab for the keys.")]
+    #[command(
+        after_help = "Example: suspension-lab lab quarter-car --set c=2000\nPress ? in the lab for the keys."
+    )]
     Lab {
         /// Model id or path to a .toml model file.
         model: String,
@@ -478,7 +480,9 @@ fn dispatch(
             }
             w(out, &report::bode_text(&model.id, &fr))
         }
-        Command::Lab { .. } => fail("the lab needs a terminal; run it from `suspension-lab lab MODEL`"),
+        Command::Lab { .. } => {
+            fail("the lab needs a terminal; run it from `suspension-lab lab MODEL`")
+        }
         Command::Bench { model, runs, json } => {
             let id = model.as_deref().unwrap_or("full-car");
             let model = catalog.resolve(id)?;
