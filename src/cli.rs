@@ -104,6 +104,21 @@ pub enum Command {
         #[arg(long, default_value_t = 400)]
         points: usize,
     },
+    /// Validate a lesson pack: every problem as FILE:LINE:COL: message; exit 1 on errors.
+    #[command(after_help = "Checks pack.toml and every lesson (TOML, unknown keys, ids, models, parameters, outputs,\nroads, sliders), runs every chart once at its default slider values and evaluates every\nquestion's answer. Warnings do not fail the check.\nExample: suspension-lab check lessons")]
+    Check {
+        /// The pack directory (holding pack.toml).
+        dir: PathBuf,
+    },
+    /// A student's progress: lesson, step, questions right, done (--json for instructors).
+    #[command(after_help = "Examples:\n  suspension-lab progress\n  suspension-lab progress --json > alice.json\n  suspension-lab progress reset quarter-car")]
+    Progress {
+        /// Print the progress file as one JSON object.
+        #[arg(long)]
+        json: bool,
+        #[command(subcommand)]
+        action: Option<ProgressAction>,
+    },
     /// In-process time of one slider re-run (median), to size a lab server.
     #[command(after_help = "The work timed: re-assemble the model with one parameter changed, an exact step response over 5 s at 1 kHz, a 400-point Bode plot, and the modes.\nExample: suspension-lab bench full-car --json")]
     Bench {
@@ -114,6 +129,16 @@ pub enum Command {
         runs: usize,
         #[arg(long)]
         json: bool,
+    },
+}
+
+/// What `progress` does besides showing.
+#[derive(Subcommand, Debug)]
+pub enum ProgressAction {
+    /// Forget the progress of one lesson (by id), or of every lesson.
+    Reset {
+        /// Lesson id; without it, everything is reset.
+        lesson: Option<String>,
     },
 }
 
@@ -200,7 +225,32 @@ pub fn parse_assignments(items: &[String], what: &str) -> Result<Vec<(String, f6
 /// Runs the command line with `args` (without the program name), writing to `out` / `err`.
 /// Returns the exit code. Subcommands the library does not handle (the TUI) return `None`.
 pub fn run_command(cmd: &Command, catalog: &Catalog, out: &mut dyn Write, err: &mut dyn Write) -> i32 {
-    match dispatch(cmd, catalog, out, err) {
+    run_command_with(cmd, &Globals::default(), catalog, out, err)
+}
+
+/// The global options that some subcommands use.
+#[derive(Debug, Clone, Default)]
+pub struct Globals {
+    /// `--pack DIR`.
+    pub pack: Option<PathBuf>,
+    /// `--progress FILE`.
+    pub progress: Option<PathBuf>,
+}
+
+impl Globals {
+    pub fn of(cli: &Cli) -> Globals {
+        Globals { pack: cli.pack.clone(), progress: cli.progress.clone() }
+    }
+}
+
+/// [`run_command`] with the global options (`--pack`, `--progress`).
+pub fn run_command_with(cmd: &Command, globals: &Globals, catalog: &Catalog, out: &mut dyn Write, err: &mut dyn Write) -> i32 {
+    let r = match cmd {
+        Command::Check { dir } => return run_check(dir, out, err),
+        Command::Progress { json, action } => run_progress(globals, *json, action.as_ref(), out, err),
+        _ => dispatch(cmd, catalog, out, err),
+    };
+    match r {
         Ok(()) => 0,
         Err(f) => {
             let _ = writeln!(err, "error: {}", f.message);
@@ -382,6 +432,7 @@ fn dispatch(cmd: &Command, catalog: &Catalog, out: &mut dyn Write, err: &mut dyn
             }
             w(out, &report::bode_text(&model.id, &fr))
         }
+        Command::Check { .. } | Command::Progress { .. } => fail("internal: handled by run_command_with"),
         Command::Bench { model, runs, json } => {
             let id = model.as_deref().unwrap_or("full-car");
             let model = catalog.resolve(id)?;
@@ -511,4 +562,74 @@ pub fn metrics_of(s: &crate::experiment::Series) -> Vec<(String, analysis::Metri
         .zip(&s.final_values)
         .map(|((n, _, y), f)| (n.clone(), analysis::metrics(&s.t, y, *f)))
         .collect()
+}
+
+/// `check DIR`: prints every problem and a summary line on stdout; 1 on errors.
+pub fn run_check(dir: &std::path::Path, out: &mut dyn Write, err: &mut dyn Write) -> i32 {
+    let report = crate::lesson::check_dir(dir);
+    let mut text = String::new();
+    for d in &report.diagnostics {
+        text.push_str(&format!("{d}\n"));
+    }
+    text.push_str(&report.summary());
+    text.push('\n');
+    if let Err(e) = out.write_all(text.as_bytes()) {
+        let _ = writeln!(err, "error: cannot write output: {e}");
+        return 1;
+    }
+    report.exit_code()
+}
+
+fn load_pack(globals: &Globals) -> Result<crate::lesson::Pack, Failure> {
+    match &globals.pack {
+        Some(d) => crate::lesson::Pack::load(d).map_err(|e| format!("the pack {} does not load (run `suspension-lab check {}`):\n{e}", d.display(), d.display()).into()),
+        None => crate::lesson::Pack::builtin().map_err(|e| format!("the built-in pack does not load (a bug, please report):\n{e}").into()),
+    }
+}
+
+/// `progress [--json]` and `progress reset [LESSON]`.
+fn run_progress(globals: &Globals, json: bool, action: Option<&ProgressAction>, out: &mut dyn Write, err: &mut dyn Write) -> Result<(), Failure> {
+    use crate::lesson::progress::ProgressStore;
+    let store = ProgressStore::locate(globals.progress.as_deref())
+        .ok_or_else(|| "no home directory is known; give --progress FILE or set SUSPENSION_LAB_PROGRESS".to_string())?;
+    let loaded = store.load()?;
+    if let Some(w) = &loaded.warning {
+        let _ = writeln!(err, "warning: {w}");
+    }
+    let mut progress = loaded.progress;
+    let w = |out: &mut dyn Write, s: &str| -> Result<(), Failure> { out.write_all(s.as_bytes()).map_err(|e| format!("cannot write output: {e}").into()) };
+    if let Some(ProgressAction::Reset { lesson }) = action {
+        let removed = progress.reset(lesson.as_deref());
+        store.save(&progress)?;
+        let what = match lesson {
+            Some(id) if removed => format!("reset the progress of lesson '{id}'"),
+            Some(id) => format!("lesson '{id}' had no progress; nothing to reset"),
+            None => "reset all progress".to_string(),
+        };
+        return w(out, &format!("{what} ({})\n", store.path.display()));
+    }
+    if json {
+        let v = serde_json::to_value(&progress).map_err(|e| format!("cannot encode progress: {e}"))?;
+        return w(out, &format!("{v}\n"));
+    }
+    let pack = load_pack(globals)?;
+    let mut rows = Vec::new();
+    for l in &pack.lessons {
+        let p = progress.lessons.get(&l.id);
+        let total = l.questions().count();
+        let right = l.questions().filter(|q| p.and_then(|p| p.questions.get(&q.id)).is_some_and(|x| x.correct)).count();
+        let steps = l.steps.len().max(1);
+        let step = p.map_or(0, |p| p.step.min(steps - 1)) + 1;
+        let done = if p.is_some_and(|p| p.completed) { "yes" } else { "" };
+        rows.push(vec![l.id.clone(), format!("{step}/{steps}"), format!("{right}/{total}"), done.to_string()]);
+    }
+    for (id, p) in &progress.lessons {
+        if pack.lesson(id).is_none() {
+            let right = p.questions.values().filter(|q| q.correct).count();
+            rows.push(vec![format!("{id} (not in this pack)"), format!("{}", p.step + 1), format!("{right}"), if p.completed { "yes".into() } else { String::new() }]);
+        }
+    }
+    let mut text = format!("progress of {} ({})\n", if pack.title.is_empty() { &pack.id } else { &pack.title }, store.path.display());
+    text.push_str(&report::table(&["lesson", "step", "questions right", "done"], &rows));
+    w(out, &text)
 }

@@ -11,6 +11,7 @@ pub mod control;
 pub mod diag;
 pub mod experiment;
 pub mod expr;
+pub mod lesson;
 pub mod lti;
 pub mod report;
 pub mod mechanics;

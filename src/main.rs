@@ -17,7 +17,7 @@ fn main() {
         Some(cmd) => {
             let stdout = std::io::stdout();
             let stderr = std::io::stderr();
-            cli::run_command(cmd, &catalog, &mut stdout.lock(), &mut stderr.lock())
+            cli::run_command_with(cmd, &cli::Globals::of(&args), &catalog, &mut stdout.lock(), &mut stderr.lock())
         }
         None => {
             eprintln!("the lesson UI is not built yet; try `suspension-lab --help`");

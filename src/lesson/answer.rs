@@ -1,0 +1,228 @@
+//! Question answers: a number or an expression evaluated on the question's model, overrides
+//! and experiment (see the table of functions in `docs/lesson-format.md`), and grading.
+
+use super::{ChartSpec, Pack, Question, Tolerance};
+use crate::analysis::{FrequencyResponse, Modes};
+use crate::experiment::{Experiment, Kind, Outcome, Series};
+use crate::expr::{self, Context, Expr};
+use crate::solve::{self, Method};
+use std::cell::RefCell;
+
+/// The result of grading one attempt.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Grade {
+    Correct,
+    /// Wrong, and above the answer.
+    TooHigh,
+    /// Wrong, and below the answer.
+    TooLow,
+}
+
+impl Grade {
+    pub fn is_correct(self) -> bool {
+        self == Grade::Correct
+    }
+}
+
+impl Question {
+    /// Grades a student's `input` against the computed `answer` with the question's tolerance.
+    pub fn grade(&self, input: f64, answer: f64) -> Grade {
+        let ok = match self.tolerance {
+            Tolerance::Relative(t) => (input - answer).abs() <= t * answer.abs(),
+            Tolerance::Absolute(t) => (input - answer).abs() <= t,
+        };
+        if ok && input.is_finite() {
+            Grade::Correct
+        } else if input > answer {
+            Grade::TooHigh
+        } else {
+            Grade::TooLow
+        }
+    }
+
+    /// The answer evaluated on the question's model and experiment.
+    pub fn answer_value(&self) -> Result<f64, String> {
+        evaluate(&self.answer, &self.context)
+    }
+}
+
+/// The value of a question's answer. (The question carries its resolved model, so the pack
+/// is not consulted; the signature leaves room for pack-wide functions.)
+pub fn answer_value(q: &Question, _pack: &Pack) -> Result<f64, String> {
+    q.answer_value()
+}
+
+/// Evaluates an answer expression on a chart spec (model, `set`, experiment keys).
+pub fn evaluate(e: &Expr, spec: &ChartSpec) -> Result<f64, String> {
+    let params = spec.model.params_with(&spec.set)?;
+    let ctx = AnswerContext { spec, params, modes: RefCell::new(None), series: RefCell::new(None), bode: RefCell::new(None) };
+    expr::eval(e, &ctx).map_err(|e| e.message)
+}
+
+struct AnswerContext<'a> {
+    spec: &'a ChartSpec,
+    params: Vec<f64>,
+    modes: RefCell<Option<Modes>>,
+    series: RefCell<Option<Series>>,
+    bode: RefCell<Option<FrequencyResponse>>,
+}
+
+impl AnswerContext<'_> {
+    fn experiment(&self, kind: Kind) -> Experiment {
+        let mut e = Experiment::new(self.spec.model.clone(), kind);
+        e.params = self.params.clone();
+        e
+    }
+
+    fn modes(&self) -> Result<Modes, String> {
+        if let Some(m) = self.modes.borrow().as_ref() {
+            return Ok(m.clone());
+        }
+        let Outcome::Modes(m) = self.experiment(Kind::Modes).run().map_err(|e| e.to_string())? else {
+            return Err("internal: modes".into());
+        };
+        *self.modes.borrow_mut() = Some(m.clone());
+        Ok(m)
+    }
+
+    fn series(&self) -> Result<Series, String> {
+        if let Some(s) = self.series.borrow().as_ref() {
+            return Ok(s.clone());
+        }
+        let mut sim = self.spec.simulation.clone();
+        sim.outputs.clear();
+        if let Some(c) = self.spec.controllers.first() {
+            sim.controller = Some(crate::control::ControllerSpec::parse(c).map_err(|e| format!("controller '{c}': {e}"))?);
+        }
+        let Outcome::Series(s) = self.experiment(Kind::Simulate(sim)).run().map_err(|e| e.to_string())? else {
+            return Err("internal: simulate".into());
+        };
+        if let Some(t) = s.diverged_at {
+            return Err(format!("the simulation diverged at t = {} s", crate::fmt_sig(t, 3)));
+        }
+        *self.series.borrow_mut() = Some(s.clone());
+        Ok(s)
+    }
+
+    fn bode(&self) -> Result<FrequencyResponse, String> {
+        if let Some(b) = self.bode.borrow().as_ref() {
+            return Ok(b.clone());
+        }
+        let Outcome::Bode(b) = self.experiment(Kind::Bode(self.spec.bode.clone())).run().map_err(|e| e.to_string())? else {
+            return Err("internal: bode".into());
+        };
+        *self.bode.borrow_mut() = Some(b.clone());
+        Ok(b)
+    }
+
+    fn index(&self, name: &str, args: &[Expr], count: usize, what: &str) -> Result<usize, String> {
+        let [a] = args else {
+            return Err(format!("{name}(n) takes one argument, the {what} number (1 = lowest)"));
+        };
+        let n = expr::eval(a, self).map_err(|e| e.message)?;
+        if n.fract() != 0.0 || n < 1.0 {
+            return Err(format!("{name}({n}): n must be a whole number >= 1"));
+        }
+        let n = n as usize;
+        if n > count {
+            return Err(format!("{name}({n}): there are only {count} {what}s"));
+        }
+        Ok(n - 1)
+    }
+
+    fn output<'s>(&self, name: &str, args: &[Expr], s: &'s Series) -> Result<&'s [f64], String> {
+        let [Expr::Name(out)] = args else {
+            return Err(format!("{name}(OUTPUT) takes the name of an output, e.g. {name}(body)"));
+        };
+        s.output(out).ok_or_else(|| {
+            let names: Vec<String> = s.outputs.iter().map(|o| o.0.clone()).collect();
+            crate::experiment::unknown("output", out, &names, &self.spec.model.id)
+        })
+    }
+
+    fn limit(&self, name: &str, args: &[Expr], method: Method) -> Result<f64, String> {
+        if !args.is_empty() {
+            return Err(format!("{name}() takes no arguments"));
+        }
+        let (_, ss) = self.experiment(Kind::Modes).system().map_err(|e| e.to_string())?;
+        let eigs = ss.eigenvalues().map_err(|e| e.to_string())?;
+        solve::stability_limit(method, &eigs).ok_or_else(|| format!("{name}(): no step is stable (an undamped or unstable mode)"))
+    }
+}
+
+/// The functions of answer expressions.
+pub const FUNCTIONS: &[&str] = &[
+    "mode_freq",
+    "damped_freq",
+    "damping_ratio",
+    "peak",
+    "rms",
+    "final",
+    "bode_peak_freq",
+    "bode_peak_db",
+    "stability_limit_euler",
+    "stability_limit_rk4",
+];
+
+impl Context for AnswerContext<'_> {
+    fn name(&self, name: &str) -> Result<f64, String> {
+        if name == "pi" {
+            return Ok(std::f64::consts::PI);
+        }
+        match self.spec.model.param_index(name) {
+            Some(i) => Ok(self.params[i]),
+            None => Err(self.spec.model.unknown_param(name)),
+        }
+    }
+
+    fn call(&self, name: &str, args: &[Expr]) -> Result<f64, String> {
+        match name {
+            "mode_freq" => {
+                let m = self.modes()?;
+                Ok(m.undamped[self.index(name, args, m.undamped.len(), "undamped mode")?].freq_hz)
+            }
+            "damped_freq" => {
+                let m = self.modes()?;
+                Ok(m.damped[self.index(name, args, m.damped.len(), "damped mode")?].freq_hz)
+            }
+            "damping_ratio" => {
+                let m = self.modes()?;
+                Ok(m.damped[self.index(name, args, m.damped.len(), "damped mode")?].damping_ratio)
+            }
+            "peak" | "rms" | "final" => {
+                let s = self.series()?;
+                let y = self.output(name, args, &s)?;
+                Ok(match name {
+                    "peak" => y.iter().fold(0.0f64, |a, v| a.max(v.abs())),
+                    "rms" => (y.iter().map(|v| v * v).sum::<f64>() / y.len().max(1) as f64).sqrt(),
+                    _ => y.last().copied().unwrap_or(0.0),
+                })
+            }
+            "bode_peak_freq" | "bode_peak_db" => {
+                let b = self.bode()?;
+                if b.peaks.is_empty() {
+                    return Err(format!("{name}(): the response {} → {} has no resonance peak in {} .. {} Hz", b.from, b.to, self.spec.bode.f_min, self.spec.bode.f_max));
+                }
+                let p = b.peaks[self.index(name, args, b.peaks.len(), "resonance peak")?];
+                Ok(if name == "bode_peak_freq" { p.f_hz } else { p.magnitude_db })
+            }
+            "stability_limit_euler" => self.limit(name, args, Method::Euler),
+            "stability_limit_rk4" => self.limit(name, args, Method::Rk4),
+            _ => {
+                let vals: Result<Vec<f64>, String> = args.iter().map(|a| expr::eval(a, self).map_err(|e| e.message)).collect();
+                expr::builtin(name, &vals?).map_err(|e| {
+                    if e.starts_with("unknown function") {
+                        let mut all: Vec<&str> = FUNCTIONS.to_vec();
+                        all.extend(["sqrt", "abs", "min", "max", "exp", "ln", "log10", "sin", "cos"]);
+                        match crate::diag::did_you_mean(name, &all) {
+                            Some(b) => format!("unknown function '{name}', did you mean '{b}'?"),
+                            None => format!("unknown function '{name}' (functions: {})", all.join(", ")),
+                        }
+                    } else {
+                        e
+                    }
+                })
+            }
+        }
+    }
+}

@@ -1,0 +1,370 @@
+//! Lesson packs (`docs/lesson-format.md`): `pack.toml` plus Markdown lessons with TOML front
+//! matter and fenced directive blocks; validation with `FILE:LINE:COL` diagnostics
+//! ([`check`]); student progress stored by lesson id and question id ([`progress`]).
+//!
+//! What a front end uses:
+//! - [`Pack::builtin`] / [`Pack::load`] give a [`Pack`]: ordered [`Lesson`]s, each a list of
+//!   [`Step`]s (pages), each a list of [`Block`]s: raw Markdown, or a [`Directive`].
+//! - A chart, modes table or comparison is a [`ChartSpec`]: [`ChartSpec::default_values`] gives
+//!   the slider values to start from, [`ChartSpec::experiments`] turns slider values into ready
+//!   [`Experiment`]s (one per overlaid method or controller), and the front end calls `run()`.
+//! - A [`Question`] is graded with [`Question::grade`] against [`answer_value`].
+
+pub mod answer;
+pub mod check;
+mod directive;
+mod pack;
+pub mod progress;
+pub mod scan;
+
+pub use answer::{answer_value, Grade};
+pub use check::{check_dir, check_pack, Report};
+pub use pack::{LoadError, PACK_FORMAT_VERSION};
+
+use crate::catalog::Catalog;
+use crate::control::ControllerSpec;
+use crate::experiment::{BodeSpec, Experiment, Kind, Simulation};
+use crate::expr::Expr;
+use crate::model::Model;
+use crate::solve::Method;
+use std::path::PathBuf;
+use std::sync::Arc;
+
+/// The default pack, compiled into the binary: `(file name, text)`, `pack.toml` first, then the
+/// lessons in the order of `pack.toml` (a test checks that the two lists agree).
+pub const BUILTIN: &[(&str, &str)] = &[
+    ("pack.toml", include_str!("../../lessons/pack.toml")),
+    ("01-quarter-car.md", include_str!("../../lessons/01-quarter-car.md")),
+    ("02-numerical-methods.md", include_str!("../../lessons/02-numerical-methods.md")),
+    ("03-half-car-damping.md", include_str!("../../lessons/03-half-car-damping.md")),
+    ("04-frequency-response.md", include_str!("../../lessons/04-frequency-response.md")),
+    ("05-eigenmodes.md", include_str!("../../lessons/05-eigenmodes.md")),
+    ("06-full-car.md", include_str!("../../lessons/06-full-car.md")),
+    ("07-pid.md", include_str!("../../lessons/07-pid.md")),
+    ("08-lqr.md", include_str!("../../lessons/08-lqr.md")),
+    ("09-random-roads.md", include_str!("../../lessons/09-random-roads.md")),
+];
+
+/// A lesson pack: the manifest, its lessons in order, and the models its lessons may use.
+#[derive(Debug, Clone)]
+pub struct Pack {
+    pub format_version: i64,
+    pub id: String,
+    pub title: String,
+    pub author: String,
+    pub description: String,
+    pub lessons: Vec<Lesson>,
+    /// The built-in models plus the pack's own `models/` directory (which replace built-ins
+    /// with the same id).
+    pub catalog: Catalog,
+    /// Where the pack was loaded from; `None` for the built-in pack.
+    pub dir: Option<PathBuf>,
+}
+
+impl Pack {
+    /// The name of a lesson's file as messages show it (`DIR/FILE`, or `lessons/FILE` for
+    /// the built-in pack).
+    pub fn file_name(&self, lesson: &Lesson) -> String {
+        match &self.dir {
+            Some(d) => d.join(&lesson.file).display().to_string(),
+            None => format!("lessons/{}", lesson.file),
+        }
+    }
+
+    /// A lesson by id.
+    pub fn lesson(&self, id: &str) -> Option<&Lesson> {
+        self.lessons.iter().find(|l| l.id == id)
+    }
+}
+
+/// One lesson file.
+#[derive(Debug, Clone)]
+pub struct Lesson {
+    /// Unique in the pack; progress is stored by it.
+    pub id: String,
+    pub title: String,
+    /// The default model of the directives (an id in the pack's catalog).
+    pub model: Option<String>,
+    pub objectives: Vec<String>,
+    /// Estimated time, minutes.
+    pub minutes: Option<u32>,
+    /// File name relative to the pack (as listed in `pack.toml`).
+    pub file: String,
+    pub steps: Vec<Step>,
+}
+
+impl Lesson {
+    /// Every question of the lesson, in order.
+    pub fn questions(&self) -> impl Iterator<Item = &Question> {
+        self.steps.iter().flat_map(|s| s.questions())
+    }
+}
+
+/// One page of a lesson (the text between `---` lines).
+#[derive(Debug, Clone)]
+pub struct Step {
+    /// The step's first heading, if any.
+    pub title: Option<String>,
+    pub blocks: Vec<Block>,
+}
+
+impl Step {
+    /// The questions of this step, in order.
+    pub fn questions(&self) -> impl Iterator<Item = &Question> {
+        self.blocks.iter().filter_map(|b| match b {
+            Block::Directive(Directive { kind: DirectiveKind::Question(q), .. }) => Some(q),
+            _ => None,
+        })
+    }
+}
+
+/// A piece of a step.
+#[derive(Debug, Clone)]
+pub enum Block {
+    /// Raw Markdown (ordinary code fences included); the front end renders it.
+    Markdown(String),
+    Directive(Directive),
+}
+
+/// A fenced directive block.
+#[derive(Debug, Clone)]
+pub struct Directive {
+    /// 1-based line of the opening fence in the lesson file.
+    pub line: usize,
+    pub kind: DirectiveKind,
+}
+
+/// What a directive shows.
+#[derive(Debug, Clone)]
+pub enum DirectiveKind {
+    /// ```` ```chart ```` (or ```` ```bode ````): a live time or frequency response.
+    Chart(ChartSpec),
+    /// ```` ```equations ````: the derived equations of motion.
+    Equations(EquationsSpec),
+    /// ```` ```matrix ````: named matrices with row and column names.
+    Matrix(MatrixSpec),
+    /// ```` ```modes ````: natural frequencies, damping ratios, mode shapes
+    /// (a [`ChartSpec`] of kind [`ChartKind::Modes`]).
+    Modes(ChartSpec),
+    /// ```` ```compare ````: passive against controllers on one road, as a metrics table
+    /// (a simulate [`ChartSpec`]: the first experiment is the passive car).
+    Compare(ChartSpec),
+    /// ```` ```question ````.
+    Question(Question),
+}
+
+/// What a chart computes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ChartKind {
+    Simulate,
+    Bode,
+    Modes,
+}
+
+/// Everything needed to build the experiments of a chart, modes table, comparison or a
+/// question's context.
+#[derive(Debug, Clone)]
+pub struct ChartSpec {
+    pub kind: ChartKind,
+    /// The title given, or one derived from the model and kind.
+    pub title: String,
+    pub model: Arc<Model>,
+    /// Parameter overrides of the directive (`set = { c = 500 }`), applied before sliders.
+    pub set: Vec<(String, f64)>,
+    /// The time response (roads, initial state, outputs, dt, t_end); its `method` is the first
+    /// of `methods` and its `controller` is unset (see `controllers`).
+    pub simulation: Simulation,
+    /// Methods to overlay (at least one).
+    pub methods: Vec<Method>,
+    /// Controllers as written (`"pid:output=travel,kd=1400"`), overlaid with the passive car.
+    pub controllers: Vec<String>,
+    /// The frequency response of a bode chart (and of a question's `bode_peak_*`).
+    pub bode: BodeSpec,
+    pub sliders: Vec<Slider>,
+}
+
+/// One slider of a chart.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Slider {
+    pub target: SliderTarget,
+    pub label: String,
+    pub unit: String,
+    pub min: f64,
+    pub max: f64,
+    pub step: f64,
+    /// The value the slider starts at (the parameter after `set`, the chart's dt, the gain
+    /// written in the controller).
+    pub value: f64,
+}
+
+/// What a slider changes.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum SliderTarget {
+    /// A model parameter.
+    Param(String),
+    /// The time step of the simulation.
+    Dt,
+    /// A key of every controller that has it (`kp`, `ki`, `kd`, `r`, ...).
+    Gain(String),
+}
+
+impl ChartSpec {
+    /// The starting value of each slider.
+    pub fn default_values(&self) -> Vec<f64> {
+        self.sliders.iter().map(|s| s.value).collect()
+    }
+
+    /// The experiments to run for the given slider values (aligned with `sliders`; missing
+    /// values take the slider's default), each with a legend label: one per method for a
+    /// method comparison, or the passive car then one per controller. Errors are for students
+    /// (e.g. a controller that does not parse).
+    pub fn experiments(&self, values: &[f64]) -> Result<Vec<(String, Experiment)>, String> {
+        let mut params = self.model.params_with(&self.set)?;
+        let mut sim = self.simulation.clone();
+        let mut controllers = self.controllers.clone();
+        for (i, s) in self.sliders.iter().enumerate() {
+            let v = values.get(i).copied().unwrap_or(s.value);
+            if !v.is_finite() {
+                return Err(format!("slider '{}' is not a finite number", s.label));
+            }
+            match &s.target {
+                SliderTarget::Param(p) => {
+                    let k = self.model.param_index(p).ok_or_else(|| self.model.unknown_param(p))?;
+                    params[k] = v;
+                }
+                SliderTarget::Dt => sim.dt = v,
+                SliderTarget::Gain(g) => {
+                    for c in controllers.iter_mut() {
+                        if controller_key(c, g).is_some() {
+                            *c = set_controller_key(c, g, v);
+                        }
+                    }
+                }
+            }
+        }
+        let make = |kind: Kind| {
+            let mut e = Experiment::new(self.model.clone(), kind);
+            e.params = params.clone();
+            e
+        };
+        Ok(match self.kind {
+            ChartKind::Modes => vec![(self.model.id.clone(), make(Kind::Modes))],
+            ChartKind::Bode => vec![(self.model.id.clone(), make(Kind::Bode(self.bode.clone())))],
+            ChartKind::Simulate if controllers.is_empty() => self
+                .methods
+                .iter()
+                .map(|m| {
+                    let mut s = sim.clone();
+                    s.method = *m;
+                    (m.name().to_string(), make(Kind::Simulate(s)))
+                })
+                .collect(),
+            ChartKind::Simulate => {
+                let mut out = vec![("passive".to_string(), make(Kind::Simulate(sim.clone())))];
+                for (i, c) in controllers.iter().enumerate() {
+                    let spec = ControllerSpec::parse(c).map_err(|e| format!("controller '{c}': {e}"))?;
+                    let mut s = sim.clone();
+                    s.controller = Some(spec);
+                    out.push((controller_label(&controllers, i), make(Kind::Simulate(s))));
+                }
+                out
+            }
+        })
+    }
+}
+
+/// "pid", or "pid 2" when several controllers of one kind are overlaid.
+fn controller_label(all: &[String], i: usize) -> String {
+    let kind = |c: &str| c.split(':').next().unwrap_or(c).trim().to_string();
+    let k = kind(&all[i]);
+    let same: Vec<usize> = (0..all.len()).filter(|j| kind(&all[*j]) == k).collect();
+    if same.len() > 1 {
+        let n = same.iter().position(|j| *j == i).map_or(1, |p| p + 1);
+        format!("{k} {n}")
+    } else {
+        k
+    }
+}
+
+/// The value of `key` in a controller text `kind:key=value,...`, as written.
+pub fn controller_key<'a>(text: &'a str, key: &str) -> Option<&'a str> {
+    let (_, rest) = text.split_once(':')?;
+    rest.split(',').filter_map(|kv| kv.split_once('=')).find(|(k, _)| k.trim() == key).map(|(_, v)| v.trim())
+}
+
+/// The controller text with `key` set to `value` (replaced in place, or appended).
+pub fn set_controller_key(text: &str, key: &str, value: f64) -> String {
+    let (kind, rest) = text.split_once(':').unwrap_or((text, ""));
+    let mut found = false;
+    let mut parts: Vec<String> = rest
+        .split(',')
+        .filter(|s| !s.trim().is_empty())
+        .map(|kv| match kv.split_once('=') {
+            Some((k, _)) if k.trim() == key => {
+                found = true;
+                format!("{key}={value}")
+            }
+            _ => kv.trim().to_string(),
+        })
+        .collect();
+    if !found {
+        parts.push(format!("{key}={value}"));
+    }
+    format!("{kind}:{}", parts.join(","))
+}
+
+/// The equations of motion of a model.
+#[derive(Debug, Clone)]
+pub struct EquationsSpec {
+    pub model: Arc<Model>,
+    pub set: Vec<(String, f64)>,
+    /// Show the equations with parameter names.
+    pub symbolic: bool,
+    /// Show them with numbers.
+    pub numeric: bool,
+}
+
+/// Matrices to show.
+#[derive(Debug, Clone)]
+pub struct MatrixSpec {
+    pub model: Arc<Model>,
+    pub set: Vec<(String, f64)>,
+    /// Names from [`MATRIX_NAMES`], in the order given.
+    pub show: Vec<String>,
+}
+
+/// The matrices a `matrix` directive may show: M, C, K (mechanics), K_r, C_r, B_u (inputs of
+/// the mechanics), A, B, C_out, D (state space).
+pub const MATRIX_NAMES: &[&str] = &["M", "C", "K", "K_r", "C_r", "B_u", "A", "B", "C_out", "D"];
+
+/// How close an answer must be.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Tolerance {
+    /// |input − answer| ≤ tol·|answer|.
+    Relative(f64),
+    /// |input − answer| ≤ tol, in the answer's unit.
+    Absolute(f64),
+}
+
+/// The default relative tolerance of a question.
+pub const DEFAULT_TOLERANCE: f64 = 0.02;
+
+/// A question with a numeric answer.
+#[derive(Debug, Clone)]
+pub struct Question {
+    /// Unique within the lesson; progress is stored by (lesson id, question id).
+    pub id: String,
+    pub prompt: String,
+    /// The answer as written (a number or an expression).
+    pub answer_text: String,
+    pub answer: Expr,
+    pub tolerance: Tolerance,
+    pub unit: String,
+    pub hints: Vec<String>,
+    pub explanation: String,
+    /// The model, overrides and experiment (road, t_end, from/to, ...) the answer is
+    /// evaluated on.
+    pub context: ChartSpec,
+    /// 1-based line of the `answer` key in the lesson file (for messages).
+    pub answer_line: usize,
+}
