@@ -122,8 +122,11 @@ fn run_chart(c: &ChartSpec) -> Vec<(String, bool)> {
             Err(err) => out.push((format!("'{}' ({label}) does not run: {err}", c.title), false)),
             Ok(Outcome::Series(s)) => {
                 if let Some(t) = s.diverged_at {
-                    out.push((format!("'{}' ({label}) diverges at t = {} s at the default slider values", c.title, crate::fmt_sig(t, 3)), false));
-                } else if s.outputs.iter().any(|o| o.2.iter().any(|v| !v.is_finite())) {
+                    let why = s.warnings.iter().find(|w| w.contains("stability limit")).map_or(String::new(), |w| format!(" ({w})"));
+                    out.push((format!("'{}' ({label}) diverges at t = {} s at the default slider values{why}", c.title, crate::fmt_sig(t, 3)), false));
+                    continue;
+                }
+                if s.outputs.iter().any(|o| o.2.iter().any(|v| !v.is_finite())) {
                     out.push((format!("'{}' ({label}) gives non-finite values", c.title), false));
                 }
                 for w in s.warnings {

@@ -1,0 +1,94 @@
+//! The default pack: the embedded file list, a clean `check`, every computed answer
+//! (snapshotted, so a model change that moves an answer is seen), and the parsed structure.
+
+use suspension_lab::control::ControllerSpec;
+use suspension_lab::lesson::{self, Block, DirectiveKind, Pack, BUILTIN};
+
+#[test]
+fn embedded_files_equal_the_pack_toml_list() {
+    let (name, text) = BUILTIN[0];
+    assert_eq!(name, "pack.toml");
+    let v: toml::Table = toml::from_str(text).expect("built-in pack.toml parses");
+    let listed: Vec<&str> = v["lessons"].as_array().expect("lessons array").iter().filter_map(|x| x.as_str()).collect();
+    let embedded: Vec<&str> = BUILTIN[1..].iter().map(|(n, _)| *n).collect();
+    assert_eq!(listed, embedded);
+}
+
+/// Controllers come from the `control` issue; until its parser lands (the stub rejects
+/// everything), a controller that does not parse is the only error allowed.
+fn controllers_available() -> bool {
+    ControllerSpec::parse("pid:output=travel,actuator=u,kp=0,ki=0,kd=1400,tf=0.001").is_ok()
+}
+
+#[test]
+fn default_pack_passes_check() {
+    let report = lesson::check::check_builtin();
+    assert_eq!(report.lessons, 9, "{:#?}", report.diagnostics);
+    let stub = !controllers_available();
+    let errors: Vec<String> = report
+        .diagnostics
+        .iter()
+        .filter(|d| !d.warning)
+        .filter(|d| !(stub && d.message.starts_with("controller '")))
+        .map(|d| d.to_string())
+        .collect();
+    assert!(errors.is_empty(), "check found errors in the default pack:\n{}", errors.join("\n"));
+}
+
+#[test]
+fn default_pack_answers() {
+    let (pack, _) = Pack::builtin_with_diagnostics();
+    let mut lines = Vec::new();
+    for l in &pack.lessons {
+        for q in l.questions() {
+            let v = match q.answer_value() {
+                Ok(v) => suspension_lab::fmt_sig(v, 4),
+                Err(e) => format!("error: {e}"),
+            };
+            lines.push(format!("{}/{} = {} {}", l.id, q.id, v, q.unit).trim_end().to_string());
+        }
+    }
+    insta::assert_snapshot!("default_pack_answers", lines.join("\n"));
+}
+
+#[test]
+fn default_pack_structure() {
+    let (pack, _) = Pack::builtin_with_diagnostics();
+    let mut s = format!("{} ({}), format_version {}\n", pack.title, pack.id, pack.format_version);
+    for l in &pack.lessons {
+        s.push_str(&format!("{} [{}] {} ({} steps)\n", l.id, l.file, l.title, l.steps.len()));
+        for (i, st) in l.steps.iter().enumerate() {
+            let kinds: Vec<String> = st
+                .blocks
+                .iter()
+                .filter_map(|b| match b {
+                    Block::Markdown(_) => None,
+                    Block::Directive(d) => Some(format!(
+                        "{}@{}",
+                        match &d.kind {
+                            DirectiveKind::Chart(c) => format!("chart({}x{}s)", c.experiments(&c.default_values()).map_or(0, |e| e.len()), c.sliders.len()),
+                            DirectiveKind::Equations(_) => "equations".into(),
+                            DirectiveKind::Matrix(m) => format!("matrix({})", m.show.join(",")),
+                            DirectiveKind::Modes(c) => format!("modes({}s)", c.sliders.len()),
+                            DirectiveKind::Compare(c) => format!("compare({})", c.controllers.len()),
+                            DirectiveKind::Question(q) => format!("question:{}", q.id),
+                        },
+                        d.line
+                    )),
+                })
+                .collect();
+            s.push_str(&format!("  {}. {} {}\n", i + 1, st.title.as_deref().unwrap_or("(untitled)"), kinds.join(" ")));
+        }
+    }
+    insta::assert_snapshot!("default_pack_structure", s);
+}
+
+#[test]
+fn example_pack_adds_a_model_and_lessons_without_rust() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/pack");
+    let report = lesson::check_dir(&dir);
+    assert_eq!(report.errors(), 0, "{:#?}", report.diagnostics);
+    let pack = Pack::load(&dir).expect("example pack loads");
+    assert!(pack.catalog.get("one-dof").is_some(), "the pack's own model is in its catalog");
+    assert_eq!(pack.lessons.len(), 2);
+}
