@@ -88,7 +88,7 @@ fn example_pack_adds_a_model_and_lessons_without_rust() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/pack");
     let report = lesson::check_dir(&dir);
     assert_eq!(report.errors(), 0, "{:#?}", report.diagnostics);
-    let pack = Pack::load(&dir).expect("example pack loads");
+    let pack = Pack::load_strict(&dir).expect("example pack loads without errors");
     assert!(pack.catalog.get("one-dof").is_some(), "the pack's own model is in its catalog");
     assert_eq!(pack.lessons.len(), 2);
 }

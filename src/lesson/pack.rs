@@ -78,15 +78,10 @@ impl Origin<'_> {
 }
 
 impl Pack {
-    /// The default pack compiled into the binary. An error here is a bug in the build (a
-    /// test checks the built-in pack), reported rather than panicking.
+    /// The default pack compiled into the binary. Like [`Pack::load`], it fails only when no
+    /// lesson loads (a bug in the build: a test checks the built-in pack).
     pub fn builtin() -> Result<Pack, LoadError> {
-        let (p, d) = Pack::builtin_with_diagnostics();
-        if has_errors(&d) {
-            Err(LoadError(d))
-        } else {
-            Ok(p)
-        }
+        usable(Pack::builtin_with_diagnostics())
     }
 
     /// The built-in pack and every problem found while loading it (warnings included).
@@ -94,8 +89,16 @@ impl Pack {
         load(Origin::Builtin)
     }
 
-    /// Loads a pack directory; any error fails the load (all of them are in the error).
+    /// Loads a pack directory for students: lessons and directives with errors are left out,
+    /// so one broken chart does not lock a class out. It fails (with every problem) only when
+    /// no lesson loads, e.g. a missing or unparsable `pack.toml`. Use
+    /// [`Pack::load_with_diagnostics`] to show the problems, and `check` to find them all.
     pub fn load(dir: &Path) -> Result<Pack, LoadError> {
+        usable(Pack::load_with_diagnostics(dir))
+    }
+
+    /// Like [`Pack::load`], but any error fails (for instructors' tools and tests).
+    pub fn load_strict(dir: &Path) -> Result<Pack, LoadError> {
         let (p, d) = Pack::load_with_diagnostics(dir);
         if has_errors(&d) {
             Err(LoadError(d))
@@ -108,6 +111,14 @@ impl Pack {
     /// Lessons or directives with errors are left out of the pack.
     pub fn load_with_diagnostics(dir: &Path) -> (Pack, Vec<Diagnostic>) {
         load(Origin::Dir(dir))
+    }
+}
+
+fn usable((p, d): (Pack, Vec<Diagnostic>)) -> Result<Pack, LoadError> {
+    if p.lessons.is_empty() {
+        Err(LoadError(d))
+    } else {
+        Ok(p)
     }
 }
 
