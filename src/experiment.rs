@@ -215,7 +215,7 @@ impl Experiment {
             None => true,
         };
         if fresh {
-            let set = RoadSet::new(&s.roads, &ss.inputs[..ss.n_road].to_vec(), &mech.road_x, &mech.road_y)
+            let set = RoadSet::new(&s.roads, &ss.inputs[..ss.n_road], &mech.road_x, &mech.road_y)
                 .map_err(|e| ExperimentError::Input(e.0))?;
             let mut samples = DMatrix::zeros(ss.n_road, count);
             let mut buf = vec![0.0; ss.n_road];

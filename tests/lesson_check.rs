@@ -4,12 +4,17 @@ use std::path::{Path, PathBuf};
 use suspension_lab::lesson::check_dir;
 
 fn fixture(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/invalid_packs").join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/invalid_packs")
+        .join(name)
 }
 
 /// Asserts that the report holds, for each `(file, line, col, text)`, an error (or a warning
 /// when `text` starts with "warning: ") at that position whose message contains `text`.
-fn assert_reports(pack: &str, expected: &[(&str, usize, usize, &str)]) -> suspension_lab::lesson::Report {
+fn assert_reports(
+    pack: &str,
+    expected: &[(&str, usize, usize, &str)],
+) -> suspension_lab::lesson::Report {
     let dir = fixture(pack);
     let report = check_dir(&dir);
     let all: Vec<String> = report.diagnostics.iter().map(|d| d.to_string()).collect();
@@ -19,11 +24,18 @@ fn assert_reports(pack: &str, expected: &[(&str, usize, usize, &str)]) -> suspen
             None => (false, *text),
         };
         let want_file = dir.join(file).display().to_string();
-        let found = report
-            .diagnostics
-            .iter()
-            .any(|d| d.file == want_file && d.line == *line && d.col == *col && d.warning == warning && d.message.contains(text));
-        assert!(found, "expected {file}:{line}:{col}: {text}\nin:\n{}", all.join("\n"));
+        let found = report.diagnostics.iter().any(|d| {
+            d.file == want_file
+                && d.line == *line
+                && d.col == *col
+                && d.warning == warning
+                && d.message.contains(text)
+        });
+        assert!(
+            found,
+            "expected {file}:{line}:{col}: {text}\nin:\n{}",
+            all.join("\n")
+        );
     }
     report
 }
@@ -35,9 +47,24 @@ fn five_mistakes_are_all_reported_with_their_lines() {
         &[
             ("pack.toml", 1, 18, "unsupported format_version 2"),
             ("01-one-dof.md", 46, 1, "unknown function 'mode_frequency'"),
-            ("01-one-dof.md", 57, 1, "duplicate question id 'natural-frequency' in lesson 'one-dof' (first on line 44)"),
-            ("01-one-dof.md", 69, 22, "slider 'cc' is not a parameter of model 'one-dof', did you mean 'c'?"),
-            ("01-one-dof.md", 80, 24, "unknown output 'deflektion' in model 'one-dof', did you mean 'deflection'?"),
+            (
+                "01-one-dof.md",
+                57,
+                1,
+                "duplicate question id 'natural-frequency' in lesson 'one-dof' (first on line 44)",
+            ),
+            (
+                "01-one-dof.md",
+                69,
+                22,
+                "slider 'cc' is not a parameter of model 'one-dof', did you mean 'c'?",
+            ),
+            (
+                "01-one-dof.md",
+                80,
+                24,
+                "unknown output 'deflektion' in model 'one-dof', did you mean 'deflection'?",
+            ),
         ],
     );
     assert_eq!(report.errors(), 5, "{:#?}", report.diagnostics);
@@ -50,11 +77,31 @@ fn manifest_errors() {
     let report = assert_reports(
         "manifest",
         &[
-            ("pack.toml", 1, 18, "unsupported format_version 2: this build of suspension-lab reads format_version 1"),
-            ("pack.toml", 4, 1, "unknown key 'auther' in pack.toml, did you mean 'author'?"),
-            ("pack.toml", 7, 3, "lesson 'missing.md' is listed but its file is missing"),
+            (
+                "pack.toml",
+                1,
+                18,
+                "unsupported format_version 2: this build of suspension-lab reads format_version 1",
+            ),
+            (
+                "pack.toml",
+                4,
+                1,
+                "unknown key 'auther' in pack.toml, did you mean 'author'?",
+            ),
+            (
+                "pack.toml",
+                7,
+                3,
+                "lesson 'missing.md' is listed but its file is missing",
+            ),
             ("pack.toml", 8, 3, "lesson file 'a.md' is listed twice"),
-            ("pack.toml", 1, 1, "warning: 'unlisted.md' is in the pack directory but not in `lessons`"),
+            (
+                "pack.toml",
+                1,
+                1,
+                "warning: 'unlisted.md' is in the pack directory but not in `lessons`",
+            ),
         ],
     );
     assert_eq!(report.errors(), 4, "{:#?}", report.diagnostics);
@@ -94,10 +141,19 @@ fn warnings_alone_do_not_fail() {
     let dir = std::env::temp_dir().join(format!("suspension-lab-warn-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).expect("temp dir");
-    std::fs::write(dir.join("pack.toml"), "format_version = 1\nid = \"w\"\ntitle = \"W\"\nlessons = [\"a.md\"]\n").expect("write");
+    std::fs::write(
+        dir.join("pack.toml"),
+        "format_version = 1\nid = \"w\"\ntitle = \"W\"\nlessons = [\"a.md\"]\n",
+    )
+    .expect("write");
     std::fs::write(dir.join("a.md"), "+++\nid = \"a\"\ntitle = \"A\"\nmodel = \"quarter-car\"\n+++\n# Text only\n\n```modes\n```\n").expect("write");
     let report = check_dir(&dir);
-    assert_eq!(report.summary(), "1 lesson, 0 errors, 1 warning", "{:#?}", report.diagnostics);
+    assert_eq!(
+        report.summary(),
+        "1 lesson, 0 errors, 1 warning",
+        "{:#?}",
+        report.diagnostics
+    );
     assert_eq!(report.exit_code(), 0);
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -105,9 +161,21 @@ fn warnings_alone_do_not_fail() {
 #[test]
 fn check_command_prints_every_problem_and_exits_1() {
     let exe = env!("CARGO_BIN_EXE_suspension-lab");
-    let out = std::process::Command::new(exe).arg("check").arg(fixture("five_mistakes")).output().expect("runs");
+    let out = std::process::Command::new(exe)
+        .arg("check")
+        .arg(fixture("five_mistakes"))
+        .output()
+        .expect("runs");
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert_eq!(out.status.code(), Some(1), "{stdout}");
-    assert!(stdout.contains("five_mistakes/01-one-dof.md:80:24: unknown output 'deflektion'"), "{stdout}");
-    assert!(stdout.trim_end().ends_with("2 lessons, 5 errors, 0 warnings"), "{stdout}");
+    assert!(
+        stdout.contains("five_mistakes/01-one-dof.md:80:24: unknown output 'deflektion'"),
+        "{stdout}"
+    );
+    assert!(
+        stdout
+            .trim_end()
+            .ends_with("2 lessons, 5 errors, 0 warnings"),
+        "{stdout}"
+    );
 }

@@ -9,7 +9,12 @@ fn embedded_files_equal_the_pack_toml_list() {
     let (name, text) = BUILTIN[0];
     assert_eq!(name, "pack.toml");
     let v: toml::Table = toml::from_str(text).expect("built-in pack.toml parses");
-    let listed: Vec<&str> = v["lessons"].as_array().expect("lessons array").iter().filter_map(|x| x.as_str()).collect();
+    let listed: Vec<&str> = v["lessons"]
+        .as_array()
+        .expect("lessons array")
+        .iter()
+        .filter_map(|x| x.as_str())
+        .collect();
     let embedded: Vec<&str> = BUILTIN[1..].iter().map(|(n, _)| *n).collect();
     assert_eq!(listed, embedded);
 }
@@ -32,7 +37,11 @@ fn default_pack_passes_check() {
         .filter(|d| !(stub && d.message.starts_with("controller '")))
         .map(|d| d.to_string())
         .collect();
-    assert!(errors.is_empty(), "check found errors in the default pack:\n{}", errors.join("\n"));
+    assert!(
+        errors.is_empty(),
+        "check found errors in the default pack:\n{}",
+        errors.join("\n")
+    );
 }
 
 #[test]
@@ -45,7 +54,11 @@ fn default_pack_answers() {
                 Ok(v) => suspension_lab::fmt_sig(v, 4),
                 Err(e) => format!("error: {e}"),
             };
-            lines.push(format!("{}/{} = {} {}", l.id, q.id, v, q.unit).trim_end().to_string());
+            lines.push(
+                format!("{}/{} = {} {}", l.id, q.id, v, q.unit)
+                    .trim_end()
+                    .to_string(),
+            );
         }
     }
     insta::assert_snapshot!("default_pack_answers", lines.join("\n"));
@@ -54,9 +67,18 @@ fn default_pack_answers() {
 #[test]
 fn default_pack_structure() {
     let (pack, _) = Pack::builtin_with_diagnostics();
-    let mut s = format!("{} ({}), format_version {}\n", pack.title, pack.id, pack.format_version);
+    let mut s = format!(
+        "{} ({}), format_version {}\n",
+        pack.title, pack.id, pack.format_version
+    );
     for l in &pack.lessons {
-        s.push_str(&format!("{} [{}] {} ({} steps)\n", l.id, l.file, l.title, l.steps.len()));
+        s.push_str(&format!(
+            "{} [{}] {} ({} steps)\n",
+            l.id,
+            l.file,
+            l.title,
+            l.steps.len()
+        ));
         for (i, st) in l.steps.iter().enumerate() {
             let kinds: Vec<String> = st
                 .blocks
@@ -66,18 +88,28 @@ fn default_pack_structure() {
                     Block::Directive(d) => Some(format!(
                         "{}@{}",
                         match &d.kind {
-                            DirectiveKind::Chart(c) => format!("chart({}x{}s)", c.experiments(&c.default_values()).map_or(0, |e| e.len()), c.sliders.len()),
+                            DirectiveKind::Chart(c) => format!(
+                                "chart({}x{}s)",
+                                c.experiments(&c.default_values()).map_or(0, |e| e.len()),
+                                c.sliders.len()
+                            ),
                             DirectiveKind::Equations(_) => "equations".into(),
                             DirectiveKind::Matrix(m) => format!("matrix({})", m.show.join(",")),
                             DirectiveKind::Modes(c) => format!("modes({}s)", c.sliders.len()),
-                            DirectiveKind::Compare(c) => format!("compare({})", c.controllers.len()),
+                            DirectiveKind::Compare(c) =>
+                                format!("compare({})", c.controllers.len()),
                             DirectiveKind::Question(q) => format!("question:{}", q.id),
                         },
                         d.line
                     )),
                 })
                 .collect();
-            s.push_str(&format!("  {}. {} {}\n", i + 1, st.title.as_deref().unwrap_or("(untitled)"), kinds.join(" ")));
+            s.push_str(&format!(
+                "  {}. {} {}\n",
+                i + 1,
+                st.title.as_deref().unwrap_or("(untitled)"),
+                kinds.join(" ")
+            ));
         }
     }
     insta::assert_snapshot!("default_pack_structure", s);
@@ -89,6 +121,9 @@ fn example_pack_adds_a_model_and_lessons_without_rust() {
     let report = lesson::check_dir(&dir);
     assert_eq!(report.errors(), 0, "{:#?}", report.diagnostics);
     let pack = Pack::load_strict(&dir).expect("example pack loads without errors");
-    assert!(pack.catalog.get("one-dof").is_some(), "the pack's own model is in its catalog");
+    assert!(
+        pack.catalog.get("one-dof").is_some(),
+        "the pack's own model is in its catalog"
+    );
     assert_eq!(pack.lessons.len(), 2);
 }

@@ -55,7 +55,13 @@ pub fn answer_value(q: &Question, _pack: &Pack) -> Result<f64, String> {
 /// Evaluates an answer expression on a chart spec (model, `set`, experiment keys).
 pub fn evaluate(e: &Expr, spec: &ChartSpec) -> Result<f64, String> {
     let params = spec.model.params_with(&spec.set)?;
-    let ctx = AnswerContext { spec, params, modes: RefCell::new(None), series: RefCell::new(None), bode: RefCell::new(None) };
+    let ctx = AnswerContext {
+        spec,
+        params,
+        modes: RefCell::new(None),
+        series: RefCell::new(None),
+        bode: RefCell::new(None),
+    };
     expr::eval(e, &ctx).map_err(|e| e.message)
 }
 
@@ -78,7 +84,11 @@ impl AnswerContext<'_> {
         if let Some(m) = self.modes.borrow().as_ref() {
             return Ok(m.clone());
         }
-        let Outcome::Modes(m) = self.experiment(Kind::Modes).run().map_err(|e| e.to_string())? else {
+        let Outcome::Modes(m) = self
+            .experiment(Kind::Modes)
+            .run()
+            .map_err(|e| e.to_string())?
+        else {
             return Err("internal: modes".into());
         };
         *self.modes.borrow_mut() = Some(m.clone());
@@ -92,13 +102,23 @@ impl AnswerContext<'_> {
         let mut sim = self.spec.simulation.clone();
         sim.outputs.clear();
         if let Some(c) = self.spec.controllers.first() {
-            sim.controller = Some(crate::control::ControllerSpec::parse(c).map_err(|e| format!("controller '{c}': {e}"))?);
+            sim.controller = Some(
+                crate::control::ControllerSpec::parse(c)
+                    .map_err(|e| format!("controller '{c}': {e}"))?,
+            );
         }
-        let Outcome::Series(s) = self.experiment(Kind::Simulate(sim)).run().map_err(|e| e.to_string())? else {
+        let Outcome::Series(s) = self
+            .experiment(Kind::Simulate(sim))
+            .run()
+            .map_err(|e| e.to_string())?
+        else {
             return Err("internal: simulate".into());
         };
         if let Some(t) = s.diverged_at {
-            return Err(format!("the simulation diverged at t = {} s", crate::fmt_sig(t, 3)));
+            return Err(format!(
+                "the simulation diverged at t = {} s",
+                crate::fmt_sig(t, 3)
+            ));
         }
         *self.series.borrow_mut() = Some(s.clone());
         Ok(s)
@@ -108,7 +128,11 @@ impl AnswerContext<'_> {
         if let Some(b) = self.bode.borrow().as_ref() {
             return Ok(b.clone());
         }
-        let Outcome::Bode(b) = self.experiment(Kind::Bode(self.spec.bode.clone())).run().map_err(|e| e.to_string())? else {
+        let Outcome::Bode(b) = self
+            .experiment(Kind::Bode(self.spec.bode.clone()))
+            .run()
+            .map_err(|e| e.to_string())?
+        else {
             return Err("internal: bode".into());
         };
         *self.bode.borrow_mut() = Some(b.clone());
@@ -117,7 +141,9 @@ impl AnswerContext<'_> {
 
     fn index(&self, name: &str, args: &[Expr], count: usize, what: &str) -> Result<usize, String> {
         let [a] = args else {
-            return Err(format!("{name}(n) takes one argument, the {what} number (1 = lowest)"));
+            return Err(format!(
+                "{name}(n) takes one argument, the {what} number (1 = lowest)"
+            ));
         };
         let n = expr::eval(a, self).map_err(|e| e.message)?;
         if n.fract() != 0.0 || n < 1.0 {
@@ -132,7 +158,9 @@ impl AnswerContext<'_> {
 
     fn output<'s>(&self, name: &str, args: &[Expr], s: &'s Series) -> Result<&'s [f64], String> {
         let [Expr::Name(out)] = args else {
-            return Err(format!("{name}(OUTPUT) takes the name of an output, e.g. {name}(body)"));
+            return Err(format!(
+                "{name}(OUTPUT) takes the name of an output, e.g. {name}(body)"
+            ));
         };
         s.output(out).ok_or_else(|| {
             let names: Vec<String> = s.outputs.iter().map(|o| o.0.clone()).collect();
@@ -144,9 +172,13 @@ impl AnswerContext<'_> {
         if !args.is_empty() {
             return Err(format!("{name}() takes no arguments"));
         }
-        let (_, ss) = self.experiment(Kind::Modes).system().map_err(|e| e.to_string())?;
+        let (_, ss) = self
+            .experiment(Kind::Modes)
+            .system()
+            .map_err(|e| e.to_string())?;
         let eigs = ss.eigenvalues().map_err(|e| e.to_string())?;
-        solve::stability_limit(method, &eigs).ok_or_else(|| format!("{name}(): no step is stable (an undamped or unstable mode)"))
+        solve::stability_limit(method, &eigs)
+            .ok_or_else(|| format!("{name}(): no step is stable (an undamped or unstable mode)"))
     }
 }
 
@@ -201,22 +233,36 @@ impl Context for AnswerContext<'_> {
             "bode_peak_freq" | "bode_peak_db" => {
                 let b = self.bode()?;
                 if b.peaks.is_empty() {
-                    return Err(format!("{name}(): the response {} → {} has no resonance peak in {} .. {} Hz", b.from, b.to, self.spec.bode.f_min, self.spec.bode.f_max));
+                    return Err(format!(
+                        "{name}(): the response {} → {} has no resonance peak in {} .. {} Hz",
+                        b.from, b.to, self.spec.bode.f_min, self.spec.bode.f_max
+                    ));
                 }
                 let p = b.peaks[self.index(name, args, b.peaks.len(), "resonance peak")?];
-                Ok(if name == "bode_peak_freq" { p.f_hz } else { p.magnitude_db })
+                Ok(if name == "bode_peak_freq" {
+                    p.f_hz
+                } else {
+                    p.magnitude_db
+                })
             }
             "stability_limit_euler" => self.limit(name, args, Method::Euler),
             "stability_limit_rk4" => self.limit(name, args, Method::Rk4),
             _ => {
-                let vals: Result<Vec<f64>, String> = args.iter().map(|a| expr::eval(a, self).map_err(|e| e.message)).collect();
+                let vals: Result<Vec<f64>, String> = args
+                    .iter()
+                    .map(|a| expr::eval(a, self).map_err(|e| e.message))
+                    .collect();
                 expr::builtin(name, &vals?).map_err(|e| {
                     if e.starts_with("unknown function") {
                         let mut all: Vec<&str> = FUNCTIONS.to_vec();
-                        all.extend(["sqrt", "abs", "min", "max", "exp", "ln", "log10", "sin", "cos"]);
+                        all.extend([
+                            "sqrt", "abs", "min", "max", "exp", "ln", "log10", "sin", "cos",
+                        ]);
                         match crate::diag::did_you_mean(name, &all) {
                             Some(b) => format!("unknown function '{name}', did you mean '{b}'?"),
-                            None => format!("unknown function '{name}' (functions: {})", all.join(", ")),
+                            None => {
+                                format!("unknown function '{name}' (functions: {})", all.join(", "))
+                            }
                         }
                     } else {
                         e

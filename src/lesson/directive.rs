@@ -2,8 +2,8 @@
 //! every problem reported at its absolute `LINE:COL` in the lesson file.
 
 use super::{
-    ChartKind, ChartSpec, DirectiveKind, EquationsSpec, MatrixSpec, Question, Slider, SliderTarget, Tolerance,
-    DEFAULT_TOLERANCE, MATRIX_NAMES,
+    ChartKind, ChartSpec, DirectiveKind, EquationsSpec, MatrixSpec, Question, Slider, SliderTarget,
+    Tolerance, DEFAULT_TOLERANCE, MATRIX_NAMES,
 };
 use crate::catalog::Catalog;
 use crate::control::ControllerSpec;
@@ -61,11 +61,20 @@ impl<'de, V: Deserialize<'de>> Deserialize<'de> for Ordered<V> {
 
 /// Parses a TOML piece (`text` starts at byte `base` of the file): syntax errors, keys not in
 /// `allowed` (each one, with a suggestion), then type errors. `None` when it cannot be used.
-pub(crate) fn toml_piece<T: DeserializeOwned>(text: &str, base: usize, allowed: &[&str], what: &str, d: &mut Diags) -> Option<T> {
+pub(crate) fn toml_piece<T: DeserializeOwned>(
+    text: &str,
+    base: usize,
+    allowed: &[&str],
+    what: &str,
+    d: &mut Diags,
+) -> Option<T> {
     let table = match toml::de::DeTable::parse(text) {
         Ok(t) => t,
         Err(e) => {
-            d.error(base + e.span().map_or(0, |s| s.start), tidy_toml_message(e.message()));
+            d.error(
+                base + e.span().map_or(0, |s| s.start),
+                tidy_toml_message(e.message()),
+            );
             return None;
         }
     };
@@ -78,14 +87,20 @@ pub(crate) fn toml_piece<T: DeserializeOwned>(text: &str, base: usize, allowed: 
                 Some(b) => format!(", did you mean '{b}'?"),
                 None => format!(" (keys: {})", allowed.join(", ")),
             };
-            d.error(base + k.span().start, format!("unknown key '{name}' in {what}{hint}"));
+            d.error(
+                base + k.span().start,
+                format!("unknown key '{name}' in {what}{hint}"),
+            );
         }
     }
     let _ = bad;
     match toml::from_str::<T>(text) {
         Ok(v) => Some(v),
         Err(e) => {
-            d.error(base + e.span().map_or(0, |s| s.start), tidy_toml_message(e.message()));
+            d.error(
+                base + e.span().map_or(0, |s| s.start),
+                tidy_toml_message(e.message()),
+            );
             None
         }
     }
@@ -108,13 +123,41 @@ pub(crate) struct RawFront {
 // ---------------------------------------------------------------- directives
 
 /// The directive names (info strings of fenced blocks).
-pub(crate) const DIRECTIVES: &[&str] = &["chart", "bode", "equations", "matrix", "modes", "compare", "question"];
+pub(crate) const DIRECTIVES: &[&str] = &[
+    "chart",
+    "bode",
+    "equations",
+    "matrix",
+    "modes",
+    "compare",
+    "question",
+];
 
 const COMMON: &[&str] = &["model", "set"];
 const EXPERIMENT: &[&str] = &[
-    "road", "initial", "outputs", "method", "dt", "t_end", "controller", "from", "to", "f_min", "f_max", "points",
+    "road",
+    "initial",
+    "outputs",
+    "method",
+    "dt",
+    "t_end",
+    "controller",
+    "from",
+    "to",
+    "f_min",
+    "f_max",
+    "points",
 ];
-const QUESTION: &[&str] = &["id", "prompt", "answer", "tolerance", "abs_tolerance", "unit", "hints", "explanation"];
+const QUESTION: &[&str] = &[
+    "id",
+    "prompt",
+    "answer",
+    "tolerance",
+    "abs_tolerance",
+    "unit",
+    "hints",
+    "explanation",
+];
 
 fn allowed_keys(name: &str) -> Vec<&'static str> {
     let mut v: Vec<&'static str> = COMMON.to_vec();
@@ -123,7 +166,17 @@ fn allowed_keys(name: &str) -> Vec<&'static str> {
             v.extend(["kind", "title", "sliders"]);
             v.extend(EXPERIMENT);
         }
-        "compare" => v.extend(["title", "road", "initial", "outputs", "method", "dt", "t_end", "controller", "sliders"]),
+        "compare" => v.extend([
+            "title",
+            "road",
+            "initial",
+            "outputs",
+            "method",
+            "dt",
+            "t_end",
+            "controller",
+            "sliders",
+        ]),
         "modes" => v.extend(["title", "sliders"]),
         "equations" => v.push("form"),
         "matrix" => v.push("show"),
@@ -176,7 +229,14 @@ pub(crate) struct DirectiveEnv<'a> {
 
 /// Parses the body of directive `name` (the body starts at byte `base`, the fence at `fence`).
 /// `None` when the directive is unusable; every problem is in `d`.
-pub(crate) fn parse_directive(name: &str, body: &str, base: usize, fence: usize, env: &DirectiveEnv, d: &mut Diags) -> Option<DirectiveKind> {
+pub(crate) fn parse_directive(
+    name: &str,
+    body: &str,
+    base: usize,
+    fence: usize,
+    env: &DirectiveEnv,
+    d: &mut Diags,
+) -> Option<DirectiveKind> {
     let allowed = allowed_keys(name);
     let raw: RawDirective = toml_piece(body, base, &allowed, &format!("a '{name}' directive"), d)?;
     let at = |s: &std::ops::Range<usize>| base + s.start;
@@ -223,16 +283,25 @@ pub(crate) fn parse_directive(name: &str, body: &str, base: usize, fence: usize,
     }
     let kind = match name {
         "equations" => {
-            let (symbolic, numeric) = match raw.form.as_ref().map(|f| (f.get_ref().as_str(), f.span())) {
-                None | Some(("both", _)) => (true, true),
-                Some(("symbolic", _)) => (true, false),
-                Some(("numeric", _)) => (false, true),
-                Some((other, span)) => {
-                    d.error(at(&span), format!("form = '{other}': use \"symbolic\", \"numeric\" or \"both\""));
-                    (true, true)
-                }
-            };
-            DirectiveKind::Equations(EquationsSpec { model, set, symbolic, numeric })
+            let (symbolic, numeric) =
+                match raw.form.as_ref().map(|f| (f.get_ref().as_str(), f.span())) {
+                    None | Some(("both", _)) => (true, true),
+                    Some(("symbolic", _)) => (true, false),
+                    Some(("numeric", _)) => (false, true),
+                    Some((other, span)) => {
+                        d.error(
+                            at(&span),
+                            format!("form = '{other}': use \"symbolic\", \"numeric\" or \"both\""),
+                        );
+                        (true, true)
+                    }
+                };
+            DirectiveKind::Equations(EquationsSpec {
+                model,
+                set,
+                symbolic,
+                numeric,
+            })
         }
         "matrix" => {
             let mut show = Vec::new();
@@ -240,8 +309,16 @@ pub(crate) fn parse_directive(name: &str, body: &str, base: usize, fence: usize,
                 if MATRIX_NAMES.contains(&s.get_ref().as_str()) {
                     show.push(s.get_ref().clone());
                 } else {
-                    let hint = did_you_mean(s.get_ref(), MATRIX_NAMES).map_or(String::new(), |b| format!(", did you mean '{b}'?"));
-                    d.error(at(&s.span()), format!("unknown matrix '{}'{hint} (matrices: {})", s.get_ref(), MATRIX_NAMES.join(", ")));
+                    let hint = did_you_mean(s.get_ref(), MATRIX_NAMES)
+                        .map_or(String::new(), |b| format!(", did you mean '{b}'?"));
+                    d.error(
+                        at(&s.span()),
+                        format!(
+                            "unknown matrix '{}'{hint} (matrices: {})",
+                            s.get_ref(),
+                            MATRIX_NAMES.join(", ")
+                        ),
+                    );
                 }
             }
             if raw.show.is_none() {
@@ -258,8 +335,12 @@ pub(crate) fn parse_directive(name: &str, body: &str, base: usize, fence: usize,
                     None | Some(("simulate", _)) => ChartKind::Simulate,
                     Some(("bode", _)) => ChartKind::Bode,
                     Some((other, span)) => {
-                        let hint = did_you_mean(other, &["simulate", "bode"]).map_or(String::new(), |b| format!(", did you mean '{b}'?"));
-                        d.error(at(&span), format!("unknown chart kind '{other}'{hint} (kinds: simulate, bode)"));
+                        let hint = did_you_mean(other, &["simulate", "bode"])
+                            .map_or(String::new(), |b| format!(", did you mean '{b}'?"));
+                        d.error(
+                            at(&span),
+                            format!("unknown chart kind '{other}'{hint} (kinds: simulate, bode)"),
+                        );
                         ChartKind::Simulate
                     }
                 },
@@ -304,13 +385,24 @@ fn positive(v: &Option<Spanned<f64>>, key: &str, default: f64, base: usize, d: &
         None => default,
         Some(s) if *s.get_ref() > 0.0 && s.get_ref().is_finite() => *s.get_ref(),
         Some(s) => {
-            d.error(base + s.span().start, format!("{key} must be > 0, got {}", s.get_ref()));
+            d.error(
+                base + s.span().start,
+                format!("{key} must be > 0, got {}", s.get_ref()),
+            );
             default
         }
     }
 }
 
-fn chart_spec(name: &str, kind: ChartKind, raw: &RawDirective, model: Arc<Model>, set: Vec<(String, f64)>, base: usize, d: &mut Diags) -> ChartSpec {
+fn chart_spec(
+    name: &str,
+    kind: ChartKind,
+    raw: &RawDirective,
+    model: Arc<Model>,
+    set: Vec<(String, f64)>,
+    base: usize,
+    d: &mut Diags,
+) -> ChartSpec {
     let at = |s: std::ops::Range<usize>| base + s.start;
     let road_ids: Vec<String> = model.roads.iter().map(|r| r.id.clone()).collect();
     let out_names: Vec<String> = model.outputs.iter().map(|o| o.name.clone()).collect();
@@ -320,7 +412,10 @@ fn chart_spec(name: &str, kind: ChartKind, raw: &RawDirective, model: Arc<Model>
             Ok(spec) => {
                 if let Some(t) = &spec.target {
                     if !road_ids.contains(t) {
-                        d.error(at(r.span()), unknown_name("road input", t, &road_ids, &model.id));
+                        d.error(
+                            at(r.span()),
+                            unknown_name("road input", t, &road_ids, &model.id),
+                        );
                         continue;
                     }
                 }
@@ -329,13 +424,21 @@ fn chart_spec(name: &str, kind: ChartKind, raw: &RawDirective, model: Arc<Model>
             Err(e) => d.error(at(r.span()), format!("road: {e}")),
         }
     }
-    let states: Vec<String> = model.dofs.iter().cloned().chain(model.dofs.iter().map(|x| format!("{x}_velocity"))).collect();
+    let states: Vec<String> = model
+        .dofs
+        .iter()
+        .cloned()
+        .chain(model.dofs.iter().map(|x| format!("{x}_velocity")))
+        .collect();
     let mut initial = Vec::new();
     for (k, v) in raw.initial.as_ref().map_or(&[][..], |s| &s.0[..]) {
         if states.contains(k.get_ref()) {
             initial.push((k.get_ref().clone(), *v.get_ref()));
         } else {
-            d.error(at(k.span()), unknown_name("DOF", k.get_ref(), &model.dofs, &model.id));
+            d.error(
+                at(k.span()),
+                unknown_name("DOF", k.get_ref(), &model.dofs, &model.id),
+            );
         }
     }
     let mut outputs = Vec::new();
@@ -343,7 +446,10 @@ fn chart_spec(name: &str, kind: ChartKind, raw: &RawDirective, model: Arc<Model>
         if out_names.contains(o.get_ref()) {
             outputs.push(o.get_ref().clone());
         } else {
-            d.error(at(o.span()), unknown_name("output", o.get_ref(), &out_names, &model.id));
+            d.error(
+                at(o.span()),
+                unknown_name("output", o.get_ref(), &out_names, &model.id),
+            );
         }
     }
     let mut methods = Vec::new();
@@ -352,7 +458,12 @@ fn chart_spec(name: &str, kind: ChartKind, raw: &RawDirective, model: Arc<Model>
             toml::Value::String(s) => vec![(s.clone(), m.span().start)],
             toml::Value::Array(a) => a
                 .iter()
-                .map(|v| (v.as_str().map_or_else(|| v.to_string(), str::to_string), m.span().start))
+                .map(|v| {
+                    (
+                        v.as_str().map_or_else(|| v.to_string(), str::to_string),
+                        m.span().start,
+                    )
+                })
                 .collect(),
             other => vec![(other.to_string(), m.span().start)],
         };
@@ -361,9 +472,13 @@ fn chart_spec(name: &str, kind: ChartKind, raw: &RawDirective, model: Arc<Model>
                 Some(x) => methods.push(x),
                 None => {
                     let all = ["exact", "rk45", "rk4", "euler"];
-                    let hint = did_you_mean(&n, &all).map_or(String::new(), |b| format!(", did you mean '{b}'?"));
+                    let hint = did_you_mean(&n, &all)
+                        .map_or(String::new(), |b| format!(", did you mean '{b}'?"));
                     let off = body_find(d.src.text, base + off, &n).unwrap_or(base + off);
-                    d.error(off, format!("unknown method '{n}'{hint} (methods: exact, rk45, rk4, euler)"));
+                    d.error(
+                        off,
+                        format!("unknown method '{n}'{hint} (methods: exact, rk45, rk4, euler)"),
+                    );
                 }
             }
         }
@@ -382,7 +497,13 @@ fn chart_spec(name: &str, kind: ChartKind, raw: &RawDirective, model: Arc<Model>
     }
     if model.actuators.is_empty() {
         if let Some(c) = raw.controller.as_deref().and_then(|c| c.first()) {
-            d.error(at(c.span()), format!("model '{}' has no actuator, so it cannot take a controller", model.id));
+            d.error(
+                at(c.span()),
+                format!(
+                    "model '{}' has no actuator, so it cannot take a controller",
+                    model.id
+                ),
+            );
         }
     }
     let inputs = model.input_names();
@@ -390,7 +511,10 @@ fn chart_spec(name: &str, kind: ChartKind, raw: &RawDirective, model: Arc<Model>
         if inputs.contains(f.get_ref()) {
             Some(f.get_ref().clone())
         } else {
-            d.error(at(f.span()), unknown_name("input", f.get_ref(), &inputs, &model.id));
+            d.error(
+                at(f.span()),
+                unknown_name("input", f.get_ref(), &inputs, &model.id),
+            );
             None
         }
     });
@@ -398,7 +522,10 @@ fn chart_spec(name: &str, kind: ChartKind, raw: &RawDirective, model: Arc<Model>
         if out_names.contains(f.get_ref()) {
             Some(f.get_ref().clone())
         } else {
-            d.error(at(f.span()), unknown_name("output", f.get_ref(), &out_names, &model.id));
+            d.error(
+                at(f.span()),
+                unknown_name("output", f.get_ref(), &out_names, &model.id),
+            );
             None
         }
     });
@@ -406,14 +533,20 @@ fn chart_spec(name: &str, kind: ChartKind, raw: &RawDirective, model: Arc<Model>
     let f_max = positive(&raw.f_max, "f_max", 100.0, base, d);
     if f_max <= f_min {
         if let Some(s) = raw.f_max.as_ref().or(raw.f_min.as_ref()) {
-            d.error(at(s.span()), format!("f_max ({f_max}) must be above f_min ({f_min})"));
+            d.error(
+                at(s.span()),
+                format!("f_max ({f_max}) must be above f_min ({f_min})"),
+            );
         }
     }
     let points = match &raw.points {
         None => 400,
         Some(p) if (2..=100_000).contains(p.get_ref()) => *p.get_ref() as usize,
         Some(p) => {
-            d.error(at(p.span()), format!("points must be 2 .. 100000, got {}", p.get_ref()));
+            d.error(
+                at(p.span()),
+                format!("points must be 2 .. 100000, got {}", p.get_ref()),
+            );
             400
         }
     };
@@ -422,8 +555,10 @@ fn chart_spec(name: &str, kind: ChartKind, raw: &RawDirective, model: Arc<Model>
         ChartKind::Bode => format!(
             "{}: {} to {}",
             model.title,
-            from.clone().unwrap_or_else(|| inputs.first().cloned().unwrap_or_default()),
-            to.clone().unwrap_or_else(|| out_names.first().cloned().unwrap_or_default())
+            from.clone()
+                .unwrap_or_else(|| inputs.first().cloned().unwrap_or_default()),
+            to.clone()
+                .unwrap_or_else(|| out_names.first().cloned().unwrap_or_default())
         ),
         ChartKind::Simulate => model.title.clone(),
     });
@@ -432,10 +567,24 @@ fn chart_spec(name: &str, kind: ChartKind, raw: &RawDirective, model: Arc<Model>
         title,
         model: model.clone(),
         set,
-        simulation: Simulation { roads, initial, outputs, method: methods[0], dt, t_end, controller: None },
+        simulation: Simulation {
+            roads,
+            initial,
+            outputs,
+            method: methods[0],
+            dt,
+            t_end,
+            controller: None,
+        },
         methods,
         controllers,
-        bode: BodeSpec { from, to, f_min, f_max, points },
+        bode: BodeSpec {
+            from,
+            to,
+            f_min,
+            f_max,
+            points,
+        },
         sliders: Vec::new(),
     };
     for s in raw.sliders.as_deref().unwrap_or(&[]) {
@@ -457,7 +606,13 @@ fn body_find(text: &str, from: usize, needle: &str) -> Option<usize> {
 
 const GAINS: &[&str] = &["kp", "ki", "kd", "r", "tf", "q"];
 
-fn slider(directive: &str, s: &Spanned<toml::Value>, spec: &ChartSpec, base: usize, d: &mut Diags) -> Option<Slider> {
+fn slider(
+    directive: &str,
+    s: &Spanned<toml::Value>,
+    spec: &ChartSpec,
+    base: usize,
+    d: &mut Diags,
+) -> Option<Slider> {
     let off = base + s.span().start;
     let (name, min, max, step, label, unit) = match s.get_ref() {
         toml::Value::String(n) => (n.clone(), None, None, None, None, None),
@@ -465,9 +620,16 @@ fn slider(directive: &str, s: &Spanned<toml::Value>, spec: &ChartSpec, base: usi
             const KEYS: &[&str] = &["param", "min", "max", "step", "label", "unit"];
             for k in t.keys() {
                 if !KEYS.contains(&k.as_str()) {
-                    let hint = did_you_mean(k, KEYS).map_or(String::new(), |b| format!(", did you mean '{b}'?"));
+                    let hint = did_you_mean(k, KEYS)
+                        .map_or(String::new(), |b| format!(", did you mean '{b}'?"));
                     let o = body_find(d.src.text, off, k).unwrap_or(off);
-                    d.error(o, format!("unknown key '{k}' in a slider{hint} (keys: {})", KEYS.join(", ")));
+                    d.error(
+                        o,
+                        format!(
+                            "unknown key '{k}' in a slider{hint} (keys: {})",
+                            KEYS.join(", ")
+                        ),
+                    );
                     return None;
                 }
             }
@@ -477,7 +639,10 @@ fn slider(directive: &str, s: &Spanned<toml::Value>, spec: &ChartSpec, base: usi
                     Some(toml::Value::Integer(i)) => Some(Some(*i as f64)),
                     Some(toml::Value::Float(f)) => Some(Some(*f)),
                     Some(v) => {
-                        d.error(body_find(d.src.text, off, k).unwrap_or(off), format!("slider {k} = {v} should be a number"));
+                        d.error(
+                            body_find(d.src.text, off, k).unwrap_or(off),
+                            format!("slider {k} = {v} should be a number"),
+                        );
                         None
                     }
                 }
@@ -487,7 +652,14 @@ fn slider(directive: &str, s: &Spanned<toml::Value>, spec: &ChartSpec, base: usi
                 return None;
             };
             let txt = |k: &str| t.get(k).and_then(|v| v.as_str()).map(str::to_string);
-            (param.to_string(), num("min", d)?, num("max", d)?, num("step", d)?, txt("label"), txt("unit"))
+            (
+                param.to_string(),
+                num("min", d)?,
+                num("max", d)?,
+                num("step", d)?,
+                txt("label"),
+                txt("unit"),
+            )
         }
         other => {
             d.error(off, format!("a slider is a parameter name or a table {{ param = .., min = .., max = .. }}, not {other}"));
@@ -495,10 +667,24 @@ fn slider(directive: &str, s: &Spanned<toml::Value>, spec: &ChartSpec, base: usi
         }
     };
     let model = &spec.model;
-    let (target, p_label, p_unit, lo, hi, p_step, value) = if let Some(i) = model.param_index(&name) {
+    let (target, p_label, p_unit, lo, hi, p_step, value) = if let Some(i) = model.param_index(&name)
+    {
         let p = &model.parameters[i];
-        let value = spec.set.iter().rev().find(|(k, _)| *k == name).map_or(p.value, |(_, v)| *v);
-        let sl = (SliderTarget::Param(name.clone()), p.label.clone(), p.unit.clone(), p.min, p.max, p.step, value);
+        let value = spec
+            .set
+            .iter()
+            .rev()
+            .find(|(k, _)| *k == name)
+            .map_or(p.value, |(_, v)| *v);
+        let sl = (
+            SliderTarget::Param(name.clone()),
+            p.label.clone(),
+            p.unit.clone(),
+            p.min,
+            p.max,
+            p.step,
+            value,
+        );
         if let (Some(a), Some(b)) = (min.or(Some(p.min)), max.or(Some(p.max))) {
             if a < p.min || b > p.max {
                 d.error(
@@ -522,17 +708,41 @@ fn slider(directive: &str, s: &Spanned<toml::Value>, spec: &ChartSpec, base: usi
             return None;
         }
         let dt = spec.simulation.dt;
-        (SliderTarget::Dt, "time step".to_string(), "s".to_string(), dt / 2.0, dt * 10.0, dt / 2.0, dt)
-    } else if GAINS.contains(&name.as_str()) || spec.controllers.iter().any(|c| super::controller_key(c, &name).is_some()) {
+        (
+            SliderTarget::Dt,
+            "time step".to_string(),
+            "s".to_string(),
+            dt / 2.0,
+            dt * 10.0,
+            dt / 2.0,
+            dt,
+        )
+    } else if GAINS.contains(&name.as_str())
+        || spec
+            .controllers
+            .iter()
+            .any(|c| super::controller_key(c, &name).is_some())
+    {
         if spec.controllers.is_empty() {
-            d.error(off, format!("slider '{name}' is a controller gain, but this directive has no `controller`"));
+            d.error(
+                off,
+                format!(
+                    "slider '{name}' is a controller gain, but this directive has no `controller`"
+                ),
+            );
             return None;
         }
-        let written = spec.controllers.iter().find_map(|c| super::controller_key(c, &name));
+        let written = spec
+            .controllers
+            .iter()
+            .find_map(|c| super::controller_key(c, &name));
         let value = match written.map(|w| w.parse::<f64>()) {
             Some(Ok(v)) => v,
             Some(Err(_)) => {
-                d.error(off, format!("the controller's {name} is not a number, so it cannot be a slider"));
+                d.error(
+                    off,
+                    format!("the controller's {name} is not a number, so it cannot be a slider"),
+                );
                 return None;
             }
             None => 0.0,
@@ -545,23 +755,45 @@ fn slider(directive: &str, s: &Spanned<toml::Value>, spec: &ChartSpec, base: usi
                 return None;
             }
         };
-        (SliderTarget::Gain(name.clone()), name.clone(), String::new(), lo, hi, (hi - lo) / 100.0, value)
+        (
+            SliderTarget::Gain(name.clone()),
+            name.clone(),
+            String::new(),
+            lo,
+            hi,
+            (hi - lo) / 100.0,
+            value,
+        )
     } else {
         let mut names: Vec<&str> = model.parameters.iter().map(|p| p.name.as_str()).collect();
         names.push("dt");
-        let hint = did_you_mean(&name, &names).map_or(String::new(), |b| format!(", did you mean '{b}'?"));
-        d.error(off, format!("slider '{name}' is not a parameter of model '{}'{hint} (parameters: {})", model.id, names.join(", ")));
+        let hint =
+            did_you_mean(&name, &names).map_or(String::new(), |b| format!(", did you mean '{b}'?"));
+        d.error(
+            off,
+            format!(
+                "slider '{name}' is not a parameter of model '{}'{hint} (parameters: {})",
+                model.id,
+                names.join(", ")
+            ),
+        );
         return None;
     };
     let min = min.unwrap_or(lo);
     let max = max.unwrap_or(hi);
     let step = step.unwrap_or(p_step);
-    if !(min < max) {
-        d.error(off, format!("slider '{name}': min ({min}) must be below max ({max})"));
+    if min >= max || min.is_nan() || max.is_nan() {
+        d.error(
+            off,
+            format!("slider '{name}': min ({min}) must be below max ({max})"),
+        );
         return None;
     }
-    if !(step > 0.0) {
-        d.error(off, format!("slider '{name}': step must be > 0, got {step}"));
+    if step <= 0.0 || step.is_nan() {
+        d.error(
+            off,
+            format!("slider '{name}': step must be > 0, got {step}"),
+        );
         return None;
     }
     if value < min || value > max {
@@ -586,7 +818,13 @@ fn slider(directive: &str, s: &Spanned<toml::Value>, spec: &ChartSpec, base: usi
     })
 }
 
-fn question(raw: RawDirective, context: ChartSpec, base: usize, fence: usize, d: &mut Diags) -> Option<Question> {
+fn question(
+    raw: RawDirective,
+    context: ChartSpec,
+    base: usize,
+    fence: usize,
+    d: &mut Diags,
+) -> Option<Question> {
     let id = match &raw.id {
         Some(id) if !id.get_ref().trim().is_empty() => id.get_ref().clone(),
         _ => {
@@ -608,7 +846,10 @@ fn question(raw: RawDirective, context: ChartSpec, base: usize, fence: usize, d:
         toml::Value::Float(f) => f.to_string(),
         toml::Value::String(s) => s.clone(),
         other => {
-            d.error(aoff, format!("answer should be a number or an expression string, not {other}"));
+            d.error(
+                aoff,
+                format!("answer should be a number or an expression string, not {other}"),
+            );
             return None;
         }
     };
@@ -617,24 +858,42 @@ fn question(raw: RawDirective, context: ChartSpec, base: usize, fence: usize, d:
         Err(e) => {
             // point into a one-line string: skip the opening quote
             let src = d.src.text.get(aoff..).unwrap_or("");
-            let off = if src.starts_with("\"\"\"") || src.starts_with("'''") { aoff } else { aoff + 1 + e.offset };
+            let off = if src.starts_with("\"\"\"") || src.starts_with("'''") {
+                aoff
+            } else {
+                aoff + 1 + e.offset
+            };
             d.error(off, format!("answer '{answer_text}': {}", e.message));
             return None;
         }
     };
     let tolerance = match (&raw.tolerance, &raw.abs_tolerance) {
         (Some(t), Some(_)) => {
-            d.error(base + t.span().start, "give either `tolerance` (relative) or `abs_tolerance`, not both");
+            d.error(
+                base + t.span().start,
+                "give either `tolerance` (relative) or `abs_tolerance`, not both",
+            );
             return None;
         }
-        (Some(t), None) if *t.get_ref() > 0.0 && *t.get_ref() < 1.0 => Tolerance::Relative(*t.get_ref()),
+        (Some(t), None) if *t.get_ref() > 0.0 && *t.get_ref() < 1.0 => {
+            Tolerance::Relative(*t.get_ref())
+        }
         (Some(t), None) => {
-            d.error(base + t.span().start, format!("tolerance is relative and must be in (0, 1), got {}", t.get_ref()));
+            d.error(
+                base + t.span().start,
+                format!(
+                    "tolerance is relative and must be in (0, 1), got {}",
+                    t.get_ref()
+                ),
+            );
             return None;
         }
         (None, Some(a)) if *a.get_ref() > 0.0 => Tolerance::Absolute(*a.get_ref()),
         (None, Some(a)) => {
-            d.error(base + a.span().start, format!("abs_tolerance must be > 0, got {}", a.get_ref()));
+            d.error(
+                base + a.span().start,
+                format!("abs_tolerance must be > 0, got {}", a.get_ref()),
+            );
             return None;
         }
         (None, None) => Tolerance::Relative(DEFAULT_TOLERANCE),
@@ -649,7 +908,14 @@ fn question(raw: RawDirective, context: ChartSpec, base: usize, fence: usize, d:
         hints: raw.hints,
         explanation: raw.explanation.unwrap_or_default(),
         context,
-        answer_line: d.src.line_col(key_offset(d.src.text.get(base..).unwrap_or(""), base, "answer")).0,
+        answer_line: d
+            .src
+            .line_col(key_offset(
+                d.src.text.get(base..).unwrap_or(""),
+                base,
+                "answer",
+            ))
+            .0,
     })
 }
 

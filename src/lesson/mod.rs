@@ -34,15 +34,36 @@ use std::sync::Arc;
 /// lessons in the order of `pack.toml` (a test checks that the two lists agree).
 pub const BUILTIN: &[(&str, &str)] = &[
     ("pack.toml", include_str!("../../lessons/pack.toml")),
-    ("01-quarter-car.md", include_str!("../../lessons/01-quarter-car.md")),
-    ("02-numerical-methods.md", include_str!("../../lessons/02-numerical-methods.md")),
-    ("03-half-car-damping.md", include_str!("../../lessons/03-half-car-damping.md")),
-    ("04-frequency-response.md", include_str!("../../lessons/04-frequency-response.md")),
-    ("05-eigenmodes.md", include_str!("../../lessons/05-eigenmodes.md")),
-    ("06-full-car.md", include_str!("../../lessons/06-full-car.md")),
+    (
+        "01-quarter-car.md",
+        include_str!("../../lessons/01-quarter-car.md"),
+    ),
+    (
+        "02-numerical-methods.md",
+        include_str!("../../lessons/02-numerical-methods.md"),
+    ),
+    (
+        "03-half-car-damping.md",
+        include_str!("../../lessons/03-half-car-damping.md"),
+    ),
+    (
+        "04-frequency-response.md",
+        include_str!("../../lessons/04-frequency-response.md"),
+    ),
+    (
+        "05-eigenmodes.md",
+        include_str!("../../lessons/05-eigenmodes.md"),
+    ),
+    (
+        "06-full-car.md",
+        include_str!("../../lessons/06-full-car.md"),
+    ),
     ("07-pid.md", include_str!("../../lessons/07-pid.md")),
     ("08-lqr.md", include_str!("../../lessons/08-lqr.md")),
-    ("09-random-roads.md", include_str!("../../lessons/09-random-roads.md")),
+    (
+        "09-random-roads.md",
+        include_str!("../../lessons/09-random-roads.md"),
+    ),
 ];
 
 /// A lesson pack: the manifest, its lessons in order, and the models its lessons may use.
@@ -112,13 +133,18 @@ impl Step {
     /// The questions of this step, in order.
     pub fn questions(&self) -> impl Iterator<Item = &Question> {
         self.blocks.iter().filter_map(|b| match b {
-            Block::Directive(Directive { kind: DirectiveKind::Question(q), .. }) => Some(q),
+            Block::Directive(Directive {
+                kind: DirectiveKind::Question(q),
+                ..
+            }) => Some(q),
             _ => None,
         })
     }
 }
 
 /// A piece of a step.
+// Built once per load and never moved in a hot loop, so the size difference does not matter.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone)]
 pub enum Block {
     /// Raw Markdown (ordinary code fences included); the front end renders it.
@@ -135,6 +161,7 @@ pub struct Directive {
 }
 
 /// What a directive shows.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone)]
 pub enum DirectiveKind {
     /// ```` ```chart ```` (or ```` ```bode ````): a live time or frequency response.
@@ -229,7 +256,10 @@ impl ChartSpec {
             }
             match &s.target {
                 SliderTarget::Param(p) => {
-                    let k = self.model.param_index(p).ok_or_else(|| self.model.unknown_param(p))?;
+                    let k = self
+                        .model
+                        .param_index(p)
+                        .ok_or_else(|| self.model.unknown_param(p))?;
                     params[k] = v;
                 }
                 SliderTarget::Dt => sim.dt = v,
@@ -262,7 +292,8 @@ impl ChartSpec {
             ChartKind::Simulate => {
                 let mut out = vec![("passive".to_string(), make(Kind::Simulate(sim.clone())))];
                 for (i, c) in controllers.iter().enumerate() {
-                    let spec = ControllerSpec::parse(c).map_err(|e| format!("controller '{c}': {e}"))?;
+                    let spec =
+                        ControllerSpec::parse(c).map_err(|e| format!("controller '{c}': {e}"))?;
                     let mut s = sim.clone();
                     s.controller = Some(spec);
                     out.push((controller_label(&controllers, i), make(Kind::Simulate(s))));
@@ -289,7 +320,10 @@ fn controller_label(all: &[String], i: usize) -> String {
 /// The value of `key` in a controller text `kind:key=value,...`, as written.
 pub fn controller_key<'a>(text: &'a str, key: &str) -> Option<&'a str> {
     let (_, rest) = text.split_once(':')?;
-    rest.split(',').filter_map(|kv| kv.split_once('=')).find(|(k, _)| k.trim() == key).map(|(_, v)| v.trim())
+    rest.split(',')
+        .filter_map(|kv| kv.split_once('='))
+        .find(|(k, _)| k.trim() == key)
+        .map(|(_, v)| v.trim())
 }
 
 /// The controller text with `key` set to `value` (replaced in place, or appended).
@@ -367,4 +401,116 @@ pub struct Question {
     pub context: ChartSpec,
     /// 1-based line of the `answer` key in the lesson file (for messages).
     pub answer_line: usize,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn controller_keys_are_rewritten_in_place() {
+        let c = "pid:output=travel,kp=0,kd=1400";
+        assert_eq!(controller_key(c, "kd"), Some("1400"));
+        assert_eq!(
+            set_controller_key(c, "kd", 2000.0),
+            "pid:output=travel,kp=0,kd=2000"
+        );
+        assert_eq!(
+            set_controller_key(c, "ki", 5.0),
+            "pid:output=travel,kp=0,kd=1400,ki=5"
+        );
+        assert_eq!(
+            controller_label(&["pid:a=1".into(), "lqr:r=1".into(), "pid:b=2".into()], 2),
+            "pid 2"
+        );
+    }
+
+    fn spec() -> ChartSpec {
+        let model = crate::catalog::Catalog::builtin()
+            .ok()
+            .and_then(|c| c.get("quarter-car"))
+            .expect("built-in model");
+        ChartSpec {
+            kind: ChartKind::Simulate,
+            title: "t".into(),
+            model,
+            set: vec![("c".into(), 500.0)],
+            simulation: Simulation {
+                t_end: 0.1,
+                ..Simulation::default()
+            },
+            methods: vec![Method::Euler, Method::Exact],
+            controllers: Vec::new(),
+            bode: BodeSpec::default(),
+            sliders: vec![
+                Slider {
+                    target: SliderTarget::Param("k".into()),
+                    label: "k".into(),
+                    unit: "N/m".into(),
+                    min: 5000.0,
+                    max: 60000.0,
+                    step: 500.0,
+                    value: 16812.0,
+                },
+                Slider {
+                    target: SliderTarget::Dt,
+                    label: "dt".into(),
+                    unit: "s".into(),
+                    min: 1e-4,
+                    max: 1e-2,
+                    step: 1e-4,
+                    value: 1e-3,
+                },
+            ],
+        }
+    }
+
+    #[test]
+    fn sliders_reach_the_experiments() {
+        let s = spec();
+        let runs = s.experiments(&[20000.0, 0.002]).expect("builds");
+        assert_eq!(
+            runs.iter().map(|r| r.0.as_str()).collect::<Vec<_>>(),
+            ["euler", "exact"]
+        );
+        let e = &runs[1].1;
+        let k = e.model.param_index("k").expect("k");
+        let c = e.model.param_index("c").expect("c");
+        assert_eq!(
+            (e.params[k], e.params[c]),
+            (20000.0, 500.0),
+            "slider and `set` both applied"
+        );
+        let Kind::Simulate(sim) = &e.kind else {
+            panic!("simulate")
+        };
+        assert_eq!((sim.dt, sim.method), (0.002, Method::Exact));
+        // missing values take the defaults
+        let runs = s.experiments(&[]).expect("builds");
+        assert_eq!(runs[0].1.params[k], 16812.0);
+    }
+
+    #[test]
+    fn grading_uses_the_tolerance() {
+        let mut q = Question {
+            id: "q".into(),
+            prompt: String::new(),
+            answer_text: "1".into(),
+            answer: Expr::Num(1.0),
+            tolerance: Tolerance::Relative(0.02),
+            unit: String::new(),
+            hints: Vec::new(),
+            explanation: String::new(),
+            context: spec(),
+            answer_line: 1,
+        };
+        assert_eq!(q.grade(1.019, 1.0), Grade::Correct);
+        assert_eq!(q.grade(1.03, 1.0), Grade::TooHigh);
+        assert_eq!(q.grade(-1.0, -1.1), Grade::TooHigh);
+        assert_eq!(q.grade(f64::NAN, 1.0), Grade::TooLow);
+        q.tolerance = Tolerance::Absolute(0.5);
+        assert_eq!(q.grade(0.6, 0.0), Grade::TooHigh);
+        assert_eq!(q.grade(-0.4, 0.0), Grade::Correct);
+        assert_eq!(q.answer_value(), Ok(1.0));
+    }
 }

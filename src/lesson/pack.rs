@@ -15,7 +15,15 @@ use toml::Spanned;
 /// The `format_version` this build reads.
 pub const PACK_FORMAT_VERSION: i64 = 1;
 
-const PACK_KEYS: &[&str] = &["format_version", "id", "title", "author", "description", "models", "lessons"];
+const PACK_KEYS: &[&str] = &[
+    "format_version",
+    "id",
+    "title",
+    "author",
+    "description",
+    "models",
+    "lessons",
+];
 
 #[derive(Debug, Deserialize)]
 struct RawPack {
@@ -72,7 +80,8 @@ impl Origin<'_> {
                 .find(|(n, _)| *n == file)
                 .map(|(_, t)| t.to_string())
                 .ok_or_else(|| format!("'{file}' is not one of the built-in lesson files")),
-            Origin::Dir(d) => std::fs::read_to_string(d.join(file)).map_err(|e| format!("cannot read '{file}': {e}")),
+            Origin::Dir(d) => std::fs::read_to_string(d.join(file))
+                .map_err(|e| format!("cannot read '{file}': {e}")),
         }
     }
 }
@@ -152,12 +161,25 @@ fn load(origin: Origin) -> (Pack, Vec<Diagnostic>) {
     let text = match origin.read("pack.toml") {
         Ok(t) => t,
         Err(e) => {
-            out.push(Diagnostic { file: manifest, line: 1, col: 1, message: format!("{e} (a pack is a directory with a pack.toml)"), warning: false });
+            out.push(Diagnostic {
+                file: manifest,
+                line: 1,
+                col: 1,
+                message: format!("{e} (a pack is a directory with a pack.toml)"),
+                warning: false,
+            });
             return (empty_pack(catalog, dir), out);
         }
     };
-    let mut d = Diags { src: Source { file: &manifest, text: &text }, out: &mut out };
-    let Some(raw) = directive::toml_piece::<RawPack>(&text, 0, PACK_KEYS, "pack.toml", &mut d) else {
+    let mut d = Diags {
+        src: Source {
+            file: &manifest,
+            text: &text,
+        },
+        out: &mut out,
+    };
+    let Some(raw) = directive::toml_piece::<RawPack>(&text, 0, PACK_KEYS, "pack.toml", &mut d)
+    else {
         return (empty_pack(catalog, dir), out);
     };
     match &raw.format_version {
@@ -172,7 +194,10 @@ fn load(origin: Origin) -> (Pack, Vec<Diagnostic>) {
         d.error(0, "pack.toml needs an `id`");
     }
     if raw.lessons.is_empty() {
-        d.error(0, "pack.toml lists no lessons: add `lessons = [\"01-intro.md\", ...]`");
+        d.error(
+            0,
+            "pack.toml lists no lessons: add `lessons = [\"01-intro.md\", ...]`",
+        );
     }
     // the pack's own models
     if let Origin::Dir(root) = &origin {
@@ -182,7 +207,10 @@ fn load(origin: Origin) -> (Pack, Vec<Diagnostic>) {
         };
         if let Some(mdir) = mdir {
             if !mdir.is_dir() {
-                d.error(off.unwrap_or(0), format!("the models directory '{}' does not exist", mdir.display()));
+                d.error(
+                    off.unwrap_or(0),
+                    format!("the models directory '{}' does not exist", mdir.display()),
+                );
             } else {
                 for e in catalog.add_dir(&mdir) {
                     d.out.extend(e.0);
@@ -190,7 +218,10 @@ fn load(origin: Origin) -> (Pack, Vec<Diagnostic>) {
             }
         }
     } else if let Some(m) = &raw.models {
-        d.error(m.span().start, "the built-in pack cannot have a models directory");
+        d.error(
+            m.span().start,
+            "the built-in pack cannot have a models directory",
+        );
     }
     // lessons
     let mut lessons = Vec::new();
@@ -206,7 +237,10 @@ fn load(origin: Origin) -> (Pack, Vec<Diagnostic>) {
         let ltext = match origin.read(name) {
             Ok(t) => t,
             Err(e) => {
-                d.error(off, format!("lesson '{name}' is listed but its file is missing: {e}"));
+                d.error(
+                    off,
+                    format!("lesson '{name}' is listed but its file is missing: {e}"),
+                );
                 continue;
             }
         };
@@ -216,12 +250,19 @@ fn load(origin: Origin) -> (Pack, Vec<Diagnostic>) {
         d.out.extend(ld);
         if let Some((lesson, id_off)) = lesson {
             if let Some(other) = ids_seen.get(&lesson.id) {
-                let (line, col) = Source { file: &lfile, text: &ltext }.line_col(id_off);
+                let (line, col) = Source {
+                    file: &lfile,
+                    text: &ltext,
+                }
+                .line_col(id_off);
                 d.out.push(Diagnostic {
                     file: lfile.clone(),
                     line,
                     col,
-                    message: format!("duplicate lesson id '{}': '{other}' has it too (progress is stored by id)", lesson.id),
+                    message: format!(
+                        "duplicate lesson id '{}': '{other}' has it too (progress is stored by id)",
+                        lesson.id
+                    ),
                     warning: false,
                 });
                 continue;
@@ -236,7 +277,11 @@ fn load(origin: Origin) -> (Pack, Vec<Diagnostic>) {
             let mut extra: Vec<String> = rd
                 .filter_map(|e| e.ok())
                 .filter_map(|e| e.file_name().into_string().ok())
-                .filter(|n| n.ends_with(".md") && !files_seen.contains_key(n) && !n.eq_ignore_ascii_case("README.md"))
+                .filter(|n| {
+                    n.ends_with(".md")
+                        && !files_seen.contains_key(n)
+                        && !n.eq_ignore_ascii_case("README.md")
+                })
                 .collect();
             extra.sort();
             for n in extra {
@@ -245,7 +290,9 @@ fn load(origin: Origin) -> (Pack, Vec<Diagnostic>) {
         }
     }
     let pack = Pack {
-        format_version: raw.format_version.map_or(PACK_FORMAT_VERSION, |v| v.into_inner()),
+        format_version: raw
+            .format_version
+            .map_or(PACK_FORMAT_VERSION, |v| v.into_inner()),
         id: raw.id.map(|i| i.into_inner()).unwrap_or_default(),
         title: raw.title.unwrap_or_default(),
         author: raw.author.unwrap_or_default(),
@@ -258,34 +305,65 @@ fn load(origin: Origin) -> (Pack, Vec<Diagnostic>) {
 }
 
 /// Parses one lesson file; returns the lesson and the byte offset of its id (for messages).
-fn parse_lesson(text: &str, name: &str, file: &str, catalog: &Catalog, out: &mut Vec<Diagnostic>) -> Option<(Lesson, usize)> {
-    let mut d = Diags { src: Source { file, text }, out };
+fn parse_lesson(
+    text: &str,
+    name: &str,
+    file: &str,
+    catalog: &Catalog,
+    out: &mut Vec<Diagnostic>,
+) -> Option<(Lesson, usize)> {
+    let mut d = Diags {
+        src: Source { file, text },
+        out,
+    };
     let scanned = scan::scan(text, &|n| DIRECTIVES.contains(&n));
     for e in &scanned.errors {
         d.error(e.offset, e.message.clone());
     }
     let (front_text, front_off) = scanned.front?;
-    let front: RawFront = directive::toml_piece(front_text, front_off, FRONT_KEYS, "the front matter", &mut d)?;
+    let front: RawFront = directive::toml_piece(
+        front_text,
+        front_off,
+        FRONT_KEYS,
+        "the front matter",
+        &mut d,
+    )?;
     let Some(id) = front.id else {
-        d.error(front_off, format!("the front matter of '{name}' needs an `id` (progress is stored by it)"));
+        d.error(
+            front_off,
+            format!("the front matter of '{name}' needs an `id` (progress is stored by it)"),
+        );
         return None;
     };
     let id_off = front_off + id.span().start;
-    let title = front.title.as_ref().map(|t| t.get_ref().clone()).unwrap_or_else(|| {
-        d.error(front_off, format!("the front matter of '{name}' needs a `title`"));
-        String::new()
-    });
+    let title = front
+        .title
+        .as_ref()
+        .map(|t| t.get_ref().clone())
+        .unwrap_or_else(|| {
+            d.error(
+                front_off,
+                format!("the front matter of '{name}' needs a `title`"),
+            );
+            String::new()
+        });
     let default_model = match &front.model {
         Some(m) => match catalog.get(m.get_ref()) {
             Some(x) => Some(x),
             None => {
-                d.error(front_off + m.span().start, directive::unknown_model_message(m.get_ref(), catalog));
+                d.error(
+                    front_off + m.span().start,
+                    directive::unknown_model_message(m.get_ref(), catalog),
+                );
                 None
             }
         },
         None => None,
     };
-    let env = DirectiveEnv { catalog, default_model };
+    let env = DirectiveEnv {
+        catalog,
+        default_model,
+    };
     let mut steps = Vec::new();
     let mut question_ids: HashMap<String, usize> = HashMap::new();
     for parts in &scanned.steps {
@@ -300,9 +378,22 @@ fn parse_lesson(text: &str, name: &str, file: &str, catalog: &Catalog, out: &mut
         for p in parts {
             match p {
                 Part::Text(t) => md.push_str(t),
-                Part::Fence { name: dname, body, body_offset, offset, .. } => {
+                Part::Fence {
+                    name: dname,
+                    body,
+                    body_offset,
+                    offset,
+                    ..
+                } => {
                     flush(&mut md, &mut blocks);
-                    let kind = directive::parse_directive(dname, body, *body_offset, *offset, &env, &mut d);
+                    let kind = directive::parse_directive(
+                        dname,
+                        body,
+                        *body_offset,
+                        *offset,
+                        &env,
+                        &mut d,
+                    );
                     if let Some(DirectiveKind::Question(q)) = &kind {
                         let qoff = directive::key_offset(body, *body_offset, "id");
                         if let Some(first) = question_ids.insert(q.id.clone(), qoff) {
@@ -329,7 +420,10 @@ fn parse_lesson(text: &str, name: &str, file: &str, catalog: &Catalog, out: &mut
         steps.push(Step { title, blocks });
     }
     if steps.is_empty() {
-        d.error(front_off, format!("lesson '{name}' has no content after its front matter"));
+        d.error(
+            front_off,
+            format!("lesson '{name}' has no content after its front matter"),
+        );
     }
     Some((
         Lesson {

@@ -28,7 +28,10 @@ pub struct Progress {
 
 impl Default for Progress {
     fn default() -> Self {
-        Progress { format_version: PROGRESS_FORMAT_VERSION, lessons: BTreeMap::new() }
+        Progress {
+            format_version: PROGRESS_FORMAT_VERSION,
+            lessons: BTreeMap::new(),
+        }
     }
 }
 
@@ -69,7 +72,10 @@ impl Progress {
 
     /// The progress of a question, created when missing.
     pub fn question_mut(&mut self, lesson: &str, question: &str) -> &mut QuestionProgress {
-        self.lesson_mut(lesson).questions.entry(question.to_string()).or_default()
+        self.lesson_mut(lesson)
+            .questions
+            .entry(question.to_string())
+            .or_default()
     }
 
     /// Records one attempt; a correct one sets `correct` and `answered_at` (once).
@@ -129,8 +135,13 @@ impl ProgressStore {
     /// The store at `--progress FILE`, else `$SUSPENSION_LAB_PROGRESS`, else the platform data
     /// directory. `None` when no home directory is known.
     pub fn locate(flag: Option<&Path>) -> Option<ProgressStore> {
-        let env = std::env::var_os("SUSPENSION_LAB_PROGRESS").filter(|v| !v.is_empty()).map(PathBuf::from);
-        flag.map(Path::to_path_buf).or(env).or_else(default_path).map(|path| ProgressStore { path })
+        let env = std::env::var_os("SUSPENSION_LAB_PROGRESS")
+            .filter(|v| !v.is_empty())
+            .map(PathBuf::from);
+        flag.map(Path::to_path_buf)
+            .or(env)
+            .or_else(default_path)
+            .map(|path| ProgressStore { path })
     }
 
     /// Reads the file. A missing file is empty progress; a file that does not parse (e.g.
@@ -139,12 +150,30 @@ impl ProgressStore {
     pub fn load(&self) -> Result<Loaded, String> {
         let text = match std::fs::read_to_string(&self.path) {
             Ok(t) => t,
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Loaded { progress: Progress::default(), warning: None }),
-            Err(e) => return Err(format!("cannot read the progress file {}: {e}", self.path.display())),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                return Ok(Loaded {
+                    progress: Progress::default(),
+                    warning: None,
+                })
+            }
+            Err(e) => {
+                return Err(format!(
+                    "cannot read the progress file {}: {e}",
+                    self.path.display()
+                ))
+            }
         };
         let problem = match serde_json::from_str::<Progress>(&text) {
-            Ok(p) if p.format_version == PROGRESS_FORMAT_VERSION => return Ok(Loaded { progress: p, warning: None }),
-            Ok(p) => format!("it has format_version {}, this build reads {PROGRESS_FORMAT_VERSION}", p.format_version),
+            Ok(p) if p.format_version == PROGRESS_FORMAT_VERSION => {
+                return Ok(Loaded {
+                    progress: p,
+                    warning: None,
+                })
+            }
+            Ok(p) => format!(
+                "it has format_version {}, this build reads {PROGRESS_FORMAT_VERSION}",
+                p.format_version
+            ),
             Err(e) => format!("it is not valid progress JSON ({e})"),
         };
         let bak = self.backup_path();
@@ -153,7 +182,10 @@ impl ProgressStore {
             Ok(()) => format!("the progress file {} could not be used: {problem}; it was kept as {} and progress starts afresh", self.path.display(), bak.display()),
             Err(e) => format!("the progress file {} could not be used: {problem}; moving it to {} failed ({e}), so it is left alone and progress starts afresh", self.path.display(), bak.display()),
         };
-        Ok(Loaded { progress: Progress::default(), warning: Some(warning) })
+        Ok(Loaded {
+            progress: Progress::default(),
+            warning: Some(warning),
+        })
     }
 
     /// `<file>.bak`.
@@ -171,10 +203,15 @@ impl ProgressStore {
             Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
             _ => PathBuf::from("."),
         };
-        std::fs::create_dir_all(&dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
-        let name = self.path.file_name().map_or_else(|| "progress.json".into(), |n| n.to_string_lossy().into_owned());
+        std::fs::create_dir_all(&dir)
+            .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+        let name = self.path.file_name().map_or_else(
+            || "progress.json".into(),
+            |n| n.to_string_lossy().into_owned(),
+        );
         let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
-        let json = serde_json::to_string_pretty(p).map_err(|e| format!("cannot encode progress: {e}"))?;
+        let json =
+            serde_json::to_string_pretty(p).map_err(|e| format!("cannot encode progress: {e}"))?;
         let write = || -> std::io::Result<()> {
             let mut f = std::fs::File::create(&tmp)?;
             f.write_all(json.as_bytes())?;
@@ -197,20 +234,28 @@ impl ProgressStore {
 
 /// The platform data directory's progress file.
 pub fn default_path() -> Option<PathBuf> {
-    let var = |k: &str| std::env::var_os(k).filter(|v| !v.is_empty()).map(PathBuf::from);
+    let var = |k: &str| {
+        std::env::var_os(k)
+            .filter(|v| !v.is_empty())
+            .map(PathBuf::from)
+    };
     let base = if cfg!(target_os = "macos") {
         var("HOME").map(|h| h.join("Library").join("Application Support"))
     } else if cfg!(windows) {
         var("APPDATA")
     } else {
-        var("XDG_DATA_HOME").filter(|p| p.is_absolute()).or_else(|| var("HOME").map(|h| h.join(".local").join("share")))
+        var("XDG_DATA_HOME")
+            .filter(|p| p.is_absolute())
+            .or_else(|| var("HOME").map(|h| h.join(".local").join("share")))
     };
     base.map(|b| b.join("suspension-lab").join("progress.json"))
 }
 
 /// The current time, UTC, as `YYYY-MM-DDTHH:MM:SSZ`.
 pub fn now_rfc3339() -> String {
-    let secs = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs());
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
     rfc3339(secs)
 }
 
@@ -228,7 +273,12 @@ pub fn rfc3339(secs: u64) -> String {
     let d = doy - (153 * mp + 2) / 5 + 1;
     let m = if mp < 10 { mp + 3 } else { mp - 9 };
     let y = yoe + era * 400 + i64::from(m <= 2);
-    format!("{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}Z", rem / 3600, rem % 3600 / 60, rem % 60)
+    format!(
+        "{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}Z",
+        rem / 3600,
+        rem % 3600 / 60,
+        rem % 60
+    )
 }
 
 #[cfg(test)]

@@ -125,7 +125,11 @@ pub fn scan<'a>(text: &'a str, directive: &dyn Fn(&str) -> bool) -> Scanned<'a> 
         }
         if let Some((c, n, info)) = fence_open(line) {
             let name = info.split_whitespace().next().unwrap_or("");
-            let close = ls.iter().skip(i + 1).position(|(_, l)| fence_close(l, c, n)).map(|k| k + i + 1);
+            let close = ls
+                .iter()
+                .skip(i + 1)
+                .position(|(_, l)| fence_close(l, c, n))
+                .map(|k| k + i + 1);
             let Some(j) = close else {
                 s.errors.push(ScanError {
                     offset: off,
@@ -193,12 +197,26 @@ mod tests {
         let s = scan(LESSON, &|n| n == "chart");
         assert!(s.errors.is_empty(), "{:?}", s.errors);
         assert_eq!(s.front, Some(("id = \"x\"\n", 4)));
-        assert_eq!(s.steps.len(), 2, "the --- inside the text fence does not split");
-        let Part::Fence { name, body, body_offset, .. } = &s.steps[1][1] else { panic!("{:?}", s.steps[1]) };
+        assert_eq!(
+            s.steps.len(),
+            2,
+            "the --- inside the text fence does not split"
+        );
+        let Part::Fence {
+            name,
+            body,
+            body_offset,
+            ..
+        } = &s.steps[1][1]
+        else {
+            panic!("{:?}", s.steps[1])
+        };
         assert_eq!(*name, "chart");
         assert_eq!(*body, "kind = \"bode\"\n");
         assert_eq!(&LESSON[*body_offset..*body_offset + 4], "kind");
-        let Part::Text(t) = &s.steps[0][0] else { panic!() };
+        let Part::Text(t) = &s.steps[0][0] else {
+            panic!()
+        };
         assert_eq!(first_heading(t).as_deref(), Some("One"));
     }
 
