@@ -17,7 +17,10 @@ fn key_to_frame(c: &mut Criterion) {
     let catalog = Catalog::builtin().expect("built-in models load");
     let model = catalog.get("full-car").expect("full car");
     let mut app = App::lab(model, &[], Theme::default()).expect("lab opens");
-    let c_index = app.live().and_then(|l| l.sliders.iter().position(|s| s.name == "c")).expect("slider c");
+    let c_index = app
+        .live()
+        .and_then(|l| l.sliders.iter().position(|s| s.name == "c"))
+        .expect("slider c");
     for _ in 0..c_index {
         for k in keys::parse_keys("<Down>").expect("keys") {
             handle_key(&mut app, k);

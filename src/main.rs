@@ -35,10 +35,7 @@ fn main() {
                 &mut stderr.lock(),
             )
         }
-        None => {
-            eprintln!("the lesson UI is not built yet; try `suspension-lab --help`");
-            1
-        }
+        None => home(args.pack.as_deref(), args.progress.as_deref()),
     };
     std::process::exit(code);
 }
@@ -65,6 +62,36 @@ fn lab(catalog: &Catalog, model: &str, set: &[String]) -> i32 {
         return 1;
     }
     match suspension_lab::tui::run_lab(model, &overrides) {
+        Ok(()) => 0,
+        Err(e) => {
+            eprintln!("error: {e}");
+            1
+        }
+    }
+}
+
+/// `suspension-lab [--pack DIR]`: the lessons in the terminal.
+fn home(pack: Option<&std::path::Path>, progress: Option<&std::path::Path>) -> i32 {
+    use std::io::IsTerminal;
+    let pack = match pack {
+        Some(dir) => suspension_lab::lesson::Pack::load(dir),
+        None => suspension_lab::lesson::Pack::builtin(),
+    };
+    let pack = match pack {
+        Ok(p) => p,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return 1;
+        }
+    };
+    if !std::io::stdout().is_terminal() {
+        eprintln!(
+            "error: the lessons need a terminal (stdout is not one); see `suspension-lab --help`"
+        );
+        return 1;
+    }
+    let store = suspension_lab::lesson::progress::ProgressStore::locate(progress);
+    match suspension_lab::tui::run_home(pack, store) {
         Ok(()) => 0,
         Err(e) => {
             eprintln!("error: {e}");

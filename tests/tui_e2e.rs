@@ -128,23 +128,51 @@ impl Drop for Tmux {
     }
 }
 
-/// A private copy of this branch's binary (the target directory may be shared, and another
-/// build could replace the file while the test runs).
+/// A private copy of this branch's binary. The target directory may be shared between
+/// worktrees, and another branch's build can replace `target/debug/suspension-lab` at any
+/// moment; then the newest `deps/suspension_lab-*` executable that has the `lab` subcommand
+/// is used (the binary of the build that just ran these tests).
 fn binary(dir: &Path) -> PathBuf {
-    let src = PathBuf::from(env!("CARGO_BIN_EXE_suspension-lab"));
+    let has_lab = |p: &Path| {
+        Command::new(p)
+            .args(["lab", "--help"])
+            .output()
+            .map(|o| {
+                o.status.success()
+                    && String::from_utf8_lossy(&o.stdout).contains("The terminal sandbox")
+            })
+            .unwrap_or(false)
+    };
     let dst = dir.join("suspension-lab");
-    std::fs::copy(&src, &dst).expect("copy the binary");
-    let ok = Command::new(&dst)
-        .args(["lab", "--help"])
-        .output()
-        .map(|o| o.status.success())
-        .unwrap_or(false);
-    assert!(
-        ok,
-        "{} has no `lab` subcommand: the shared target directory holds another branch's build; rebuild and re-run",
+    let src = PathBuf::from(env!("CARGO_BIN_EXE_suspension-lab"));
+    if std::fs::copy(&src, &dst).is_ok() && has_lab(&dst) {
+        return dst;
+    }
+    let mut candidates: Vec<(std::time::SystemTime, PathBuf)> = src
+        .parent()
+        .map(|d| d.join("deps"))
+        .and_then(|d| std::fs::read_dir(d).ok())
+        .into_iter()
+        .flatten()
+        .filter_map(|e| e.ok())
+        .map(|e| e.path())
+        .filter(|p| {
+            p.file_name()
+                .and_then(|n| n.to_str())
+                .is_some_and(|n| n.starts_with("suspension_lab-") && !n.contains('.'))
+        })
+        .filter_map(|p| Some((std::fs::metadata(&p).ok()?.modified().ok()?, p)))
+        .collect();
+    candidates.sort_by(|a, b| b.0.cmp(&a.0));
+    for (_, p) in candidates {
+        if std::fs::copy(&p, &dst).is_ok() && has_lab(&dst) {
+            return dst;
+        }
+    }
+    panic!(
+        "no suspension-lab binary with the `lab` subcommand found near {}",
         src.display()
     );
-    dst
 }
 
 fn chart_rows(screen: &str) -> String {

@@ -272,3 +272,175 @@ fn every_shipped_model_opens_in_every_experiment() {
         }
     }
 }
+
+// ------------------------------------------------------------------ pack home and lessons
+
+use suspension_lab::lesson::progress::Progress;
+use suspension_lab::lesson::{Block, DirectiveKind, Pack};
+
+fn home(keys_: &str) -> App {
+    let pack = Pack::builtin().expect("built-in pack loads");
+    let mut app = App::home(Arc::new(pack), Progress::default(), None, Theme::default());
+    press(&mut app, keys_);
+    app
+}
+
+/// Keys that open lesson `lesson` (0-based) at page `step` from the pack home.
+fn open_keys(lesson: usize, step: usize) -> String {
+    format!("{}<Enter>{}", "<Down>".repeat(lesson), "n".repeat(step))
+}
+
+/// The first (lesson, page) holding a directive of each kind.
+fn first_pages() -> Vec<(&'static str, usize, usize)> {
+    let pack = Pack::builtin().expect("pack");
+    let kinds = [
+        "chart",
+        "bode",
+        "equations",
+        "matrix",
+        "modes",
+        "compare",
+        "question",
+    ];
+    let mut out = Vec::new();
+    for k in kinds {
+        'find: for (li, l) in pack.lessons.iter().enumerate() {
+            for (si, s) in l.steps.iter().enumerate() {
+                for b in &s.blocks {
+                    let Block::Directive(d) = b else { continue };
+                    let name = match &d.kind {
+                        DirectiveKind::Chart(c)
+                            if c.kind == suspension_lab::lesson::ChartKind::Bode =>
+                        {
+                            "bode"
+                        }
+                        DirectiveKind::Chart(_) => "chart",
+                        DirectiveKind::Equations(_) => "equations",
+                        DirectiveKind::Matrix(_) => "matrix",
+                        DirectiveKind::Modes(_) => "modes",
+                        DirectiveKind::Compare(_) => "compare",
+                        DirectiveKind::Question(_) => "question",
+                    };
+                    if name == k {
+                        out.push((k, li, si));
+                        break 'find;
+                    }
+                }
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn pack_home() {
+    let app = home("");
+    insta::assert_snapshot!("pack_home_80x24", frame(&app, 80, 24).backend());
+    insta::assert_snapshot!("pack_home_120x40", frame(&app, 120, 40).backend());
+}
+
+#[test]
+fn lesson_pages_with_each_directive() {
+    let pages = first_pages();
+    assert!(pages.len() >= 5, "directive kinds found: {pages:?}");
+    for (kind, li, si) in pages {
+        let app = home(&open_keys(li, si));
+        insta::assert_snapshot!(
+            format!("lesson_{kind}_120x40"),
+            frame(&app, 120, 40).backend()
+        );
+        insta::assert_snapshot!(
+            format!("lesson_{kind}_80x24"),
+            frame(&app, 80, 24).backend()
+        );
+    }
+}
+
+/// The example: open lesson 3, focus the damping slider, press → five times.
+#[test]
+fn lesson_3_damping_slider() {
+    let mut app = home(&open_keys(2, 0));
+    // find a page with a damping slider
+    for _ in 0..10 {
+        if app
+            .live()
+            .is_some_and(|l| l.sliders.iter().any(|s| s.name == "c"))
+        {
+            break;
+        }
+        press(&mut app, "n");
+    }
+    let i = app
+        .live()
+        .and_then(|l| l.sliders.iter().position(|s| s.name == "c"))
+        .expect("lesson 3 has a damping slider");
+    press(&mut app, &"<Down>".repeat(i));
+    let before = app.live().map(|l| l.sliders[i].value).unwrap_or_default();
+    press(&mut app, "<Right><Right><Right><Right><Right>");
+    let live = app.live().expect("live chart");
+    assert!(live.sliders[i].value > before);
+    insta::assert_snapshot!(
+        "lesson_3_damping_right_x5_120x40",
+        frame(&app, 120, 40).backend()
+    );
+}
+
+#[test]
+fn answering_a_question_records_progress() {
+    let (_, li, si) = first_pages()
+        .into_iter()
+        .find(|p| p.0 == "question")
+        .expect("a question");
+    let mut app = home(&open_keys(li, si));
+    let q = app.question().expect("question on the page").clone();
+    let answer = q.answer.clone().expect("answer computes");
+    press(&mut app, "h");
+    press(&mut app, &format!("a{}<Enter>", answer * 3.0));
+    assert!(
+        app.question()
+            .and_then(|q| q.feedback.clone())
+            .is_some_and(|f| !f.1),
+        "a wrong answer is wrong"
+    );
+    press(
+        &mut app,
+        &format!("a{}<Enter>", suspension_lab::fmt_sig(answer, 6)),
+    );
+    assert!(
+        app.question()
+            .and_then(|q| q.feedback.clone())
+            .is_some_and(|f| f.1),
+        "the right answer is right"
+    );
+    let lesson_id = app
+        .pack
+        .as_ref()
+        .map(|p| p.lessons[li].id.clone())
+        .unwrap_or_default();
+    let qp = &app.progress.lessons[&lesson_id].questions[&q.question.id];
+    assert_eq!(qp.attempts, 2);
+    assert!(qp.correct);
+    assert_eq!(qp.hints_used, u32::from(!q.question.hints.is_empty()));
+    assert_eq!(app.progress.lessons[&lesson_id].step, si);
+    insta::assert_snapshot!("question_answered_120x40", frame(&app, 120, 40).backend());
+}
+
+/// Every page of every lesson renders (and small sizes do not panic).
+#[test]
+fn every_lesson_page_renders() {
+    let pack = Pack::builtin().expect("pack");
+    for (li, l) in pack.lessons.iter().enumerate() {
+        let mut app = home(&open_keys(li, 0));
+        for _ in 0..l.steps.len() {
+            for (w, h) in [(80, 24), (120, 40), (60, 18), (30, 12), (1, 1)] {
+                frame(&app, w, h);
+            }
+            press(&mut app, "n");
+        }
+        press(&mut app, "q");
+        assert!(
+            matches!(app.screen(), Some(Screen::Home(_))),
+            "q goes back to the lessons"
+        );
+    }
+}

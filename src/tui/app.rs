@@ -2,9 +2,12 @@
 //! where it changes (`update`). Rendering (`view`) only reads this state.
 
 use crate::experiment::{BodeSpec, Experiment, Kind, Outcome, Series, Simulation};
+use crate::lesson::progress::{Progress, ProgressStore};
+use crate::lesson::{Block, ChartSpec, DirectiveKind, Pack, Question, SliderTarget};
 use crate::model::{Model, Parameter, PointRef};
 use crate::road::RoadSpec;
 use crate::solve::Method;
+use ratatui::text::{Line, Span};
 use std::sync::Arc;
 
 use super::theme::Theme;
@@ -78,6 +81,8 @@ pub enum Target {
     Param(String),
     /// The time step of a time response, s.
     Dt,
+    /// A controller gain of a lesson chart (`kp`, `r`, ...).
+    Gain(String),
 }
 
 /// One slider: a value in a range with a step.
@@ -259,6 +264,8 @@ pub struct Live {
     /// A message under the sliders: (text, is an error).
     pub message: Option<(String, bool)>,
     pub geometry: SideView,
+    /// A lesson chart: the experiment is rebuilt from the spec and the slider values.
+    pub spec: Option<Arc<ChartSpec>>,
 }
 
 impl Live {
@@ -275,6 +282,7 @@ impl Live {
             edit: None,
             message: None,
             geometry: SideView::default(),
+            spec: None,
         };
         live.solve();
         live.ghost = None;
@@ -284,6 +292,20 @@ impl Live {
     /// Pushes the slider values into the experiment and re-runs it. The previous result
     /// becomes the ghost.
     pub fn solve(&mut self) {
+        if let Some(spec) = &self.spec {
+            let values: Vec<f64> = self.sliders.iter().map(|s| s.value).collect();
+            match spec.experiments(&values) {
+                Ok(mut v) if !v.is_empty() => self.experiment = v.remove(0).1,
+                Ok(_) => {
+                    self.result = Err("the chart has no experiment".into());
+                    return;
+                }
+                Err(e) => {
+                    self.result = Err(e);
+                    return;
+                }
+            }
+        }
         for s in &self.sliders {
             match &s.target {
                 Target::Param(name) => {
@@ -297,6 +319,7 @@ impl Live {
                         sim.dt = s.value;
                     }
                 }
+                Target::Gain(_) => {}
             }
         }
         self.geometry = SideView::of(&self.experiment.model, &self.experiment.params);
@@ -317,6 +340,47 @@ impl Live {
                 self.result = Err(e.to_string());
             }
         }
+    }
+
+    /// The live experiment of a lesson directive.
+    pub fn from_spec(spec: &ChartSpec) -> Result<Live, String> {
+        let sliders: Vec<Slider> = spec
+            .sliders
+            .iter()
+            .map(|s| {
+                let (name, target) = match &s.target {
+                    SliderTarget::Param(p) => (p.clone(), Target::Param(p.clone())),
+                    SliderTarget::Dt => ("dt".to_string(), Target::Dt),
+                    SliderTarget::Gain(g) => (g.clone(), Target::Gain(g.clone())),
+                };
+                let step = if s.step > 0.0 && s.step.is_finite() {
+                    s.step
+                } else {
+                    ((s.max - s.min) / 100.0).abs().max(1e-12)
+                };
+                Slider {
+                    name,
+                    label: s.label.clone(),
+                    unit: s.unit.clone(),
+                    value: s.value,
+                    default: s.value,
+                    min: s.min.min(s.value),
+                    max: s.max.max(s.value),
+                    step,
+                    target,
+                }
+            })
+            .collect();
+        let mut first = spec.experiments(&spec.default_values())?;
+        if first.is_empty() {
+            return Err("the chart has no experiment".into());
+        }
+        let experiment = first.remove(0).1;
+        let mut live = Live::new(experiment, sliders);
+        live.spec = Some(Arc::new(spec.clone()));
+        live.solve();
+        live.ghost = None;
+        Ok(live)
     }
 
     pub fn focused(&self) -> Option<&Slider> {
@@ -446,12 +510,191 @@ impl Lab {
 #[derive(Debug, Clone)]
 pub enum Screen {
     Lab(Box<Lab>),
+    Home(Home),
+    Lesson(Box<LessonView>),
+}
+
+/// The pack home: the lessons with the student's progress, then a sandbox per model.
+#[derive(Debug, Clone, Default)]
+pub struct Home {
+    pub selected: usize,
+}
+
+/// A question being worked on.
+#[derive(Debug, Clone)]
+pub struct QuestionState {
+    pub question: Question,
+    /// The right answer, computed on the question's model (or why it cannot be).
+    pub answer: Result<f64, String>,
+    /// The number being typed (None: not typing).
+    pub input: Option<String>,
+    pub hints: usize,
+    /// Right / wrong after the last attempt: (text, right).
+    pub feedback: Option<(String, bool)>,
+    /// The explanation is shown (answered right, or given up).
+    pub revealed: bool,
+}
+
+/// One lesson, one step (page) at a time.
+#[derive(Debug, Clone)]
+pub struct LessonView {
+    pub lesson: usize,
+    pub step: usize,
+    pub scroll: u16,
+    /// The rendered text of the step (Markdown, equations, matrices).
+    pub text: Vec<Line<'static>>,
+    /// The step's live chart or modes directive: (title, live).
+    pub live: Option<(String, Live)>,
+    pub question: Option<QuestionState>,
+}
+
+impl LessonView {
+    /// Opens step `step` of lesson `lesson` of a pack.
+    pub fn open(pack: &Pack, lesson: usize, step: usize, theme: &Theme) -> Option<LessonView> {
+        let l = pack.lessons.get(lesson)?;
+        let step = step.min(l.steps.len().saturating_sub(1));
+        let mut text: Vec<Line<'static>> = Vec::new();
+        let mut live = None;
+        let mut question = None;
+        if let Some(st) = l.steps.get(step) {
+            for b in &st.blocks {
+                match b {
+                    Block::Markdown(md) => text.extend(super::markdown::render(md, theme)),
+                    Block::Directive(d) => match &d.kind {
+                        DirectiveKind::Chart(spec)
+                        | DirectiveKind::Modes(spec)
+                        | DirectiveKind::Compare(spec) => {
+                            if live.is_none() {
+                                let l = match Live::from_spec(spec) {
+                                    Ok(l) => l,
+                                    Err(e) => {
+                                        let mut l = Live::new(
+                                            Experiment::new(spec.model.clone(), Kind::Modes),
+                                            Vec::new(),
+                                        );
+                                        l.result = Err(e);
+                                        l
+                                    }
+                                };
+                                live = Some((spec.title.clone(), l));
+                            } else {
+                                text.push(Line::from(Span::styled(
+                                    format!(
+                                        "[{}: one live chart a page; see the next one]",
+                                        spec.title
+                                    ),
+                                    theme.dim(),
+                                )));
+                            }
+                        }
+                        DirectiveKind::Equations(eq) => {
+                            let params = eq
+                                .model
+                                .params_with(&eq.set)
+                                .unwrap_or_else(|_| eq.model.defaults());
+                            text.push(Line::from(Span::styled(
+                                format!("Equations of motion ({})", eq.model.id),
+                                theme.title(),
+                            )));
+                            for (symbolic, on) in [(true, eq.symbolic), (false, eq.numeric)] {
+                                if !on {
+                                    continue;
+                                }
+                                match crate::mechanics::equations(&eq.model, &params, symbolic) {
+                                    Ok(lines) => text.extend(lines.into_iter().map(|s| {
+                                        Line::from(Span::styled(format!("    {s}"), theme.accent()))
+                                    })),
+                                    Err(e) => text.push(Line::from(Span::styled(
+                                        e.to_string(),
+                                        theme.error(),
+                                    ))),
+                                }
+                            }
+                            text.push(Line::default());
+                        }
+                        DirectiveKind::Matrix(m) => {
+                            text.extend(matrix_lines(m, theme));
+                        }
+                        DirectiveKind::Question(q) => {
+                            if question.is_none() {
+                                question = Some(QuestionState {
+                                    question: q.clone(),
+                                    answer: q.answer_value(),
+                                    input: None,
+                                    hints: 0,
+                                    feedback: None,
+                                    revealed: false,
+                                });
+                            }
+                        }
+                    },
+                }
+            }
+        }
+        Some(LessonView {
+            lesson,
+            step,
+            scroll: 0,
+            text,
+            live,
+            question,
+        })
+    }
+}
+
+fn matrix_lines(m: &crate::lesson::MatrixSpec, theme: &Theme) -> Vec<Line<'static>> {
+    let mut out = Vec::new();
+    let params = m
+        .model
+        .params_with(&m.set)
+        .unwrap_or_else(|_| m.model.defaults());
+    let mut e = Experiment::new(m.model.clone(), Kind::Modes);
+    e.params = params;
+    let (mech, ss) = match e.system() {
+        Ok(x) => x,
+        Err(err) => return vec![Line::from(Span::styled(err.to_string(), theme.error()))],
+    };
+    for name in &m.show {
+        let (mat, rows, cols) = match name.as_str() {
+            "M" => (&mech.m, &mech.dofs, &mech.dofs),
+            "C" => (&mech.c, &mech.dofs, &mech.dofs),
+            "K" => (&mech.k, &mech.dofs, &mech.dofs),
+            "K_r" => (&mech.kr, &mech.dofs, &mech.roads),
+            "C_r" => (&mech.cr, &mech.dofs, &mech.roads),
+            "B_u" => (&mech.bu, &mech.dofs, &mech.actuators),
+            "A" => (&ss.a, &ss.states, &ss.states),
+            "B" => (&ss.b, &ss.states, &ss.inputs),
+            "C_out" => (&ss.c, &ss.outputs, &ss.states),
+            "D" => (&ss.d, &ss.outputs, &ss.inputs),
+            _ => continue,
+        };
+        for (i, l) in crate::report::matrix(name, mat, rows, cols)
+            .lines()
+            .enumerate()
+        {
+            let style = if i == 0 {
+                theme.title()
+            } else {
+                ratatui::style::Style::new()
+            };
+            out.push(Line::from(Span::styled(format!("  {l}"), style)));
+        }
+        out.push(Line::default());
+    }
+    out
 }
 
 /// The whole state of the terminal app.
 #[derive(Debug, Clone)]
 pub struct App {
     pub screens: Vec<Screen>,
+    /// The lesson pack (None: the sandbox alone).
+    pub pack: Option<Arc<Pack>>,
+    pub progress: Progress,
+    /// Where progress is saved (None: not saved, e.g. in tests).
+    pub store: Option<ProgressStore>,
+    /// A message for the status line (e.g. progress could not be saved).
+    pub notice: Option<String>,
     pub help: bool,
     pub quit: bool,
     pub theme: Theme,
@@ -488,6 +731,17 @@ pub enum Message {
     PrevMode,
     /// An animation tick (~20 per second while something moves).
     Tick,
+    /// Pack home: open the selected lesson (at the step the student left) or sandbox.
+    Open,
+    NextStep,
+    PrevStep,
+    ScrollDown,
+    ScrollUp,
+    /// Start typing an answer to the step's question.
+    Answer,
+    Hint,
+    /// Give up: show the answer and the explanation.
+    Reveal,
 }
 
 impl App {
@@ -499,11 +753,35 @@ impl App {
     ) -> Result<App, String> {
         Ok(App {
             screens: vec![Screen::Lab(Box::new(Lab::new(model, overrides)?))],
+            pack: None,
+            progress: Progress::default(),
+            store: None,
+            notice: None,
             help: false,
             quit: false,
             theme,
             frame: 0,
         })
+    }
+
+    /// The pack home of a lesson pack.
+    pub fn home(
+        pack: Arc<Pack>,
+        progress: Progress,
+        store: Option<ProgressStore>,
+        theme: Theme,
+    ) -> App {
+        App {
+            screens: vec![Screen::Home(Home::default())],
+            pack: Some(pack),
+            progress,
+            store,
+            notice: None,
+            help: false,
+            quit: false,
+            theme,
+            frame: 0,
+        }
     }
 
     pub fn screen(&self) -> Option<&Screen> {
@@ -513,6 +791,24 @@ impl App {
     pub fn live(&self) -> Option<&Live> {
         match self.screen()? {
             Screen::Lab(l) => Some(&l.live),
+            Screen::Lesson(v) => v.live.as_ref().map(|x| &x.1),
+            Screen::Home(_) => None,
+        }
+    }
+
+    /// The question of the lesson on screen.
+    pub fn question(&self) -> Option<&QuestionState> {
+        match self.screen()? {
+            Screen::Lesson(v) => v.question.as_ref(),
+            _ => None,
+        }
+    }
+
+    fn save(&mut self) {
+        if let Some(store) = &self.store {
+            if let Err(e) = store.save(&self.progress) {
+                self.notice = Some(e);
+            }
         }
     }
 
@@ -523,12 +819,17 @@ impl App {
                 Some(Screen::Lab(l)) => {
                     l.choice == Choice::Modes && matches!(l.live.result, Ok(Outcome::Modes(_)))
                 }
-                None => false,
+                Some(Screen::Lesson(v)) => v
+                    .live
+                    .as_ref()
+                    .is_some_and(|l| matches!(l.1.result, Ok(Outcome::Modes(_)))),
+                _ => false,
             }
     }
 
     pub fn editing(&self) -> bool {
         self.live().is_some_and(|l| l.edit.is_some())
+            || self.question().is_some_and(|q| q.input.is_some())
     }
 }
 
@@ -553,20 +854,172 @@ pub fn update(app: &mut App, msg: Message) {
         }
         _ => {}
     }
+    let editing = app.editing();
+    if msg == Message::Back && !editing {
+        app.screens.pop();
+        if app.screens.is_empty() {
+            app.quit = true;
+        }
+        return;
+    }
+    let theme = app.theme;
     let Some(screen) = app.screens.last_mut() else {
         app.quit = true;
         return;
     };
     match screen {
-        Screen::Lab(lab) => {
-            if msg == Message::Back && lab.live.edit.is_none() {
-                app.screens.pop();
-                if app.screens.is_empty() {
-                    app.quit = true;
+        Screen::Lab(lab) => update_lab(lab, msg),
+        Screen::Home(home) => {
+            let Some(pack) = app.pack.clone() else { return };
+            let n = pack.lessons.len() + pack.catalog.models.len();
+            match msg {
+                Message::FocusNext if n > 0 => home.selected = (home.selected + 1) % n,
+                Message::FocusPrev if n > 0 => home.selected = (home.selected + n - 1) % n,
+                Message::Open => {
+                    let sel = home.selected;
+                    if let Some(l) = pack.lessons.get(sel) {
+                        let step = app.progress.lessons.get(&l.id).map(|p| p.step).unwrap_or(0);
+                        if let Some(v) = LessonView::open(&pack, sel, step, &theme) {
+                            app.progress.set_step(&l.id, v.step);
+                            app.screens.push(Screen::Lesson(Box::new(v)));
+                            app.save();
+                        }
+                    } else if let Some(m) = pack.catalog.models.get(sel - pack.lessons.len()) {
+                        match Lab::new(m.clone(), &[]) {
+                            Ok(lab) => app.screens.push(Screen::Lab(Box::new(lab))),
+                            Err(e) => app.notice = Some(e),
+                        }
+                    }
+                }
+                _ => {}
+            }
+        }
+        Screen::Lesson(view) => {
+            let Some(pack) = app.pack.clone() else { return };
+            let Some(lesson) = pack.lessons.get(view.lesson) else {
+                return;
+            };
+            let id = lesson.id.clone();
+            let steps = lesson.steps.len();
+            // typing an answer
+            if let Some(q) = view.question.as_mut().filter(|q| q.input.is_some()) {
+                match msg {
+                    Message::EditChar(c) => {
+                        if let Some(t) = &mut q.input {
+                            if t.len() < 24 {
+                                t.push(c);
+                            }
+                        }
+                    }
+                    Message::EditBackspace => {
+                        if let Some(t) = &mut q.input {
+                            t.pop();
+                        }
+                    }
+                    Message::Back => q.input = None,
+                    Message::EditCommit => {
+                        let text = q.input.clone().unwrap_or_default();
+                        let Ok(v) = text.trim().parse::<f64>() else {
+                            q.feedback = Some((
+                                format!("'{}' is not a number; type e.g. 1.2", text.trim()),
+                                false,
+                            ));
+                            return;
+                        };
+                        let answer = match &q.answer {
+                            Ok(a) => *a,
+                            Err(e) => {
+                                q.feedback =
+                                    Some((format!("this question cannot be graded: {e}"), false));
+                                return;
+                            }
+                        };
+                        let grade = q.question.grade(v, answer);
+                        q.input = None;
+                        let tol = match q.question.tolerance {
+                            crate::lesson::Tolerance::Relative(t) => {
+                                format!("within {} %", crate::fmt_sig(t * 100.0, 3))
+                            }
+                            crate::lesson::Tolerance::Absolute(t) => {
+                                format!("within {} {}", crate::fmt_sig(t, 3), q.question.unit)
+                            }
+                        };
+                        let fb = match grade {
+                            crate::lesson::Grade::Correct => {
+                                q.revealed = true;
+                                (format!("✓ right: {} {} ({tol})", crate::fmt_sig(answer, 4), q.question.unit), true)
+                            }
+                            crate::lesson::Grade::TooHigh => (format!("✗ {} is too high ({tol} counts); h for a hint, x to see the answer", crate::fmt_num(v)), false),
+                            crate::lesson::Grade::TooLow => (format!("✗ {} is too low ({tol} counts); h for a hint, x to see the answer", crate::fmt_num(v)), false),
+                        };
+                        q.feedback = Some(fb);
+                        let qid = q.question.id.clone();
+                        app.progress.record_attempt(&id, &qid, grade.is_correct());
+                        app.save();
+                    }
+                    _ => {}
                 }
                 return;
             }
-            update_lab(lab, msg);
+            match msg {
+                Message::NextStep => {
+                    if view.step + 1 < steps {
+                        if let Some(v) = LessonView::open(&pack, view.lesson, view.step + 1, &theme)
+                        {
+                            **view = v;
+                            app.progress.set_step(&id, view.step);
+                            app.save();
+                        }
+                    } else {
+                        app.progress.complete(&id);
+                        app.notice = Some(format!(
+                            "lesson '{}' done; q goes back to the lessons",
+                            lesson.title
+                        ));
+                        app.save();
+                    }
+                }
+                Message::PrevStep if view.step > 0 => {
+                    if let Some(v) = LessonView::open(&pack, view.lesson, view.step - 1, &theme) {
+                        **view = v;
+                        app.progress.set_step(&id, view.step);
+                        app.save();
+                    }
+                }
+                Message::ScrollDown => view.scroll = view.scroll.saturating_add(3),
+                Message::ScrollUp => view.scroll = view.scroll.saturating_sub(3),
+                Message::Answer => {
+                    if let Some(q) = &mut view.question {
+                        q.input = Some(String::new());
+                    }
+                }
+                Message::Hint => {
+                    if let Some(q) = &mut view.question {
+                        if q.hints < q.question.hints.len() {
+                            q.hints += 1;
+                            let qid = q.question.id.clone();
+                            app.progress.record_hint(&id, &qid);
+                            app.save();
+                        }
+                    }
+                }
+                Message::Reveal => {
+                    if let Some(q) = &mut view.question {
+                        q.revealed = true;
+                        if let Ok(a) = q.answer {
+                            q.feedback = Some((
+                                format!("the answer: {} {}", crate::fmt_sig(a, 4), q.question.unit),
+                                false,
+                            ));
+                        }
+                    }
+                }
+                _ => {
+                    if let Some((_, live)) = &mut view.live {
+                        update_live(live, msg);
+                    }
+                }
+            }
         }
     }
 }

@@ -11,6 +11,10 @@ use super::app::{App, Choice, Message};
 pub enum Context {
     /// Everywhere (unless typing or the help overlay is open).
     Global,
+    /// The pack home (the list of lessons).
+    Home,
+    /// A lesson page.
+    Lesson,
     /// A chart with sliders (the sandbox, a lesson's live chart).
     Sliders,
     /// The modes view.
@@ -25,6 +29,8 @@ impl Context {
     pub fn title(self) -> &'static str {
         match self {
             Context::Global => "Everywhere",
+            Context::Home => "Lessons",
+            Context::Lesson => "Lesson",
             Context::Sliders => "Chart and sliders",
             Context::Modes => "Modes view",
             Context::Edit => "Typing a value",
@@ -120,6 +126,88 @@ pub static KEYMAP: &[Binding] = &[
         "close this help",
         Some("close"),
         Message::Back,
+    ),
+    // the pack home
+    b(
+        Home,
+        &[(KeyCode::Down, NONE), (KeyCode::Tab, NONE), ch('j')],
+        "↓ j",
+        "next lesson",
+        None,
+        Message::FocusNext,
+    ),
+    b(
+        Home,
+        &[(KeyCode::Up, NONE), (KeyCode::BackTab, SHIFT), ch('k')],
+        "↑ k",
+        "previous lesson",
+        Some("select"),
+        Message::FocusPrev,
+    ),
+    b(
+        Home,
+        &[(KeyCode::Enter, NONE)],
+        "Enter",
+        "open (resumes where you left)",
+        Some("open"),
+        Message::Open,
+    ),
+    // a lesson
+    b(
+        Lesson,
+        &[ch('n'), (KeyCode::PageDown, NONE)],
+        "n PgDn",
+        "next page",
+        Some("next"),
+        Message::NextStep,
+    ),
+    b(
+        Lesson,
+        &[ch('p'), (KeyCode::PageUp, NONE)],
+        "p PgUp",
+        "previous page",
+        Some("prev"),
+        Message::PrevStep,
+    ),
+    b(
+        Lesson,
+        &[ch('j')],
+        "j",
+        "scroll the text down",
+        None,
+        Message::ScrollDown,
+    ),
+    b(
+        Lesson,
+        &[ch('k')],
+        "k",
+        "scroll the text up",
+        None,
+        Message::ScrollUp,
+    ),
+    b(
+        Lesson,
+        &[ch('a')],
+        "a",
+        "answer the question",
+        Some("answer"),
+        Message::Answer,
+    ),
+    b(
+        Lesson,
+        &[ch('h')],
+        "h",
+        "next hint",
+        Some("hint"),
+        Message::Hint,
+    ),
+    b(
+        Lesson,
+        &[ch('x')],
+        "x",
+        "show the answer",
+        None,
+        Message::Reveal,
     ),
     // sliders and chart
     b(
@@ -371,6 +459,11 @@ pub fn contexts(app: &App) -> Vec<Context> {
         return vec![Edit];
     }
     let mut v = Vec::new();
+    match app.screen() {
+        Some(super::app::Screen::Home(_)) => v.push(Home),
+        Some(super::app::Screen::Lesson(_)) => v.push(Lesson),
+        _ => {}
+    }
     if app.live().is_some() {
         if app.animating()
             || app
@@ -456,6 +549,11 @@ pub fn help_sections(app: &App) -> Vec<(&'static str, Vec<(String, String)>)> {
         if matches!(live.result, Ok(crate::experiment::Outcome::Modes(_))) {
             ctxs.insert(1, Modes);
         }
+    }
+    match app.screen() {
+        Some(super::app::Screen::Home(_)) => ctxs.insert(0, Home),
+        Some(super::app::Screen::Lesson(_)) => ctxs.insert(0, Lesson),
+        _ => {}
     }
     ctxs.into_iter()
         .map(|c| {

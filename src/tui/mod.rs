@@ -9,6 +9,7 @@
 
 pub mod app;
 pub mod keys;
+pub mod markdown;
 pub mod theme;
 pub mod view;
 pub mod widgets;
@@ -93,5 +94,25 @@ fn event_loop(
 /// `suspension-lab lab MODEL`: the sandbox on one model.
 pub fn run_lab(model: Arc<crate::model::Model>, overrides: &[(String, f64)]) -> Result<(), String> {
     let app = App::lab(model, overrides, theme::Theme::from_env())?;
+    run(app).map_err(|e| format!("terminal error: {e}"))
+}
+
+/// `suspension-lab` (no subcommand): the pack home on a pack, with the student's progress.
+pub fn run_home(
+    pack: crate::lesson::Pack,
+    store: Option<crate::lesson::progress::ProgressStore>,
+) -> Result<(), String> {
+    let (progress, warning) = match &store {
+        Some(s) => match s.load() {
+            Ok(l) => (l.progress, l.warning),
+            Err(e) => (Default::default(), Some(e)),
+        },
+        None => (
+            Default::default(),
+            Some("no place to save progress (no home directory); use --progress FILE".into()),
+        ),
+    };
+    let mut app = App::home(Arc::new(pack), progress, store, theme::Theme::from_env());
+    app.notice = warning;
     run(app).map_err(|e| format!("terminal error: {e}"))
 }
