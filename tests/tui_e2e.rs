@@ -163,7 +163,7 @@ fn binary(dir: &Path) -> PathBuf {
         })
         .filter_map(|p| Some((std::fs::metadata(&p).ok()?.modified().ok()?, p)))
         .collect();
-    candidates.sort_by(|a, b| b.0.cmp(&a.0));
+    candidates.sort_by_key(|c| std::cmp::Reverse(c.0));
     for (_, p) in candidates {
         if std::fs::copy(&p, &dst).is_ok() && has_lab(&dst) {
             return dst;
