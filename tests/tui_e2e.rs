@@ -128,51 +128,9 @@ impl Drop for Tmux {
     }
 }
 
-/// A private copy of this branch's binary. The target directory may be shared between
-/// worktrees, and another branch's build can replace `target/debug/suspension-lab` at any
-/// moment; then the newest `deps/suspension_lab-*` executable that has the `lab` subcommand
-/// is used (the binary of the build that just ran these tests).
-fn binary(dir: &Path) -> PathBuf {
-    let has_lab = |p: &Path| {
-        Command::new(p)
-            .args(["lab", "--help"])
-            .output()
-            .map(|o| {
-                o.status.success()
-                    && String::from_utf8_lossy(&o.stdout).contains("The terminal sandbox")
-            })
-            .unwrap_or(false)
-    };
-    let dst = dir.join("suspension-lab");
-    let src = PathBuf::from(env!("CARGO_BIN_EXE_suspension-lab"));
-    if std::fs::copy(&src, &dst).is_ok() && has_lab(&dst) {
-        return dst;
-    }
-    let mut candidates: Vec<(std::time::SystemTime, PathBuf)> = src
-        .parent()
-        .map(|d| d.join("deps"))
-        .and_then(|d| std::fs::read_dir(d).ok())
-        .into_iter()
-        .flatten()
-        .filter_map(|e| e.ok())
-        .map(|e| e.path())
-        .filter(|p| {
-            p.file_name()
-                .and_then(|n| n.to_str())
-                .is_some_and(|n| n.starts_with("suspension_lab-") && !n.contains('.'))
-        })
-        .filter_map(|p| Some((std::fs::metadata(&p).ok()?.modified().ok()?, p)))
-        .collect();
-    candidates.sort_by_key(|c| std::cmp::Reverse(c.0));
-    for (_, p) in candidates {
-        if std::fs::copy(&p, &dst).is_ok() && has_lab(&dst) {
-            return dst;
-        }
-    }
-    panic!(
-        "no suspension-lab binary with the `lab` subcommand found near {}",
-        src.display()
-    );
+/// The binary cargo built for this test run.
+fn binary(_dir: &Path) -> PathBuf {
+    PathBuf::from(env!("CARGO_BIN_EXE_suspension-lab"))
 }
 
 fn chart_rows(screen: &str) -> String {
