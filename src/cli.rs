@@ -410,7 +410,7 @@ pub fn simulation(sim: &SimArgs) -> Result<Simulation, Failure> {
     let roads = roads.map_err(|e| format!("--road: {e}"))?;
     let initial = parse_assignments(&sim.initial, "--initial")?;
     let controller = match &sim.controller {
-        Some(c) => Some(ControllerSpec::parse(c)?),
+        Some(c) => Some(ControllerSpec::parse(c).map_err(|e| e.to_string())?),
         None => None,
     };
     Ok(Simulation {

@@ -280,8 +280,22 @@ impl Experiment {
                 (traj, Vec::new(), ss.a.clone())
             }
             Some(c) => {
-                let cl = control::closed_loop(mech, ss, c, &road).map_err(ExperimentError::Unstable)?;
-                let traj = solver.solve(cl.dynamics(), &cl.x0(&x0), s.dt, s.t_end).map_err(|e| ExperimentError::Numerics(e.to_string()))?;
+                let cl = control::closed_loop(mech, ss, c, &road).map_err(|e| match e {
+                    control::ControlError::Spec(m) => ExperimentError::Input(m),
+                    other => ExperimentError::Unstable(other.to_string()),
+                })?;
+                let mut traj = solver.solve(cl.dynamics(), &cl.x0(&x0), s.dt, s.t_end).map_err(|e| ExperimentError::Numerics(e.to_string()))?;
+                // the exact solver is linear: when a force limit is reached, re-solve the
+                // saturated loop with rk45 (and say so)
+                if s.method == Method::Exact {
+                    if let Some(msg) = cl.limit_exceeded(&traj) {
+                        warnings.push(msg);
+                        traj = Method::Rk45
+                            .solver()
+                            .solve(cl.dynamics(), &cl.x0(&x0), s.dt, s.t_end)
+                            .map_err(|e| ExperimentError::Numerics(e.to_string()))?;
+                    }
+                }
                 let forces = cl.forces(&traj);
                 let traj = cl.plant_trajectory(traj);
                 warnings.extend(cl.warnings.clone());
