@@ -4,7 +4,7 @@
 
 use crate::analysis;
 use crate::catalog::Catalog;
-use crate::control::ControllerSpec;
+use crate::control::{self, ControllerSpec};
 use crate::experiment::{BodeSpec, Experiment, Kind, Outcome, Simulation};
 use crate::mechanics;
 use crate::model::Model;
@@ -104,6 +104,42 @@ pub enum Command {
         #[arg(long, default_value_t = 400)]
         points: usize,
     },
+    /// LQR gain, Riccati residual and closed-loop eigenvalues.
+    #[command(after_help = LQR_HELP)]
+    Lqr {
+        model: String,
+        #[command(flatten)]
+        common: Common,
+        /// Weight Q_ii on an output (or state), 1/unit², repeatable: --weight travel=1000.
+        #[arg(long = "weight", value_name = "NAME=VALUE")]
+        weight: Vec<String>,
+        /// Weight R on the actuator forces, 1/N²: one number for every actuator, or
+        /// per actuator NAME:VALUE;NAME:VALUE (quote the ';' in a shell).
+        #[arg(long = "r", value_name = "R")]
+        r: String,
+    },
+    /// Passive vs controllers on one road: comfort / handling metrics.
+    #[command(after_help = COMPARE_HELP)]
+    Compare {
+        model: String,
+        #[command(flatten)]
+        common: Common,
+        /// Road input, [INPUT=]KIND:key=value,... (repeatable; see `simulate --help`).
+        #[arg(long = "road", value_name = "SPEC")]
+        road: Vec<String>,
+        /// A controller to compare with the passive suspension (repeatable; syntax below).
+        #[arg(long = "controller", value_name = "SPEC")]
+        controller: Vec<String>,
+        /// Integration method: exact, rk45, rk4, euler.
+        #[arg(long, default_value = "exact")]
+        method: String,
+        /// Time step (sample interval), s.
+        #[arg(long, default_value_t = 0.001)]
+        dt: f64,
+        /// End time, s.
+        #[arg(long = "t-end", default_value_t = 5.0)]
+        t_end: f64,
+    },
     /// In-process time of one slider re-run (median), to size a lab server.
     #[command(after_help = "The work timed: re-assemble the model with one parameter changed, an exact step response over 5 s at 1 kHz, a 400-point Bode plot, and the modes.\nExample: suspension-lab bench full-car --json")]
     Bench {
@@ -130,7 +166,43 @@ Examples:
   suspension-lab simulate quarter-car --road step:height=0.05
   suspension-lab simulate half-car --set c=500 --road front=step:height=1 --output front_body --t-end 2 --json
   suspension-lab simulate mpv-pitch-plane --initial front_wheel=0.05 --t-end 1
-  suspension-lab simulate quarter-car --road sine:amplitude=0.05,freq=1 --method euler --dt 0.01";
+  suspension-lab simulate quarter-car --road sine:amplitude=0.05,freq=1 --method euler --dt 0.01
+  suspension-lab simulate quarter-car --road step:height=0.05 --controller pid:output=travel,kp=20000,ki=0,kd=1000
+  suspension-lab simulate quarter-car --road step:height=0.05 --controller 'lqr:weights=travel:1000;body_velocity:1000;tire_deflection:1000;wheel_velocity:1000,r=0.03'
+
+Controllers (--controller SPEC):
+  pid:output=NAME[,actuator=NAME],kp=KP,ki=KI,kd=KD[,tf=TF][,umax=N|none]
+      u = -(KP e + KI ∫e dt + KD de/dt), e = NAME - (its static value for the current road);
+      derivative filtered with time constant TF s (default 0.001); actuator: default the
+      model's only one; umax: force limit in N (default: the actuator's max_force; none = off).
+  lqr:weights=NAME:Q;NAME:Q...,r=R[,umax=N|none]
+      u = -K (x - x_ss(road)), K minimises ∫ Σ Q·NAME² + R·u² dt (NAME: any output or state);
+      r=R for every actuator, or r=ACT:R;ACT:R... per actuator.
+  In a shell, quote a spec that contains ';'. With a force limit the exact solver switches to
+  rk45 when the limit is reached (a warning says so). See docs/control.md.";
+
+const LQR_HELP: &str = "Prints K (u = -K x, one row per actuator, one column per state), the relative Riccati
+residual ‖AᵀP + PA − (PB+N)R⁻¹(BᵀP+Nᵀ) + Q‖/‖Q‖ and the closed-loop eigenvalues.
+Weights follow Bryson's rule: Q = 1/(largest acceptable output)², R = 1/(largest acceptable force)².
+
+Examples:
+  suspension-lab lqr quarter-car --weight travel=1000 --weight body_velocity=1000 --weight tire_deflection=1000 --weight wheel_velocity=1000 --r 0.03
+  suspension-lab lqr quarter-car --weight body_accel=1 --weight travel=100 --weight tire_deflection=10000 --r 1e-7 --json
+  suspension-lab lqr full-car --weight body_accel=1 --weight fr_travel=100 --weight fl_travel=100 --weight rr_travel=100 --weight rl_travel=100 --r 1e-7";
+
+const COMPARE_HELP: &str = "Runs the passive suspension and each controller on the same road and tabulates peak/RMS body
+acceleration, peak body displacement and its 2 % settling time, peak/RMS suspension travel, peak
+tyre deflection and peak/RMS actuator force (percentages: change against passive).
+
+Controllers (--controller SPEC, repeatable):
+  pid:output=NAME[,actuator=NAME],kp=KP,ki=KI,kd=KD[,tf=TF][,umax=N|none]
+  lqr:weights=NAME:Q;NAME:Q...,r=R[,umax=N|none]
+(see `simulate --help`; quote specs containing ';')
+
+Example (recommended weights, see docs/control.md):
+  suspension-lab compare quarter-car --road step:height=0.3,at=1 \
+    --controller pid:output=body_velocity,kp=3000 \
+    --controller 'lqr:weights=body_accel:1;travel:100;tire_deflection:10000,r=1e-7'";
 
 /// Options of `simulate`.
 #[derive(Args, Debug, Clone)]
@@ -153,7 +225,7 @@ pub struct SimArgs {
     /// Initial displacement of a DOF (or any state), e.g. --initial front_wheel=0.05.
     #[arg(long = "initial", value_name = "DOF=VALUE")]
     pub initial: Vec<String>,
-    /// Feedback controller, e.g. pid:output=travel,kp=..,ki=..,kd=.. or lqr:weights=..,r=..
+    /// Feedback controller: pid:output=NAME,kp=..,ki=..,kd=.. or lqr:weights=NAME:Q;..,r=R (see below).
     #[arg(long)]
     pub controller: Option<String>,
 }
@@ -381,6 +453,97 @@ fn dispatch(cmd: &Command, catalog: &Catalog, out: &mut dyn Write, err: &mut dyn
                 return w(out, &s);
             }
             w(out, &report::bode_text(&model.id, &fr))
+        }
+        Command::Lqr { model, common, weight, r } => {
+            let (model, params) = load(catalog, model, common)?;
+            let e = experiment(model.clone(), params, Kind::Modes);
+            let (_, ss) = e.system().map_err(|e| e.to_string())?;
+            let weights = parse_assignments(weight, "--weight")?;
+            if weights.is_empty() {
+                return fail("lqr needs at least one --weight NAME=VALUE, e.g. --weight travel=1000");
+            }
+            let spec_text = format!(
+                "lqr:weights={},r={r}",
+                weights.iter().map(|(n, v)| format!("{n}:{v}")).collect::<Vec<_>>().join(";")
+            );
+            let spec = ControllerSpec::parse(&spec_text).map_err(|e| e.to_string())?;
+            let control::Controller::Lqr(l) = &spec.controller else {
+                return fail("internal: lqr spec");
+            };
+            let d = control::lqr(&ss, l, &model.id).map_err(|e| e.to_string())?;
+            if common.json {
+                let k: Vec<Value> = (0..d.k.nrows()).map(|i| json!((0..d.k.ncols()).map(|j| d.k[(i, j)]).collect::<Vec<_>>())).collect();
+                let ev = |v: &[nalgebra::Complex<f64>]| -> Vec<Value> { report::sorted_eigs(v).iter().map(|l| json!([l.re, l.im])).collect() };
+                let wts: Map<String, Value> = weights.iter().map(|(n, v)| (n.clone(), json!(v))).collect();
+                let v = json!({
+                    "model": model.id, "states": d.states, "actuators": d.actuators, "k": k,
+                    "closed_loop_eigenvalues": ev(&d.closed_loop_eigenvalues),
+                    "open_loop_eigenvalues": ev(&d.open_loop_eigenvalues),
+                    "riccati_residual": d.riccati_residual, "weights": wts, "r": r,
+                });
+                return w(out, &format!("{v}\n"));
+            }
+            if common.csv {
+                let mut s = String::from("actuator");
+                for st in &d.states {
+                    s.push(',');
+                    s.push_str(st);
+                }
+                s.push('\n');
+                for (i, a) in d.actuators.iter().enumerate() {
+                    s.push_str(a);
+                    for j in 0..d.k.ncols() {
+                        s.push_str(&format!(",{}", d.k[(i, j)]));
+                    }
+                    s.push('\n');
+                }
+                return w(out, &s);
+            }
+            w(out, &report::lqr_text(&model.id, &weights, r, &d))
+        }
+        Command::Compare { model, common, road, controller, method, dt, t_end } => {
+            let (model, params) = load(catalog, model, common)?;
+            let method = Method::parse(method).ok_or_else(|| format!("unknown method '{method}'; methods: exact, rk45, rk4, euler"))?;
+            let roads: Result<Vec<RoadSpec>, _> = road.iter().map(|r| RoadSpec::parse(r)).collect();
+            let roads = roads.map_err(|e| format!("--road: {e}"))?;
+            if roads.is_empty() {
+                return fail("compare needs a road input, e.g. --road step:height=0.05,at=1");
+            }
+            let controllers: Result<Vec<ControllerSpec>, _> = controller.iter().map(|c| ControllerSpec::parse(c)).collect();
+            let controllers = controllers.map_err(|e| e.to_string())?;
+            let spec = control::compare::CompareSpec { roads, controllers, method, dt: *dt, t_end: *t_end };
+            let cmp = control::compare::compare(&model, &params, &spec).map_err(|e| e.to_string())?;
+            for r in &cmp.runs {
+                for wn in &r.warnings {
+                    let _ = writeln!(err, "warning ({}): {wn}", r.label);
+                }
+            }
+            if common.json {
+                let v = json!({"model": cmp.model, "road": road, "t_end": t_end, "dt": dt, "outputs": cmp.outputs, "runs": cmp.runs});
+                return w(out, &format!("{v}\n"));
+            }
+            if common.csv {
+                let mut s = String::from("label,controller,method,body_accel_peak,body_accel_rms,body_peak,body_settling_time,travel_peak,travel_rms,tire_deflection_peak,force_peak,force_rms\n");
+                for r in &cmp.runs {
+                    s.push_str(&format!(
+                        "{},\"{}\",{},{},{},{},{},{},{},{},{},{}\n",
+                        r.label,
+                        r.controller.clone().unwrap_or_default(),
+                        r.method,
+                        r.body_accel_peak,
+                        r.body_accel_rms,
+                        r.body_peak,
+                        r.body_settling_time,
+                        r.travel_peak,
+                        r.travel_rms,
+                        r.tire_deflection_peak,
+                        r.force_peak,
+                        r.force_rms
+                    ));
+                }
+                return w(out, &s);
+            }
+            w(out, &report::comparison_text(&cmp, &road.join(" ")))
         }
         Command::Bench { model, runs, json } => {
             let id = model.as_deref().unwrap_or("full-car");

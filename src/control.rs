@@ -245,10 +245,10 @@ impl ControllerSpec {
         Ok(ControllerSpec { text: t.to_string(), controller })
     }
 
-    /// A short label for tables ("pid travel", "lqr").
+    /// A short label for tables ("pid", "lqr").
     pub fn label(&self) -> String {
         match &self.controller {
-            Controller::Pid(p) => format!("pid {}", p.output),
+            Controller::Pid(_) => "pid".into(),
             Controller::Lqr(_) => "lqr".into(),
         }
     }

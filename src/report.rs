@@ -232,3 +232,101 @@ pub fn bode_text(model: &str, fr: &FrequencyResponse) -> String {
     out.push_str(&chart("phase", "log10(f / Hz)", "deg", &ph, 120, 40));
     out
 }
+
+/// Eigenvalues sorted by |λ|, then by imaginary part (conjugate pairs adjacent, negative first).
+pub fn sorted_eigs(eigs: &[nalgebra::Complex<f64>]) -> Vec<nalgebra::Complex<f64>> {
+    let mut v = eigs.to_vec();
+    v.sort_by(|a, b| a.norm().total_cmp(&b.norm()).then(a.im.total_cmp(&b.im)));
+    v
+}
+
+/// Rows "Re λ, Im λ, f_n Hz, ζ" for the eigenvalues with Im λ ≥ 0 (one of each pair).
+fn eigen_rows(eigs: &[nalgebra::Complex<f64>]) -> Vec<Vec<String>> {
+    sorted_eigs(eigs)
+        .iter()
+        .filter(|l| l.im >= 0.0)
+        .map(|l| {
+            let wn = l.norm();
+            let zeta = if wn > 0.0 { -l.re / wn } else { 1.0 };
+            vec![fmt_sig(l.re, 6), fmt_sig(l.im, 6), fmt_sig(wn / std::f64::consts::TAU, 4), fmt_sig(zeta, 4)]
+        })
+        .collect()
+}
+
+/// The `lqr` text: weights, gain matrix with state names, residual, eigenvalues.
+pub fn lqr_text(model: &str, weights: &[(String, f64)], r: &str, d: &crate::control::LqrDesign) -> String {
+    let mut out = format!("model {model}: LQR, u = −K (x − x_ss(road)), J = ∫ Σ Q·y² + R·u² dt\n");
+    let w: Vec<String> = weights.iter().map(|(n, v)| format!("{n} {}", num(*v))).collect();
+    let _ = writeln!(out, "weights Q: {}; R: {r}\n", w.join(", "));
+    if d.states.len() > 6 {
+        // wide gains read better as a column per actuator
+        out.push_str("Kᵀ (one row per state, one column per actuator; N per state unit)\n");
+        out.push_str(&matrix("state", &d.k.transpose(), &d.states, &d.actuators));
+    } else {
+        out.push_str("K (one row per actuator; N per state unit)\n");
+        out.push_str(&matrix("K", &d.k, &d.actuators, &d.states));
+    }
+    let _ = writeln!(
+        out,
+        "\nRiccati residual ‖AᵀP + PA − (PB+N)R⁻¹(BᵀP+Nᵀ) + Q‖_F / ‖Q‖_F = {:.3e}",
+        d.riccati_residual
+    );
+    out.push_str("\nclosed-loop eigenvalues of A − B K (one of each conjugate pair)\n");
+    out.push_str(&table(&["Re λ 1/s", "Im λ rad/s", "f_n Hz", "ζ"], &eigen_rows(&d.closed_loop_eigenvalues)));
+    out.push_str("\nopen-loop (passive) eigenvalues of A\n");
+    out.push_str(&table(&["Re λ 1/s", "Im λ rad/s", "f_n Hz", "ζ"], &eigen_rows(&d.open_loop_eigenvalues)));
+    out
+}
+
+/// The `compare` table: one row per metric, one column per run; active runs show the change
+/// against passive in %.
+pub fn comparison_text(c: &crate::control::compare::Comparison, road: &str) -> String {
+    use crate::control::compare::RunMetrics;
+    let mut out = format!("model {}: passive vs active on road {road}\n", c.model);
+    out.push_str("(body accel = body_accel; body = body displacement; change against passive in %)\n");
+    let metrics: [(&str, &str, fn(&RunMetrics) -> f64); 9] = [
+        ("accel peak", "m/s²", |r| r.body_accel_peak),
+        ("accel RMS", "m/s²", |r| r.body_accel_rms),
+        ("body peak", "m", |r| r.body_peak),
+        ("body settle 2%", "s", |r| r.body_settling_time),
+        ("travel peak", "m", |r| r.travel_peak),
+        ("travel RMS", "m", |r| r.travel_rms),
+        ("tyre defl. peak", "m", |r| r.tire_deflection_peak),
+        ("force peak", "N", |r| r.force_peak),
+        ("force RMS", "N", |r| r.force_rms),
+    ];
+    let mut header: Vec<String> = vec!["metric".into(), "unit".into()];
+    header.extend(c.runs.iter().map(|r| r.label.clone()));
+    let hdr: Vec<&str> = header.iter().map(|s| s.as_str()).collect();
+    let base = c.runs.first();
+    let rows: Vec<Vec<String>> = metrics
+        .iter()
+        .map(|(name, unit, f)| {
+            let mut row = vec![name.to_string(), unit.to_string()];
+            for (i, r) in c.runs.iter().enumerate() {
+                let v = f(r);
+                let p = base.map(f).unwrap_or(0.0);
+                let cell = if i > 0 && p != 0.0 && !name.starts_with("force") {
+                    format!("{} ({:+.0}%)", fmt_sig(v, 4), (v - p) / p * 100.0)
+                } else {
+                    fmt_sig(v, 4)
+                };
+                row.push(cell);
+            }
+            row
+        })
+        .collect();
+    out.push_str(&table(&hdr, &rows));
+    for r in c.runs.iter().skip(1) {
+        let _ = writeln!(out, "{}: {} (method {})", r.label, r.controller.as_deref().unwrap_or(""), r.method);
+    }
+    let _ = writeln!(
+        out,
+        "outputs: {}, {}, {}, {}; several corners: max over corners",
+        c.outputs.body_accel,
+        c.outputs.body,
+        c.outputs.travel.join("/"),
+        c.outputs.tire_deflection.join("/")
+    );
+    out
+}
