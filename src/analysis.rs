@@ -47,7 +47,8 @@ pub fn undamped_modes(mech: &Mechanics) -> Result<Vec<UndampedMode>, LtiError> {
     let linv = l.clone().try_inverse().ok_or(LtiError::MassNotPositive)?;
     let kt = &linv * &mech.k * linv.transpose();
     let kt = (&kt + kt.transpose()) * 0.5;
-    let eig = nalgebra::SymmetricEigen::try_new(kt, 1e-15, 10_000).ok_or(LtiError::NoConvergence)?;
+    let eig =
+        nalgebra::SymmetricEigen::try_new(kt, 1e-15, 10_000).ok_or(LtiError::NoConvergence)?;
     let mut modes: Vec<UndampedMode> = (0..mech.dofs.len())
         .map(|i| {
             let w2 = eig.eigenvalues[i].max(0.0);
@@ -123,12 +124,21 @@ pub struct FrequencyResponse {
 pub fn log_grid(f_min: f64, f_max: f64, n: usize) -> Vec<f64> {
     let n = n.max(2);
     let (a, b) = (f_min.log10(), f_max.log10());
-    (0..n).map(|i| 10f64.powf(a + (b - a) * i as f64 / (n - 1) as f64)).collect()
+    (0..n)
+        .map(|i| 10f64.powf(a + (b - a) * i as f64 / (n - 1) as f64))
+        .collect()
 }
 
 /// Bode magnitude `20 log10 |G(j2πf)|` and unwrapped phase of `G = C(jωI − A)⁻¹B + D` on a log
 /// grid, with resonance peaks (local maxima, refined by golden-section search in log f).
-pub fn bode(sys: &StateSpace, input: usize, output: usize, f_min: f64, f_max: f64, points: usize) -> Result<FrequencyResponse, LtiError> {
+pub fn bode(
+    sys: &StateSpace,
+    input: usize,
+    output: usize,
+    f_min: f64,
+    f_max: f64,
+    points: usize,
+) -> Result<FrequencyResponse, LtiError> {
     if !sys.is_finite() {
         return Err(LtiError::NotFinite);
     }
@@ -155,7 +165,10 @@ pub fn bode(sys: &StateSpace, input: usize, output: usize, f_min: f64, f_max: f6
         }
     }
     let in_unit = if input < sys.n_road { "m" } else { "N" };
-    let unit = format!("{}/{in_unit}", sys.output_units.get(output).map_or("", |s| s.as_str()));
+    let unit = format!(
+        "{}/{in_unit}",
+        sys.output_units.get(output).map_or("", |s| s.as_str())
+    );
     Ok(FrequencyResponse {
         from: sys.inputs[input].clone(),
         to: sys.outputs[output].clone(),

@@ -7,10 +7,22 @@ use std::sync::Arc;
 
 /// The shipped model files, `(file name, text)`.
 pub const BUILTIN: &[(&str, &str)] = &[
-    ("models/quarter-car.toml", include_str!("../models/quarter-car.toml")),
-    ("models/half-car.toml", include_str!("../models/half-car.toml")),
-    ("models/mpv-pitch-plane.toml", include_str!("../models/mpv-pitch-plane.toml")),
-    ("models/full-car.toml", include_str!("../models/full-car.toml")),
+    (
+        "models/quarter-car.toml",
+        include_str!("../models/quarter-car.toml"),
+    ),
+    (
+        "models/half-car.toml",
+        include_str!("../models/half-car.toml"),
+    ),
+    (
+        "models/mpv-pitch-plane.toml",
+        include_str!("../models/mpv-pitch-plane.toml"),
+    ),
+    (
+        "models/full-car.toml",
+        include_str!("../models/full-car.toml"),
+    ),
 ];
 
 /// Parses the built-in models. They are tested, so an error here is a bug in the build; it
@@ -87,8 +99,13 @@ impl Catalog {
         }
         let ids: Vec<&str> = self.models.iter().map(|m| m.id.as_str()).collect();
         Err(match crate::diag::did_you_mean(arg, &ids) {
-            Some(b) => format!("unknown model '{arg}', did you mean '{b}'? (`suspension-lab models` lists them)"),
-            None => format!("unknown model '{arg}'; models: {} (or give a path to a .toml file)", ids.join(", ")),
+            Some(b) => format!(
+                "unknown model '{arg}', did you mean '{b}'? (`suspension-lab models` lists them)"
+            ),
+            None => format!(
+                "unknown model '{arg}'; models: {} (or give a path to a .toml file)",
+                ids.join(", ")
+            ),
         })
     }
 }

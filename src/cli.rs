@@ -83,7 +83,9 @@ pub enum Command {
         sim: SimArgs,
     },
     /// Frequency response (Bode magnitude and phase) from one input to one output.
-    #[command(after_help = "Examples:\n  suspension-lab bode quarter-car --from road --to body\n  suspension-lab bode half-car --from front --to front_body --f-min 0.5 --f-max 30 --json")]
+    #[command(
+        after_help = "Examples:\n  suspension-lab bode quarter-car --from road --to body\n  suspension-lab bode half-car --from front --to front_body --f-min 0.5 --f-max 30 --json"
+    )]
     Bode {
         model: String,
         #[command(flatten)]
@@ -141,7 +143,9 @@ pub enum Command {
         t_end: f64,
     },
     /// In-process time of one slider re-run (median), to size a lab server.
-    #[command(after_help = "The work timed: re-assemble the model with one parameter changed, an exact step response over 5 s at 1 kHz, a 400-point Bode plot, and the modes.\nExample: suspension-lab bench full-car --json")]
+    #[command(
+        after_help = "The work timed: re-assemble the model with one parameter changed, an exact step response over 5 s at 1 kHz, a 400-point Bode plot, and the modes.\nExample: suspension-lab bench full-car --json"
+    )]
     Bench {
         /// Model id or path (default: full-car).
         model: Option<String>,
@@ -190,7 +194,8 @@ Examples:
   suspension-lab lqr quarter-car --weight body_accel=1 --weight travel=100 --weight tire_deflection=10000 --r 1e-7 --json
   suspension-lab lqr full-car --weight body_accel=1 --weight fr_travel=100 --weight fl_travel=100 --weight rr_travel=100 --weight rl_travel=100 --r 1e-7";
 
-const COMPARE_HELP: &str = "Runs the passive suspension and each controller on the same road and tabulates peak/RMS body
+const COMPARE_HELP: &str =
+    "Runs the passive suspension and each controller on the same road and tabulates peak/RMS body
 acceleration, peak body displacement and its 2 % settling time, peak/RMS suspension travel, peak
 tyre deflection and peak/RMS actuator force (percentages: change against passive).
 
@@ -271,7 +276,12 @@ pub fn parse_assignments(items: &[String], what: &str) -> Result<Vec<(String, f6
 
 /// Runs the command line with `args` (without the program name), writing to `out` / `err`.
 /// Returns the exit code. Subcommands the library does not handle (the TUI) return `None`.
-pub fn run_command(cmd: &Command, catalog: &Catalog, out: &mut dyn Write, err: &mut dyn Write) -> i32 {
+pub fn run_command(
+    cmd: &Command,
+    catalog: &Catalog,
+    out: &mut dyn Write,
+    err: &mut dyn Write,
+) -> i32 {
     match dispatch(cmd, catalog, out, err) {
         Ok(()) => 0,
         Err(f) => {
@@ -294,10 +304,17 @@ fn experiment(model: Arc<Model>, params: Vec<f64>, kind: Kind) -> Experiment {
     e
 }
 
-fn dispatch(cmd: &Command, catalog: &Catalog, out: &mut dyn Write, err: &mut dyn Write) -> Result<(), Failure> {
+fn dispatch(
+    cmd: &Command,
+    catalog: &Catalog,
+    out: &mut dyn Write,
+    err: &mut dyn Write,
+) -> Result<(), Failure> {
     let w = |out: &mut dyn Write, s: &str| -> Result<(), Failure> {
-        out.write_all(s.as_bytes())
-            .map_err(|e| Failure { message: format!("cannot write output: {e}"), code: 1 })
+        out.write_all(s.as_bytes()).map_err(|e| Failure {
+            message: format!("cannot write output: {e}"),
+            code: 1,
+        })
     };
     match cmd {
         Command::Models { json } => {
@@ -312,9 +329,19 @@ fn dispatch(cmd: &Command, catalog: &Catalog, out: &mut dyn Write, err: &mut dyn
                 let rows: Vec<Vec<String>> = catalog
                     .models
                     .iter()
-                    .map(|m| vec![m.id.clone(), m.dofs.len().to_string(), m.title.clone(), m.source.clone()])
+                    .map(|m| {
+                        vec![
+                            m.id.clone(),
+                            m.dofs.len().to_string(),
+                            m.title.clone(),
+                            m.source.clone(),
+                        ]
+                    })
                     .collect();
-                w(out, &report::table(&["id", "DOFs", "title", "source"], &rows))
+                w(
+                    out,
+                    &report::table(&["id", "DOFs", "title", "source"], &rows),
+                )
             }
         }
         Command::Show { model, common } => {
@@ -323,10 +350,17 @@ fn dispatch(cmd: &Command, catalog: &Catalog, out: &mut dyn Write, err: &mut dyn
             let (mech, ss) = e.system().map_err(|e| e.to_string())?;
             if common.json {
                 let mat = |m: &nalgebra::DMatrix<f64>| -> Value {
-                    Value::Array((0..m.nrows()).map(|i| Value::Array((0..m.ncols()).map(|j| json!(m[(i, j)])).collect())).collect())
+                    Value::Array(
+                        (0..m.nrows())
+                            .map(|i| {
+                                Value::Array((0..m.ncols()).map(|j| json!(m[(i, j)])).collect())
+                            })
+                            .collect(),
+                    )
                 };
                 let eq = mechanics::equations(&model, &params, true).map_err(|e| e.to_string())?;
-                let eqn = mechanics::equations(&model, &params, false).map_err(|e| e.to_string())?;
+                let eqn =
+                    mechanics::equations(&model, &params, false).map_err(|e| e.to_string())?;
                 let v = json!({
                     "model": model.id, "dofs": mech.dofs, "states": ss.states, "inputs": ss.inputs, "outputs": ss.outputs,
                     "equations": eq, "equations_numeric": eqn,
@@ -351,8 +385,18 @@ fn dispatch(cmd: &Command, catalog: &Catalog, out: &mut dyn Write, err: &mut dyn
                     .undamped
                     .iter()
                     .map(|u| {
-                        let shape: Map<String, Value> = m.dofs.iter().zip(u.shape.iter()).map(|(d, v)| (d.clone(), json!(v))).collect();
-                        let scaled: Map<String, Value> = m.dofs.iter().zip(u.scaled.iter()).map(|(d, v)| (d.clone(), json!(v))).collect();
+                        let shape: Map<String, Value> = m
+                            .dofs
+                            .iter()
+                            .zip(u.shape.iter())
+                            .map(|(d, v)| (d.clone(), json!(v)))
+                            .collect();
+                        let scaled: Map<String, Value> = m
+                            .dofs
+                            .iter()
+                            .zip(u.scaled.iter())
+                            .map(|(d, v)| (d.clone(), json!(v)))
+                            .collect();
                         json!({"freq_hz": u.freq_hz, "shape": shape, "shape_scaled": scaled})
                     })
                     .collect();
@@ -361,7 +405,13 @@ fn dispatch(cmd: &Command, catalog: &Catalog, out: &mut dyn Write, err: &mut dyn
                     .iter()
                     .map(|d| json!({"eigenvalue": [d.eigenvalue.re, d.eigenvalue.im], "freq_hz": d.freq_hz, "damped_freq_hz": d.damped_freq_hz, "damping_ratio": d.damping_ratio}))
                     .collect();
-                return w(out, &format!("{}\n", json!({"model": model.id, "dofs": m.dofs, "undamped": und, "damped": dam})));
+                return w(
+                    out,
+                    &format!(
+                        "{}\n",
+                        json!({"model": model.id, "dofs": m.dofs, "undamped": und, "damped": dam})
+                    ),
+                );
             }
             if common.csv {
                 let mut s = String::from("kind,mode,freq_hz,damping_ratio");
@@ -377,7 +427,12 @@ fn dispatch(cmd: &Command, catalog: &Catalog, out: &mut dyn Write, err: &mut dyn
                     s.push('\n');
                 }
                 for (i, d) in m.damped.iter().enumerate() {
-                    s.push_str(&format!("damped,{},{},{}", i + 1, d.freq_hz, d.damping_ratio));
+                    s.push_str(&format!(
+                        "damped,{},{},{}",
+                        i + 1,
+                        d.freq_hz,
+                        d.damping_ratio
+                    ));
                     s.push_str(&",".repeat(m.dofs.len()));
                     s.push('\n');
                 }
@@ -396,11 +451,23 @@ fn dispatch(cmd: &Command, catalog: &Catalog, out: &mut dyn Write, err: &mut dyn
                 let _ = writeln!(err, "warning: {wn}");
             }
             if common.json {
-                let series: Map<String, Value> = s.outputs.iter().map(|(n, _, y)| (n.clone(), json!(y))).collect();
-                let units: Map<String, Value> = s.outputs.iter().map(|(n, u, _)| (n.clone(), json!(u))).collect();
+                let series: Map<String, Value> = s
+                    .outputs
+                    .iter()
+                    .map(|(n, _, y)| (n.clone(), json!(y)))
+                    .collect();
+                let units: Map<String, Value> = s
+                    .outputs
+                    .iter()
+                    .map(|(n, u, _)| (n.clone(), json!(u)))
+                    .collect();
                 let mut v = json!({"model": model.id, "method": s.method.name(), "t": s.t, "series": series, "units": units});
                 if !s.forces.is_empty() {
-                    let f: Map<String, Value> = s.forces.iter().map(|(n, y)| (n.clone(), json!(y))).collect();
+                    let f: Map<String, Value> = s
+                        .forces
+                        .iter()
+                        .map(|(n, y)| (n.clone(), json!(y)))
+                        .collect();
                     v["forces"] = Value::Object(f);
                 }
                 if let Some(t) = s.diverged_at {
@@ -433,38 +500,70 @@ fn dispatch(cmd: &Command, catalog: &Catalog, out: &mut dyn Write, err: &mut dyn
             }
             Ok(())
         }
-        Command::Bode { model, common, from, to, f_min, f_max, points } => {
+        Command::Bode {
+            model,
+            common,
+            from,
+            to,
+            f_min,
+            f_max,
+            points,
+        } => {
             let (model, params) = load(catalog, model, common)?;
-            let spec = BodeSpec { from: from.clone(), to: to.clone(), f_min: *f_min, f_max: *f_max, points: *points };
+            let spec = BodeSpec {
+                from: from.clone(),
+                to: to.clone(),
+                f_min: *f_min,
+                f_max: *f_max,
+                points: *points,
+            };
             let mut e = experiment(model.clone(), params, Kind::Bode(spec));
             let Outcome::Bode(fr) = e.run().map_err(|e| e.to_string())? else {
                 return fail("internal: bode");
             };
             if common.json {
-                let peaks: Vec<Value> = fr.peaks.iter().map(|p| json!({"f_hz": p.f_hz, "magnitude_db": p.magnitude_db})).collect();
+                let peaks: Vec<Value> = fr
+                    .peaks
+                    .iter()
+                    .map(|p| json!({"f_hz": p.f_hz, "magnitude_db": p.magnitude_db}))
+                    .collect();
                 let v = json!({"model": model.id, "from": fr.from, "to": fr.to, "unit": fr.unit, "f_hz": fr.f_hz, "magnitude_db": fr.magnitude_db, "phase_deg": fr.phase_deg, "peaks": peaks});
                 return w(out, &format!("{v}\n"));
             }
             if common.csv {
                 let mut s = String::from("f_hz,magnitude_db,phase_deg\n");
                 for i in 0..fr.f_hz.len() {
-                    s.push_str(&format!("{},{},{}\n", fr.f_hz[i], fr.magnitude_db[i], fr.phase_deg[i]));
+                    s.push_str(&format!(
+                        "{},{},{}\n",
+                        fr.f_hz[i], fr.magnitude_db[i], fr.phase_deg[i]
+                    ));
                 }
                 return w(out, &s);
             }
             w(out, &report::bode_text(&model.id, &fr))
         }
-        Command::Lqr { model, common, weight, r } => {
+        Command::Lqr {
+            model,
+            common,
+            weight,
+            r,
+        } => {
             let (model, params) = load(catalog, model, common)?;
             let e = experiment(model.clone(), params, Kind::Modes);
             let (_, ss) = e.system().map_err(|e| e.to_string())?;
             let weights = parse_assignments(weight, "--weight")?;
             if weights.is_empty() {
-                return fail("lqr needs at least one --weight NAME=VALUE, e.g. --weight travel=1000");
+                return fail(
+                    "lqr needs at least one --weight NAME=VALUE, e.g. --weight travel=1000",
+                );
             }
             let spec_text = format!(
                 "lqr:weights={},r={r}",
-                weights.iter().map(|(n, v)| format!("{n}:{v}")).collect::<Vec<_>>().join(";")
+                weights
+                    .iter()
+                    .map(|(n, v)| format!("{n}:{v}"))
+                    .collect::<Vec<_>>()
+                    .join(";")
             );
             let spec = ControllerSpec::parse(&spec_text).map_err(|e| e.to_string())?;
             let control::Controller::Lqr(l) = &spec.controller else {
@@ -472,9 +571,17 @@ fn dispatch(cmd: &Command, catalog: &Catalog, out: &mut dyn Write, err: &mut dyn
             };
             let d = control::lqr(&ss, l, &model.id).map_err(|e| e.to_string())?;
             if common.json {
-                let k: Vec<Value> = (0..d.k.nrows()).map(|i| json!((0..d.k.ncols()).map(|j| d.k[(i, j)]).collect::<Vec<_>>())).collect();
-                let ev = |v: &[nalgebra::Complex<f64>]| -> Vec<Value> { report::sorted_eigs(v).iter().map(|l| json!([l.re, l.im])).collect() };
-                let wts: Map<String, Value> = weights.iter().map(|(n, v)| (n.clone(), json!(v))).collect();
+                let k: Vec<Value> = (0..d.k.nrows())
+                    .map(|i| json!((0..d.k.ncols()).map(|j| d.k[(i, j)]).collect::<Vec<_>>()))
+                    .collect();
+                let ev = |v: &[nalgebra::Complex<f64>]| -> Vec<Value> {
+                    report::sorted_eigs(v)
+                        .iter()
+                        .map(|l| json!([l.re, l.im]))
+                        .collect()
+                };
+                let wts: Map<String, Value> =
+                    weights.iter().map(|(n, v)| (n.clone(), json!(v))).collect();
                 let v = json!({
                     "model": model.id, "states": d.states, "actuators": d.actuators, "k": k,
                     "closed_loop_eigenvalues": ev(&d.closed_loop_eigenvalues),
@@ -501,18 +608,38 @@ fn dispatch(cmd: &Command, catalog: &Catalog, out: &mut dyn Write, err: &mut dyn
             }
             w(out, &report::lqr_text(&model.id, &weights, r, &d))
         }
-        Command::Compare { model, common, road, controller, method, dt, t_end } => {
+        Command::Compare {
+            model,
+            common,
+            road,
+            controller,
+            method,
+            dt,
+            t_end,
+        } => {
             let (model, params) = load(catalog, model, common)?;
-            let method = Method::parse(method).ok_or_else(|| format!("unknown method '{method}'; methods: exact, rk45, rk4, euler"))?;
+            let method = Method::parse(method).ok_or_else(|| {
+                format!("unknown method '{method}'; methods: exact, rk45, rk4, euler")
+            })?;
             let roads: Result<Vec<RoadSpec>, _> = road.iter().map(|r| RoadSpec::parse(r)).collect();
             let roads = roads.map_err(|e| format!("--road: {e}"))?;
             if roads.is_empty() {
                 return fail("compare needs a road input, e.g. --road step:height=0.05,at=1");
             }
-            let controllers: Result<Vec<ControllerSpec>, _> = controller.iter().map(|c| ControllerSpec::parse(c)).collect();
+            let controllers: Result<Vec<ControllerSpec>, _> = controller
+                .iter()
+                .map(|c| ControllerSpec::parse(c))
+                .collect();
             let controllers = controllers.map_err(|e| e.to_string())?;
-            let spec = control::compare::CompareSpec { roads, controllers, method, dt: *dt, t_end: *t_end };
-            let cmp = control::compare::compare(&model, &params, &spec).map_err(|e| e.to_string())?;
+            let spec = control::compare::CompareSpec {
+                roads,
+                controllers,
+                method,
+                dt: *dt,
+                t_end: *t_end,
+            };
+            let cmp =
+                control::compare::compare(&model, &params, &spec).map_err(|e| e.to_string())?;
             for r in &cmp.runs {
                 for wn in &r.warnings {
                     let _ = writeln!(err, "warning ({}): {wn}", r.label);
@@ -550,7 +677,13 @@ fn dispatch(cmd: &Command, catalog: &Catalog, out: &mut dyn Write, err: &mut dyn
             let model = catalog.resolve(id)?;
             let (median, runs) = bench(&model, *runs)?;
             if *json {
-                w(out, &format!("{}\n", json!({"model": model.id, "median_s": median, "runs": runs})))
+                w(
+                    out,
+                    &format!(
+                        "{}\n",
+                        json!({"model": model.id, "median_s": median, "runs": runs})
+                    ),
+                )
             } else {
                 w(
                     out,
@@ -567,8 +700,12 @@ fn dispatch(cmd: &Command, catalog: &Catalog, out: &mut dyn Write, err: &mut dyn
 
 /// Builds a [`Simulation`] from command-line options.
 pub fn simulation(sim: &SimArgs) -> Result<Simulation, Failure> {
-    let method = Method::parse(&sim.method)
-        .ok_or_else(|| format!("unknown method '{}'; methods: exact, rk45, rk4, euler", sim.method))?;
+    let method = Method::parse(&sim.method).ok_or_else(|| {
+        format!(
+            "unknown method '{}'; methods: exact, rk45, rk4, euler",
+            sim.method
+        )
+    })?;
     let roads: Result<Vec<RoadSpec>, _> = sim.road.iter().map(|r| RoadSpec::parse(r)).collect();
     let roads = roads.map_err(|e| format!("--road: {e}"))?;
     let initial = parse_assignments(&sim.initial, "--initial")?;
@@ -588,7 +725,12 @@ pub fn simulation(sim: &SimArgs) -> Result<Simulation, Failure> {
 }
 
 /// The `show` text: parameters, equations (symbolic and numeric), matrices.
-pub fn show_text(model: &Model, params: &[f64], mech: &mechanics::Mechanics, ss: &crate::lti::StateSpace) -> Result<String, Failure> {
+pub fn show_text(
+    model: &Model,
+    params: &[f64],
+    mech: &mechanics::Mechanics,
+    ss: &crate::lti::StateSpace,
+) -> Result<String, Failure> {
     let mut s = format!("model {}: {}\n", model.id, model.title);
     if !model.source.is_empty() {
         s.push_str(&format!("source: {}\n", model.source));
@@ -598,14 +740,33 @@ pub fn show_text(model: &Model, params: &[f64], mech: &mechanics::Mechanics, ss:
         .parameters
         .iter()
         .zip(params)
-        .map(|(p, v)| vec![p.name.clone(), num(*v), p.unit.clone(), format!("{} .. {}", num(p.min), num(p.max)), p.label.clone()])
+        .map(|(p, v)| {
+            vec![
+                p.name.clone(),
+                num(*v),
+                p.unit.clone(),
+                format!("{} .. {}", num(p.min), num(p.max)),
+                p.label.clone(),
+            ]
+        })
         .collect();
-    s.push_str(&report::table(&["name", "value", "unit", "range", "label"], &rows));
-    let dofs: Vec<String> = mech.dofs.iter().zip(&mech.dof_units).map(|(d, u)| format!("{d} [{u}]")).collect();
+    s.push_str(&report::table(
+        &["name", "value", "unit", "range", "label"],
+        &rows,
+    ));
+    let dofs: Vec<String> = mech
+        .dofs
+        .iter()
+        .zip(&mech.dof_units)
+        .map(|(d, u)| format!("{d} [{u}]"))
+        .collect();
     s.push_str(&format!("\nDOFs q: {}\n", dofs.join(", ")));
     s.push_str(&format!("road inputs r: {}\n", mech.roads.join(", ")));
     if !mech.actuators.is_empty() {
-        s.push_str(&format!("actuator forces u: {}\n", mech.actuators.join(", ")));
+        s.push_str(&format!(
+            "actuator forces u: {}\n",
+            mech.actuators.join(", ")
+        ));
     }
     s.push_str("\nequations of motion (z up, from static equilibrium; ' = d/dt)\n");
     for l in mechanics::equations(model, params, true).map_err(|e| e.to_string())? {
@@ -629,7 +790,12 @@ pub fn show_text(model: &Model, params: &[f64], mech: &mechanics::Mechanics, ss:
     }
     if !mech.actuators.is_empty() {
         s.push('\n');
-        s.push_str(&report::matrix("B_u", &mech.bu, &mech.dofs, &mech.actuators));
+        s.push_str(&report::matrix(
+            "B_u",
+            &mech.bu,
+            &mech.dofs,
+            &mech.actuators,
+        ));
     }
     s.push_str("\nstate space x' = A x + B [r; u], y = C x + D [r; u]\n\n");
     s.push_str(&report::matrix("A", &ss.a, &ss.states, &ss.states));
@@ -654,12 +820,14 @@ pub fn bench(model: &Arc<Model>, runs: usize) -> Result<(f64, usize), Failure> {
         .unwrap_or((0, 0.0));
     let mut sink = 0.0;
     for i in 0..20 {
-        sink += crate::experiment::slider_rerun(model, pi, v0 * (1.0 + 0.001 * i as f64)).map_err(|e| e.to_string())?;
+        sink += crate::experiment::slider_rerun(model, pi, v0 * (1.0 + 0.001 * i as f64))
+            .map_err(|e| e.to_string())?;
     }
     let mut times = Vec::with_capacity(runs);
     for i in 0..runs {
         let t = std::time::Instant::now();
-        sink += crate::experiment::slider_rerun(model, pi, v0 * (1.0 + 0.0001 * (i % 10) as f64)).map_err(|e| e.to_string())?;
+        sink += crate::experiment::slider_rerun(model, pi, v0 * (1.0 + 0.0001 * (i % 10) as f64))
+            .map_err(|e| e.to_string())?;
         times.push(t.elapsed().as_secs_f64());
     }
     std::hint::black_box(sink);

@@ -111,12 +111,13 @@ pub struct ControllerSpec {
 pub const SYNTAX: &str = "pid:output=NAME[,actuator=NAME],kp=N,ki=N,kd=N[,tf=S][,umax=N|none]  or  lqr:weights=NAME:Q;NAME:Q...,r=R|ACT:R;ACT:R...[,umax=N|none]";
 
 fn number(key: &str, v: &str, text: &str) -> Result<f64, ControlError> {
-    let x: f64 = v
-        .trim()
-        .parse()
-        .map_err(|_| ControlError::Spec(format!("controller '{text}': {key}='{v}' is not a number")))?;
+    let x: f64 = v.trim().parse().map_err(|_| {
+        ControlError::Spec(format!("controller '{text}': {key}='{v}' is not a number"))
+    })?;
     if !x.is_finite() {
-        return Err(ControlError::Spec(format!("controller '{text}': {key} must be finite, got {v}")));
+        return Err(ControlError::Spec(format!(
+            "controller '{text}': {key} must be finite, got {v}"
+        )));
     }
     Ok(x)
 }
@@ -128,7 +129,9 @@ fn limit(v: &str, text: &str) -> Result<ForceLimit, ControlError> {
         s => {
             let x = number("umax", s, text)?;
             if x <= 0.0 {
-                return Err(ControlError::Spec(format!("controller '{text}': umax must be > 0 N, got {s}")));
+                return Err(ControlError::Spec(format!(
+                    "controller '{text}': umax must be > 0 N, got {s}"
+                )));
             }
             Ok(ForceLimit::Value(x))
         }
@@ -158,23 +161,32 @@ impl ControllerSpec {
     /// Parses `pid:key=value,...` or `lqr:key=value,...` (see [`SYNTAX`]).
     pub fn parse(text: &str) -> Result<ControllerSpec, ControlError> {
         let t = text.trim();
-        let (kind, rest) = t
-            .split_once(':')
-            .ok_or_else(|| ControlError::Spec(format!("controller '{t}' should start with 'pid:' or 'lqr:'; syntax: {SYNTAX}")))?;
+        let (kind, rest) = t.split_once(':').ok_or_else(|| {
+            ControlError::Spec(format!(
+                "controller '{t}' should start with 'pid:' or 'lqr:'; syntax: {SYNTAX}"
+            ))
+        })?;
         let mut kv = Vec::new();
         for item in rest.split(',').filter(|s| !s.trim().is_empty()) {
-            let (k, v) = item
-                .split_once('=')
-                .ok_or_else(|| ControlError::Spec(format!("controller '{t}': '{item}' should be key=value")))?;
+            let (k, v) = item.split_once('=').ok_or_else(|| {
+                ControlError::Spec(format!("controller '{t}': '{item}' should be key=value"))
+            })?;
             let k = k.trim().to_string();
             if kv.iter().any(|(kk, _): &(String, String)| *kk == k) {
-                return Err(ControlError::Spec(format!("controller '{t}': key '{k}' given twice")));
+                return Err(ControlError::Spec(format!(
+                    "controller '{t}': key '{k}' given twice"
+                )));
             }
             kv.push((k, v.trim().to_string()));
         }
         let unknown = |k: &str, known: &[&str]| {
-            let hint = crate::diag::did_you_mean(k, known).map(|b| format!(", did you mean '{b}'?")).unwrap_or_default();
-            ControlError::Spec(format!("controller '{t}': unknown key '{k}'{hint} (keys: {})", known.join(", ")))
+            let hint = crate::diag::did_you_mean(k, known)
+                .map(|b| format!(", did you mean '{b}'?"))
+                .unwrap_or_default();
+            ControlError::Spec(format!(
+                "controller '{t}': unknown key '{k}'{hint} (keys: {})",
+                known.join(", ")
+            ))
         };
         let controller = match kind.trim() {
             "pid" => {
@@ -201,13 +213,20 @@ impl ControllerSpec {
                     }
                 }
                 if p.output.is_empty() {
-                    return Err(ControlError::Spec(format!("controller '{t}': pid needs output=NAME (e.g. output=travel)")));
+                    return Err(ControlError::Spec(format!(
+                        "controller '{t}': pid needs output=NAME (e.g. output=travel)"
+                    )));
                 }
                 if p.tf <= 0.0 {
-                    return Err(ControlError::Spec(format!("controller '{t}': tf must be > 0 s, got {}", p.tf)));
+                    return Err(ControlError::Spec(format!(
+                        "controller '{t}': tf must be > 0 s, got {}",
+                        p.tf
+                    )));
                 }
                 if p.kp == 0.0 && p.ki == 0.0 && p.kd == 0.0 {
-                    return Err(ControlError::Spec(format!("controller '{t}': all gains are 0; give kp, ki or kd")));
+                    return Err(ControlError::Spec(format!(
+                        "controller '{t}': all gains are 0; give kp, ki or kd"
+                    )));
                 }
                 Controller::Pid(p)
             }
@@ -233,7 +252,11 @@ impl ControllerSpec {
                 let weights = weights.filter(|w| !w.is_empty()).ok_or_else(|| {
                     ControlError::Spec(format!("controller '{t}': lqr needs weights=NAME:Q;..., e.g. weights=travel:1000;body_velocity:1000"))
                 })?;
-                let r = r.ok_or_else(|| ControlError::Spec(format!("controller '{t}': lqr needs r=R (the weight on the force, 1/N²)")))?;
+                let r = r.ok_or_else(|| {
+                    ControlError::Spec(format!(
+                        "controller '{t}': lqr needs r=R (the weight on the force, 1/N²)"
+                    ))
+                })?;
                 Controller::Lqr(LqrSpec { weights, r, umax })
             }
             other => {
@@ -242,7 +265,10 @@ impl ControllerSpec {
                 )))
             }
         };
-        Ok(ControllerSpec { text: t.to_string(), controller })
+        Ok(ControllerSpec {
+            text: t.to_string(),
+            controller,
+        })
     }
 
     /// A short label for tables ("pid", "lqr").
@@ -284,7 +310,11 @@ fn no_actuators(ss: &StateSpace, model: &str) -> ControlError {
 }
 
 /// The rows `(c, d)` of a named output, or of a state (`c` a unit row, `d = 0`).
-fn output_row(ss: &StateSpace, name: &str, model: &str) -> Result<(DVector<f64>, DVector<f64>), ControlError> {
+fn output_row(
+    ss: &StateSpace,
+    name: &str,
+    model: &str,
+) -> Result<(DVector<f64>, DVector<f64>), ControlError> {
     if let Some(i) = ss.output_index(name) {
         return Ok((ss.c.row(i).transpose(), ss.d.row(i).transpose()));
     }
@@ -294,8 +324,15 @@ fn output_row(ss: &StateSpace, name: &str, model: &str) -> Result<(DVector<f64>,
         return Ok((c, DVector::zeros(ss.inputs.len())));
     }
     let mut known = ss.outputs.clone();
-    known.extend(ss.states.iter().filter(|s| !ss.outputs.contains(s)).cloned());
-    Err(ControlError::Spec(crate::experiment::unknown("output", name, &known, model)))
+    known.extend(
+        ss.states
+            .iter()
+            .filter(|s| !ss.outputs.contains(s))
+            .cloned(),
+    );
+    Err(ControlError::Spec(crate::experiment::unknown(
+        "output", name, &known, model,
+    )))
 }
 
 /// Designs an LQR for the actuators of `ss`: minimises `J = ∫ yᵀQ_y y + uᵀRu dt` with
@@ -314,7 +351,9 @@ pub fn lqr(ss: &StateSpace, spec: &LqrSpec, model: &str) -> Result<LqrDesign, Co
     let mut qy = DMatrix::zeros(p, p);
     for (i, (name, w)) in spec.weights.iter().enumerate() {
         if !(w.is_finite() && *w >= 0.0) {
-            return Err(ControlError::Spec(format!("LQR weight of '{name}' is {w}; weights must be finite and >= 0")));
+            return Err(ControlError::Spec(format!(
+                "LQR weight of '{name}' is {w}; weights must be finite and >= 0"
+            )));
         }
         let (c, d) = output_row(ss, name, model)?;
         cy.set_row(i, &c.transpose());
@@ -327,19 +366,20 @@ pub fn lqr(ss: &StateSpace, spec: &LqrSpec, model: &str) -> Result<LqrDesign, Co
     match &spec.r {
         RWeight::Scalar(x) => {
             if !(x.is_finite() && *x > 0.0) {
-                return Err(ControlError::Spec(format!("LQR r is {x}; it must be > 0 (the price of force, 1/N²)")));
+                return Err(ControlError::Spec(format!(
+                    "LQR r is {x}; it must be > 0 (the price of force, 1/N²)"
+                )));
             }
             r.fill_diagonal(*x);
         }
         RWeight::PerActuator(list) => {
             for (name, x) in list {
-                let j = acts
-                    .iter()
-                    .position(|a| a == name)
-                    .ok_or_else(|| ControlError::Spec(crate::experiment::unknown("actuator", name, &acts, model)))?;
+                let j = acts.iter().position(|a| a == name).ok_or_else(|| {
+                    ControlError::Spec(crate::experiment::unknown("actuator", name, &acts, model))
+                })?;
                 r[(j, j)] = *x;
             }
-            if let Some(j) = (0..na).find(|&j| !(r[(j, j)] > 0.0)) {
+            if let Some(j) = (0..na).find(|&j| r[(j, j)].is_nan() || r[(j, j)] <= 0.0) {
                 return Err(ControlError::Spec(format!(
                     "LQR r: actuator '{}' needs a weight > 0 (list every actuator: {})",
                     acts[j],
@@ -447,7 +487,8 @@ impl Dynamics for ClosedDyn<'_> {
             if let Some(i) = p.integ {
                 // clamping anti-windup: freeze ξ while saturated and e would deepen it
                 let push = p.ui * e;
-                let frozen = (cmd[p.act] > u[p.act] && push > 0.0) || (cmd[p.act] < u[p.act] && push < 0.0);
+                let frozen =
+                    (cmd[p.act] > u[p.act] && push > 0.0) || (cmd[p.act] < u[p.act] && push < 0.0);
                 dx[i] = if frozen { 0.0 } else { e };
             }
             if let Some(i) = p.filt {
@@ -560,11 +601,20 @@ impl ClosedLoop<'_> {
 pub fn format_eigenvalues(eigs: &[Complex<f64>]) -> String {
     let mut out = Vec::new();
     for l in eigs {
-        if l.im < 0.0 && eigs.iter().any(|m| (m.re - l.re).abs() <= 1e-9 * (1.0 + l.norm()) && (m.im + l.im).abs() <= 1e-9 * (1.0 + l.norm())) {
+        if l.im < 0.0
+            && eigs.iter().any(|m| {
+                (m.re - l.re).abs() <= 1e-9 * (1.0 + l.norm())
+                    && (m.im + l.im).abs() <= 1e-9 * (1.0 + l.norm())
+            })
+        {
             continue;
         }
         if l.im.abs() > 1e-12 * (1.0 + l.norm()) {
-            out.push(format!("{} ± {}j", crate::fmt_sig(l.re, 4), crate::fmt_sig(l.im.abs(), 4)));
+            out.push(format!(
+                "{} ± {}j",
+                crate::fmt_sig(l.re, 4),
+                crate::fmt_sig(l.im.abs(), 4)
+            ));
         } else {
             out.push(crate::fmt_sig(l.re, 4));
         }
@@ -576,7 +626,11 @@ pub fn format_eigenvalues(eigs: &[Complex<f64>]) -> String {
 /// spectrum); otherwise "closed loop is unstable: eigenvalues ...".
 pub fn check_stable(eigs: &[Complex<f64>], what: &str) -> Result<(), ControlError> {
     let scale = 1.0 + eigs.iter().map(|l| l.norm()).fold(0.0, f64::max);
-    let bad: Vec<Complex<f64>> = eigs.iter().copied().filter(|l| l.re >= -1e-9 * scale).collect();
+    let bad: Vec<Complex<f64>> = eigs
+        .iter()
+        .copied()
+        .filter(|l| l.re >= -1e-9 * scale)
+        .collect();
     if bad.is_empty() {
         return Ok(());
     }
@@ -593,7 +647,12 @@ fn limits_for(mech: &Mechanics, umax: ForceLimit, driven: &[usize]) -> Vec<Optio
                 return None;
             }
             match umax {
-                ForceLimit::Model => mech.actuator_max.get(j).copied().flatten().filter(|v| *v > 0.0 && v.is_finite()),
+                ForceLimit::Model => mech
+                    .actuator_max
+                    .get(j)
+                    .copied()
+                    .flatten()
+                    .filter(|v| *v > 0.0 && v.is_finite()),
                 ForceLimit::None => None,
                 ForceLimit::Value(v) => Some(v),
             }
@@ -618,9 +677,9 @@ pub fn closed_loop<'a>(
     let lu = ss.a.clone().lu();
     let br = ss.b.columns(0, nr).into_owned();
     // x_ss(r) = −A⁻¹ B_r r
-    let xss = -lu
-        .solve(&br)
-        .ok_or_else(|| ControlError::Spec("the passive system matrix A is singular: no static equilibrium".into()))?;
+    let xss = -lu.solve(&br).ok_or_else(|| {
+        ControlError::Spec("the passive system matrix A is singular: no static equilibrium".into())
+    })?;
     let bu = ss.b.columns(nr, na).into_owned();
     let mut broad = ss.b.clone();
     broad.columns_mut(nr, na).fill(0.0);
@@ -635,7 +694,15 @@ pub fn closed_loop<'a>(
             let a_cl = &ss.a + &bu * &f;
             let b_cl = &broad + &bu * &g;
             let limits = limits_for(mech, l.umax, &(0..na).collect::<Vec<_>>());
-            (a_cl, b_cl, f, g, limits, None, "this LQR design".to_string())
+            (
+                a_cl,
+                b_cl,
+                f,
+                g,
+                limits,
+                None,
+                "this LQR design".to_string(),
+            )
         }
         Controller::Pid(p) => {
             let act = match &p.actuator {
@@ -709,7 +776,8 @@ pub fn closed_loop<'a>(
             let mut top = a_cl.view_mut((0, 0), (n, m));
             top += &plant_u;
             let mut b_cl = DMatrix::zeros(m, nin);
-            b_cl.view_mut((0, 0), (n, nin)).copy_from(&(&broad + &bu * &g));
+            b_cl.view_mut((0, 0), (n, nin))
+                .copy_from(&(&broad + &bu * &g));
             if let Some(i) = integ {
                 a_cl.set_row(i, &e_row.transpose());
                 b_cl.set_row(i, &h_row.transpose());
@@ -742,9 +810,12 @@ pub fn closed_loop<'a>(
         }
     };
     if !a_cl.iter().chain(b_cl.iter()).all(|v| v.is_finite()) {
-        return Err(ControlError::Unstable("the closed-loop matrices are not finite; the gains are too large".into()));
+        return Err(ControlError::Unstable(
+            "the closed-loop matrices are not finite; the gains are too large".into(),
+        ));
     }
-    let eigs = crate::lti::eigenvalues(&a_cl).map_err(|e| ControlError::Unstable(format!("closed-loop eigenvalues: {e}")))?;
+    let eigs = crate::lti::eigenvalues(&a_cl)
+        .map_err(|e| ControlError::Unstable(format!("closed-loop eigenvalues: {e}")))?;
     check_stable(&eigs, &what)?;
     let mut warnings = Vec::new();
     if let Some(p) = &pid {

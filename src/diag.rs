@@ -87,7 +87,10 @@ pub fn tidy_toml_message(msg: &str) -> String {
             return format!("missing key '{}'", &rest[..end]);
         }
     }
-    if msg.starts_with("invalid type") || msg.starts_with("invalid value") || msg.starts_with("duplicate field") {
+    if msg.starts_with("invalid type")
+        || msg.starts_with("invalid value")
+        || msg.starts_with("duplicate field")
+    {
         return msg;
     }
     format!("TOML syntax error: {msg}")

@@ -93,7 +93,10 @@ pub struct Series {
 
 impl Series {
     pub fn output(&self, name: &str) -> Option<&[f64]> {
-        self.outputs.iter().find(|o| o.0 == name).map(|o| o.2.as_slice())
+        self.outputs
+            .iter()
+            .find(|o| o.0 == name)
+            .map(|o| o.2.as_slice())
     }
 }
 
@@ -154,7 +157,9 @@ impl Experiment {
             .param_index(name)
             .ok_or_else(|| ExperimentError::Input(self.model.unknown_param(name)))?;
         if !value.is_finite() {
-            return Err(ExperimentError::Input(format!("parameter '{name}' must be finite")));
+            return Err(ExperimentError::Input(format!(
+                "parameter '{name}' must be finite"
+            )));
         }
         self.params[i] = value;
         Ok(())
@@ -162,10 +167,14 @@ impl Experiment {
 
     /// Assembles the mechanics and state space at the current parameters.
     pub fn system(&self) -> Result<(Mechanics, StateSpace), ExperimentError> {
-        let mech = mechanics::assemble(&self.model, &self.params).map_err(|e| ExperimentError::Model(e.to_string()))?;
-        let ss = StateSpace::from_mechanics(&mech).map_err(|e| ExperimentError::Model(e.to_string()))?;
+        let mech = mechanics::assemble(&self.model, &self.params)
+            .map_err(|e| ExperimentError::Model(e.to_string()))?;
+        let ss =
+            StateSpace::from_mechanics(&mech).map_err(|e| ExperimentError::Model(e.to_string()))?;
         if !ss.is_finite() {
-            return Err(ExperimentError::Numerics("the state-space matrices are not finite".into()));
+            return Err(ExperimentError::Numerics(
+                "the state-space matrices are not finite".into(),
+            ));
         }
         Ok((mech, ss))
     }
@@ -182,19 +191,41 @@ impl Experiment {
         }
     }
 
-    fn simulate(&mut self, mech: &Mechanics, ss: &StateSpace, s: &Simulation) -> Result<Series, ExperimentError> {
-        let out_names: Vec<String> = if s.outputs.is_empty() { ss.outputs.clone() } else { s.outputs.clone() };
+    fn simulate(
+        &mut self,
+        mech: &Mechanics,
+        ss: &StateSpace,
+        s: &Simulation,
+    ) -> Result<Series, ExperimentError> {
+        let out_names: Vec<String> = if s.outputs.is_empty() {
+            ss.outputs.clone()
+        } else {
+            s.outputs.clone()
+        };
         for o in &out_names {
             if ss.output_index(o).is_none() {
-                return Err(ExperimentError::Input(unknown("output", o, &ss.outputs, &self.model.id)));
+                return Err(ExperimentError::Input(unknown(
+                    "output",
+                    o,
+                    &ss.outputs,
+                    &self.model.id,
+                )));
             }
         }
-        let sel = ss.select_outputs(&out_names).ok_or_else(|| ExperimentError::Input("bad outputs".into()))?;
+        let sel = ss
+            .select_outputs(&out_names)
+            .ok_or_else(|| ExperimentError::Input("bad outputs".into()))?;
         if !(s.dt > 0.0 && s.dt.is_finite()) {
-            return Err(ExperimentError::Input(format!("dt must be > 0, got {}", s.dt)));
+            return Err(ExperimentError::Input(format!(
+                "dt must be > 0, got {}",
+                s.dt
+            )));
         }
         if !(s.t_end > 0.0 && s.t_end.is_finite()) {
-            return Err(ExperimentError::Input(format!("t_end must be > 0, got {}", s.t_end)));
+            return Err(ExperimentError::Input(format!(
+                "t_end must be > 0, got {}",
+                s.t_end
+            )));
         }
         let count = (s.t_end / s.dt + 1e-9).floor() as usize + 1;
         if count > 2_000_000 {
@@ -215,8 +246,13 @@ impl Experiment {
             None => true,
         };
         if fresh {
-            let set = RoadSet::new(&s.roads, &ss.inputs[..ss.n_road].to_vec(), &mech.road_x, &mech.road_y)
-                .map_err(|e| ExperimentError::Input(e.0))?;
+            let set = RoadSet::new(
+                &s.roads,
+                &ss.inputs[..ss.n_road],
+                &mech.road_x,
+                &mech.road_y,
+            )
+            .map_err(|e| ExperimentError::Input(e.0))?;
             let mut samples = DMatrix::zeros(ss.n_road, count);
             let mut buf = vec![0.0; ss.n_road];
             for k in 0..count {
@@ -227,13 +263,18 @@ impl Experiment {
             }
             self.road_cache = Some(RoadCache { key, set, samples });
         }
-        let cache = self.road_cache.as_ref().ok_or_else(|| ExperimentError::Numerics("road cache".into()))?;
+        let cache = self
+            .road_cache
+            .as_ref()
+            .ok_or_else(|| ExperimentError::Numerics("road cache".into()))?;
         let dt = s.dt;
         let n_road = ss.n_road;
         let n_in = ss.inputs.len();
         let road = |t: f64, w: &mut DVector<f64>| {
             let k = (t / dt).round();
-            let on_grid = (t - k * dt).abs() < 1e-9 * dt.max(1.0) && k >= 0.0 && (k as usize) < cache.samples.ncols();
+            let on_grid = (t - k * dt).abs() < 1e-9 * dt.max(1.0)
+                && k >= 0.0
+                && (k as usize) < cache.samples.ncols();
             if on_grid {
                 for i in 0..n_road {
                     w[i] = cache.samples[(i, k as usize)];
@@ -253,13 +294,13 @@ impl Experiment {
         let n = ss.n_states();
         let mut x0 = DVector::zeros(n);
         for (name, v) in &s.initial {
-            let i = ss
-                .states
-                .iter()
-                .position(|st| st == name)
-                .ok_or_else(|| ExperimentError::Input(unknown("DOF or state", name, &ss.states, &self.model.id)))?;
+            let i = ss.states.iter().position(|st| st == name).ok_or_else(|| {
+                ExperimentError::Input(unknown("DOF or state", name, &ss.states, &self.model.id))
+            })?;
             if !v.is_finite() {
-                return Err(ExperimentError::Input(format!("initial {name} must be finite")));
+                return Err(ExperimentError::Input(format!(
+                    "initial {name} must be finite"
+                )));
             }
             x0[i] = *v;
         }
@@ -275,8 +316,14 @@ impl Experiment {
         let solver = s.method.solver();
         let (traj, forces, a_eff) = match &s.controller {
             None => {
-                let sys = LinearSystem { a: &ss.a, b: &ss.b, input: &road };
-                let traj = solver.solve(&sys, &x0, s.dt, s.t_end).map_err(|e| ExperimentError::Numerics(e.to_string()))?;
+                let sys = LinearSystem {
+                    a: &ss.a,
+                    b: &ss.b,
+                    input: &road,
+                };
+                let traj = solver
+                    .solve(&sys, &x0, s.dt, s.t_end)
+                    .map_err(|e| ExperimentError::Numerics(e.to_string()))?;
                 (traj, Vec::new(), ss.a.clone())
             }
             Some(c) => {
@@ -284,7 +331,9 @@ impl Experiment {
                     control::ControlError::Spec(m) => ExperimentError::Input(m),
                     other => ExperimentError::Unstable(other.to_string()),
                 })?;
-                let mut traj = solver.solve(cl.dynamics(), &cl.x0(&x0), s.dt, s.t_end).map_err(|e| ExperimentError::Numerics(e.to_string()))?;
+                let mut traj = solver
+                    .solve(cl.dynamics(), &cl.x0(&x0), s.dt, s.t_end)
+                    .map_err(|e| ExperimentError::Numerics(e.to_string()))?;
                 // the exact solver is linear: when a force limit is reached, re-solve the
                 // saturated loop with rk45 (and say so)
                 if s.method == Method::Exact {
@@ -361,15 +410,21 @@ impl Experiment {
 /// Resolves the input and output of a Bode spec and computes the response.
 pub fn run_bode(ss: &StateSpace, b: &BodeSpec) -> Result<FrequencyResponse, ExperimentError> {
     let input = match &b.from {
-        Some(n) => ss.input_index(n).ok_or_else(|| ExperimentError::Input(unknown("input", n, &ss.inputs, "")))?,
+        Some(n) => ss
+            .input_index(n)
+            .ok_or_else(|| ExperimentError::Input(unknown("input", n, &ss.inputs, "")))?,
         None => 0,
     };
     let output = match &b.to {
-        Some(n) => ss.output_index(n).ok_or_else(|| ExperimentError::Input(unknown("output", n, &ss.outputs, "")))?,
+        Some(n) => ss
+            .output_index(n)
+            .ok_or_else(|| ExperimentError::Input(unknown("output", n, &ss.outputs, "")))?,
         None => 0,
     };
     if ss.outputs.is_empty() || ss.inputs.is_empty() {
-        return Err(ExperimentError::Input("the model has no inputs or outputs".into()));
+        return Err(ExperimentError::Input(
+            "the model has no inputs or outputs".into(),
+        ));
     }
     if !(b.f_min > 0.0 && b.f_max > b.f_min && b.f_max.is_finite()) {
         return Err(ExperimentError::Input(format!(
@@ -378,18 +433,29 @@ pub fn run_bode(ss: &StateSpace, b: &BodeSpec) -> Result<FrequencyResponse, Expe
         )));
     }
     if !(2..=100_000).contains(&b.points) {
-        return Err(ExperimentError::Input(format!("points must be 2..100000, got {}", b.points)));
+        return Err(ExperimentError::Input(format!(
+            "points must be 2..100000, got {}",
+            b.points
+        )));
     }
-    analysis::bode(ss, input, output, b.f_min, b.f_max, b.points).map_err(|e| ExperimentError::Numerics(e.to_string()))
+    analysis::bode(ss, input, output, b.f_min, b.f_max, b.points)
+        .map_err(|e| ExperimentError::Numerics(e.to_string()))
 }
 
 /// "unknown output 'x' in model 'm', did you mean 'y'? (outputs: ...)"
 pub fn unknown(what: &str, name: &str, known: &[String], model: &str) -> String {
     let refs: Vec<&str> = known.iter().map(|s| s.as_str()).collect();
-    let in_model = if model.is_empty() { String::new() } else { format!(" in model '{model}'") };
+    let in_model = if model.is_empty() {
+        String::new()
+    } else {
+        format!(" in model '{model}'")
+    };
     match crate::diag::did_you_mean(name, &refs) {
         Some(b) => format!("unknown {what} '{name}'{in_model}, did you mean '{b}'?"),
-        None => format!("unknown {what} '{name}'{in_model} (known: {})", refs.join(", ")),
+        None => format!(
+            "unknown {what} '{name}'{in_model} (known: {})",
+            refs.join(", ")
+        ),
     }
 }
 
@@ -401,8 +467,10 @@ pub fn slider_rerun(model: &Arc<Model>, param: usize, value: f64) -> Result<f64,
     if let Some(p) = params.get_mut(param) {
         *p = value;
     }
-    let mech = mechanics::assemble(model, &params).map_err(|e| ExperimentError::Model(e.to_string()))?;
-    let ss = StateSpace::from_mechanics(&mech).map_err(|e| ExperimentError::Model(e.to_string()))?;
+    let mech =
+        mechanics::assemble(model, &params).map_err(|e| ExperimentError::Model(e.to_string()))?;
+    let ss =
+        StateSpace::from_mechanics(&mech).map_err(|e| ExperimentError::Model(e.to_string()))?;
     let height = 0.05;
     let road = |t: f64, w: &mut DVector<f64>| {
         w.fill(0.0);
@@ -410,12 +478,18 @@ pub fn slider_rerun(model: &Arc<Model>, param: usize, value: f64) -> Result<f64,
             w[0] = height;
         }
     };
-    let sys = LinearSystem { a: &ss.a, b: &ss.b, input: &road };
+    let sys = LinearSystem {
+        a: &ss.a,
+        b: &ss.b,
+        input: &road,
+    };
     let traj = solve::Exact
         .solve(&sys, &DVector::zeros(ss.n_states()), 1e-3, 5.0)
         .map_err(|e| ExperimentError::Numerics(e.to_string()))?;
     let y = ss.c.row(0) * &traj.x;
-    let fr = analysis::bode(&ss, 0, 0, 0.1, 100.0, 400).map_err(|e| ExperimentError::Numerics(e.to_string()))?;
-    let modes = analysis::modes(&mech, &ss).map_err(|e| ExperimentError::Numerics(e.to_string()))?;
+    let fr = analysis::bode(&ss, 0, 0, 0.1, 100.0, 400)
+        .map_err(|e| ExperimentError::Numerics(e.to_string()))?;
+    let modes =
+        analysis::modes(&mech, &ss).map_err(|e| ExperimentError::Numerics(e.to_string()))?;
     Ok(y.sum() + fr.magnitude_db.iter().sum::<f64>() + modes.undamped[0].freq_hz)
 }

@@ -74,13 +74,11 @@ pub fn builtin(name: &str, v: &[f64]) -> Result<f64, String> {
         "log10" => one(f64::log10),
         "sin" => one(f64::sin),
         "cos" => one(f64::cos),
-        "min" | "max" if v.len() >= 2 => Ok(v.iter().copied().fold(v[0], |a, b| {
-            if name == "min" {
-                a.min(b)
-            } else {
-                a.max(b)
-            }
-        })),
+        "min" | "max" if v.len() >= 2 => {
+            Ok(v.iter()
+                .copied()
+                .fold(v[0], |a, b| if name == "min" { a.min(b) } else { a.max(b) }))
+        }
         "min" | "max" => Err(format!("{name}() takes at least two arguments")),
         "pi" if v.is_empty() => Ok(std::f64::consts::PI),
         _ => Err(format!("unknown function '{name}'")),
@@ -246,7 +244,8 @@ impl Parser<'_> {
             Some(c) if c.is_ascii_alphabetic() || c == b'_' => {
                 let start = self.i;
                 while self.i < self.s.len()
-                    && (self.s[self.i].is_ascii_alphanumeric() || matches!(self.s[self.i], b'_' | b'.'))
+                    && (self.s[self.i].is_ascii_alphanumeric()
+                        || matches!(self.s[self.i], b'_' | b'.'))
                 {
                     self.i += 1;
                 }

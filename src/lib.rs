@@ -12,9 +12,9 @@ pub mod diag;
 pub mod experiment;
 pub mod expr;
 pub mod lti;
-pub mod report;
 pub mod mechanics;
 pub mod model;
+pub mod report;
 pub mod road;
 pub mod solve;
 
@@ -43,7 +43,11 @@ pub fn fmt_sig(x: f64, sig: usize) -> String {
         let s = format!("{:.*e}", sig.saturating_sub(1), x);
         return match s.split_once('e') {
             Some((m, e)) => {
-                let m = if m.contains('.') { m.trim_end_matches('0').trim_end_matches('.') } else { m };
+                let m = if m.contains('.') {
+                    m.trim_end_matches('0').trim_end_matches('.')
+                } else {
+                    m
+                };
                 format!("{m}e{e}")
             }
             None => s,

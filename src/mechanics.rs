@@ -149,10 +149,18 @@ pub fn assemble(model: &Model, params: &[f64]) -> Result<Mechanics, MechanicsErr
     let mut m = DMatrix::zeros(n, n);
     let mut dof_units = vec!["m"; n];
     for b in &model.bodies {
-        let mass = check_nonneg(ctx.val(&b.mass, "mass")?, &format!("mass of body '{}'", b.id), &b.mass.text, true)?;
+        let mass = check_nonneg(
+            ctx.val(&b.mass, "mass")?,
+            &format!("mass of body '{}'", b.id),
+            &b.mass.text,
+            true,
+        )?;
         let h = ctx.dof(&b.heave_dof);
         m[(h, h)] = mass;
-        for (dof, inertia, what) in [(&b.pitch_dof, &b.pitch_inertia, "pitch"), (&b.roll_dof, &b.roll_inertia, "roll")] {
+        for (dof, inertia, what) in [
+            (&b.pitch_dof, &b.pitch_inertia, "pitch"),
+            (&b.roll_dof, &b.roll_inertia, "roll"),
+        ] {
             if let (Some(d), Some(j)) = (dof, inertia) {
                 let what = format!("{what}_inertia of body '{}'", b.id);
                 let jv = check_nonneg(ctx.val(j, &what)?, &what, &j.text, true)?;
@@ -208,7 +216,9 @@ pub fn assemble(model: &Model, params: &[f64]) -> Result<Mechanics, MechanicsErr
     for (i, d) in model.dofs.iter().enumerate() {
         let pivot = k[(i, i)];
         if pivot <= 0.0 {
-            return Err(MechanicsError::Singular(format!("nothing stiffens DOF '{d}'")));
+            return Err(MechanicsError::Singular(format!(
+                "nothing stiffens DOF '{d}'"
+            )));
         }
     }
     if k.clone().cholesky().is_none() {
@@ -241,7 +251,8 @@ pub fn assemble(model: &Model, params: &[f64]) -> Result<Mechanics, MechanicsErr
         params: params.to_vec(),
     };
     for o in &model.outputs {
-        let lin = output_lin(&ctx, &mech, o).map_err(|e| MechanicsError::BadValue(format!("output '{}': {e}", o.name)))?;
+        let lin = output_lin(&ctx, &mech, o)
+            .map_err(|e| MechanicsError::BadValue(format!("output '{}': {e}", o.name)))?;
         mech.outputs.push(lin);
     }
     Ok(mech)
@@ -250,7 +261,10 @@ pub fn assemble(model: &Model, params: &[f64]) -> Result<Mechanics, MechanicsErr
 /// Validates an output definition at default parameters (called while loading a model).
 pub fn check_output(model: &Model, o: &OutputDef) -> Result<(), String> {
     let params = model.defaults();
-    let ctx = Ctx { model, params: &params };
+    let ctx = Ctx {
+        model,
+        params: &params,
+    };
     // A minimal Mechanics is enough to resolve signals.
     let n = model.dofs.len();
     let mut mech = Mechanics {
@@ -322,11 +336,17 @@ impl Lin {
     fn add(mut self, o: &Lin, sign: f64) -> Result<Lin, String> {
         if let (Some(a), Some(b)) = (self.kind, o.kind) {
             if a != b {
-                return Err(format!("it adds a {a:?} to a {b:?}; the terms of an output must have one kind"));
+                return Err(format!(
+                    "it adds a {a:?} to a {b:?}; the terms of an output must have one kind"
+                ));
             }
         }
-        if self.kind.is_some() && o.kind.is_none() && o.konst != 0.0 || self.kind.is_none() && o.kind.is_some() && self.konst != 0.0 {
-            return Err("it adds a constant to a signal; outputs must be linear in the signals".into());
+        if self.kind.is_some() && o.kind.is_none() && o.konst != 0.0
+            || self.kind.is_none() && o.kind.is_some() && self.konst != 0.0
+        {
+            return Err(
+                "it adds a constant to a signal; outputs must be linear in the signals".into(),
+            );
         }
         self.konst += sign * o.konst;
         self.q += sign * &o.q;
@@ -434,7 +454,10 @@ fn signal(ctx: &Ctx, mech: &Mechanics, f: &str, args: &[Expr]) -> Result<Lin, St
                 let refs: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
                 Err(match crate::diag::did_you_mean(name, &refs) {
                     Some(b) => format!("unknown body, point or DOF '{name}', did you mean '{b}'?"),
-                    None => format!("unknown body, point or DOF '{name}' (known: {})", refs.join(", ")),
+                    None => format!(
+                        "unknown body, point or DOF '{name}' (known: {})",
+                        refs.join(", ")
+                    ),
                 })
             }
         }
@@ -461,11 +484,9 @@ fn signal(ctx: &Ctx, mech: &Mechanics, f: &str, args: &[Expr]) -> Result<Lin, St
         }
         "r" => {
             let name = arg_name(f, args)?;
-            let i = mech
-                .roads
-                .iter()
-                .position(|r| *r == name)
-                .ok_or_else(|| format!("unknown road '{name}' (roads: {})", mech.roads.join(", ")))?;
+            let i = mech.roads.iter().position(|r| *r == name).ok_or_else(|| {
+                format!("unknown road '{name}' (roads: {})", mech.roads.join(", "))
+            })?;
             l.r[i] = 1.0;
             l.kind = Some(Quantity::Displacement);
             l.angular_only = false;
@@ -476,7 +497,9 @@ fn signal(ctx: &Ctx, mech: &Mechanics, f: &str, args: &[Expr]) -> Result<Lin, St
             l.angular_only = false;
             if f == "deflection" {
                 if let ElementSignal::Actuator(_) = es {
-                    return Err(format!("actuator '{name}' has no deflection; use x() of its points"));
+                    return Err(format!(
+                        "actuator '{name}' has no deflection; use x() of its points"
+                    ));
                 }
                 let (t, road) = es.delta();
                 l.q = t;
@@ -529,11 +552,13 @@ fn element(ctx: &Ctx, name: &str) -> Result<ElementSignal, String> {
     let m = ctx.model;
     let ev = |v: &Value| m.eval(v, ctx.params);
     if let Some(s) = m.springs.iter().find(|s| s.id == name) {
-        let t = ctx.row(&s.from).map_err(|e| e.to_string())? - ctx.row(&s.to).map_err(|e| e.to_string())?;
+        let t = ctx.row(&s.from).map_err(|e| e.to_string())?
+            - ctx.row(&s.to).map_err(|e| e.to_string())?;
         return Ok(ElementSignal::Spring(t, ev(&s.coef)?));
     }
     if let Some(s) = m.dampers.iter().find(|s| s.id == name) {
-        let t = ctx.row(&s.from).map_err(|e| e.to_string())? - ctx.row(&s.to).map_err(|e| e.to_string())?;
+        let t = ctx.row(&s.from).map_err(|e| e.to_string())?
+            - ctx.row(&s.to).map_err(|e| e.to_string())?;
         return Ok(ElementSignal::Damper(t, ev(&s.coef)?));
     }
     if let Some(t) = m.tyres.iter().find(|t| t.id == name) {
@@ -547,7 +572,12 @@ fn element(ctx: &Ctx, name: &str) -> Result<ElementSignal, String> {
     if let Some(j) = m.actuators.iter().position(|a| a.id == name) {
         return Ok(ElementSignal::Actuator(j));
     }
-    let mut names: Vec<&str> = m.springs.iter().chain(m.dampers.iter()).map(|s| s.id.as_str()).collect();
+    let mut names: Vec<&str> = m
+        .springs
+        .iter()
+        .chain(m.dampers.iter())
+        .map(|s| s.id.as_str())
+        .collect();
     names.extend(m.tyres.iter().map(|t| t.id.as_str()));
     names.extend(m.actuators.iter().map(|a| a.id.as_str()));
     Err(match crate::diag::did_you_mean(name, &names) {
@@ -559,7 +589,12 @@ fn element(ctx: &Ctx, name: &str) -> Result<ElementSignal, String> {
 // ---------------------------------------------------------------- equations of motion, as text
 
 /// A term `sign · lever · coef · (δ)` of one DOF's equation.
-fn point_text(ctx: &Ctx, p: &PointRef, symbolic: bool, prime: &str) -> Result<Vec<(f64, String)>, MechanicsError> {
+fn point_text(
+    ctx: &Ctx,
+    p: &PointRef,
+    symbolic: bool,
+    prime: &str,
+) -> Result<Vec<(f64, String)>, MechanicsError> {
     match p {
         PointRef::Ground => Ok(vec![]),
         PointRef::Body(..) => {
@@ -614,7 +649,11 @@ fn join_terms(terms: &[(f64, String)]) -> String {
 /// The equations of motion, one line per DOF, e.g.
 /// `ms·body'' + c·(body' − wheel') + k·(body − wheel) = u`.
 /// `symbolic` prints parameter names, otherwise numbers.
-pub fn equations(model: &Model, params: &[f64], symbolic: bool) -> Result<Vec<String>, MechanicsError> {
+pub fn equations(
+    model: &Model,
+    params: &[f64],
+    symbolic: bool,
+) -> Result<Vec<String>, MechanicsError> {
     let ctx = Ctx { model, params };
     let mut lines = Vec::new();
     let coef = |v: &Value| -> Result<String, MechanicsError> {
@@ -666,11 +705,20 @@ pub fn equations(model: &Model, params: &[f64], symbolic: bool) -> Result<Vec<St
             }
             Ok(None)
         };
-        let push_link = |from: &PointRef, to: &PointRef, c: &Value, prime: &str, lhs: &mut Vec<(f64, String)>| -> Result<(), MechanicsError> {
+        let push_link = |from: &PointRef,
+                         to: &PointRef,
+                         c: &Value,
+                         prime: &str,
+                         lhs: &mut Vec<(f64, String)>|
+         -> Result<(), MechanicsError> {
             let lf = lever(from)?;
             let lt = lever(to)?;
             let mut delta = point_text(&ctx, from, symbolic, prime)?;
-            delta.extend(point_text(&ctx, to, symbolic, prime)?.into_iter().map(|(s, t)| (-s, t)));
+            delta.extend(
+                point_text(&ctx, to, symbolic, prime)?
+                    .into_iter()
+                    .map(|(s, t)| (-s, t)),
+            );
             let d = join_terms(&delta);
             for (l, side) in [(lf, 1.0), (lt, -1.0)] {
                 if let Some((s, lt)) = l {
@@ -712,4 +760,3 @@ pub fn equations(model: &Model, params: &[f64], symbolic: bool) -> Result<Vec<St
     }
     Ok(lines)
 }
-

@@ -314,7 +314,8 @@ impl Model {
     /// Parses and validates model text; `file` names it in messages.
     pub fn parse(text: &str, file: &str) -> Result<Model, ModelError> {
         let src = Source { file, text };
-        let raw: RawModel = toml::from_str(text).map_err(|e| ModelError(vec![src.toml_error(&e)]))?;
+        let raw: RawModel =
+            toml::from_str(text).map_err(|e| ModelError(vec![src.toml_error(&e)]))?;
         let mut b = Builder {
             src,
             errors: Vec::new(),
@@ -348,9 +349,13 @@ impl Model {
     pub fn params_with(&self, overrides: &[(String, f64)]) -> Result<Vec<f64>, String> {
         let mut p = self.defaults();
         for (name, v) in overrides {
-            let i = self.param_index(name).ok_or_else(|| self.unknown_param(name))?;
+            let i = self
+                .param_index(name)
+                .ok_or_else(|| self.unknown_param(name))?;
             if !v.is_finite() {
-                return Err(format!("parameter '{name}' must be a finite number, got {v}"));
+                return Err(format!(
+                    "parameter '{name}' must be a finite number, got {v}"
+                ));
             }
             p[i] = *v;
         }
@@ -361,7 +366,10 @@ impl Model {
     pub fn unknown_param(&self, name: &str) -> String {
         let names: Vec<&str> = self.parameters.iter().map(|p| p.name.as_str()).collect();
         match did_you_mean(name, &names) {
-            Some(b) => format!("unknown parameter '{name}' in model '{}', did you mean '{b}'?", self.id),
+            Some(b) => format!(
+                "unknown parameter '{name}' in model '{}', did you mean '{b}'?",
+                self.id
+            ),
             None => format!(
                 "unknown parameter '{name}' in model '{}' (parameters: {})",
                 self.id,
@@ -437,8 +445,15 @@ impl Builder<'_> {
             Ok(e) => e,
             Err(e) => {
                 // +1 for the opening quote of the TOML string
-                self.err(offset + 1 + e.offset, format!("{what}: invalid expression '{text}': {}", e.message));
-                return Value { expr: Expr::Num(0.0), text, offset };
+                self.err(
+                    offset + 1 + e.offset,
+                    format!("{what}: invalid expression '{text}': {}", e.message),
+                );
+                return Value {
+                    expr: Expr::Num(0.0),
+                    text,
+                    offset,
+                };
             }
         };
         let v = Value { expr, text, offset };
@@ -464,17 +479,38 @@ impl Builder<'_> {
         let lookup = |n: &str| params.iter().find(|p| p.name == n).map(|p| p.value);
         if let Ok(x) = expr::eval(&v.expr, &expr::Table(&lookup)) {
             if strict && x <= 0.0 {
-                self.err(v.offset, format!("{what} is {} ('{}'); it must be > 0", crate::fmt_num(x), v.text));
+                self.err(
+                    v.offset,
+                    format!(
+                        "{what} is {} ('{}'); it must be > 0",
+                        crate::fmt_num(x),
+                        v.text
+                    ),
+                );
             } else if !strict && x < 0.0 {
-                self.err(v.offset, format!("{what} is {} ('{}'); it must be >= 0", crate::fmt_num(x), v.text));
+                self.err(
+                    v.offset,
+                    format!(
+                        "{what} is {} ('{}'); it must be >= 0",
+                        crate::fmt_num(x),
+                        v.text
+                    ),
+                );
             }
         }
     }
 
     fn id(&mut self, id: &Spanned<String>, seen: &mut HashSet<String>, what: &str) -> String {
         let s = id.get_ref().clone();
-        if s.is_empty() || !s.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-') {
-            self.err(id.span().start, format!("{what} id '{s}' must be letters, digits, '_' or '-'"));
+        if s.is_empty()
+            || !s
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+        {
+            self.err(
+                id.span().start,
+                format!("{what} id '{s}' must be letters, digits, '_' or '-'"),
+            );
         }
         if !seen.insert(s.clone()) {
             self.err(id.span().start, format!("duplicate {what} id '{s}'"));
@@ -504,17 +540,33 @@ impl Builder<'_> {
             let value = *p.value.get_ref();
             let spanned_finite = |b: &mut Self, s: &Spanned<f64>, key: &str| {
                 if !s.get_ref().is_finite() {
-                    b.err(s.span().start, format!("parameter '{n}': {key} must be a finite number"));
+                    b.err(
+                        s.span().start,
+                        format!("parameter '{n}': {key} must be a finite number"),
+                    );
                 }
             };
             spanned_finite(self, &p.value, "value");
-            let min = p.min.as_ref().map_or(if value >= 0.0 { 0.0 } else { 2.0 * value }, |m| *m.get_ref());
-            let max = p.max.as_ref().map_or(if value > 0.0 { 2.0 * value } else { 1.0 }, |m| *m.get_ref());
+            let min = p
+                .min
+                .as_ref()
+                .map_or(if value >= 0.0 { 0.0 } else { 2.0 * value }, |m| {
+                    *m.get_ref()
+                });
+            let max = p
+                .max
+                .as_ref()
+                .map_or(if value > 0.0 { 2.0 * value } else { 1.0 }, |m| {
+                    *m.get_ref()
+                });
             for s in [&p.min, &p.max, &p.step].into_iter().flatten() {
                 spanned_finite(self, s, "min/max/step");
             }
             if min > max {
-                self.err(off, format!("parameter '{n}': min {min} is above max {max}"));
+                self.err(
+                    off,
+                    format!("parameter '{n}': min {min} is above max {max}"),
+                );
             } else if !(min..=max).contains(&value) && value.is_finite() {
                 self.err(
                     p.value.span().start,
@@ -526,7 +578,10 @@ impl Builder<'_> {
                     ),
                 );
             }
-            let step = p.step.as_ref().map_or((max - min) / 100.0, |s| *s.get_ref());
+            let step = p
+                .step
+                .as_ref()
+                .map_or((max - min) / 100.0, |s| *s.get_ref());
             if step <= 0.0 && max > min {
                 self.err(off, format!("parameter '{n}': step must be > 0"));
             }
@@ -547,7 +602,10 @@ impl Builder<'_> {
         for rb in &raw.bodies {
             let r = rb.get_ref();
             if seen.contains(r.id.get_ref()) {
-                self.err(r.id.span().start, format!("duplicate body id '{}'", r.id.get_ref()));
+                self.err(
+                    r.id.span().start,
+                    format!("duplicate body id '{}'", r.id.get_ref()),
+                );
                 continue;
             }
             let id = self.id(&r.id, &mut seen, "body");
@@ -570,7 +628,11 @@ impl Builder<'_> {
             let d = r.dofs.as_ref();
             let heave_dof = name(
                 &d.and_then(|d| d.heave.clone()),
-                if rigid { format!("{id}_heave") } else { id.clone() },
+                if rigid {
+                    format!("{id}_heave")
+                } else {
+                    id.clone()
+                },
             );
             let pitch_dof = pitch_inertia
                 .as_ref()
@@ -580,13 +642,22 @@ impl Builder<'_> {
                 .map(|_| name(&d.and_then(|d| d.roll.clone()), format!("{id}_roll")));
             if let Some(d) = d {
                 if d.pitch.is_some() && pitch_inertia.is_none() {
-                    self.err(rb.span().start, format!("body '{id}' names a pitch DOF but has no pitch_inertia"));
+                    self.err(
+                        rb.span().start,
+                        format!("body '{id}' names a pitch DOF but has no pitch_inertia"),
+                    );
                 }
                 if d.roll.is_some() && roll_inertia.is_none() {
-                    self.err(rb.span().start, format!("body '{id}' names a roll DOF but has no roll_inertia"));
+                    self.err(
+                        rb.span().start,
+                        format!("body '{id}' names a roll DOF but has no roll_inertia"),
+                    );
                 }
             }
-            for dn in [Some(&heave_dof), pitch_dof.as_ref(), roll_dof.as_ref()].into_iter().flatten() {
+            for dn in [Some(&heave_dof), pitch_dof.as_ref(), roll_dof.as_ref()]
+                .into_iter()
+                .flatten()
+            {
                 if dof_seen.insert(dn.clone(), 0).is_some() {
                     self.err(r.id.span().start, format!("duplicate DOF name '{dn}'"));
                 }
@@ -595,11 +666,17 @@ impl Builder<'_> {
             for (pn, pv) in &r.points.0 {
                 let pname = pn.get_ref().clone();
                 if points.iter().any(|p: &PointDef| p.name == pname) {
-                    self.err(pn.span().start, format!("duplicate point '{pname}' on body '{id}'"));
+                    self.err(
+                        pn.span().start,
+                        format!("duplicate point '{pname}' on body '{id}'"),
+                    );
                 }
                 let xy = pv.get_ref();
                 if xy.len() != 2 {
-                    self.err(pv.span().start, format!("point '{id}.{pname}' needs [x, y] (two numbers, m)"));
+                    self.err(
+                        pv.span().start,
+                        format!("point '{id}.{pname}' needs [x, y] (two numbers, m)"),
+                    );
                     continue;
                 }
                 let x = self.value(&xy[0], &params, &format!("x of point '{id}.{pname}'"));
@@ -661,8 +738,12 @@ impl Builder<'_> {
                 text: "0".into(),
                 offset: rr.span().start,
             };
-            let x = r.x.as_ref().map_or_else(zero, |v| self.value(v, &params, &format!("x of road '{id}'")));
-            let y = r.y.as_ref().map_or_else(zero, |v| self.value(v, &params, &format!("y of road '{id}'")));
+            let x = r.x.as_ref().map_or_else(zero, |v| {
+                self.value(v, &params, &format!("x of road '{id}'"))
+            });
+            let y = r.y.as_ref().map_or_else(zero, |v| {
+                self.value(v, &params, &format!("y of road '{id}'"))
+            });
             model.roads.push(RoadDef { id, x, y });
         }
         if raw.roads.is_empty() {
@@ -676,7 +757,12 @@ impl Builder<'_> {
             let from = self.point(&model, &s.from);
             let to = self.point(&model, &s.to);
             let coef = self.value(&s.k, &params, &format!("stiffness of spring '{id}'"));
-            self.check_sign(&coef, &params, &format!("stiffness of spring '{id}'"), false);
+            self.check_sign(
+                &coef,
+                &params,
+                &format!("stiffness of spring '{id}'"),
+                false,
+            );
             if let (Some(from), Some(to)) = (from, to) {
                 model.springs.push(Link { id, from, to, coef });
             }
@@ -700,8 +786,13 @@ impl Builder<'_> {
             if road.is_none() {
                 let names: Vec<&str> = model.roads.iter().map(|r| r.id.as_str()).collect();
                 let hint = did_you_mean(t.road.get_ref(), &names)
-                    .map_or(format!(" (roads: {})", names.join(", ")), |b| format!(", did you mean '{b}'?"));
-                self.err(t.road.span().start, format!("tyre '{id}': unknown road '{}'{hint}", t.road.get_ref()));
+                    .map_or(format!(" (roads: {})", names.join(", ")), |b| {
+                        format!(", did you mean '{b}'?")
+                    });
+                self.err(
+                    t.road.span().start,
+                    format!("tyre '{id}': unknown road '{}'{hint}", t.road.get_ref()),
+                );
             }
             let k = self.value(&t.k, &params, &format!("stiffness of tyre '{id}'"));
             self.check_sign(&k, &params, &format!("stiffness of tyre '{id}'"), true);
@@ -711,7 +802,13 @@ impl Builder<'_> {
                 v
             });
             if let (Some(point), Some(road)) = (point, road) {
-                model.tyres.push(Tyre { id, point, road, k, c });
+                model.tyres.push(Tyre {
+                    id,
+                    point,
+                    road,
+                    k,
+                    c,
+                });
             }
         }
         for a in &raw.actuators {
@@ -725,7 +822,12 @@ impl Builder<'_> {
                 v
             });
             if let (Some(from), Some(to)) = (from, to) {
-                model.actuators.push(Actuator { id, from, to, max_force });
+                model.actuators.push(Actuator {
+                    id,
+                    from,
+                    to,
+                    max_force,
+                });
             }
         }
         // DOF order
@@ -733,9 +835,13 @@ impl Builder<'_> {
             .bodies
             .iter()
             .flat_map(|b| {
-                [Some(b.heave_dof.clone()), b.pitch_dof.clone(), b.roll_dof.clone()]
-                    .into_iter()
-                    .flatten()
+                [
+                    Some(b.heave_dof.clone()),
+                    b.pitch_dof.clone(),
+                    b.roll_dof.clone(),
+                ]
+                .into_iter()
+                .flatten()
             })
             .collect();
         model.dofs = natural.clone();
@@ -744,16 +850,33 @@ impl Builder<'_> {
             let mut ok = true;
             for d in order {
                 if !natural.contains(d.get_ref()) {
-                    self.err(d.span().start, format!("dof_order: unknown DOF '{}' (DOFs: {})", d.get_ref(), natural.join(", ")));
+                    self.err(
+                        d.span().start,
+                        format!(
+                            "dof_order: unknown DOF '{}' (DOFs: {})",
+                            d.get_ref(),
+                            natural.join(", ")
+                        ),
+                    );
                     ok = false;
                 } else if !seen.insert(d.get_ref().clone()) {
-                    self.err(d.span().start, format!("dof_order: DOF '{}' is listed twice", d.get_ref()));
+                    self.err(
+                        d.span().start,
+                        format!("dof_order: DOF '{}' is listed twice", d.get_ref()),
+                    );
                     ok = false;
                 }
             }
             if ok && seen.len() != natural.len() {
-                let missing: Vec<&str> = natural.iter().filter(|d| !seen.contains(*d)).map(|s| s.as_str()).collect();
-                self.err(order.first().map_or(0, |d| d.span().start), format!("dof_order misses {}", missing.join(", ")));
+                let missing: Vec<&str> = natural
+                    .iter()
+                    .filter(|d| !seen.contains(*d))
+                    .map(|s| s.as_str())
+                    .collect();
+                self.err(
+                    order.first().map_or(0, |d| d.span().start),
+                    format!("dof_order misses {}", missing.join(", ")),
+                );
                 ok = false;
             }
             if ok {
@@ -762,7 +885,13 @@ impl Builder<'_> {
         }
         if self.errors.is_empty() {
             // only meaningful once every element resolved
-            self.check_connected(&model, raw.bodies.iter().map(|b| b.get_ref().id.span().start).collect());
+            self.check_connected(
+                &model,
+                raw.bodies
+                    .iter()
+                    .map(|b| b.get_ref().id.span().start)
+                    .collect(),
+            );
         }
         // outputs
         for (name, text) in &raw.outputs.0 {
@@ -773,7 +902,14 @@ impl Builder<'_> {
             }
             let offset = text.span().start;
             match expr::parse(text.get_ref()) {
-                Err(e) => self.err(offset + 1 + e.offset, format!("output '{n}': invalid expression '{}': {}", text.get_ref(), e.message)),
+                Err(e) => self.err(
+                    offset + 1 + e.offset,
+                    format!(
+                        "output '{n}': invalid expression '{}': {}",
+                        text.get_ref(),
+                        e.message
+                    ),
+                ),
                 Ok(expr) => {
                     let out = OutputDef {
                         name: n.clone(),
@@ -797,8 +933,13 @@ impl Builder<'_> {
             let names = model.point_names();
             let refs: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
             let hint = did_you_mean(s.get_ref(), &refs)
-                .map_or(format!(" (known: {})", refs.join(", ")), |b| format!(", did you mean '{b}'?"));
-            self.err(s.span().start, format!("unknown body or point '{}'{hint}", s.get_ref()));
+                .map_or(format!(" (known: {})", refs.join(", ")), |b| {
+                    format!(", did you mean '{b}'?")
+                });
+            self.err(
+                s.span().start,
+                format!("unknown body or point '{}'{hint}", s.get_ref()),
+            );
         }
         r
     }
@@ -814,7 +955,8 @@ impl Builder<'_> {
         }
         for s in &model.springs {
             match (&s.from, &s.to) {
-                (PointRef::Ground, PointRef::Body(b, _)) | (PointRef::Body(b, _), PointRef::Ground) => grounded[*b] = true,
+                (PointRef::Ground, PointRef::Body(b, _))
+                | (PointRef::Body(b, _), PointRef::Ground) => grounded[*b] = true,
                 _ => {}
             }
         }

@@ -32,7 +32,11 @@ pub fn table(header: &[&str], rows: &[Vec<String>]) -> String {
     let numeric: Vec<bool> = (0..ncol)
         .map(|i| {
             rows.iter().all(|r| {
-                r.get(i).is_none_or(|c| c.is_empty() || c.trim_start_matches('-').starts_with(|ch: char| ch.is_ascii_digit()))
+                r.get(i).is_none_or(|c| {
+                    c.is_empty()
+                        || c.trim_start_matches('-')
+                            .starts_with(|ch: char| ch.is_ascii_digit())
+                })
             })
         })
         .collect();
@@ -56,7 +60,10 @@ pub fn table(header: &[&str], rows: &[Vec<String>]) -> String {
         out.push_str(s.trim_end());
         out.push('\n');
     };
-    line(&mut out, &header.iter().map(|s| s.to_string()).collect::<Vec<_>>());
+    line(
+        &mut out,
+        &header.iter().map(|s| s.to_string()).collect::<Vec<_>>(),
+    );
     let total: usize = w.iter().sum::<usize>() + 2 * (ncol.saturating_sub(1));
     out.push_str(&"-".repeat(total));
     out.push('\n');
@@ -82,7 +89,14 @@ pub fn matrix(name: &str, m: &DMatrix<f64>, rows: &[String], cols: &[String]) ->
 }
 
 /// A textplots line chart with a title line and axis labels; `width` ≥ 32 dots.
-pub fn chart(title: &str, x_label: &str, y_label: &str, points: &[(f64, f64)], width: u32, height: u32) -> String {
+pub fn chart(
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    points: &[(f64, f64)],
+    width: u32,
+    height: u32,
+) -> String {
     let pts: Vec<(f32, f32)> = points
         .iter()
         .filter(|(x, y)| x.is_finite() && y.is_finite())
@@ -93,8 +107,12 @@ pub fn chart(title: &str, x_label: &str, y_label: &str, points: &[(f64, f64)], w
         out.push_str("(no data to plot)\n");
         return out;
     }
-    let (xmin, xmax) = pts.iter().fold((f32::MAX, f32::MIN), |(a, b), p| (a.min(p.0), b.max(p.0)));
-    let (mut ymin, mut ymax) = pts.iter().fold((f32::MAX, f32::MIN), |(a, b), p| (a.min(p.1), b.max(p.1)));
+    let (xmin, xmax) = pts
+        .iter()
+        .fold((f32::MAX, f32::MIN), |(a, b), p| (a.min(p.0), b.max(p.0)));
+    let (mut ymin, mut ymax) = pts
+        .iter()
+        .fold((f32::MAX, f32::MIN), |(a, b), p| (a.min(p.1), b.max(p.1)));
     if (ymax - ymin).abs() < 1e-12 * (1.0 + ymax.abs()) {
         ymin -= 1.0;
         ymax += 1.0;
@@ -142,7 +160,16 @@ pub fn series_text(s: &Series) -> String {
         num(s.t.last().copied().unwrap_or(0.0))
     );
     out.push_str(&table(
-        &["output", "unit", "peak |y|", "t_peak s", "final", "overshoot %", "settle 2% s", "rms"],
+        &[
+            "output",
+            "unit",
+            "peak |y|",
+            "t_peak s",
+            "final",
+            "overshoot %",
+            "settle 2% s",
+            "rms",
+        ],
         &rows,
     ));
     for (name, unit, y) in &s.outputs {
@@ -158,7 +185,8 @@ pub fn series_text(s: &Series) -> String {
 
 /// Mode tables: undamped (frequency and scaled shape) and damped (eigenvalue, ζ).
 pub fn modes_text(model: &str, m: &Modes) -> String {
-    let mut out = format!("model {model}: undamped modes (K − ω²M)φ = 0, shapes scaled to max |φ| = 1\n");
+    let mut out =
+        format!("model {model}: undamped modes (K − ω²M)φ = 0, shapes scaled to max |φ| = 1\n");
     let mut hdr = vec!["mode".to_string(), "f Hz".to_string()];
     hdr.extend(m.dofs.iter().cloned());
     let h: Vec<&str> = hdr.iter().map(|s| s.as_str()).collect();
@@ -201,7 +229,10 @@ pub fn modes_text(model: &str, m: &Modes) -> String {
             ]
         })
         .collect();
-    out.push_str(&table(&["mode", "Re λ 1/s", "Im λ rad/s", "f_n Hz", "f_d Hz", "ζ"], &rows));
+    out.push_str(&table(
+        &["mode", "Re λ 1/s", "Im λ rad/s", "f_n Hz", "f_d Hz", "ζ"],
+        &rows,
+    ));
     out
 }
 
@@ -220,12 +251,29 @@ pub fn bode_text(model: &str, fr: &FrequencyResponse) -> String {
         .peaks
         .iter()
         .enumerate()
-        .map(|(i, p)| vec![format!("{}", i + 1), num(p.f_hz), fmt_sig(p.magnitude_db, 4), fmt_sig(10f64.powf(p.magnitude_db / 20.0), 4)])
+        .map(|(i, p)| {
+            vec![
+                format!("{}", i + 1),
+                num(p.f_hz),
+                fmt_sig(p.magnitude_db, 4),
+                fmt_sig(10f64.powf(p.magnitude_db / 20.0), 4),
+            ]
+        })
         .collect();
     out.push_str("resonance peaks\n");
     out.push_str(&table(&["peak", "f Hz", "|G| dB", "|G|"], &rows));
-    let mag: Vec<(f64, f64)> = fr.f_hz.iter().map(|f| f.log10()).zip(fr.magnitude_db.iter().copied()).collect();
-    let ph: Vec<(f64, f64)> = fr.f_hz.iter().map(|f| f.log10()).zip(fr.phase_deg.iter().copied()).collect();
+    let mag: Vec<(f64, f64)> = fr
+        .f_hz
+        .iter()
+        .map(|f| f.log10())
+        .zip(fr.magnitude_db.iter().copied())
+        .collect();
+    let ph: Vec<(f64, f64)> = fr
+        .f_hz
+        .iter()
+        .map(|f| f.log10())
+        .zip(fr.phase_deg.iter().copied())
+        .collect();
     out.push('\n');
     out.push_str(&chart("magnitude", "log10(f / Hz)", "dB", &mag, 120, 40));
     out.push('\n');
@@ -248,15 +296,28 @@ fn eigen_rows(eigs: &[nalgebra::Complex<f64>]) -> Vec<Vec<String>> {
         .map(|l| {
             let wn = l.norm();
             let zeta = if wn > 0.0 { -l.re / wn } else { 1.0 };
-            vec![fmt_sig(l.re, 6), fmt_sig(l.im, 6), fmt_sig(wn / std::f64::consts::TAU, 4), fmt_sig(zeta, 4)]
+            vec![
+                fmt_sig(l.re, 6),
+                fmt_sig(l.im, 6),
+                fmt_sig(wn / std::f64::consts::TAU, 4),
+                fmt_sig(zeta, 4),
+            ]
         })
         .collect()
 }
 
 /// The `lqr` text: weights, gain matrix with state names, residual, eigenvalues.
-pub fn lqr_text(model: &str, weights: &[(String, f64)], r: &str, d: &crate::control::LqrDesign) -> String {
+pub fn lqr_text(
+    model: &str,
+    weights: &[(String, f64)],
+    r: &str,
+    d: &crate::control::LqrDesign,
+) -> String {
     let mut out = format!("model {model}: LQR, u = −K (x − x_ss(road)), J = ∫ Σ Q·y² + R·u² dt\n");
-    let w: Vec<String> = weights.iter().map(|(n, v)| format!("{n} {}", num(*v))).collect();
+    let w: Vec<String> = weights
+        .iter()
+        .map(|(n, v)| format!("{n} {}", num(*v)))
+        .collect();
     let _ = writeln!(out, "weights Q: {}; R: {r}\n", w.join(", "));
     if d.states.len() > 6 {
         // wide gains read better as a column per actuator
@@ -272,9 +333,15 @@ pub fn lqr_text(model: &str, weights: &[(String, f64)], r: &str, d: &crate::cont
         d.riccati_residual
     );
     out.push_str("\nclosed-loop eigenvalues of A − B K (one of each conjugate pair)\n");
-    out.push_str(&table(&["Re λ 1/s", "Im λ rad/s", "f_n Hz", "ζ"], &eigen_rows(&d.closed_loop_eigenvalues)));
+    out.push_str(&table(
+        &["Re λ 1/s", "Im λ rad/s", "f_n Hz", "ζ"],
+        &eigen_rows(&d.closed_loop_eigenvalues),
+    ));
     out.push_str("\nopen-loop (passive) eigenvalues of A\n");
-    out.push_str(&table(&["Re λ 1/s", "Im λ rad/s", "f_n Hz", "ζ"], &eigen_rows(&d.open_loop_eigenvalues)));
+    out.push_str(&table(
+        &["Re λ 1/s", "Im λ rad/s", "f_n Hz", "ζ"],
+        &eigen_rows(&d.open_loop_eigenvalues),
+    ));
     out
 }
 
@@ -283,8 +350,11 @@ pub fn lqr_text(model: &str, weights: &[(String, f64)], r: &str, d: &crate::cont
 pub fn comparison_text(c: &crate::control::compare::Comparison, road: &str) -> String {
     use crate::control::compare::RunMetrics;
     let mut out = format!("model {}: passive vs active on road {road}\n", c.model);
-    out.push_str("(body accel = body_accel; body = body displacement; change against passive in %)\n");
-    let metrics: [(&str, &str, fn(&RunMetrics) -> f64); 9] = [
+    out.push_str(
+        "(body accel = body_accel; body = body displacement; change against passive in %)\n",
+    );
+    type Metric = (&'static str, &'static str, fn(&RunMetrics) -> f64);
+    let metrics: [Metric; 9] = [
         ("accel peak", "m/s²", |r| r.body_accel_peak),
         ("accel RMS", "m/s²", |r| r.body_accel_rms),
         ("body peak", "m", |r| r.body_peak),
@@ -307,7 +377,9 @@ pub fn comparison_text(c: &crate::control::compare::Comparison, road: &str) -> S
                 let v = f(r);
                 let p = base.map(f).unwrap_or(0.0);
                 let cell = if i > 0 && p != 0.0 && !name.starts_with("force") {
-                    format!("{} ({:+.0}%)", fmt_sig(v, 4), (v - p) / p * 100.0)
+                    let pct = ((v - p) / p * 100.0).round();
+                    let pct = if pct == 0.0 { 0.0 } else { pct };
+                    format!("{} ({:+}%)", fmt_sig(v, 4), pct)
                 } else {
                     fmt_sig(v, 4)
                 };
@@ -318,7 +390,13 @@ pub fn comparison_text(c: &crate::control::compare::Comparison, road: &str) -> S
         .collect();
     out.push_str(&table(&hdr, &rows));
     for r in c.runs.iter().skip(1) {
-        let _ = writeln!(out, "{}: {} (method {})", r.label, r.controller.as_deref().unwrap_or(""), r.method);
+        let _ = writeln!(
+            out,
+            "{}: {} (method {})",
+            r.label,
+            r.controller.as_deref().unwrap_or(""),
+            r.method
+        );
     }
     let _ = writeln!(
         out,

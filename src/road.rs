@@ -131,7 +131,11 @@ impl Profile {
                     height * 0.5 * (1.0 - (TAU * s / length).cos())
                 }
             }
-            Profile::Sine { amplitude, freq, at } => {
+            Profile::Sine {
+                amplitude,
+                freq,
+                at,
+            } => {
                 if t < *at {
                     0.0
                 } else {
@@ -205,10 +209,26 @@ impl fmt::Display for RoadError {
 /// The keys each kind takes (required first), for messages and `--help`.
 pub const KINDS: &[(&str, &[&str], &str)] = &[
     ("step", &["height", "at"], "step:height=0.05,at=0.5"),
-    ("bump", &["height", "length", "speed", "at"], "bump:height=0.05,length=0.5,speed=10,at=0.2"),
-    ("sine", &["amplitude", "freq", "at"], "sine:amplitude=0.02,freq=1.5"),
-    ("chirp", &["amplitude", "f0", "f1", "duration", "at"], "chirp:amplitude=0.01,f0=0.5,f1=20,duration=10"),
-    ("random", &["class", "speed", "seed"], "random:class=C,speed=20,seed=1"),
+    (
+        "bump",
+        &["height", "length", "speed", "at"],
+        "bump:height=0.05,length=0.5,speed=10,at=0.2",
+    ),
+    (
+        "sine",
+        &["amplitude", "freq", "at"],
+        "sine:amplitude=0.02,freq=1.5",
+    ),
+    (
+        "chirp",
+        &["amplitude", "f0", "f1", "duration", "at"],
+        "chirp:amplitude=0.01,f0=0.5,f1=20,duration=10",
+    ),
+    (
+        "random",
+        &["class", "speed", "seed"],
+        "random:class=C,speed=20,seed=1",
+    ),
 ];
 
 impl RoadSpec {
@@ -232,7 +252,9 @@ impl RoadSpec {
         let mut vals: Vec<(String, String)> = Vec::new();
         for kv in args.split(',').map(str::trim).filter(|s| !s.is_empty()) {
             let Some((k, v)) = kv.split_once('=') else {
-                return Err(RoadError(format!("'{kv}' in '{text}' should be key=value, e.g. {example}")));
+                return Err(RoadError(format!(
+                    "'{kv}' in '{text}' should be key=value, e.g. {example}"
+                )));
             };
             let k = k.trim();
             if !keys.contains(&k) {
@@ -249,9 +271,12 @@ impl RoadSpec {
             match vals.iter().find(|(kk, _)| kk == k) {
                 Some((_, v)) => match v.parse::<f64>() {
                     Ok(x) if x.is_finite() => Ok(x),
-                    _ => Err(RoadError(format!("{kind}: {k} = '{v}' is not a finite number"))),
+                    _ => Err(RoadError(format!(
+                        "{kind}: {k} = '{v}' is not a finite number"
+                    ))),
                 },
-                None => default.ok_or_else(|| RoadError(format!("{kind}: missing {k}=...; e.g. {example}"))),
+                None => default
+                    .ok_or_else(|| RoadError(format!("{kind}: missing {k}=...; e.g. {example}"))),
             }
         };
         let positive = |k: &str, v: f64| {
@@ -290,7 +315,11 @@ impl RoadSpec {
                         let c = v.to_ascii_uppercase();
                         match c.as_bytes() {
                             [b @ b'A'..=b'H'] => (b - b'A') as usize,
-                            _ => return Err(RoadError(format!("random: class must be A..H (ISO 8608), got '{v}'"))),
+                            _ => {
+                                return Err(RoadError(format!(
+                                    "random: class must be A..H (ISO 8608), got '{v}'"
+                                )))
+                            }
                         }
                     }
                     None => 2,
@@ -298,7 +327,9 @@ impl RoadSpec {
                 let speed = positive("speed", get("speed", Some(20.0))?)?;
                 let seed = get("seed", Some(1.0))?;
                 if seed < 0.0 || seed.fract() != 0.0 {
-                    return Err(RoadError(format!("random: seed must be a whole number >= 0, got {seed}")));
+                    return Err(RoadError(format!(
+                        "random: seed must be a whole number >= 0, got {seed}"
+                    )));
                 }
                 Profile::Random(RandomRoad::new(class, speed, seed as u64))
             }
@@ -323,7 +354,12 @@ pub struct RoadSet {
 
 impl RoadSet {
     /// Routes `specs` to the inputs named `inputs` at positions `x`, `y` (m).
-    pub fn new(specs: &[RoadSpec], inputs: &[String], x: &[f64], y: &[f64]) -> Result<RoadSet, RoadError> {
+    pub fn new(
+        specs: &[RoadSpec],
+        inputs: &[String],
+        x: &[f64],
+        y: &[f64],
+    ) -> Result<RoadSet, RoadError> {
         let mut routes = vec![Vec::new(); inputs.len()];
         let mut track_profiles = vec![vec![None; inputs.len()]; specs.len()];
         let x_max = x.iter().copied().fold(f64::NEG_INFINITY, f64::max);
@@ -341,7 +377,10 @@ impl RoadSet {
                         let refs: Vec<&str> = inputs.iter().map(|s| s.as_str()).collect();
                         let hint = crate::diag::did_you_mean(name, &refs)
                             .map_or(String::new(), |b| format!(", did you mean '{b}'?"));
-                        RoadError(format!("unknown road input '{name}'{hint} (inputs: {})", inputs.join(", ")))
+                        RoadError(format!(
+                            "unknown road input '{name}'{hint} (inputs: {})",
+                            inputs.join(", ")
+                        ))
                     })?;
                     routes[i].push((pi, 0.0));
                 }
@@ -350,7 +389,10 @@ impl RoadSet {
                         let delay = s.profile.speed().map_or(0.0, |v| (x_max - x[i]) / v);
                         routes[i].push((pi, delay));
                         if let Profile::Random(r) = &s.profile {
-                            let track = tracks.iter().position(|t| (t - y[i]).abs() < 1e-9).unwrap_or(0);
+                            let track = tracks
+                                .iter()
+                                .position(|t| (t - y[i]).abs() < 1e-9)
+                                .unwrap_or(0);
                             if track > 0 {
                                 track_profiles[pi][i] = Some(Profile::Random(RandomRoad::new(
                                     r.class,
@@ -376,7 +418,9 @@ impl RoadSet {
             out[i] = r
                 .iter()
                 .map(|(p, d)| {
-                    let prof = self.track_profiles[*p][i].as_ref().unwrap_or(&self.profiles[*p]);
+                    let prof = self.track_profiles[*p][i]
+                        .as_ref()
+                        .unwrap_or(&self.profiles[*p]);
                     prof.value(t - d)
                 })
                 .sum();
@@ -397,11 +441,23 @@ mod tests {
     fn parses_targets_and_kinds() {
         let s = RoadSpec::parse("front=step:height=1,at=0").unwrap();
         assert_eq!(s.target.as_deref(), Some("front"));
-        assert_eq!(s.profile, Profile::Step { height: 1.0, at: 0.0 });
+        assert_eq!(
+            s.profile,
+            Profile::Step {
+                height: 1.0,
+                at: 0.0
+            }
+        );
         let s = RoadSpec::parse("sine:amplitude=0.05,freq=1").unwrap();
         assert_eq!(s.target, None);
-        assert!(RoadSpec::parse("stpe:height=1").unwrap_err().0.contains("unknown road kind"));
-        assert!(RoadSpec::parse("step:hieght=1").unwrap_err().0.contains("did you mean 'height'"));
+        assert!(RoadSpec::parse("stpe:height=1")
+            .unwrap_err()
+            .0
+            .contains("unknown road kind"));
+        assert!(RoadSpec::parse("step:hieght=1")
+            .unwrap_err()
+            .0
+            .contains("did you mean 'height'"));
         assert!(RoadSpec::parse("step:height=abc").is_err());
         assert!(RoadSpec::parse("random:class=Z").is_err());
     }
@@ -409,7 +465,13 @@ mod tests {
     #[test]
     fn rear_input_is_delayed_by_wheelbase_over_speed() {
         let spec = RoadSpec::parse("bump:height=0.1,length=1,speed=10,at=0").unwrap();
-        let set = RoadSet::new(&[spec], &["front".into(), "rear".into()], &[1.3, -1.2], &[0.0, 0.0]).unwrap();
+        let set = RoadSet::new(
+            &[spec],
+            &["front".into(), "rear".into()],
+            &[1.3, -1.2],
+            &[0.0, 0.0],
+        )
+        .unwrap();
         let mut out = [0.0; 2];
         // front peak at s = 0.5 m → t = 0.05 s; rear 2.5 m later → t = 0.3 s
         set.eval(0.05, &mut out);
@@ -426,6 +488,9 @@ mod tests {
         let rel = (r.variance() - expected).abs() / expected;
         assert!(rel < 1e-3, "variance {} vs {expected}", r.variance());
         // same seed, same profile
-        assert_eq!(r.at_distance(12.3), RandomRoad::new(2, 20.0, 7).at_distance(12.3));
+        assert_eq!(
+            r.at_distance(12.3),
+            RandomRoad::new(2, 20.0, 7).at_distance(12.3)
+        );
     }
 }

@@ -129,7 +129,13 @@ impl Method {
 pub trait Solver {
     fn method(&self) -> Method;
     /// Integrates from `x0` at t = 0 to `t_end`, sampling every `dt`.
-    fn solve(&self, sys: &dyn Dynamics, x0: &DVector<f64>, dt: f64, t_end: f64) -> Result<Trajectory, SolveError>;
+    fn solve(
+        &self,
+        sys: &dyn Dynamics,
+        x0: &DVector<f64>,
+        dt: f64,
+        t_end: f64,
+    ) -> Result<Trajectory, SolveError>;
 }
 
 /// Sample count, after checking `dt` and `t_end`.
@@ -167,7 +173,10 @@ impl Recorder {
     }
     /// Stores a sample; false when the state has diverged.
     fn push(&mut self, sys: &dyn Dynamics, t: f64, x: &DVector<f64>) -> bool {
-        if !x.iter().all(|v| v.is_finite() && v.abs() < DIVERGENCE_BOUND) {
+        if !x
+            .iter()
+            .all(|v| v.is_finite() && v.abs() < DIVERGENCE_BOUND)
+        {
             return false;
         }
         sys.inputs(t, &mut self.wbuf);
@@ -201,7 +210,13 @@ impl Solver for Euler {
     fn method(&self) -> Method {
         Method::Euler
     }
-    fn solve(&self, sys: &dyn Dynamics, x0: &DVector<f64>, dt: f64, t_end: f64) -> Result<Trajectory, SolveError> {
+    fn solve(
+        &self,
+        sys: &dyn Dynamics,
+        x0: &DVector<f64>,
+        dt: f64,
+        t_end: f64,
+    ) -> Result<Trajectory, SolveError> {
         let count = samples(dt, t_end)?;
         let mut rec = Recorder::new(sys.dim(), sys.n_inputs(), count);
         let mut x = x0.clone();
@@ -226,12 +241,23 @@ impl Solver for Rk4 {
     fn method(&self) -> Method {
         Method::Rk4
     }
-    fn solve(&self, sys: &dyn Dynamics, x0: &DVector<f64>, dt: f64, t_end: f64) -> Result<Trajectory, SolveError> {
+    fn solve(
+        &self,
+        sys: &dyn Dynamics,
+        x0: &DVector<f64>,
+        dt: f64,
+        t_end: f64,
+    ) -> Result<Trajectory, SolveError> {
         let count = samples(dt, t_end)?;
         let n = sys.dim();
         let mut rec = Recorder::new(n, sys.n_inputs(), count);
         let mut x = x0.clone();
-        let (mut k1, mut k2, mut k3, mut k4) = (DVector::zeros(n), DVector::zeros(n), DVector::zeros(n), DVector::zeros(n));
+        let (mut k1, mut k2, mut k3, mut k4) = (
+            DVector::zeros(n),
+            DVector::zeros(n),
+            DVector::zeros(n),
+            DVector::zeros(n),
+        );
         let mut tmp = DVector::zeros(n);
         rec.push(sys, 0.0, &x);
         for k in 0..count - 1 {
@@ -270,7 +296,10 @@ pub struct DormandPrince {
 
 impl Default for DormandPrince {
     fn default() -> Self {
-        DormandPrince { rtol: 1e-6, atol: 1e-9 }
+        DormandPrince {
+            rtol: 1e-6,
+            atol: 1e-9,
+        }
     }
 }
 
@@ -280,9 +309,30 @@ const DP_A: [[f64; 6]; 7] = [
     [1.0 / 5.0, 0.0, 0.0, 0.0, 0.0, 0.0],
     [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0],
     [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0],
-    [19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0, 0.0, 0.0],
-    [9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0, 0.0],
-    [35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0],
+    [
+        19372.0 / 6561.0,
+        -25360.0 / 2187.0,
+        64448.0 / 6561.0,
+        -212.0 / 729.0,
+        0.0,
+        0.0,
+    ],
+    [
+        9017.0 / 3168.0,
+        -355.0 / 33.0,
+        46732.0 / 5247.0,
+        49.0 / 176.0,
+        -5103.0 / 18656.0,
+        0.0,
+    ],
+    [
+        35.0 / 384.0,
+        0.0,
+        500.0 / 1113.0,
+        125.0 / 192.0,
+        -2187.0 / 6784.0,
+        11.0 / 84.0,
+    ],
 ];
 /// Fifth-order weights (equal to the last row of A: FSAL) minus fourth-order weights.
 const DP_E: [f64; 7] = [
@@ -299,7 +349,13 @@ impl Solver for DormandPrince {
     fn method(&self) -> Method {
         Method::Rk45
     }
-    fn solve(&self, sys: &dyn Dynamics, x0: &DVector<f64>, dt: f64, t_end: f64) -> Result<Trajectory, SolveError> {
+    fn solve(
+        &self,
+        sys: &dyn Dynamics,
+        x0: &DVector<f64>,
+        dt: f64,
+        t_end: f64,
+    ) -> Result<Trajectory, SolveError> {
         let count = samples(dt, t_end)?;
         let n = sys.dim();
         let mut rec = Recorder::new(n, sys.n_inputs(), count);
@@ -345,7 +401,11 @@ impl Solver for DormandPrince {
                     let (first, rest) = k.split_at_mut(6);
                     first[0].copy_from(&rest[0]);
                     steps += 1;
-                    let fac = if err == 0.0 { 5.0 } else { (0.9 * err.powf(-0.2)).clamp(0.2, 5.0) };
+                    let fac = if err == 0.0 {
+                        5.0
+                    } else {
+                        (0.9 * err.powf(-0.2)).clamp(0.2, 5.0)
+                    };
                     // do not let a step cut to land on a sample shrink the next one
                     h = (hh * fac).max(if hh < h { h } else { 0.0 });
                 } else {
@@ -370,7 +430,13 @@ impl Solver for Exact {
     fn method(&self) -> Method {
         Method::Exact
     }
-    fn solve(&self, sys: &dyn Dynamics, x0: &DVector<f64>, dt: f64, t_end: f64) -> Result<Trajectory, SolveError> {
+    fn solve(
+        &self,
+        sys: &dyn Dynamics,
+        x0: &DVector<f64>,
+        dt: f64,
+        t_end: f64,
+    ) -> Result<Trajectory, SolveError> {
         let (a, b) = sys.linear().ok_or(SolveError::NotLinear)?;
         let (phi, gamma) = zoh(a, b, dt)?;
         exact_with(&phi, &gamma, sys, x0, dt, t_end)
@@ -378,7 +444,11 @@ impl Solver for Exact {
 }
 
 /// `(Φ, Γ)` of the zero-order-hold discretisation.
-pub fn zoh(a: &DMatrix<f64>, b: &DMatrix<f64>, dt: f64) -> Result<(DMatrix<f64>, DMatrix<f64>), SolveError> {
+pub fn zoh(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    dt: f64,
+) -> Result<(DMatrix<f64>, DMatrix<f64>), SolveError> {
     if !(dt > 0.0 && dt.is_finite()) {
         return Err(SolveError::BadStep(dt));
     }
@@ -390,7 +460,10 @@ pub fn zoh(a: &DMatrix<f64>, b: &DMatrix<f64>, dt: f64) -> Result<(DMatrix<f64>,
     blk.view_mut((0, 0), (n, n)).copy_from(&(a * dt));
     blk.view_mut((0, n), (n, m)).copy_from(&(b * dt));
     let e = blk.exp();
-    Ok((e.view((0, 0), (n, n)).into_owned(), e.view((0, n), (n, m)).into_owned()))
+    Ok((
+        e.view((0, 0), (n, n)).into_owned(),
+        e.view((0, n), (n, m)).into_owned(),
+    ))
 }
 
 /// The ZOH recursion with a precomputed `(Φ, Γ)`.
@@ -445,7 +518,12 @@ pub fn stability_limit(method: Method, eigs: &[Complex<f64>]) -> Option<f64> {
                 }
                 let r = |h: f64| {
                     let z = *l * h;
-                    (Complex::new(1.0, 0.0) + z + z * z / 2.0 + z * z * z / 6.0 + z * z * z * z / 24.0).norm()
+                    (Complex::new(1.0, 0.0)
+                        + z
+                        + z * z / 2.0
+                        + z * z * z / 6.0
+                        + z * z * z * z / 24.0)
+                        .norm()
                 };
                 let hmax = 4.0 / l.norm();
                 let steps = 400;

@@ -31,11 +31,21 @@ fn lqr_spec(text: &str) -> control::LqrSpec {
 }
 
 fn run_cli(args: &[&str]) -> (i32, String, String) {
-    let cli = Cli::try_parse_from(std::iter::once("suspension-lab").chain(args.iter().copied())).expect("arguments parse");
+    let cli = Cli::try_parse_from(std::iter::once("suspension-lab").chain(args.iter().copied()))
+        .expect("arguments parse");
     let cat = Catalog::builtin().expect("catalog");
     let (mut out, mut err) = (Vec::new(), Vec::new());
-    let code = cli::run_command(cli.command.as_ref().expect("a subcommand"), &cat, &mut out, &mut err);
-    (code, String::from_utf8(out).expect("utf8"), String::from_utf8(err).expect("utf8"))
+    let code = cli::run_command(
+        cli.command.as_ref().expect("a subcommand"),
+        &cat,
+        &mut out,
+        &mut err,
+    );
+    (
+        code,
+        String::from_utf8(out).expect("utf8"),
+        String::from_utf8(err).expect("utf8"),
+    )
 }
 
 fn rel(a: f64, b: f64) -> f64 {
@@ -47,13 +57,32 @@ fn rel(a: f64, b: f64) -> f64 {
 /// Scalar CARE `2ap − b²p²/r + q = 0`: the stabilising root is `p = (a + √(a² + b²q/r))·r/b²`.
 #[test]
 fn scalar_care_matches_closed_form() {
-    for &(a, b, q, r) in &[(1.0, 1.0, 1.0, 1.0), (-2.0, 0.5, 3.0, 0.1), (5.0, 2.0, 0.0, 1.0), (0.0, 1.0, 4.0, 2.0)] {
-        let s = care::solve(&DMatrix::from_element(1, 1, a), &DMatrix::from_element(1, 1, b), &DMatrix::from_element(1, 1, q), &DMatrix::from_element(1, 1, r))
-            .expect("solvable");
+    for &(a, b, q, r) in &[
+        (1.0, 1.0, 1.0, 1.0),
+        (-2.0, 0.5, 3.0, 0.1),
+        (5.0, 2.0, 0.0, 1.0),
+        (0.0, 1.0, 4.0, 2.0),
+    ] {
+        let s = care::solve(
+            &DMatrix::from_element(1, 1, a),
+            &DMatrix::from_element(1, 1, b),
+            &DMatrix::from_element(1, 1, q),
+            &DMatrix::from_element(1, 1, r),
+        )
+        .expect("solvable");
         let p = (a + (a * a + b * b * q / r).sqrt()) * r / (b * b);
-        assert!(rel(s.p[(0, 0)], p) < 1e-13, "a={a}: P = {} vs {p}", s.p[(0, 0)]);
+        assert!(
+            rel(s.p[(0, 0)], p) < 1e-13,
+            "a={a}: P = {} vs {p}",
+            s.p[(0, 0)]
+        );
         // closed loop a − b²p/r = −√(a² + b²q/r)
-        assert!(rel(s.closed_loop_eigenvalues[0].re, -(a * a + b * b * q / r).sqrt()) < 1e-12);
+        assert!(
+            rel(
+                s.closed_loop_eigenvalues[0].re,
+                -(a * a + b * b * q / r).sqrt()
+            ) < 1e-12
+        );
     }
 }
 
@@ -63,7 +92,8 @@ fn scalar_care_matches_closed_form() {
 fn double_integrator_care() {
     let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, 0.0, 0.0]);
     let b = DMatrix::from_row_slice(2, 1, &[0.0, 1.0]);
-    let s = care::solve(&a, &b, &DMatrix::identity(2, 2), &DMatrix::identity(1, 1)).expect("solvable");
+    let s =
+        care::solve(&a, &b, &DMatrix::identity(2, 2), &DMatrix::identity(1, 1)).expect("solvable");
     let r3 = 3f64.sqrt();
     let want = DMatrix::from_row_slice(2, 2, &[r3, 1.0, 1.0, r3]);
     assert!((&s.p - &want).amax() < 1e-14, "P = {}", s.p);
@@ -76,14 +106,31 @@ fn unstabilisable_system_is_refused() {
     // an unstable mode (eigenvalue +1) that the input cannot reach
     let a = DMatrix::from_row_slice(2, 2, &[1.0, 0.0, 0.0, -1.0]);
     let b = DMatrix::from_row_slice(2, 1, &[0.0, 1.0]);
-    let e = care::solve(&a, &b, &DMatrix::identity(2, 2), &DMatrix::identity(1, 1)).expect_err("not stabilisable");
-    assert!(matches!(e, care::CareError::ImaginaryAxis(_) | care::CareError::NotStabilising(_)), "{e}");
+    let e = care::solve(&a, &b, &DMatrix::identity(2, 2), &DMatrix::identity(1, 1))
+        .expect_err("not stabilisable");
+    assert!(
+        matches!(
+            e,
+            care::CareError::ImaginaryAxis(_) | care::CareError::NotStabilising(_)
+        ),
+        "{e}"
+    );
     // an undamped, unobserved, uncontrollable oscillator: Hamiltonian eigenvalues on the axis
     let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -1.0, 0.0]);
     let b = DMatrix::zeros(2, 1);
-    let e = care::solve(&a, &b, &DMatrix::zeros(2, 2), &DMatrix::identity(1, 1)).expect_err("axis eigenvalues");
-    assert!(e.to_string().contains("imaginary axis") || e.to_string().contains("not stabilising"), "{e}");
-    let e = care::solve(&a, &DMatrix::from_row_slice(2, 1, &[0.0, 1.0]), &DMatrix::identity(2, 2), &DMatrix::zeros(1, 1)).expect_err("R = 0");
+    let e = care::solve(&a, &b, &DMatrix::zeros(2, 2), &DMatrix::identity(1, 1))
+        .expect_err("axis eigenvalues");
+    assert!(
+        e.to_string().contains("imaginary axis") || e.to_string().contains("not stabilising"),
+        "{e}"
+    );
+    let e = care::solve(
+        &a,
+        &DMatrix::from_row_slice(2, 1, &[0.0, 1.0]),
+        &DMatrix::identity(2, 2),
+        &DMatrix::zeros(1, 1),
+    )
+    .expect_err("R = 0");
     assert_eq!(e, care::CareError::RNotPositive);
 }
 
@@ -143,27 +190,66 @@ fn thesis_design_matches_python() {
         "quarter-car",
     )
     .expect("design");
-    let k_ref = [0.9913261541098469, -115.97312254650868, 19.710553575336505, -15.932440592265706];
+    let k_ref = [
+        0.9913261541098469,
+        -115.97312254650868,
+        19.710553575336505,
+        -15.932440592265706,
+    ];
     for (j, kr) in k_ref.iter().enumerate() {
-        assert!(rel(d.k[(0, j)], *kr) < 1e-9, "K[{j}] = {} vs {kr}", d.k[(0, j)]);
+        assert!(
+            rel(d.k[(0, j)], *kr) < 1e-9,
+            "K[{j}] = {} vs {kr}",
+            d.k[(0, j)]
+        );
     }
     let p_ref = [
-        [9971.540773498149, -8065.8993490901685, 97.14419609378696, 18.314412114420268],
-        [-8065.8993490901685, 103507.24062120788, -1097.0253538588772, -18.2191422836383],
-        [97.14419609378696, -1097.0253538588772, 179.7591578367782, 1.7125534616587514],
-        [18.314412114420268, -18.2191422836383, 1.7125534616587514, 29.0327144719387],
+        [
+            9971.540773498149,
+            -8065.8993490901685,
+            97.14419609378696,
+            18.314412114420268,
+        ],
+        [
+            -8065.8993490901685,
+            103507.24062120788,
+            -1097.0253538588772,
+            -18.2191422836383,
+        ],
+        [
+            97.14419609378696,
+            -1097.0253538588772,
+            179.7591578367782,
+            1.7125534616587514,
+        ],
+        [
+            18.314412114420268,
+            -18.2191422836383,
+            1.7125534616587514,
+            29.0327144719387,
+        ],
     ];
-    for i in 0..4 {
-        for j in 0..4 {
-            assert!((d.p[(i, j)] - p_ref[i][j]).abs() < 1e-9 * 103507.0, "P[{i},{j}]");
+    for (i, row) in p_ref.iter().enumerate() {
+        for (j, pij) in row.iter().enumerate() {
+            assert!((d.p[(i, j)] - pij).abs() < 1e-9 * 103507.0, "P[{i},{j}]");
         }
     }
     assert!(d.riccati_residual < 1e-9);
     // closed-loop eigenvalues (the same file); the core's Schur-based eigenvalues agree to ~1e-9
-    let ev_ref = [(-1.498700566338586, 7.193288789254458), (-8.725524749359032, 57.657118376856936)];
+    let ev_ref = [
+        (-1.498700566338586, 7.193288789254458),
+        (-8.725524749359032, 57.657118376856936),
+    ];
     for (re, im) in ev_ref {
-        let hit = d.closed_loop_eigenvalues.iter().any(|l| (l.re - re).abs() < 1e-7 && (l.im.abs() - im).abs() < 1e-7);
-        assert!(hit, "eigenvalue {re} ± {im}j not found in {:?}", d.closed_loop_eigenvalues);
+        let hit = d
+            .closed_loop_eigenvalues
+            .iter()
+            .any(|l| (l.re - re).abs() < 1e-7 && (l.im.abs() - im).abs() < 1e-7);
+        assert!(
+            hit,
+            "eigenvalue {re} ± {im}j not found in {:?}",
+            d.closed_loop_eigenvalues
+        );
     }
 }
 
@@ -174,17 +260,33 @@ fn second_design_matches_python() {
     let (_, ss) = quarter_car();
     let d = control::lqr(
         &ss,
-        &lqr_spec("lqr:weights=travel:1e5;body_velocity:1e4;tire_deflection:1e5;wheel_velocity:0,r=1e-4"),
+        &lqr_spec(
+            "lqr:weights=travel:1e5;body_velocity:1e4;tire_deflection:1e5;wheel_velocity:0,r=1e-4",
+        ),
         "quarter-car",
     )
     .expect("design");
-    let k_ref = [19002.010442841816, -32526.40922598536, 9653.626036328347, 24.23610722850255];
+    let k_ref = [
+        19002.010442841816,
+        -32526.40922598536,
+        9653.626036328347,
+        24.23610722850255,
+    ];
     for (j, kr) in k_ref.iter().enumerate() {
-        assert!(rel(d.k[(0, j)], *kr) < 1e-9, "K[{j}] = {} vs {kr}", d.k[(0, j)]);
+        assert!(
+            rel(d.k[(0, j)], *kr) < 1e-9,
+            "K[{j}] = {} vs {kr}",
+            d.k[(0, j)]
+        );
     }
     let reals = [-3.865493956962235, -30.193978419696286];
     for re in reals {
-        assert!(d.closed_loop_eigenvalues.iter().any(|l| (l.re - re).abs() < 1e-7 && l.im.abs() < 1e-7), "{re}");
+        assert!(
+            d.closed_loop_eigenvalues
+                .iter()
+                .any(|l| (l.re - re).abs() < 1e-7 && l.im.abs() < 1e-7),
+            "{re}"
+        );
     }
 }
 
@@ -194,16 +296,28 @@ fn second_design_matches_python() {
 #[test]
 fn cross_term_is_optimal() {
     let (_, ss) = quarter_car();
-    let d = control::lqr(&ss, &lqr_spec("lqr:weights=body_accel:1;travel:100;tire_deflection:10000,r=1.1e-7"), "quarter-car").expect("design");
-    assert!(d.n_cross.amax() > 0.0, "body_accel has a feed-through, so N ≠ 0");
+    let d = control::lqr(
+        &ss,
+        &lqr_spec("lqr:weights=body_accel:1;travel:100;tire_deflection:10000,r=1.1e-7"),
+        "quarter-car",
+    )
+    .expect("design");
+    assert!(
+        d.n_cross.amax() > 0.0,
+        "body_accel has a feed-through, so N ≠ 0"
+    );
     let bu = ss.b.columns(ss.n_road, 1).into_owned();
     let cost = |k: &DMatrix<f64>| {
         let acl = &ss.a - &bu * k;
-        let w = &d.q_state - &d.n_cross * k - k.transpose() * d.n_cross.transpose() + k.transpose() * &d.r_total * k;
+        let w = &d.q_state - &d.n_cross * k - k.transpose() * d.n_cross.transpose()
+            + k.transpose() * &d.r_total * k;
         care::lyapunov(&acl, &w).expect("stable closed loop")
     };
     let x = cost(&d.k);
-    assert!((&x - &d.p).amax() < 1e-8 * d.p.amax(), "cost matrix differs from P");
+    assert!(
+        (&x - &d.p).amax() < 1e-8 * d.p.amax(),
+        "cost matrix differs from P"
+    );
     let x0 = DVector::from_row_slice(&[0.01, 0.0, 0.0, 0.1]);
     let j0 = (x0.transpose() * &x * &x0)[0];
     for dk in [-0.05, 0.05] {
@@ -216,8 +330,25 @@ fn cross_term_is_optimal() {
 #[test]
 fn full_car_four_actuators() {
     let (code, out, err) = run_cli(&[
-        "lqr", "full-car", "--weight", "body_accel=1", "--weight", "fr_travel=100", "--weight", "fl_travel=100", "--weight", "rr_travel=100",
-        "--weight", "rl_travel=100", "--weight", "pitch=100", "--weight", "roll=100", "--r", "1.1e-7", "--json",
+        "lqr",
+        "full-car",
+        "--weight",
+        "body_accel=1",
+        "--weight",
+        "fr_travel=100",
+        "--weight",
+        "fl_travel=100",
+        "--weight",
+        "rr_travel=100",
+        "--weight",
+        "rl_travel=100",
+        "--weight",
+        "pitch=100",
+        "--weight",
+        "roll=100",
+        "--r",
+        "1.1e-7",
+        "--json",
     ]);
     assert_eq!(code, 0, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).expect("json");
@@ -232,15 +363,35 @@ fn full_car_four_actuators() {
 #[test]
 fn lqr_json_contract() {
     let (code, out, err) = run_cli(&[
-        "lqr", "quarter-car", "--weight", "travel=1000", "--weight", "body_velocity=1000", "--weight", "tire_deflection=1000",
-        "--weight", "wheel_velocity=1000", "--r", "0.03", "--json",
+        "lqr",
+        "quarter-car",
+        "--weight",
+        "travel=1000",
+        "--weight",
+        "body_velocity=1000",
+        "--weight",
+        "tire_deflection=1000",
+        "--weight",
+        "wheel_velocity=1000",
+        "--r",
+        "0.03",
+        "--json",
     ]);
     assert_eq!(code, 0, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).expect("json");
-    for key in ["model", "states", "k", "closed_loop_eigenvalues", "riccati_residual"] {
+    for key in [
+        "model",
+        "states",
+        "k",
+        "closed_loop_eigenvalues",
+        "riccati_residual",
+    ] {
         assert!(v.get(key).is_some(), "missing {key}");
     }
-    assert_eq!(v["states"], serde_json::json!(["body", "wheel", "body_velocity", "wheel_velocity"]));
+    assert_eq!(
+        v["states"],
+        serde_json::json!(["body", "wheel", "body_velocity", "wheel_velocity"])
+    );
     assert!(rel(v["k"][0][1].as_f64().expect("k"), -115.97312254650868) < 1e-9);
 }
 
@@ -308,11 +459,18 @@ fn eig(a: &DMatrix<f64>) -> Vec<Complex<f64>> {
 fn pid_proportional_closed_form() {
     let (m, c, k, kp): (f64, f64, f64, f64) = (2.0, 3.0, 50.0, 30.0);
     let a = one_dof_closed_loop("pid:output=x,kp=30").expect("stable");
-    assert_eq!(a.nrows(), 2, "no integrator or filter states without ki, kd");
+    assert_eq!(
+        a.nrows(),
+        2,
+        "no integrator or filter states without ki, kd"
+    );
     let disc = c * c - 4.0 * m * (k + kp);
     let want = Complex::new(-c / (2.0 * m), (-disc).sqrt() / (2.0 * m));
     let ev = eig(&a);
-    assert!(ev.iter().any(|l| (l - want).norm() < 1e-10), "{ev:?} vs {want}");
+    assert!(
+        ev.iter().any(|l| (l - want).norm() < 1e-10),
+        "{ev:?} vs {want}"
+    );
 }
 
 /// Full PID with the derivative filter: `u = −(Kp + Ki/s + Kd s/(tf s + 1)) X` on
@@ -335,8 +493,14 @@ fn pid_characteristic_polynomial() {
     ];
     let ev = eig(&a);
     for l in &ev {
-        let val = p.iter().fold(Complex::new(0.0, 0.0), |acc, ci| acc * l + ci);
-        let scale: f64 = p.iter().enumerate().map(|(i, ci)| ci.abs() * l.norm().powi(4 - i as i32)).sum();
+        let val = p
+            .iter()
+            .fold(Complex::new(0.0, 0.0), |acc, ci| acc * l + ci);
+        let scale: f64 = p
+            .iter()
+            .enumerate()
+            .map(|(i, ci)| ci.abs() * l.norm().powi(4 - i as i32))
+            .sum();
         assert!(val.norm() < 1e-10 * scale, "p({l}) = {val}");
     }
     let sum: Complex<f64> = ev.iter().sum();
@@ -350,8 +514,15 @@ fn pid_characteristic_polynomial() {
 #[test]
 fn pid_regulates_to_static_equilibrium() {
     let (code, out, err) = run_cli(&[
-        "simulate", "quarter-car", "--road", "step:height=0.05", "--controller", "pid:output=body,kp=20000,ki=20000,kd=1500,umax=none",
-        "--t-end", "10", "--json",
+        "simulate",
+        "quarter-car",
+        "--road",
+        "step:height=0.05",
+        "--controller",
+        "pid:output=body,kp=20000,ki=20000,kd=1500,umax=none",
+        "--t-end",
+        "10",
+        "--json",
     ]);
     assert_eq!(code, 0, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).expect("json");
@@ -366,13 +537,25 @@ fn pid_regulates_to_static_equilibrium() {
 #[test]
 fn force_limit_clamps_and_warns() {
     let (code, out, err) = run_cli(&[
-        "simulate", "quarter-car", "--road", "step:height=0.1", "--controller", "pid:output=travel,kp=100000,kd=5000,umax=500", "--json",
+        "simulate",
+        "quarter-car",
+        "--road",
+        "step:height=0.1",
+        "--controller",
+        "pid:output=travel,kp=100000,kd=5000,umax=500",
+        "--json",
     ]);
     assert_eq!(code, 0, "{err}");
-    assert!(err.contains("force limit 500 N") && err.contains("rk45"), "{err}");
+    assert!(
+        err.contains("force limit 500 N") && err.contains("rk45"),
+        "{err}"
+    );
     let v: serde_json::Value = serde_json::from_str(&out).expect("json");
     let f = v["forces"]["u"].as_array().expect("forces");
-    let peak = f.iter().filter_map(|x| x.as_f64()).fold(0.0f64, |a, b| a.max(b.abs()));
+    let peak = f
+        .iter()
+        .filter_map(|x| x.as_f64())
+        .fold(0.0f64, |a, b| a.max(b.abs()));
     assert!(peak <= 500.0 + 1e-9 && peak > 499.0, "peak force {peak}");
 }
 
@@ -381,37 +564,73 @@ fn force_limit_clamps_and_warns() {
 fn saturated_loop_solvers_agree() {
     let get = |method: &str| {
         let (code, out, err) = run_cli(&[
-            "simulate", "quarter-car", "--road", "step:height=0.1", "--controller", "pid:output=travel,kp=50000,ki=1000,kd=3000,umax=800",
-            "--method", method, "--output", "body", "--json",
+            "simulate",
+            "quarter-car",
+            "--road",
+            "step:height=0.1",
+            "--controller",
+            "pid:output=travel,kp=50000,ki=1000,kd=3000,umax=800",
+            "--method",
+            method,
+            "--output",
+            "body",
+            "--json",
         ]);
         assert_eq!(code, 0, "{method}: {err}");
         let v: serde_json::Value = serde_json::from_str(&out).expect("json");
-        v["series"]["body"].as_array().expect("body").iter().filter_map(|x| x.as_f64()).collect::<Vec<f64>>()
+        v["series"]["body"]
+            .as_array()
+            .expect("body")
+            .iter()
+            .filter_map(|x| x.as_f64())
+            .collect::<Vec<f64>>()
     };
     let a = get("rk45");
     let b = get("rk4");
-    let diff = a.iter().zip(&b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+    let diff = a
+        .iter()
+        .zip(&b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
     assert!(diff < 1e-4, "rk45 vs rk4 differ by {diff} m");
 }
 
 #[test]
 fn absurd_pid_is_reported_unstable() {
-    let (code, out, err) = run_cli(&["simulate", "quarter-car", "--road", "step:height=0.05", "--controller", "pid:output=body,kp=1e7,kd=1e5"]);
+    let (code, out, err) = run_cli(&[
+        "simulate",
+        "quarter-car",
+        "--road",
+        "step:height=0.05",
+        "--controller",
+        "pid:output=body,kp=1e7,kd=1e5",
+    ]);
     assert_ne!(code, 0);
     assert!(err.contains("closed loop is unstable"), "{err}");
     assert!(err.contains("lower the gains"), "{err}");
     assert!(!out.contains("NaN") && !out.contains("inf"), "{out}");
     let (code, _, err) = run_cli(&[
-        "compare", "quarter-car", "--road", "step:height=0.05", "--controller", "pid:output=travel,kp=-1e6",
+        "compare",
+        "quarter-car",
+        "--road",
+        "step:height=0.05",
+        "--controller",
+        "pid:output=travel,kp=-1e6",
     ]);
     assert_ne!(code, 0);
-    assert!(err.contains("closed loop is unstable") && err.contains("121.7"), "{err}");
+    assert!(
+        err.contains("closed loop is unstable") && err.contains("121.7"),
+        "{err}"
+    );
 }
 
 #[test]
 fn spec_errors_are_clear() {
     let e = ControllerSpec::parse("pid:output=travel,kq=1").expect_err("unknown key");
-    assert!(e.to_string().contains("unknown key 'kq'") && e.to_string().contains("did you mean 'kp'"), "{e}");
+    assert!(
+        e.to_string().contains("unknown key 'kq'") && e.to_string().contains("did you mean 'kp'"),
+        "{e}"
+    );
     let e = ControllerSpec::parse("pid:kp=1").expect_err("no output");
     assert!(e.to_string().contains("output=NAME"), "{e}");
     let e = ControllerSpec::parse("lqr:weights=travel:1000").expect_err("no r");
@@ -420,10 +639,20 @@ fn spec_errors_are_clear() {
     assert!(e.to_string().contains("use pid or lqr"), "{e}");
     let e = ControllerSpec::parse("pid:output=travel,kp=abc").expect_err("number");
     assert!(e.to_string().contains("'abc' is not a number"), "{e}");
-    let (code, _, err) = run_cli(&["simulate", "quarter-car", "--controller", "pid:output=travle,kp=100"]);
+    let (code, _, err) = run_cli(&[
+        "simulate",
+        "quarter-car",
+        "--controller",
+        "pid:output=travle,kp=100",
+    ]);
     assert_ne!(code, 0);
     assert!(err.contains("did you mean 'travel'"), "{err}");
-    let (code, _, err) = run_cli(&["simulate", "half-car", "--controller", "pid:output=heave,kp=100"]);
+    let (code, _, err) = run_cli(&[
+        "simulate",
+        "half-car",
+        "--controller",
+        "pid:output=heave,kp=100",
+    ]);
     assert_ne!(code, 0);
     assert!(err.contains("no actuators"), "{err}");
 }
@@ -447,8 +676,13 @@ fn comparison_table_snapshot() {
 #[test]
 fn comparison_metrics_are_sensible() {
     let (code, out, err) = run_cli(&[
-        "compare", "quarter-car", "--road", "step:height=0.3,at=1",
-        "--controller", "lqr:weights=body_accel:1;travel:100;tire_deflection:10000,r=1.1e-7", "--json",
+        "compare",
+        "quarter-car",
+        "--road",
+        "step:height=0.3,at=1",
+        "--controller",
+        "lqr:weights=body_accel:1;travel:100;tire_deflection:10000,r=1.1e-7",
+        "--json",
     ]);
     assert_eq!(code, 0, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).expect("json");
@@ -458,7 +692,10 @@ fn comparison_metrics_are_sensible() {
     let lqr = &runs[1];
     assert_eq!(passive["force_peak"].as_f64(), Some(0.0));
     // Bryson-rule LQR lowers the RMS body acceleration clearly (> 15 %)
-    let (pa, la) = (passive["body_accel_rms"].as_f64().expect("n"), lqr["body_accel_rms"].as_f64().expect("n"));
+    let (pa, la) = (
+        passive["body_accel_rms"].as_f64().expect("n"),
+        lqr["body_accel_rms"].as_f64().expect("n"),
+    );
     assert!(la < 0.85 * pa, "lqr {la} vs passive {pa}");
     // the step makes a 0.3 m instantaneous tyre deflection in every run
     assert!((passive["tire_deflection_peak"].as_f64().expect("n") - 0.3).abs() < 1e-9);
@@ -471,11 +708,20 @@ fn metric_outputs_by_name() {
     let names = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
     let full = control::compare::metric_outputs(
         "full-car",
-        &names(&["heave", "pitch", "body_accel", "fr_travel", "fl_travel", "fr_tire_deflection", "fl_tire_deflection"]),
+        &names(&[
+            "heave",
+            "pitch",
+            "body_accel",
+            "fr_travel",
+            "fl_travel",
+            "fr_tire_deflection",
+            "fl_tire_deflection",
+        ]),
     )
     .expect("full car outputs");
     assert_eq!(full.body, "heave");
     assert_eq!(full.travel, names(&["fr_travel", "fl_travel"]));
-    let e = control::compare::metric_outputs("m", &names(&["body", "travel"])).expect_err("missing");
+    let e =
+        control::compare::metric_outputs("m", &names(&["body", "travel"])).expect_err("missing");
     assert!(e.to_string().contains("no output 'body_accel'"), "{e}");
 }

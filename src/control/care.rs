@@ -61,7 +61,12 @@ pub enum CareError {
 }
 
 /// Solves the CARE without a cross term (`N = 0`).
-pub fn solve(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f64>) -> Result<Care, CareError> {
+pub fn solve(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+) -> Result<Care, CareError> {
     let n = DMatrix::zeros(a.nrows(), b.ncols());
     solve_cross(a, b, q, r, &n)
 }
@@ -75,7 +80,12 @@ pub fn solve_cross(
     n_cross: &DMatrix<f64>,
 ) -> Result<Care, CareError> {
     let (n, m) = (a.nrows(), b.ncols());
-    if a.ncols() != n || b.nrows() != n || q.shape() != (n, n) || r.shape() != (m, m) || n_cross.shape() != (n, m) {
+    if a.ncols() != n
+        || b.nrows() != n
+        || q.shape() != (n, n)
+        || r.shape() != (m, m)
+        || n_cross.shape() != (n, m)
+    {
         return Err(CareError::Dimensions(format!(
             "A {:?}, B {:?}, Q {:?}, R {:?}, N {:?}",
             a.shape(),
@@ -85,11 +95,18 @@ pub fn solve_cross(
             n_cross.shape()
         )));
     }
-    if ![a, b, q, r, n_cross].iter().all(|mat| mat.iter().all(|v| v.is_finite())) {
+    if ![a, b, q, r, n_cross]
+        .iter()
+        .all(|mat| mat.iter().all(|v| v.is_finite()))
+    {
         return Err(CareError::NotFinite);
     }
     let rs = (r + r.transpose()) * 0.5;
-    let rinv = rs.clone().cholesky().ok_or(CareError::RNotPositive)?.inverse();
+    let rinv = rs
+        .clone()
+        .cholesky()
+        .ok_or(CareError::RNotPositive)?
+        .inverse();
     let qs = (q + q.transpose()) * 0.5;
     // remove the cross term
     let at = a - b * &rinv * n_cross.transpose();
@@ -114,9 +131,11 @@ pub fn solve_cross(
     for _ in 0..4 {
         let ak = &at - &g * &p;
         let rhs = &qt + &p * &g * &p;
-        let Some(next) = lyapunov(&ak, &rhs) else { break };
+        let Some(next) = lyapunov(&ak, &rhs) else {
+            break;
+        };
         let r_next = res_norm(&next);
-        if !(r_next < res) {
+        if r_next.partial_cmp(&res) != Some(std::cmp::Ordering::Less) {
             break;
         }
         let change = (&next - &p).norm() / p.norm().max(f64::MIN_POSITIVE);
@@ -129,10 +148,14 @@ pub fn solve_cross(
     }
     let k = &rinv * (b.transpose() * &p + n_cross.transpose());
     let acl = a - b * &k;
-    let eigs = crate::lti::eigenvalues(&acl).map_err(|e| CareError::ImaginaryAxis(e.to_string()))?;
+    let eigs =
+        crate::lti::eigenvalues(&acl).map_err(|e| CareError::ImaginaryAxis(e.to_string()))?;
     let scale = 1.0 + eigs.iter().map(|l| l.norm()).fold(0.0, f64::max);
     if let Some(bad) = eigs.iter().find(|l| l.re >= -1e-12 * scale) {
-        return Err(CareError::NotStabilising(format!("{:.6} {:+.6}j", bad.re, bad.im)));
+        return Err(CareError::NotStabilising(format!(
+            "{:.6} {:+.6}j",
+            bad.re, bad.im
+        )));
     }
     let qn = qs.norm();
     let denom = if qn > 0.0 { qn } else { p.norm().max(1.0) };
@@ -147,12 +170,21 @@ pub fn solve_cross(
 }
 
 /// `AᵀP + PA − P G P + Q`.
-pub fn residual_matrix(a: &DMatrix<f64>, g: &DMatrix<f64>, q: &DMatrix<f64>, p: &DMatrix<f64>) -> DMatrix<f64> {
+pub fn residual_matrix(
+    a: &DMatrix<f64>,
+    g: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    p: &DMatrix<f64>,
+) -> DMatrix<f64> {
     a.transpose() * p + p * a - p * g * p + q
 }
 
 /// Step 1: `P` from the sign of the Hamiltonian. Returns `P` and the iteration count.
-fn sign_solution(a: &DMatrix<f64>, g: &DMatrix<f64>, q: &DMatrix<f64>) -> Result<(DMatrix<f64>, usize), CareError> {
+fn sign_solution(
+    a: &DMatrix<f64>,
+    g: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+) -> Result<(DMatrix<f64>, usize), CareError> {
     let n = a.nrows();
     let mut z = DMatrix::zeros(2 * n, 2 * n);
     z.view_mut((0, 0), (n, n)).copy_from(a);
@@ -168,15 +200,23 @@ fn sign_solution(a: &DMatrix<f64>, g: &DMatrix<f64>, q: &DMatrix<f64>) -> Result
         let u = lu.u();
         let logdet: f64 = (0..2 * n).map(|i| u[(i, i)].abs().ln()).sum();
         if !logdet.is_finite() {
-            return Err(CareError::ImaginaryAxis("the sign iteration met a singular matrix".into()));
+            return Err(CareError::ImaginaryAxis(
+                "the sign iteration met a singular matrix".into(),
+            ));
         }
-        let zinv = lu
-            .try_inverse()
-            .ok_or_else(|| CareError::ImaginaryAxis("the sign iteration met a singular matrix".into()))?;
-        let c = if scaling { (-logdet / (2 * n) as f64).exp() } else { 1.0 };
+        let zinv = lu.try_inverse().ok_or_else(|| {
+            CareError::ImaginaryAxis("the sign iteration met a singular matrix".into())
+        })?;
+        let c = if scaling {
+            (-logdet / (2 * n) as f64).exp()
+        } else {
+            1.0
+        };
         let next = (&z * c + zinv * (1.0 / c)) * 0.5;
         if !next.iter().all(|v| v.is_finite()) {
-            return Err(CareError::ImaginaryAxis("the sign iteration overflowed".into()));
+            return Err(CareError::ImaginaryAxis(
+                "the sign iteration overflowed".into(),
+            ));
         }
         let diff = (&next - &z).norm() / next.norm();
         z = next;
@@ -190,14 +230,16 @@ fn sign_solution(a: &DMatrix<f64>, g: &DMatrix<f64>, q: &DMatrix<f64>) -> Result
         }
     }
     // W² = I for a true sign function; eigenvalues near the axis leave it far from involutory
-    let inv_err = (&z * &z - DMatrix::<f64>::identity(2 * n, 2 * n)).norm() / (2.0 * n as f64).sqrt();
+    let inv_err =
+        (&z * &z - DMatrix::<f64>::identity(2 * n, 2 * n)).norm() / (2.0 * n as f64).sqrt();
     if !converged && inv_err > 1e-6 {
         return Err(CareError::ImaginaryAxis(format!(
             "the sign iteration did not converge in {iterations} steps (‖W² − I‖ = {inv_err:.2e})"
         )));
     }
     let mut lhs = DMatrix::zeros(2 * n, n);
-    lhs.view_mut((0, 0), (n, n)).copy_from(&z.view((0, n), (n, n)));
+    lhs.view_mut((0, 0), (n, n))
+        .copy_from(&z.view((0, n), (n, n)));
     let mut w22 = z.view((n, n), (n, n)).into_owned();
     for i in 0..n {
         w22[(i, i)] += 1.0;
@@ -209,12 +251,15 @@ fn sign_solution(a: &DMatrix<f64>, g: &DMatrix<f64>, q: &DMatrix<f64>) -> Result
         w11[(i, i)] += 1.0;
     }
     rhs.view_mut((0, 0), (n, n)).copy_from(&(-w11));
-    rhs.view_mut((n, 0), (n, n)).copy_from(&(-z.view((n, 0), (n, n)).into_owned()));
+    rhs.view_mut((n, 0), (n, n))
+        .copy_from(&(-z.view((n, 0), (n, n)).into_owned()));
     let qr = lhs.qr();
     let rr = qr.r();
     let dmax = (0..n).map(|i| rr[(i, i)].abs()).fold(0.0, f64::max);
-    let dmin = (0..n).map(|i| rr[(i, i)].abs()).fold(f64::INFINITY, f64::min);
-    if !(dmin > 1e-12 * dmax) {
+    let dmin = (0..n)
+        .map(|i| rr[(i, i)].abs())
+        .fold(f64::INFINITY, f64::min);
+    if dmin.is_nan() || dmin <= 1e-12 * dmax {
         return Err(CareError::ImaginaryAxis(
             "the stable invariant subspace of the Hamiltonian is not a graph [I; P]".into(),
         ));

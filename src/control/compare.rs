@@ -42,14 +42,24 @@ pub struct MetricOutputs {
 /// (else every `*_travel`); `tire_deflection` (else every `*_tire_deflection`).
 pub fn metric_outputs(model: &str, outputs: &[String]) -> Result<MetricOutputs, ControlError> {
     let has = |n: &str| outputs.iter().any(|o| o == n);
-    let all_with = |suffix: &str| -> Vec<String> { outputs.iter().filter(|o| o.ends_with(suffix)).cloned().collect() };
+    let all_with = |suffix: &str| -> Vec<String> {
+        outputs
+            .iter()
+            .filter(|o| o.ends_with(suffix))
+            .cloned()
+            .collect()
+    };
     let missing = |what: &str| {
         ControlError::Spec(format!(
             "model '{model}' has no output {what}, which the comparison needs; add it under [outputs] (outputs: {})",
             outputs.join(", ")
         ))
     };
-    let body_accel = if has("body_accel") { "body_accel".to_string() } else { return Err(missing("'body_accel' (e.g. body_accel = \"a(body)\")")) };
+    let body_accel = if has("body_accel") {
+        "body_accel".to_string()
+    } else {
+        return Err(missing("'body_accel' (e.g. body_accel = \"a(body)\")"));
+    };
     let body = if has("body") {
         "body".to_string()
     } else if has("heave") {
@@ -57,15 +67,28 @@ pub fn metric_outputs(model: &str, outputs: &[String]) -> Result<MetricOutputs, 
     } else {
         return Err(missing("'body' or 'heave'"));
     };
-    let travel = if has("travel") { vec!["travel".to_string()] } else { all_with("_travel") };
+    let travel = if has("travel") {
+        vec!["travel".to_string()]
+    } else {
+        all_with("_travel")
+    };
     if travel.is_empty() {
         return Err(missing("'travel' or '*_travel'"));
     }
-    let tire_deflection = if has("tire_deflection") { vec!["tire_deflection".to_string()] } else { all_with("_tire_deflection") };
+    let tire_deflection = if has("tire_deflection") {
+        vec!["tire_deflection".to_string()]
+    } else {
+        all_with("_tire_deflection")
+    };
     if tire_deflection.is_empty() {
         return Err(missing("'tire_deflection' or '*_tire_deflection'"));
     }
-    Ok(MetricOutputs { body_accel, body, travel, tire_deflection })
+    Ok(MetricOutputs {
+        body_accel,
+        body,
+        travel,
+        tire_deflection,
+    })
 }
 
 /// The metrics of one run.
@@ -111,13 +134,22 @@ fn peak_rms(s: &Series, names: &[String]) -> (f64, f64) {
 }
 
 /// Metrics of one simulated run.
-pub fn run_metrics(label: &str, controller: Option<&str>, s: &Series, outs: &MetricOutputs) -> RunMetrics {
+pub fn run_metrics(
+    label: &str,
+    controller: Option<&str>,
+    s: &Series,
+    outs: &MetricOutputs,
+) -> RunMetrics {
     let (accel_peak, accel_rms) = peak_rms(s, std::slice::from_ref(&outs.body_accel));
     let (travel_peak, travel_rms) = peak_rms(s, &outs.travel);
     let (tire_peak, _) = peak_rms(s, &outs.tire_deflection);
     let (body_peak, settle) = match s.outputs.iter().position(|o| o.0 == outs.body) {
         Some(i) => {
-            let m = analysis::metrics(&s.t, &s.outputs[i].2, s.final_values.get(i).copied().flatten());
+            let m = analysis::metrics(
+                &s.t,
+                &s.outputs[i].2,
+                s.final_values.get(i).copied().flatten(),
+            );
             (m.peak, m.settling_time)
         }
         None => (0.0, 0.0),
@@ -129,7 +161,11 @@ pub fn run_metrics(label: &str, controller: Option<&str>, s: &Series, outs: &Met
         force_peak = force_peak.max(m.peak);
         force_rms = force_rms.max(m.rms);
     }
-    let method = if s.warnings.iter().any(|w| w.contains("uses rk45")) { "rk45".to_string() } else { s.method.name().to_string() };
+    let method = if s.warnings.iter().any(|w| w.contains("uses rk45")) {
+        "rk45".to_string()
+    } else {
+        s.method.name().to_string()
+    };
     RunMetrics {
         label: label.to_string(),
         controller: controller.map(str::to_string),
@@ -149,18 +185,25 @@ pub fn run_metrics(label: &str, controller: Option<&str>, s: &Series, outs: &Met
 
 /// Runs the passive model and each controller on the same road and computes the metrics.
 /// A run that diverges is an error (no inf/NaN in the table).
-pub fn compare(model: &Arc<Model>, params: &[f64], spec: &CompareSpec) -> Result<Comparison, ExperimentError> {
+pub fn compare(
+    model: &Arc<Model>,
+    params: &[f64],
+    spec: &CompareSpec,
+) -> Result<Comparison, ExperimentError> {
     let probe = Experiment::new(model.clone(), Kind::Modes);
     let mut probe = probe;
     probe.params = params.to_vec();
     let (_, ss) = probe.system()?;
-    let outs = metric_outputs(&model.id, &ss.outputs).map_err(|e| ExperimentError::Input(e.to_string()))?;
+    let outs = metric_outputs(&model.id, &ss.outputs)
+        .map_err(|e| ExperimentError::Input(e.to_string()))?;
     let mut wanted = vec![outs.body_accel.clone(), outs.body.clone()];
     wanted.extend(outs.travel.iter().cloned());
     wanted.extend(outs.tire_deflection.iter().cloned());
     let mut runs = Vec::new();
     let mut labels: Vec<String> = Vec::new();
-    let cases: Vec<Option<&ControllerSpec>> = std::iter::once(None).chain(spec.controllers.iter().map(Some)).collect();
+    let cases: Vec<Option<&ControllerSpec>> = std::iter::once(None)
+        .chain(spec.controllers.iter().map(Some))
+        .collect();
     for c in cases {
         let sim = Simulation {
             roads: spec.roads.clone(),
@@ -179,7 +222,9 @@ pub fn compare(model: &Arc<Model>, params: &[f64], spec: &CompareSpec) -> Result
             other => other,
         })?
         else {
-            return Err(ExperimentError::Numerics("internal: compare expected a time response".into()));
+            return Err(ExperimentError::Numerics(
+                "internal: compare expected a time response".into(),
+            ));
         };
         if let Some(t) = s.diverged_at {
             return Err(ExperimentError::Unstable(format!(
@@ -198,5 +243,9 @@ pub fn compare(model: &Arc<Model>, params: &[f64], spec: &CompareSpec) -> Result
         labels.push(l.clone());
         runs.push(run_metrics(&l, c.map(|c| c.text.as_str()), &s, &outs));
     }
-    Ok(Comparison { model: model.id.clone(), outputs: outs, runs })
+    Ok(Comparison {
+        model: model.id.clone(),
+        outputs: outs,
+        runs,
+    })
 }
