@@ -128,7 +128,12 @@ pub fn solve_cross(
     let res_norm = |p: &DMatrix<f64>| residual_matrix(&at, &g, &qt, p).norm();
     let mut res = res_norm(&p);
     let mut newton_steps = 0;
+    // good enough to stop refining: rounding level of the residual's terms
+    let floor = 1e-14 * (qt.norm() + at.norm() * p.norm() + g.norm() * p.norm() * p.norm());
     for _ in 0..4 {
+        if res <= floor {
+            break;
+        }
         let ak = &at - &g * &p;
         let rhs = &qt + &p * &g * &p;
         let Some(next) = lyapunov(&ak, &rhs) else {
@@ -224,7 +229,9 @@ fn sign_solution(
             // close to convergence scaling only slows the quadratic phase down
             scaling = false;
         }
-        if diff < 1e-13 {
+        // quadratic convergence: the next step would be at rounding level, and the
+        // Newton–Kleinman refinement below removes what is left
+        if diff < 1e-10 {
             converged = true;
             break;
         }
