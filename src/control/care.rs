@@ -128,10 +128,10 @@ pub fn solve_cross(
     let res_norm = |p: &DMatrix<f64>| residual_matrix(&at, &g, &qt, p).norm();
     let mut res = res_norm(&p);
     let mut newton_steps = 0;
-    // good enough to stop refining: rounding level of the residual's terms
-    let floor = 1e-14 * (qt.norm() + at.norm() * p.norm() + g.norm() * p.norm() * p.norm());
-    for _ in 0..4 {
-        if res <= floor {
+    // one Newton step always; more only while the relative residual is above 1e-12
+    let qn_t = qt.norm().max(f64::MIN_POSITIVE);
+    for step in 0..4 {
+        if step > 0 && res <= 1e-12 * qn_t {
             break;
         }
         let ak = &at - &g * &p;
