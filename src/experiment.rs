@@ -134,7 +134,7 @@ pub struct Experiment {
 
 #[derive(Debug, Clone)]
 struct RoadCache {
-    key: (Vec<f64>, Vec<f64>, u64, u64, usize),
+    key: (Vec<f64>, Vec<f64>, u64, u64, Vec<String>),
     set: RoadSet,
     samples: DMatrix<f64>,
 }
@@ -239,7 +239,7 @@ impl Experiment {
             mech.road_y.clone(),
             s.dt.to_bits(),
             s.t_end.to_bits(),
-            s.roads.len(),
+            s.roads.iter().map(|r| r.text.clone()).collect::<Vec<_>>(),
         );
         let fresh = match &self.road_cache {
             Some(c) => c.key != key,

@@ -444,3 +444,51 @@ fn every_lesson_page_renders() {
         );
     }
 }
+
+/// The first page whose chart overlays several methods, and several controllers.
+fn overlay_pages() -> Vec<(&'static str, usize, usize)> {
+    let pack = Pack::builtin().expect("pack");
+    let mut out = Vec::new();
+    for (name, want) in [("methods", true), ("controllers", false)] {
+        'find: for (li, l) in pack.lessons.iter().enumerate() {
+            for (si, s) in l.steps.iter().enumerate() {
+                for b in &s.blocks {
+                    let Block::Directive(d) = b else { continue };
+                    if let DirectiveKind::Chart(c) = &d.kind {
+                        let hit = if want {
+                            c.methods.len() > 1
+                        } else {
+                            !c.controllers.is_empty()
+                        };
+                        if hit {
+                            out.push((name, li, si));
+                            break 'find;
+                        }
+                    }
+                }
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn lesson_charts_overlay_every_method_and_controller() {
+    let pages = overlay_pages();
+    assert_eq!(pages.len(), 2, "{pages:?}");
+    for (kind, li, si) in pages {
+        let app = home(&open_keys(li, si));
+        let screen = frame(&app, 120, 40).backend().to_string();
+        if kind == "methods" {
+            for m in ["(euler)", "(rk4)", "(rk45)", "(exact)"] {
+                assert!(screen.contains(m), "{kind}: legend lacks {m}\n{screen}");
+            }
+        } else {
+            assert!(
+                screen.contains("(passive)"),
+                "{kind}: legend lacks passive\n{screen}"
+            );
+        }
+        insta::assert_snapshot!(format!("lesson_overlay_{kind}_120x40"), screen);
+    }
+}

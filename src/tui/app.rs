@@ -266,6 +266,88 @@ pub struct Live {
     pub geometry: SideView,
     /// A lesson chart: the experiment is rebuilt from the spec and the slider values.
     pub spec: Option<Arc<ChartSpec>>,
+    /// Further experiments overlaid on the first (other methods, or controllers): their
+    /// outputs are merged into one time response, labelled.
+    pub overlays: Vec<(String, Experiment)>,
+    /// The label of the first experiment when there are overlays ("exact", "passive").
+    pub label: String,
+    /// A `compare` directive: the metrics table of every run, or why there is none.
+    pub compare: bool,
+    pub comparison: Option<Result<Vec<crate::control::compare::RunMetrics>, String>>,
+}
+
+/// Takes the parameters and kind of `src` into `dst`, keeping `dst`'s cached road samples
+/// when the model is the same (a slider move changes parameters, never the road).
+fn adopt(dst: &mut Experiment, src: Experiment) {
+    if Arc::ptr_eq(&dst.model, &src.model) {
+        dst.params = src.params;
+        dst.kind = src.kind;
+    } else {
+        *dst = src;
+    }
+}
+
+/// The metrics of each run of a `compare` directive (passive first).
+fn comparison_rows(
+    first: &Experiment,
+    runs: &[(String, Result<Outcome, String>)],
+) -> Result<Vec<crate::control::compare::RunMetrics>, String> {
+    use crate::control::compare::{metric_outputs, run_metrics};
+    let mut rows = Vec::new();
+    for (label, r) in runs {
+        match r {
+            Ok(Outcome::Series(s)) => {
+                let names: Vec<String> = s.outputs.iter().map(|o| o.0.clone()).collect();
+                let outs = metric_outputs(&first.model.id, &names).map_err(|e| e.to_string())?;
+                rows.push(run_metrics(label, None, s, &outs));
+            }
+            Ok(_) => return Err(format!("{label}: not a time response")),
+            Err(e) => return Err(format!("{label}: {e}")),
+        }
+    }
+    Ok(rows)
+}
+
+/// Merges overlaid runs into one time response: each output is renamed `name (label)`;
+/// a run that fails becomes a warning, so the others still show.
+fn merge_runs(runs: Vec<(String, Result<Outcome, String>)>) -> Result<Series, String> {
+    let mut merged: Option<Series> = None;
+    let mut warnings = Vec::new();
+    for (label, r) in runs {
+        match r {
+            Ok(Outcome::Series(s)) => {
+                warnings.extend(s.warnings.iter().map(|w| format!("{label}: {w}")));
+                let m = merged.get_or_insert_with(|| Series {
+                    outputs: Vec::new(),
+                    forces: Vec::new(),
+                    warnings: Vec::new(),
+                    final_values: Vec::new(),
+                    ..s.clone()
+                });
+                if s.t.len() > m.t.len() {
+                    m.t = s.t.clone();
+                }
+                for ((name, unit, y), f) in s.outputs.into_iter().zip(s.final_values) {
+                    m.outputs.push((format!("{name} ({label})"), unit, y));
+                    m.final_values.push(f);
+                }
+                m.forces.extend(
+                    s.forces
+                        .into_iter()
+                        .map(|(n, f)| (format!("{n} ({label})"), f)),
+                );
+            }
+            Ok(_) => warnings.push(format!("{label}: not a time response")),
+            Err(e) => warnings.push(format!("{label}: {e}")),
+        }
+    }
+    match merged {
+        Some(mut m) => {
+            m.warnings = warnings;
+            Ok(m)
+        }
+        None => Err(warnings.join("; ")),
+    }
 }
 
 impl Live {
@@ -283,6 +365,10 @@ impl Live {
             message: None,
             geometry: SideView::default(),
             spec: None,
+            overlays: Vec::new(),
+            label: String::new(),
+            compare: false,
+            comparison: None,
         };
         live.solve();
         live.ghost = None;
@@ -295,7 +381,24 @@ impl Live {
         if let Some(spec) = &self.spec {
             let values: Vec<f64> = self.sliders.iter().map(|s| s.value).collect();
             match spec.experiments(&values) {
-                Ok(mut v) if !v.is_empty() => self.experiment = v.remove(0).1,
+                Ok(v) if !v.is_empty() => {
+                    let mut it = v.into_iter();
+                    if let Some((label, first)) = it.next() {
+                        self.label = label;
+                        adopt(&mut self.experiment, first);
+                    }
+                    let rest: Vec<(String, Experiment)> = it.collect();
+                    self.overlays.truncate(rest.len());
+                    for (i, (label, e)) in rest.into_iter().enumerate() {
+                        match self.overlays.get_mut(i) {
+                            Some(slot) => {
+                                slot.0 = label;
+                                adopt(&mut slot.1, e);
+                            }
+                            None => self.overlays.push((label, e)),
+                        }
+                    }
+                }
                 Ok(_) => {
                     self.result = Err("the chart has no experiment".into());
                     return;
@@ -324,7 +427,28 @@ impl Live {
         }
         self.geometry = SideView::of(&self.experiment.model, &self.experiment.params);
         let previous = std::mem::replace(&mut self.result, Err(String::new()));
-        match self.experiment.run() {
+        let first = self.experiment.run();
+        let first = if self.overlays.is_empty() && !self.compare {
+            first
+        } else {
+            let mut runs = vec![(self.label.clone(), first.map_err(|e| e.to_string()))];
+            for (label, e) in &mut self.overlays {
+                runs.push((label.clone(), e.run().map_err(|e| e.to_string())));
+            }
+            if self.compare {
+                self.comparison = Some(comparison_rows(&self.experiment, &runs));
+            }
+            if runs.len() == 1 {
+                runs.remove(0)
+                    .1
+                    .map_err(crate::experiment::ExperimentError::Numerics)
+            } else {
+                merge_runs(runs)
+                    .map(Outcome::Series)
+                    .map_err(crate::experiment::ExperimentError::Numerics)
+            }
+        };
+        match first {
             Ok(outcome) => {
                 if let Ok(p) = previous {
                     if std::mem::discriminant(&p) == std::mem::discriminant(&outcome) {
@@ -344,6 +468,11 @@ impl Live {
 
     /// The live experiment of a lesson directive.
     pub fn from_spec(spec: &ChartSpec) -> Result<Live, String> {
+        Live::from_spec_as(spec, false)
+    }
+
+    /// [`Live::from_spec`]; `compare` makes it a `compare` directive (metrics table).
+    pub fn from_spec_as(spec: &ChartSpec, compare: bool) -> Result<Live, String> {
         let sliders: Vec<Slider> = spec
             .sliders
             .iter()
@@ -375,8 +504,11 @@ impl Live {
         if first.is_empty() {
             return Err("the chart has no experiment".into());
         }
-        let experiment = first.remove(0).1;
+        let (label, experiment) = first.remove(0);
         let mut live = Live::new(experiment, sliders);
+        live.label = label;
+        live.compare = compare;
+        live.overlays = first;
         live.spec = Some(Arc::new(spec.clone()));
         live.solve();
         live.ghost = None;
@@ -565,7 +697,8 @@ impl LessonView {
                         | DirectiveKind::Modes(spec)
                         | DirectiveKind::Compare(spec) => {
                             if live.is_none() {
-                                let l = match Live::from_spec(spec) {
+                                let compare = matches!(d.kind, DirectiveKind::Compare(_));
+                                let l = match Live::from_spec_as(spec, compare) {
                                     Ok(l) => l,
                                     Err(e) => {
                                         let mut l = Live::new(

@@ -199,7 +199,14 @@ pub fn live_panel(
                 .iter()
                 .map(|w| Line::from(Span::styled(format!("⚠ {w}"), theme.warning())))
                 .collect();
+            let inner = match &live.comparison {
+                Some(c) => comparison_table(c, theme, inner, buf),
+                None => inner,
+            };
             let chart_area = with_messages(warn, inner, buf);
+            if live.comparison.is_some() && chart_area.height < 6 {
+                return;
+            }
             let z = ZOOMS.get(live.zoom).copied().unwrap_or(1.0);
             let plot = chart::series_plot(s, ghost, &page, z, chart_area.width as usize);
             chart::render(&plot, theme, chart_area, buf);
@@ -264,6 +271,63 @@ pub fn live_panel(
 }
 
 /// Draws message lines at the top of `area` (at most half of it) and returns the rest.
+/// The metrics table of a `compare` directive at the top of `area`; returns the rest.
+fn comparison_table(
+    c: &Result<Vec<crate::control::compare::RunMetrics>, String>,
+    theme: &Theme,
+    area: Rect,
+    buf: &mut Buffer,
+) -> Rect {
+    let rows = match c {
+        Err(e) => {
+            return with_messages(
+                vec![Line::from(Span::styled(
+                    format!("comparison: {e}"),
+                    theme.error(),
+                ))],
+                area,
+                buf,
+            )
+        }
+        Ok(r) => r,
+    };
+    type Get = fn(&crate::control::compare::RunMetrics) -> f64;
+    let metrics: [(&str, Get); 9] = [
+        ("accel peak m/s²", |r| r.body_accel_peak),
+        ("accel RMS m/s²", |r| r.body_accel_rms),
+        ("body peak m", |r| r.body_peak),
+        ("settling 2% s", |r| r.body_settling_time),
+        ("travel peak m", |r| r.travel_peak),
+        ("travel RMS m", |r| r.travel_rms),
+        ("tyre defl. peak m", |r| r.tire_deflection_peak),
+        ("force peak N", |r| r.force_peak),
+        ("force RMS N", |r| r.force_rms),
+    ];
+    let cell = |s: String| format!("{s:>10}");
+    let mut lines = vec![Line::from(Span::styled(
+        format!(
+            "{:<17}{}",
+            "metric",
+            rows.iter()
+                .map(|r| cell(r.label.chars().take(10).collect()))
+                .collect::<String>()
+        ),
+        theme.title(),
+    ))];
+    for (name, get) in metrics {
+        let mut text = format!("{name:<17}");
+        for r in rows {
+            text.push_str(&cell(crate::fmt_sig(get(r), 4)));
+        }
+        lines.push(Line::from(text));
+    }
+    // the table is what a compare page is about: it gets the room first
+    let h = (lines.len() as u16).min(area.height);
+    let [top, rest] = Layout::vertical([Constraint::Length(h), Constraint::Fill(1)]).areas(area);
+    Paragraph::new(lines).render(top, buf);
+    rest
+}
+
 fn with_messages(lines: Vec<Line>, area: Rect, buf: &mut Buffer) -> Rect {
     if lines.is_empty() || area.height < 2 {
         return area;
