@@ -492,3 +492,71 @@ fn lesson_charts_overlay_every_method_and_controller() {
         insta::assert_snapshot!(format!("lesson_overlay_{kind}_120x40"), screen);
     }
 }
+
+#[test]
+fn sandbox_pid_and_lqr_overlay_the_passive_car() {
+    // 7: PID on travel; focus the kd slider (after the 5 parameters and kp, ki) and raise it
+    let app = session("quarter-car", "7");
+    let screen = frame(&app, 120, 40).backend().to_string();
+    assert!(
+        screen.contains("(passive)") && screen.contains("(pid)"),
+        "{screen}"
+    );
+    insta::assert_snapshot!("lab_pid_120x40", screen);
+    let app = session("quarter-car", "8");
+    let screen = frame(&app, 120, 40).backend().to_string();
+    assert!(screen.contains("(lqr)"), "{screen}");
+    insta::assert_snapshot!("lab_lqr_80x24", frame(&app, 80, 24).backend());
+    // the full car: LQR on four actuators
+    let app = session("full-car", "8");
+    let screen = frame(&app, 120, 40).backend().to_string();
+    assert!(screen.contains("(lqr)"), "{screen}");
+    // a model without an actuator says so in the chart panel
+    let app = session("half-car", "7");
+    let screen = frame(&app, 120, 40).backend().to_string();
+    assert!(screen.contains("has no actuator"), "{screen}");
+    // and back to a plain step response
+    let app = session("quarter-car", "71");
+    let screen = frame(&app, 120, 40).backend().to_string();
+    assert!(
+        !screen.contains("(pid)") && screen.contains("Step response"),
+        "{screen}"
+    );
+}
+
+#[test]
+fn unstable_controller_message_in_the_chart_panel() {
+    use suspension_lab::lesson::{ChartKind, ChartSpec};
+    use suspension_lab::tui::app::Live;
+    let m = model("quarter-car");
+    let spec = ChartSpec {
+        kind: ChartKind::Simulate,
+        title: "Absurd PID".into(),
+        model: m.clone(),
+        set: vec![],
+        simulation: suspension_lab::experiment::Simulation {
+            roads: vec![suspension_lab::road::RoadSpec::parse("step:height=0.05").unwrap()],
+            outputs: vec!["body".into()],
+            ..Default::default()
+        },
+        methods: vec![suspension_lab::solve::Method::Exact],
+        controllers: vec!["pid:output=body,kp=1e7,kd=1e5".into()],
+        bode: Default::default(),
+        sliders: vec![],
+    };
+    let live = Live::from_spec(&spec).expect("builds");
+    let theme = Theme::default();
+    let mut t = Terminal::new(TestBackend::new(80, 24)).expect("terminal");
+    t.draw(|f| {
+        let area = f.area();
+        view::live_panel(&live, &theme, &spec.title, 0, area, f.buffer_mut());
+    })
+    .expect("draw");
+    let screen = t.backend().to_string();
+    assert!(screen.contains("unstable"), "{screen}");
+    assert!(
+        !screen.contains("NaN") && !screen.contains("inf"),
+        "{screen}"
+    );
+    insta::assert_snapshot!("unstable_controller_80x24", t.backend());
+}

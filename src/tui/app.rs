@@ -12,8 +12,8 @@ use std::sync::Arc;
 
 use super::theme::Theme;
 
-/// The experiments of the sandbox. Controllers (PID, LQR) join this list once the control
-/// module provides them: add a variant, its label and its `Kind` in [`Lab::kind`].
+/// The experiments of the sandbox. PID and LQR overlay the controlled car on the passive one
+/// for a bump (see [`Lab::controller_spec`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Choice {
     Step,
@@ -22,16 +22,20 @@ pub enum Choice {
     Random,
     Bode,
     Modes,
+    Pid,
+    Lqr,
 }
 
 impl Choice {
-    pub const ALL: [Choice; 6] = [
+    pub const ALL: [Choice; 8] = [
         Choice::Step,
         Choice::Bump,
         Choice::Sine,
         Choice::Random,
         Choice::Bode,
         Choice::Modes,
+        Choice::Pid,
+        Choice::Lqr,
     ];
 
     pub fn label(self) -> &'static str {
@@ -42,7 +46,14 @@ impl Choice {
             Choice::Random => "random",
             Choice::Bode => "Bode",
             Choice::Modes => "modes",
+            Choice::Pid => "PID",
+            Choice::Lqr => "LQR",
         }
+    }
+
+    /// True for the active-suspension experiments.
+    pub fn controlled(self) -> bool {
+        matches!(self, Choice::Pid | Choice::Lqr)
     }
 
     /// The chart title of the experiment.
@@ -54,6 +65,8 @@ impl Choice {
             Choice::Random => "Random road (ISO 8608 class C, 20 m/s)",
             Choice::Bode => "Frequency response",
             Choice::Modes => "Modes",
+            Choice::Pid => "PID vs passive (5 cm bump, 0.5 m long, at 10 m/s)",
+            Choice::Lqr => "LQR vs passive (5 cm bump, 0.5 m long, at 10 m/s)",
         }
     }
 
@@ -64,6 +77,7 @@ impl Choice {
             Choice::Bump => Some("bump:height=0.05,length=2,speed=10,at=0.5"),
             Choice::Sine => Some("sine:amplitude=0.02,freq=1.5"),
             Choice::Random => Some("random:class=C,speed=20,seed=1"),
+            Choice::Pid | Choice::Lqr => Some("bump:height=0.05,length=0.5,speed=10,at=0.5"),
             Choice::Bode | Choice::Modes => None,
         }
     }
@@ -618,8 +632,162 @@ impl Lab {
         }
     }
 
+    /// The chart of a PID or LQR experiment: the passive car and the controlled one on a bump,
+    /// every parameter a slider, plus the controller's gains. PID acts on the suspension
+    /// travel through the first actuator; LQR uses Bryson-style weights (1 m/s² of body
+    /// acceleration, 10 cm of travel, 1 cm of tyre deflection, force through `r`).
+    pub fn controller_spec(&self) -> Result<ChartSpec, String> {
+        use crate::lesson::{ChartKind, Slider as LSlider, SliderTarget as T};
+        let m = &self.model;
+        let Some(actuator) = m.actuators.first() else {
+            return Err(format!(
+                "model '{}' has no actuator; PID and LQR need one (add [[actuators]] to the model)",
+                m.id
+            ));
+        };
+        let outs: Vec<&str> = m.outputs.iter().map(|o| o.name.as_str()).collect();
+        let travel: Vec<&str> = outs
+            .iter()
+            .copied()
+            .filter(|o| o.ends_with("travel"))
+            .collect();
+        let tyre: Vec<&str> = outs
+            .iter()
+            .copied()
+            .filter(|o| o.ends_with("tire_deflection"))
+            .collect();
+        let gain = |name: &str, label: &str, unit: &str, max: f64, step: f64, value: f64| LSlider {
+            target: T::Gain(name.into()),
+            label: label.into(),
+            unit: unit.into(),
+            min: 0.0,
+            max,
+            step,
+            value,
+        };
+        let (controller, gains) = if self.choice == Choice::Pid {
+            let Some(y) = travel.first() else {
+                return Err(format!("model '{}' has no travel output for the PID", m.id));
+            };
+            (
+                format!("pid:output={y},actuator={},kp=0,ki=0,kd=1500", actuator.id),
+                vec![
+                    gain("kp", "PID proportional gain", "N/m", 50000.0, 500.0, 0.0),
+                    gain("ki", "PID integral gain", "N/(m s)", 50000.0, 500.0, 0.0),
+                    gain("kd", "PID derivative gain", "N s/m", 10000.0, 100.0, 1500.0),
+                ],
+            )
+        } else {
+            let mut w: Vec<String> = Vec::new();
+            if outs.contains(&"body_accel") {
+                w.push("body_accel:1".into());
+            }
+            w.extend(travel.iter().map(|t| format!("{t}:100")));
+            w.extend(tyre.iter().map(|t| format!("{t}:10000")));
+            if w.is_empty() {
+                return Err(format!(
+                    "model '{}' has no outputs to weight for the LQR",
+                    m.id
+                ));
+            }
+            (
+                format!("lqr:weights={},r=1e-7", w.join(";")),
+                vec![LSlider {
+                    min: 1e-8,
+                    ..gain("r", "LQR force weight R", "1/N²", 2e-6, 1e-8, 1e-7)
+                }],
+            )
+        };
+        let mut sliders: Vec<LSlider> = self
+            .live
+            .sliders
+            .iter()
+            .filter(|s| matches!(s.target, Target::Param(_)))
+            .map(|s| LSlider {
+                target: T::Param(s.name.clone()),
+                label: s.label.clone(),
+                unit: s.unit.clone(),
+                min: s.min,
+                max: s.max,
+                step: s.step,
+                value: s.value,
+            })
+            .collect();
+        sliders.extend(gains);
+        let mut set = Vec::new();
+        for s in &sliders {
+            if let T::Param(p) = &s.target {
+                set.push((p.clone(), s.value));
+            }
+        }
+        let road = self
+            .choice
+            .road()
+            .map(RoadSpec::parse)
+            .transpose()
+            .map_err(|e| e.0)?;
+        let mut outputs: Vec<String> = Vec::new();
+        for o in ["body_accel", "body", "heave"] {
+            if outs.contains(&o) {
+                outputs.push(o.into());
+                break;
+            }
+        }
+        if let Some(t) = travel.first() {
+            outputs.push((*t).into());
+        }
+        Ok(ChartSpec {
+            kind: ChartKind::Simulate,
+            title: self.choice.title().into(),
+            model: m.clone(),
+            set,
+            simulation: Simulation {
+                roads: road.into_iter().collect(),
+                outputs,
+                method: self.method,
+                t_end: 3.0,
+                ..Simulation::default()
+            },
+            methods: vec![self.method],
+            controllers: vec![controller],
+            bode: BodeSpec::default(),
+            sliders,
+        })
+    }
+
     /// Rebuilds the experiment (new choice, method or Bode output), keeping the sliders.
     fn rebuild(&mut self, keep_ghost: bool) {
+        if self.choice.controlled() {
+            let focus = self.live.focus;
+            match self
+                .controller_spec()
+                .and_then(|spec| Live::from_spec(&spec))
+            {
+                Ok(mut live) => {
+                    live.focus = focus.min(live.sliders.len().saturating_sub(1));
+                    self.live = live;
+                }
+                Err(e) => {
+                    self.live.result = Err(e);
+                    self.live.ghost = None;
+                }
+            }
+            return;
+        }
+        if self.live.spec.is_some() {
+            // back from PID/LQR: plain parameter sliders (and dt) at their current values
+            self.live.spec = None;
+            self.live.overlays.clear();
+            let dt = match &self.live.experiment.kind {
+                Kind::Simulate(s) => s.dt,
+                _ => Simulation::default().dt,
+            };
+            self.live
+                .sliders
+                .retain(|s| matches!(s.target, Target::Param(_)));
+            self.live.sliders.push(Slider::dt(dt));
+            self.live.focus = self.live.focus.min(self.live.sliders.len() - 1);
+        }
         let kind = Lab::kind(&self.model, self.choice, self.method, self.bode_output);
         let old = std::mem::replace(
             &mut self.live.experiment,

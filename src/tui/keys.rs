@@ -368,6 +368,22 @@ pub static KEYMAP: &[Binding] = &[
     ),
     b(
         Sliders,
+        &[ch('7')],
+        "7",
+        "PID",
+        None,
+        Message::Choose(Choice::Pid),
+    ),
+    b(
+        Sliders,
+        &[ch('8')],
+        "8",
+        "LQR",
+        None,
+        Message::Choose(Choice::Lqr),
+    ),
+    b(
+        Sliders,
         &[ch('e')],
         "e",
         "next experiment",
@@ -530,7 +546,7 @@ pub fn status_hints(app: &App) -> Vec<(&'static str, &'static str)> {
                 let label = match bnd.message {
                     Some(Message::FocusPrev) => "↑↓",
                     Some(Message::Step(_)) => "←→",
-                    Some(Message::Choose(_)) => "1-6",
+                    Some(Message::Choose(_)) => "1-8",
                     _ => bnd.label,
                 };
                 out.push((label, s));
@@ -541,7 +557,7 @@ pub fn status_hints(app: &App) -> Vec<(&'static str, &'static str)> {
 }
 
 /// The help overlay's sections: (context title, [(keys, help)]), for the contexts a user can
-/// reach from the current screen. The experiment keys are merged into one line "1-6".
+/// reach from the current screen. The experiment keys are merged into one line "1-8".
 pub fn help_sections(app: &App) -> Vec<(&'static str, Vec<(String, String)>)> {
     let mut ctxs = vec![Global];
     if let Some(live) = app.live() {

@@ -76,11 +76,26 @@ fn lab_header(app: &App, lab: &Lab, area: Rect, buf: &mut Buffer) {
     }
     spans.extend([
         Span::raw(" "),
-        Span::styled(format!("{} ", lab.model.title), theme.accent()),
+        Span::styled(
+            format!(
+                "{} ",
+                if area.width >= 140 {
+                    &lab.model.title
+                } else {
+                    &lab.model.id
+                }
+            ),
+            theme.accent(),
+        ),
         Span::styled("│", theme.dim()),
     ]);
+    let narrow = area.width < 140;
     for (i, c) in Choice::ALL.iter().enumerate() {
-        let text = format!(" {} {} ", i + 1, c.label());
+        let text = if narrow {
+            format!(" {}:{}", i + 1, c.label())
+        } else {
+            format!(" {} {} ", i + 1, c.label())
+        };
         if *c == lab.choice {
             spans.push(Span::styled(text, theme.focus()));
         } else {
@@ -88,7 +103,10 @@ fn lab_header(app: &App, lab: &Lab, area: Rect, buf: &mut Buffer) {
         }
     }
     if !matches!(lab.choice, Choice::Bode | Choice::Modes) {
-        spans.push(Span::styled("│ solver ", theme.dim()));
+        spans.push(Span::styled(
+            if narrow { " │ " } else { "│ solver " },
+            theme.dim(),
+        ));
         spans.push(Span::styled(lab.method.name(), theme.title()));
     }
     Paragraph::new(Line::from(spans)).render(area, buf);
