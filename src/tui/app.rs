@@ -846,6 +846,8 @@ pub struct LessonView {
     /// The step's live chart or modes directive: (title, live).
     pub live: Option<(String, Live)>,
     pub question: Option<QuestionState>,
+    /// The text folded away so the experiment gets the whole height (`z`, small terminals).
+    pub text_folded: bool,
 }
 
 impl LessonView {
@@ -939,6 +941,7 @@ impl LessonView {
             text,
             live,
             question,
+            text_folded: false,
         })
     }
 }
@@ -1038,6 +1041,8 @@ pub enum Message {
     PrevStep,
     ScrollDown,
     ScrollUp,
+    /// Folds the lesson text away (or back) so the experiment gets the room.
+    FoldText,
     /// Start typing an answer to the step's question.
     Answer,
     Hint,
@@ -1287,6 +1292,7 @@ pub fn update(app: &mut App, msg: Message) {
                         app.save();
                     }
                 }
+                Message::FoldText => view.text_folded = !view.text_folded,
                 Message::ScrollDown => view.scroll = view.scroll.saturating_add(3),
                 Message::ScrollUp => view.scroll = view.scroll.saturating_sub(3),
                 Message::Answer => {

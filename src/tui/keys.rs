@@ -187,6 +187,14 @@ pub static KEYMAP: &[Binding] = &[
     ),
     b(
         Lesson,
+        &[ch('z')],
+        "z",
+        "fold the text away so the chart gets the room (again: unfold)",
+        Some("fold text"),
+        Message::FoldText,
+    ),
+    b(
+        Lesson,
         &[ch('a')],
         "a",
         "answer the question",

@@ -473,26 +473,44 @@ fn lesson_view(app: &App, v: &LessonView, header: Rect, body: Rect, buf: &mut Bu
             Layout::horizontal([Constraint::Percentage(42), Constraint::Fill(1)]).areas(body);
         (a, b)
     } else {
+        // stacked (80x24): the experiment gets the room; the text scrolls (j/k)
+        let text_h = if v.text_folded {
+            3
+        } else if v.live.is_some() {
+            (body.height * 30 / 100).clamp(5, 14)
+        } else {
+            body.height * 35 / 100
+        };
         let [a, b] =
-            Layout::vertical([Constraint::Percentage(35), Constraint::Fill(1)]).areas(body);
+            Layout::vertical([Constraint::Length(text_h), Constraint::Fill(1)]).areas(body);
         (a, b)
     };
     Paragraph::new(v.text.clone())
         .wrap(Wrap { trim: false })
         .scroll((v.scroll, 0))
-        .block(
-            Block::default()
-                .borders(Borders::ALL)
-                .title(Span::styled(" j/k scroll ", theme.dim())),
-        )
+        .block(Block::default().borders(Borders::ALL).title(Span::styled(
+            if v.text_folded {
+                " text folded: z unfolds "
+            } else if side && body.width < 120 {
+                " j/k scroll, z fold "
+            } else {
+                " j/k scroll "
+            },
+            theme.dim(),
+        )))
         .render(text_area, buf);
     if !side {
         return;
     }
-    let q_height = if v.question.is_some() {
-        question_height(v.question.as_ref(), right.width).min(right.height / 2)
-    } else {
-        0
+    let q_height = match &v.question {
+        // beside a chart a question takes a quarter until it is answered, then half (the
+        // explanation is worth reading)
+        Some(q) if v.live.is_some() && body.width < 120 => {
+            let share = if q.feedback.is_some() { 2 } else { 4 };
+            question_height(Some(q), right.width).min((right.height / share).max(4))
+        }
+        Some(q) => question_height(Some(q), right.width).min(right.height / 2),
+        None => 0,
     };
     let [live_area, q_area] =
         Layout::vertical([Constraint::Fill(1), Constraint::Length(q_height)]).areas(right);
@@ -500,7 +518,7 @@ fn lesson_view(app: &App, v: &LessonView, header: Rect, body: Rect, buf: &mut Bu
         let want = if live.sliders.is_empty() {
             0
         } else {
-            slider::wanted_height(live, live_area.width).min(live_area.height / 2)
+            slider::wanted_height(live, live_area.width).min((live_area.height / 3).max(3))
         };
         let [chart_area, panel] =
             Layout::vertical([Constraint::Fill(1), Constraint::Length(want)]).areas(live_area);

@@ -166,5 +166,11 @@ pub fn render(live: &Live, theme: &Theme, title: &str, area: Rect, buf: &mut Buf
 pub fn wanted_height(live: &Live, width: u16) -> u16 {
     let inner = width.saturating_sub(2) as usize;
     let per = if inner >= 70 { 1 } else { 2 };
-    (2 + live.sliders.len() * per + per) as u16
+    // a row for a typed value or a message only when there is one
+    let extra = if live.edit.is_some() || live.message.is_some() {
+        per
+    } else {
+        0
+    };
+    (2 + live.sliders.len() * per + extra) as u16
 }
