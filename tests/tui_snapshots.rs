@@ -560,3 +560,32 @@ fn unstable_controller_message_in_the_chart_panel() {
     );
     insta::assert_snapshot!("unstable_controller_80x24", t.backend());
 }
+
+#[test]
+fn every_question_and_experiment_of_a_page_is_reachable() {
+    // lesson 1, page 6 holds a modes directive and three questions
+    let mut app = home(&open_keys(0, 5));
+    let screen = frame(&app, 120, 40).backend().to_string();
+    assert!(screen.contains("Question 1/3 (w: next)"), "{screen}");
+    let first = app.question().map(|q| q.question.id.clone());
+    press(&mut app, "w");
+    let second = app.question().map(|q| q.question.id.clone());
+    assert_ne!(first, second);
+    assert!(frame(&app, 120, 40)
+        .backend()
+        .to_string()
+        .contains("Question 2/3"));
+    press(&mut app, "ww");
+    assert_eq!(
+        app.question().map(|q| q.question.id.clone()),
+        first,
+        "w cycles back"
+    );
+    // lesson 3, page 6: a modes view and a chart; v shows the second
+    let mut app = home(&open_keys(2, 5));
+    let screen = frame(&app, 120, 40).backend().to_string();
+    assert!(screen.contains("[1/2, v: next]"), "{screen}");
+    press(&mut app, "v");
+    let screen = frame(&app, 120, 40).backend().to_string();
+    assert!(screen.contains("[2/2, v: next]"), "{screen}");
+}

@@ -848,6 +848,13 @@ pub struct LessonView {
     pub question: Option<QuestionState>,
     /// The text folded away so the experiment gets the whole height (`z`, small terminals).
     pub text_folded: bool,
+    /// The page's other questions and live directives, in page order after the one on
+    /// screen (`w` and `v` rotate through them, keeping each one's state).
+    pub waiting_questions: Vec<QuestionState>,
+    pub waiting_lives: Vec<(String, Live)>,
+    /// (position on screen, 1-based; how many) of the questions and of the live directives.
+    pub question_pos: (usize, usize),
+    pub live_pos: (usize, usize),
 }
 
 impl LessonView {
@@ -858,6 +865,8 @@ impl LessonView {
         let mut text: Vec<Line<'static>> = Vec::new();
         let mut live = None;
         let mut question = None;
+        let mut waiting_questions = Vec::new();
+        let mut waiting_lives = Vec::new();
         if let Some(st) = l.steps.get(step) {
             for b in &st.blocks {
                 match b {
@@ -866,28 +875,30 @@ impl LessonView {
                         DirectiveKind::Chart(spec)
                         | DirectiveKind::Modes(spec)
                         | DirectiveKind::Compare(spec) => {
+                            let compare = matches!(d.kind, DirectiveKind::Compare(_));
+                            let l = match Live::from_spec_as(spec, compare) {
+                                Ok(l) => l,
+                                Err(e) => {
+                                    let mut l = Live::new(
+                                        Experiment::new(spec.model.clone(), Kind::Modes),
+                                        Vec::new(),
+                                    );
+                                    l.result = Err(e);
+                                    l
+                                }
+                            };
                             if live.is_none() {
-                                let compare = matches!(d.kind, DirectiveKind::Compare(_));
-                                let l = match Live::from_spec_as(spec, compare) {
-                                    Ok(l) => l,
-                                    Err(e) => {
-                                        let mut l = Live::new(
-                                            Experiment::new(spec.model.clone(), Kind::Modes),
-                                            Vec::new(),
-                                        );
-                                        l.result = Err(e);
-                                        l
-                                    }
-                                };
                                 live = Some((spec.title.clone(), l));
                             } else {
                                 text.push(Line::from(Span::styled(
                                     format!(
-                                        "[{}: one live chart a page; see the next one]",
+                                        "[experiment {}: {} (press v to show it)]",
+                                        waiting_lives.len() + 2,
                                         spec.title
                                     ),
                                     theme.dim(),
                                 )));
+                                waiting_lives.push((spec.title.clone(), l));
                             }
                         }
                         DirectiveKind::Equations(eq) => {
@@ -919,15 +930,18 @@ impl LessonView {
                             text.extend(matrix_lines(m, theme));
                         }
                         DirectiveKind::Question(q) => {
+                            let state = QuestionState {
+                                question: q.clone(),
+                                answer: q.answer_value(),
+                                input: None,
+                                hints: 0,
+                                feedback: None,
+                                revealed: false,
+                            };
                             if question.is_none() {
-                                question = Some(QuestionState {
-                                    question: q.clone(),
-                                    answer: q.answer_value(),
-                                    input: None,
-                                    hints: 0,
-                                    feedback: None,
-                                    revealed: false,
-                                });
+                                question = Some(state);
+                            } else {
+                                waiting_questions.push(state);
                             }
                         }
                     },
@@ -939,9 +953,13 @@ impl LessonView {
             step,
             scroll: 0,
             text,
+            question_pos: (1, waiting_questions.len() + usize::from(question.is_some())),
+            live_pos: (1, waiting_lives.len() + usize::from(live.is_some())),
             live,
             question,
             text_folded: false,
+            waiting_questions,
+            waiting_lives,
         })
     }
 }
@@ -1043,6 +1061,10 @@ pub enum Message {
     ScrollUp,
     /// Folds the lesson text away (or back) so the experiment gets the room.
     FoldText,
+    /// The next question of the page.
+    NextQuestion,
+    /// The next live experiment (chart, modes, compare) of the page.
+    NextLive,
     /// Start typing an answer to the step's question.
     Answer,
     Hint,
@@ -1293,6 +1315,26 @@ pub fn update(app: &mut App, msg: Message) {
                     }
                 }
                 Message::FoldText => view.text_folded = !view.text_folded,
+                Message::NextQuestion => {
+                    if !view.waiting_questions.is_empty() {
+                        if let Some(q) = view.question.take() {
+                            view.waiting_questions.push(q);
+                        }
+                        view.question = Some(view.waiting_questions.remove(0));
+                        let (i, n) = view.question_pos;
+                        view.question_pos = (i % n.max(1) + 1, n);
+                    }
+                }
+                Message::NextLive => {
+                    if !view.waiting_lives.is_empty() {
+                        if let Some(l) = view.live.take() {
+                            view.waiting_lives.push(l);
+                        }
+                        view.live = Some(view.waiting_lives.remove(0));
+                        let (i, n) = view.live_pos;
+                        view.live_pos = (i % n.max(1) + 1, n);
+                    }
+                }
                 Message::ScrollDown => view.scroll = view.scroll.saturating_add(3),
                 Message::ScrollUp => view.scroll = view.scroll.saturating_sub(3),
                 Message::Answer => {

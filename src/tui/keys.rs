@@ -187,6 +187,22 @@ pub static KEYMAP: &[Binding] = &[
     ),
     b(
         Lesson,
+        &[ch('w')],
+        "w",
+        "the next question of this page",
+        Some("next question"),
+        Message::NextQuestion,
+    ),
+    b(
+        Lesson,
+        &[ch('v')],
+        "v",
+        "the next experiment (chart, modes) of this page",
+        None,
+        Message::NextLive,
+    ),
+    b(
+        Lesson,
         &[ch('z')],
         "z",
         "fold the text away so the chart gets the room (again: unfold)",

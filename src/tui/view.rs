@@ -522,13 +522,24 @@ fn lesson_view(app: &App, v: &LessonView, header: Rect, body: Rect, buf: &mut Bu
         };
         let [chart_area, panel] =
             Layout::vertical([Constraint::Fill(1), Constraint::Length(want)]).areas(live_area);
-        live_panel(live, theme, title, app.frame, chart_area, buf);
+        let title = if v.live_pos.1 > 1 {
+            format!("{title} [{}/{}, v: next]", v.live_pos.0, v.live_pos.1)
+        } else {
+            title.clone()
+        };
+        live_panel(live, theme, &title, app.frame, chart_area, buf);
         if want > 0 {
             slider::render(live, theme, "Sliders", panel, buf);
         }
     }
     if let Some(q) = &v.question {
-        question_panel(q, theme, if v.live.is_some() { q_area } else { right }, buf);
+        question_panel(
+            q,
+            v.question_pos,
+            theme,
+            if v.live.is_some() { q_area } else { right },
+            buf,
+        );
     }
 }
 
@@ -575,13 +586,24 @@ fn question_height(q: Option<&QuestionState>, width: u16) -> u16 {
     n as u16 + 2
 }
 
-fn question_panel(q: &QuestionState, theme: &Theme, area: Rect, buf: &mut Buffer) {
+fn question_panel(
+    q: &QuestionState,
+    pos: (usize, usize),
+    theme: &Theme,
+    area: Rect,
+    buf: &mut Buffer,
+) {
+    let title = if pos.1 > 1 {
+        format!(" Question {}/{} (w: next) ", pos.0, pos.1)
+    } else {
+        " Question ".to_string()
+    };
     Paragraph::new(question_lines(q, theme))
         .wrap(Wrap { trim: true })
         .block(
             Block::default()
                 .borders(Borders::ALL)
-                .title(Span::styled(" Question ", theme.title())),
+                .title(Span::styled(title, theme.title())),
         )
         .render(area, buf);
 }
