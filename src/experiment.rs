@@ -352,9 +352,13 @@ impl Experiment {
                 (traj, forces, a)
             }
         };
-        let eigs = crate::lti::eigenvalues(&a_eff).unwrap_or_default();
+        // the stability limit matters for the fixed-step methods only (an eigenvalue solve
+        // is not free on a slider move)
         let stability_limit = match s.method {
-            Method::Euler | Method::Rk4 => solve::stability_limit(s.method, &eigs),
+            Method::Euler | Method::Rk4 => {
+                let eigs = crate::lti::eigenvalues(&a_eff).unwrap_or_default();
+                solve::stability_limit(s.method, &eigs)
+            }
             _ => None,
         };
         if let Some(lim) = stability_limit {

@@ -1,9 +1,8 @@
 //! Model files: the TOML format of `docs/model-format.md`, parameters, and validation with
 //! `FILE:LINE:COL` diagnostics. No mechanics here: [`crate::mechanics`] assembles the matrices.
 
-use crate::diag::{did_you_mean, Diagnostic, Source};
+use crate::diag::{did_you_mean, Diagnostic, Ordered, Source};
 use crate::expr::{self, Expr};
-use serde::de::{Deserializer, MapAccess, Visitor};
 use serde::Deserialize;
 use std::collections::{HashMap, HashSet};
 use std::fmt;
@@ -156,36 +155,6 @@ enum RawNum {
 }
 
 type SNum = Spanned<RawNum>;
-
-/// A TOML table kept in file order, with spanned keys.
-#[derive(Debug)]
-struct Ordered<V>(Vec<(Spanned<String>, V)>);
-
-impl<V> Default for Ordered<V> {
-    fn default() -> Self {
-        Ordered(Vec::new())
-    }
-}
-
-impl<'de, V: Deserialize<'de>> Deserialize<'de> for Ordered<V> {
-    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        struct V2<V>(std::marker::PhantomData<V>);
-        impl<'de, V: Deserialize<'de>> Visitor<'de> for V2<V> {
-            type Value = Ordered<V>;
-            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-                f.write_str("a table")
-            }
-            fn visit_map<A: MapAccess<'de>>(self, mut m: A) -> Result<Self::Value, A::Error> {
-                let mut v = Vec::new();
-                while let Some((k, val)) = m.next_entry()? {
-                    v.push((k, val));
-                }
-                Ok(Ordered(v))
-            }
-        }
-        d.deserialize_map(V2(std::marker::PhantomData))
-    }
-}
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -12,9 +12,8 @@ use crate::experiment::{BodeSpec, Simulation};
 use crate::model::Model;
 use crate::road::RoadSpec;
 use crate::solve::Method;
-use serde::de::{DeserializeOwned, Deserializer, MapAccess, Visitor};
+use serde::de::DeserializeOwned;
 use serde::Deserialize;
-use std::fmt;
 use std::sync::Arc;
 use toml::Spanned;
 
@@ -35,29 +34,7 @@ impl Diags<'_> {
     }
 }
 
-/// A TOML table kept in file order, with spanned keys.
-#[derive(Debug, Default)]
-pub(crate) struct Ordered<V>(pub Vec<(Spanned<String>, V)>);
-
-impl<'de, V: Deserialize<'de>> Deserialize<'de> for Ordered<V> {
-    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        struct V2<V>(std::marker::PhantomData<V>);
-        impl<'de, V: Deserialize<'de>> Visitor<'de> for V2<V> {
-            type Value = Ordered<V>;
-            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-                f.write_str("a table, e.g. { c = 500 }")
-            }
-            fn visit_map<A: MapAccess<'de>>(self, mut m: A) -> Result<Self::Value, A::Error> {
-                let mut v = Vec::new();
-                while let Some((k, val)) = m.next_entry()? {
-                    v.push((k, val));
-                }
-                Ok(Ordered(v))
-            }
-        }
-        d.deserialize_map(V2(std::marker::PhantomData))
-    }
-}
+pub(crate) use crate::diag::Ordered;
 
 /// Parses a TOML piece (`text` starts at byte `base` of the file): syntax errors, keys not in
 /// `allowed` (each one, with a suggestion), then type errors. `None` when it cannot be used.
