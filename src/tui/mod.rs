@@ -15,7 +15,7 @@ pub mod view;
 pub mod widgets;
 
 use std::io;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -48,20 +48,66 @@ pub fn run(mut app: App) -> io::Result<()> {
     }
     // try_init installs a panic hook that restores the terminal before the panic is reported
     let mut terminal = ratatui::try_init()?;
-    let result = event_loop(&mut terminal, &mut app, &stop);
+    let beat = Arc::new(AtomicU64::new(now_ms()));
+    let done = Arc::new(AtomicBool::new(false));
+    watchdog(Arc::clone(&stop), Arc::clone(&beat), Arc::clone(&done));
+    let result = event_loop(&mut terminal, &mut app, &stop, &beat);
+    done.store(true, Ordering::SeqCst);
     // restore errors are ignored: after SIGHUP there may be no terminal left to restore
     let _ = ratatui::try_restore();
     result
+}
+
+fn now_ms() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_millis() as u64)
+}
+
+/// A terminal that hangs up (a dropped SSH connection, a killed tmux) can leave the input
+/// reader spinning inside crossterm, where the loop never sees the stop flag: a process
+/// burning a core on a shared server. The watchdog ends the process when a termination signal
+/// was not acted on within half a second, or when the loop has not come round for 10 s (it
+/// wakes at least every 200 ms), restoring the terminal first where there still is one.
+fn watchdog(stop: Arc<AtomicBool>, beat: Arc<AtomicU64>, done: Arc<AtomicBool>) {
+    let spawned = std::thread::Builder::new()
+        .name("watchdog".into())
+        .spawn(move || {
+            let mut stopping_since: Option<Instant> = None;
+            loop {
+                std::thread::sleep(Duration::from_millis(100));
+                if done.load(Ordering::SeqCst) {
+                    return;
+                }
+                if stop.load(Ordering::SeqCst) {
+                    let since = *stopping_since.get_or_insert_with(Instant::now);
+                    if since.elapsed() < Duration::from_millis(500) {
+                        continue;
+                    }
+                } else if now_ms().saturating_sub(beat.load(Ordering::SeqCst)) < 10_000 {
+                    continue;
+                }
+                if done.load(Ordering::SeqCst) {
+                    return;
+                }
+                let _ = ratatui::try_restore();
+                std::process::exit(0);
+            }
+        });
+    // without a watchdog the lab still works; only the hang-up guard is missing
+    drop(spawned);
 }
 
 fn event_loop(
     terminal: &mut ratatui::DefaultTerminal,
     app: &mut App,
     stop: &AtomicBool,
+    beat: &AtomicU64,
 ) -> io::Result<()> {
     let mut dirty = true;
     let mut last_tick = Instant::now();
     while !app.quit && !stop.load(Ordering::Relaxed) {
+        beat.store(now_ms(), Ordering::SeqCst);
         if dirty {
             terminal.draw(|f| view::view(app, f))?;
             dirty = false;
