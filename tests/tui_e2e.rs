@@ -215,3 +215,37 @@ fn sigterm_restores_the_terminal() {
 fn sighup_restores_the_terminal() {
     signal_restores("HUP");
 }
+
+/// A terminal that goes away (tmux killed, an SSH connection dropped) must not leave the lab
+/// running: crossterm's reader spins on a hung-up tty, so without the watchdog the process
+/// burnt a core until killed with -9.
+#[test]
+fn a_vanished_terminal_ends_the_process() {
+    if !Tmux::available() {
+        eprintln!("SKIPPED: tmux is not installed - the hang-up test did not run");
+        return;
+    }
+    let t = Tmux::start("vanish");
+    let bin = binary(&t.dir);
+    t.run_lab(&bin);
+    t.wait_for("Parameters of quarter-car", 30);
+    let pid = t.wait_file("pid", 10).trim().to_string();
+    let _ = t.cmd(&["kill-server"]);
+    let alive = || {
+        std::fs::read_to_string(format!("/proc/{pid}/stat"))
+            .map(|s| !s.contains(") Z "))
+            .unwrap_or(false)
+    };
+    let start = std::time::Instant::now();
+    while alive() && start.elapsed() < std::time::Duration::from_secs(5) {
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
+    let still = alive();
+    if still {
+        let _ = Command::new("kill").args(["-9", &pid]).status();
+    }
+    assert!(
+        !still,
+        "the lab (pid {pid}) still runs 5 s after its terminal went away"
+    );
+}
