@@ -563,9 +563,24 @@ pub fn status_hints(app: &App) -> Vec<(&'static str, &'static str)> {
         ctxs.remove(i);
         ctxs.insert(0, Global);
     }
+    // page keys that do nothing on this page stay out of the status bar (the help lists them)
+    let (more_questions, more_lives) = match app.screen() {
+        Some(super::app::Screen::Lesson(v)) => {
+            (!v.waiting_questions.is_empty(), !v.waiting_lives.is_empty())
+        }
+        _ => (false, false),
+    };
     let mut out = Vec::new();
     for ctx in ctxs {
         for bnd in KEYMAP.iter().filter(|b| b.context == ctx) {
+            let idle = match bnd.message {
+                Some(Message::NextQuestion) => !more_questions,
+                Some(Message::NextLive) => !more_lives,
+                _ => false,
+            };
+            if idle {
+                continue;
+            }
             if let Some(s) = bnd.status {
                 let label = match bnd.message {
                     Some(Message::FocusPrev) => "↑↓",
