@@ -179,3 +179,62 @@ fn check_command_prints_every_problem_and_exits_1() {
         "{stdout}"
     );
 }
+
+/// Computed numbers in prose (`{{ EXPR [with ...] [as ...] }}`): the quarter car's undamped
+/// body mode against the closed form of its 2-DOF eigenproblem, `with` overrides, the `%`
+/// format, and errors at FILE:LINE:COL.
+#[test]
+fn computed_values_in_prose() {
+    let dir = std::env::temp_dir().join(format!("suspension-lab-inline-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(
+        dir.join("pack.toml"),
+        "format_version = 1\nid = \"t\"\ntitle = \"T\"\nlessons = [\"a.md\"]\n",
+    )
+    .unwrap();
+    let lesson = "+++\nid = \"a\"\ntitle = \"A\"\nmodel = \"quarter-car\"\n+++\n\n# Page\n\n\
+        body mode {{mode_freq(1) as 6}} Hz; heavier {{mode_freq(1) with ms = 400 as 6}} Hz\n\
+        share {{0.284 as %}}; mass {{ms}}\n\
+        bad {{nope(1)}} and {{ms with zz = 1}}\n\n\
+        ```question\nid = \"q\"\nprompt = \"?\"\nanswer = \"ms\"\n```\n";
+    std::fs::write(dir.join("a.md"), lesson).unwrap();
+    let report = check_dir(&dir);
+    let file = dir.join("a.md").display().to_string();
+    let errs: Vec<String> = report.diagnostics.iter().map(|d| d.to_string()).collect();
+    // line 11 is "bad ...": `{{nope(1)}}` opens at column 5, `{{ms with zz = 1}}` at column 21
+    assert!(
+        errs.iter().any(|e| e.starts_with(&format!("{file}:11:5:"))
+            && e.contains("unknown function 'nope'")),
+        "{errs:?}"
+    );
+    assert!(
+        errs.iter().any(|e| e.starts_with(&format!("{file}:11:21:"))
+            && e.contains("unknown parameter 'zz'")),
+        "{errs:?}"
+    );
+    assert_eq!(report.errors(), 2, "{errs:?}");
+
+    let (pack, _) = suspension_lab::lesson::Pack::load_with_diagnostics(&dir);
+    let text: String = pack.lessons[0].steps[0]
+        .blocks
+        .iter()
+        .filter_map(|b| match b {
+            suspension_lab::lesson::Block::Markdown(m) => Some(m.clone()),
+            _ => None,
+        })
+        .collect();
+    // closed form: m_s m_u ω⁴ − (m_s (k + k_t) + m_u k) ω² + k k_t = 0, the lower root
+    let f1 = |ms: f64| {
+        let (mu, k, kt) = (60.0, 16812.0, 190000.0);
+        let b = ms * (k + kt) + mu * k;
+        let w2 = (b - (b * b - 4.0 * ms * mu * k * kt).sqrt()) / (2.0 * ms * mu);
+        w2.sqrt() / (2.0 * std::f64::consts::PI)
+    };
+    let want = format!(
+        "body mode {} Hz; heavier {} Hz\nshare 28 %; mass 290\nbad ? and ?",
+        suspension_lab::fmt_sig(f1(290.0), 6),
+        suspension_lab::fmt_sig(f1(400.0), 6)
+    );
+    assert!(text.contains(&want), "{text}\nwant:\n{want}");
+    std::fs::remove_dir_all(&dir).ok();
+}

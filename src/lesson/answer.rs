@@ -190,6 +190,7 @@ pub const FUNCTIONS: &[&str] = &[
     "peak",
     "rms",
     "final",
+    "overshoot",
     "bode_peak_freq",
     "bode_peak_db",
     "stability_limit_euler",
@@ -229,6 +230,15 @@ impl Context for AnswerContext<'_> {
                     "rms" => (y.iter().map(|v| v * v).sum::<f64>() / y.len().max(1) as f64).sqrt(),
                     _ => y.last().copied().unwrap_or(0.0),
                 })
+            }
+            "overshoot" => {
+                // (max y − static) / |static| for a rise (mirrored for a fall), as a fraction;
+                // the static value is the DC response to the final road input
+                let s = self.series()?;
+                let y = self.output(name, args, &s)?;
+                let i = s.outputs.iter().position(|o| o.2.as_slice() == y);
+                let fin = i.and_then(|i| s.final_values.get(i).copied().flatten());
+                Ok(crate::analysis::metrics(&s.t, y, fin).overshoot_pct / 100.0)
             }
             "bode_peak_freq" | "bode_peak_db" => {
                 let b = self.bode()?;

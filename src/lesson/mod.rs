@@ -13,6 +13,7 @@
 pub mod answer;
 pub mod check;
 mod directive;
+mod inline;
 mod pack;
 pub mod progress;
 pub mod scan;
@@ -208,6 +209,24 @@ pub struct ChartSpec {
     /// The frequency response of a bode chart (and of a question's `bode_peak_*`).
     pub bode: BodeSpec,
     pub sliders: Vec<Slider>,
+}
+
+impl ChartSpec {
+    /// A free response of `model` at its defaults (no road, no overrides): the experiment of
+    /// computed values on a page without a directive.
+    pub fn of_model(model: Arc<Model>) -> ChartSpec {
+        ChartSpec {
+            kind: ChartKind::Simulate,
+            title: model.title.clone(),
+            model,
+            set: Vec::new(),
+            simulation: Simulation::default(),
+            methods: vec![Method::Exact],
+            controllers: Vec::new(),
+            bode: BodeSpec::default(),
+            sliders: Vec::new(),
+        }
+    }
 }
 
 /// One slider of a chart.

@@ -3,7 +3,8 @@
 
 use super::directive::{self, Diags, DirectiveEnv, RawFront, DIRECTIVES, FRONT_KEYS};
 use super::scan::{self, Part};
-use super::{Block, Directive, DirectiveKind, Lesson, Pack, Step, BUILTIN};
+use super::inline;
+use super::{Block, ChartSpec, Directive, DirectiveKind, Lesson, Pack, Step, BUILTIN};
 use crate::catalog::Catalog;
 use crate::diag::{Diagnostic, Source};
 use serde::Deserialize;
@@ -304,6 +305,15 @@ fn load(origin: Origin) -> (Pack, Vec<Diagnostic>) {
     (pack, out)
 }
 
+/// The experiment a directive runs, which computed values in the prose near it use.
+fn spec_of(kind: &DirectiveKind) -> Option<&ChartSpec> {
+    match kind {
+        DirectiveKind::Chart(s) | DirectiveKind::Modes(s) | DirectiveKind::Compare(s) => Some(s),
+        DirectiveKind::Question(q) => Some(&q.context),
+        DirectiveKind::Equations(_) | DirectiveKind::Matrix(_) => None,
+    }
+}
+
 /// Parses one lesson file; returns the lesson and the byte offset of its id (for messages).
 fn parse_lesson(
     text: &str,
@@ -367,17 +377,15 @@ fn parse_lesson(
     let mut steps = Vec::new();
     let mut question_ids: HashMap<String, usize> = HashMap::new();
     for parts in &scanned.steps {
-        let mut blocks: Vec<Block> = Vec::new();
-        let mut md = String::new();
-        let flush = |md: &mut String, blocks: &mut Vec<Block>| {
-            if !md.trim().is_empty() {
-                blocks.push(Block::Markdown(std::mem::take(md)));
-            }
-            md.clear();
-        };
+        // First the directives (in order), then the prose, whose computed values
+        // (`{{ ... }}`, see `inline`) use the nearest directive's experiment.
+        let mut items: Vec<Result<Block, (&str, usize)>> = Vec::new();
         for p in parts {
             match p {
-                Part::Text(t) => md.push_str(t),
+                Part::Text(t) => {
+                    let off = (t.as_ptr() as usize).saturating_sub(text.as_ptr() as usize);
+                    items.push(Err((t, off)));
+                }
                 Part::Fence {
                     name: dname,
                     body,
@@ -385,7 +393,6 @@ fn parse_lesson(
                     offset,
                     ..
                 } => {
-                    flush(&mut md, &mut blocks);
                     let kind = directive::parse_directive(
                         dname,
                         body,
@@ -404,8 +411,41 @@ fn parse_lesson(
                     }
                     if let Some(kind) = kind {
                         let line = d.src.line_col(*offset).0;
-                        blocks.push(Block::Directive(Directive { line, kind }));
+                        items.push(Ok(Block::Directive(Directive { line, kind })));
                     }
+                }
+            }
+        }
+        let specs: Vec<Option<&ChartSpec>> = items
+            .iter()
+            .map(|i| match i {
+                Ok(Block::Directive(dir)) => spec_of(&dir.kind),
+                _ => None,
+            })
+            .collect();
+        let fallback = env.default_model.clone().map(ChartSpec::of_model);
+        let mut blocks: Vec<Block> = Vec::new();
+        let mut md = String::new();
+        let flush = |md: &mut String, blocks: &mut Vec<Block>| {
+            if !md.trim().is_empty() {
+                blocks.push(Block::Markdown(std::mem::take(md)));
+            }
+            md.clear();
+        };
+        for (i, item) in items.iter().enumerate() {
+            match item {
+                Err((t, off)) => {
+                    let spec = specs[..i]
+                        .iter()
+                        .rev()
+                        .chain(specs[i..].iter())
+                        .find_map(|s| *s)
+                        .or(fallback.as_ref());
+                    md.push_str(&inline::expand(t, *off, spec, &mut d));
+                }
+                Ok(b) => {
+                    flush(&mut md, &mut blocks);
+                    blocks.push(b.clone());
                 }
             }
         }

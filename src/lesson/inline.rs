@@ -1,0 +1,91 @@
+//! Computed numbers in lesson prose, so that a number a lesson states is the number the lab
+//! computes: `{{ EXPR [with NAME = VALUE, ...] [as FORMAT] }}`.
+//!
+//! `EXPR` is an answer expression (the functions of `docs/lesson-format.md`), evaluated once
+//! when the pack loads, on the experiment of the nearest directive before it on the same page
+//! (chart, compare, modes or question; else the first one after it; else the lesson's model),
+//! with the extra parameter overrides of `with`. `FORMAT` is `%` (the value × 100, two
+//! significant digits, then " %") or a number of significant digits (default 3).
+
+use super::answer;
+use super::directive::Diags;
+use super::ChartSpec;
+use crate::expr;
+
+/// Expands every `{{ ... }}` of `text` (which starts at byte `base` of the lesson file).
+/// A value that cannot be computed is an error at its position and shows as `?`.
+pub(crate) fn expand(text: &str, base: usize, spec: Option<&ChartSpec>, d: &mut Diags) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    let mut off = base;
+    while let Some(open) = rest.find("{{") {
+        out.push_str(&rest[..open]);
+        let inner_start = open + 2;
+        let Some(close) = rest[inner_start..].find("}}") else {
+            d.error(off + open, "`{{` without a closing `}}`");
+            out.push_str(&rest[open..]);
+            return out;
+        };
+        let inner = &rest[inner_start..inner_start + close];
+        match value(inner, spec) {
+            Ok(s) => out.push_str(&s),
+            Err(e) => {
+                d.error(off + open, format!("computed value `{{{{{inner}}}}}`: {e}"));
+                out.push('?');
+            }
+        }
+        let consumed = inner_start + close + 2;
+        off += consumed;
+        rest = &rest[consumed..];
+    }
+    out.push_str(rest);
+    out
+}
+
+/// The formatted value of one `EXPR [with ...] [as FORMAT]`.
+fn value(inner: &str, spec: Option<&ChartSpec>) -> Result<String, String> {
+    let (body, format) = match inner.rsplit_once(" as ") {
+        Some((b, f)) => (b, f.trim()),
+        None => (inner, ""),
+    };
+    let (expr_text, with) = match body.split_once(" with ") {
+        Some((e, w)) => (e, Some(w)),
+        None => (body, None),
+    };
+    let Some(spec) = spec else {
+        return Err("the lesson has no model to compute it on (give the lesson a `model`)".into());
+    };
+    let mut spec = spec.clone();
+    for item in with.unwrap_or("").split(',').filter(|s| !s.trim().is_empty()) {
+        let Some((name, v)) = item.split_once('=') else {
+            return Err(format!("`with {item}`: write NAME = VALUE"));
+        };
+        let name = name.trim();
+        let v: f64 = v
+            .trim()
+            .parse()
+            .map_err(|_| format!("`with {item}`: '{}' is not a number", v.trim()))?;
+        if spec.model.param_index(name).is_none() {
+            return Err(spec.model.unknown_param(name));
+        }
+        spec.set.retain(|(n, _)| n != name);
+        spec.set.push((name.to_string(), v));
+    }
+    let e = expr::parse(expr_text.trim()).map_err(|e| e.message)?;
+    let v = answer::evaluate(&e, &spec)?;
+    if !v.is_finite() {
+        return Err(format!("the value is {v}"));
+    }
+    Ok(match format {
+        "" => crate::fmt_sig(v, 3),
+        "%" => format!("{} %", crate::fmt_sig(100.0 * v, 2)),
+        n => match n.parse::<usize>() {
+            Ok(sig @ 1..=8) => crate::fmt_sig(v, sig),
+            _ => {
+                return Err(format!(
+                    "unknown format '{n}' (use `as %` or `as N`, N significant digits 1..8)"
+                ))
+            }
+        },
+    })
+}
