@@ -203,13 +203,15 @@ fn computed_values_in_prose() {
     let errs: Vec<String> = report.diagnostics.iter().map(|d| d.to_string()).collect();
     // line 11 is "bad ...": `{{nope(1)}}` opens at column 5, `{{ms with zz = 1}}` at column 21
     assert!(
-        errs.iter().any(|e| e.starts_with(&format!("{file}:11:5:"))
-            && e.contains("unknown function 'nope'")),
+        errs.iter()
+            .any(|e| e.starts_with(&format!("{file}:11:5:"))
+                && e.contains("unknown function 'nope'")),
         "{errs:?}"
     );
     assert!(
-        errs.iter().any(|e| e.starts_with(&format!("{file}:11:21:"))
-            && e.contains("unknown parameter 'zz'")),
+        errs.iter()
+            .any(|e| e.starts_with(&format!("{file}:11:21:"))
+                && e.contains("unknown parameter 'zz'")),
         "{errs:?}"
     );
     assert_eq!(report.errors(), 2, "{errs:?}");

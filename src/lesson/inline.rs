@@ -56,7 +56,11 @@ fn value(inner: &str, spec: Option<&ChartSpec>) -> Result<String, String> {
         return Err("the lesson has no model to compute it on (give the lesson a `model`)".into());
     };
     let mut spec = spec.clone();
-    for item in with.unwrap_or("").split(',').filter(|s| !s.trim().is_empty()) {
+    for item in with
+        .unwrap_or("")
+        .split(',')
+        .filter(|s| !s.trim().is_empty())
+    {
         let Some((name, v)) = item.split_once('=') else {
             return Err(format!("`with {item}`: write NAME = VALUE"));
         };

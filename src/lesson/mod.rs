@@ -65,6 +65,7 @@ pub const BUILTIN: &[(&str, &str)] = &[
         "09-random-roads.md",
         include_str!("../../lessons/09-random-roads.md"),
     ),
+    ("10-sources.md", include_str!("../../lessons/10-sources.md")),
 ];
 
 /// A lesson pack: the manifest, its lessons in order, and the models its lessons may use.

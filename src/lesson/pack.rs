@@ -2,8 +2,8 @@
 //! every problem instead of stopping at the first.
 
 use super::directive::{self, Diags, DirectiveEnv, RawFront, DIRECTIVES, FRONT_KEYS};
-use super::scan::{self, Part};
 use super::inline;
+use super::scan::{self, Part};
 use super::{Block, ChartSpec, Directive, DirectiveKind, Lesson, Pack, Step, BUILTIN};
 use crate::catalog::Catalog;
 use crate::diag::{Diagnostic, Source};
