@@ -28,7 +28,7 @@ fn controllers_available() -> bool {
 #[test]
 fn default_pack_passes_check() {
     let report = lesson::check::check_builtin();
-    assert_eq!(report.lessons, 9, "{:#?}", report.diagnostics);
+    assert_eq!(report.lessons, 10, "{:#?}", report.diagnostics);
     let stub = !controllers_available();
     let errors: Vec<String> = report
         .diagnostics
