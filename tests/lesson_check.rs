@@ -196,7 +196,12 @@ fn computed_values_in_prose() {
         body mode {{mode_freq(1) as 6}} Hz; heavier {{mode_freq(1) with ms = 400 as 6}} Hz\n\
         share {{0.284 as %}}; mass {{ms}}\n\
         bad {{nope(1)}} and {{ms with zz = 1}}\n\n\
-        ```question\nid = \"q\"\nprompt = \"?\"\nanswer = \"ms\"\n```\n";
+        ```question\nid = \"q\"\nprompt = \"?\"\nanswer = \"ms\"\n```\n\n---\n\n# Control\n\n\
+        ```question\nid = \"c\"\nprompt = \"?\"\nanswer = \"rms(body)\"\n\
+        road = [\"step:height=0.01,at=0.5\"]\nt_end = 3\n\
+        controller = [\"pid:output=travel,actuator=u,kp=5000\"]\n```\n\n\
+        P {{rms(body) with controller = 1 as 8}} K {{rms(body) with controller = 0, k = 21812 as 8}}\n\
+        D {{change rms(body) as 8}} R {{rms(body) with controller = 0 as 8}}\n";
     std::fs::write(dir.join("a.md"), lesson).unwrap();
     let report = check_dir(&dir);
     let file = dir.join("a.md").display().to_string();
@@ -238,5 +243,32 @@ fn computed_values_in_prose() {
         suspension_lab::fmt_sig(f1(400.0), 6)
     );
     assert!(text.contains(&want), "{text}\nwant:\n{want}");
+    // `with controller = N`: a proportional gain on travel (whose static value is 0 after a
+    // step) is a spring in parallel with k, exactly: kp = 5000 is k = 16812 + 5000 = 21812
+    let ctrl: String = pack.lessons[0].steps[1]
+        .blocks
+        .iter()
+        .filter_map(|b| match b {
+            suspension_lab::lesson::Block::Markdown(m) => Some(m.clone()),
+            _ => None,
+        })
+        .collect();
+    let num = |key: &str| -> f64 {
+        let i = ctrl.find(key).unwrap() + key.len();
+        ctrl[i..]
+            .split_whitespace()
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    let (p, k, d, r) = (num("P "), num("K "), num("D "), num("R "));
+    assert!((p - k).abs() <= 1e-7 * k, "{ctrl}");
+    // `change`: (x_ctrl − x_passive) / |x_passive|
+    assert!((d - (p - r) / r).abs() <= 1e-6, "{ctrl}");
+    assert!(
+        d != 0.0 && (p - r).abs() > 1e-7 * r,
+        "the controller changes nothing? {ctrl}"
+    );
     std::fs::remove_dir_all(&dir).ok();
 }

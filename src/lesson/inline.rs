@@ -4,8 +4,11 @@
 //! `EXPR` is an answer expression (the functions of `docs/lesson-format.md`), evaluated once
 //! when the pack loads, on the experiment of the nearest directive before it on the same page
 //! (chart, compare, modes or question; else the first one after it; else the lesson's model),
-//! with the extra parameter overrides of `with`. `FORMAT` is `%` (the value × 100, two
-//! significant digits, then " %") or a number of significant digits (default 3).
+//! with the extra parameter overrides of `with`. `with controller = N` picks the directive's
+//! N-th controller (0: the passive car); `change EXPR` is the relative change of EXPR with the
+//! controller against the passive car, (x_ctrl − x_passive) / |x_passive|. `FORMAT` is `%`
+//! (the value × 100, two significant digits, then " %") or a number of significant digits
+//! (default 3).
 
 use super::answer;
 use super::directive::Diags;
@@ -56,6 +59,7 @@ fn value(inner: &str, spec: Option<&ChartSpec>) -> Result<String, String> {
         return Err("the lesson has no model to compute it on (give the lesson a `model`)".into());
     };
     let mut spec = spec.clone();
+    let mut controller: Option<usize> = None;
     for item in with
         .unwrap_or("")
         .split(',')
@@ -69,14 +73,52 @@ fn value(inner: &str, spec: Option<&ChartSpec>) -> Result<String, String> {
             .trim()
             .parse()
             .map_err(|_| format!("`with {item}`: '{}' is not a number", v.trim()))?;
+        if name == "controller" {
+            let n = spec.controllers.len();
+            if v.fract() != 0.0 || v < 0.0 || v > n as f64 {
+                return Err(format!(
+                    "`with controller = {v}`: the directive has {n} controller(s); use 0 (passive) to {n}"
+                ));
+            }
+            controller = Some(v as usize);
+            continue;
+        }
         if spec.model.param_index(name).is_none() {
             return Err(spec.model.unknown_param(name));
         }
         spec.set.retain(|(n, _)| n != name);
         spec.set.push((name.to_string(), v));
     }
+    let (change, expr_text) = match expr_text.trim().strip_prefix("change ") {
+        Some(rest) => (true, rest),
+        None => (false, expr_text),
+    };
     let e = expr::parse(expr_text.trim()).map_err(|e| e.message)?;
-    let v = answer::evaluate(&e, &spec)?;
+    let with_controller = |spec: &ChartSpec, n: usize| {
+        let mut s = spec.clone();
+        s.controllers = match n {
+            0 => Vec::new(),
+            n => vec![spec.controllers[n - 1].clone()],
+        };
+        s
+    };
+    let v = if change {
+        if spec.controllers.is_empty() {
+            return Err("`change` needs a directive with a controller".into());
+        }
+        let n = controller.unwrap_or(1).max(1);
+        let active = answer::evaluate(&e, &with_controller(&spec, n))?;
+        let passive = answer::evaluate(&e, &with_controller(&spec, 0))?;
+        if passive == 0.0 {
+            return Err("`change`: the passive value is 0".into());
+        }
+        (active - passive) / passive.abs()
+    } else {
+        match controller {
+            Some(n) => answer::evaluate(&e, &with_controller(&spec, n))?,
+            None => answer::evaluate(&e, &spec)?,
+        }
+    };
     if !v.is_finite() {
         return Err(format!("the value is {v}"));
     }
