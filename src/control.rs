@@ -521,17 +521,17 @@ impl ClosedLoop<'_> {
         &self.dynamics
     }
 
-    /// The augmented initial state: the plant's, integrator 0, filter state at the initial error
-    /// (so that an initial offset gives no derivative kick).
+    /// The augmented initial state just before t = 0 (road 0, so that a road step at t = 0
+    /// acts as one at any other time): the plant's, integrator 0, filter state at the initial
+    /// error `c·x(0⁻)` (so that an initial offset gives no derivative kick). A random road's
+    /// stationary state is added by the caller.
     pub fn x0(&self, plant: &DVector<f64>) -> DVector<f64> {
         let d = &self.dynamics;
         let mut x = DVector::zeros(d.dim());
         x.rows_mut(0, self.n_plant).copy_from(plant);
         if let Some(p) = &d.pid {
             if let Some(i) = p.filt {
-                let mut w = DVector::zeros(d.n_inputs());
-                (d.road)(0.0, &mut w);
-                x[i] = p.c.dot(plant) + p.dr.dot(&w);
+                x[i] = p.c.dot(plant);
             }
         }
         x

@@ -8,8 +8,8 @@ use crate::lti::StateSpace;
 use crate::mechanics::{self, Mechanics};
 use crate::model::Model;
 use crate::road::{RoadSet, RoadSpec};
-use crate::solve::{self, LinearSystem, Method, Solver};
-use nalgebra::{DMatrix, DVector};
+use crate::solve::{self, LinearSystem, Method, Solver, WithJumps};
+use nalgebra::{Complex, DMatrix, DVector};
 use std::sync::Arc;
 
 /// What an experiment computes.
@@ -271,10 +271,10 @@ impl Experiment {
         let n_road = ss.n_road;
         let n_in = ss.inputs.len();
         let road = |t: f64, w: &mut DVector<f64>| {
+            // the solvers ask for the sample times as k·dt exactly; any other time (an RK
+            // stage, the one-sided limits at a jump) is evaluated
             let k = (t / dt).round();
-            let on_grid = (t - k * dt).abs() < 1e-9 * dt.max(1.0)
-                && k >= 0.0
-                && (k as usize) < cache.samples.ncols();
+            let on_grid = t == k * dt && k >= 0.0 && (k as usize) < cache.samples.ncols();
             if on_grid {
                 for i in 0..n_road {
                     w[i] = cache.samples[(i, k as usize)];
@@ -304,23 +304,25 @@ impl Experiment {
             }
             x0[i] = *v;
         }
-        // x2 = q' − M⁻¹ C_r r(0): at rest with q' = 0
-        let mut w0 = DVector::zeros(n_in);
-        road(0.0, &mut w0);
-        let nd = mech.dofs.len();
-        let shift = ss.b.view((0, 0), (nd, n_road)) * w0.rows(0, n_road);
-        for i in 0..nd {
-            x0[nd + i] -= shift[i];
-        }
+        // The initial state is the state just before t = 0 (x is continuous across a road
+        // step, so a step at t = 0 is a step from this state, as MATLAB's step(G)). The
+        // initial conditions given are x(0⁻); a random road adds its stationary state.
+        let sines = cache.set.sinusoids();
+        let jumps = cache.set.jumps();
         let mut warnings = Vec::new();
         let solver = s.method.solver();
         let (traj, forces, a_eff) = match &s.controller {
             None => {
-                let sys = LinearSystem {
+                let plant = LinearSystem {
                     a: &ss.a,
                     b: &ss.b,
                     input: &road,
                 };
+                let sys = WithJumps {
+                    sys: &plant,
+                    jumps: jumps.clone(),
+                };
+                let x0 = &x0 + stationary_state(&ss.a, &ss.b, &sines)?;
                 let traj = solver
                     .solve(&sys, &x0, s.dt, s.t_end)
                     .map_err(|e| ExperimentError::Numerics(e.to_string()))?;
@@ -331,8 +333,17 @@ impl Experiment {
                     control::ControlError::Spec(m) => ExperimentError::Input(m),
                     other => ExperimentError::Unstable(other.to_string()),
                 })?;
+                let sys = WithJumps {
+                    sys: cl.dynamics(),
+                    jumps: jumps.clone(),
+                };
+                // the stationary state of the loop actually simulated (controller states too)
+                let mut x0 = cl.x0(&x0);
+                if let (false, Some((a_cl, b_cl))) = (sines.is_empty(), cl.dynamics().linear()) {
+                    x0 += stationary_state(a_cl, b_cl, &sines)?;
+                }
                 let mut traj = solver
-                    .solve(cl.dynamics(), &cl.x0(&x0), s.dt, s.t_end)
+                    .solve(&sys, &x0, s.dt, s.t_end)
                     .map_err(|e| ExperimentError::Numerics(e.to_string()))?;
                 // the exact solver is linear: when a force limit is reached, re-solve the
                 // saturated loop with rk45 (and say so)
@@ -341,7 +352,7 @@ impl Experiment {
                         warnings.push(msg);
                         traj = Method::Rk45
                             .solver()
-                            .solve(cl.dynamics(), &cl.x0(&x0), s.dt, s.t_end)
+                            .solve(&sys, &x0, s.dt, s.t_end)
                             .map_err(|e| ExperimentError::Numerics(e.to_string()))?;
                     }
                 }
@@ -408,6 +419,48 @@ impl Experiment {
             stability_limit,
             final_values,
         })
+    }
+}
+
+/// The stationary state at t = 0 of `x' = A x + B w` driven by the sinusoids
+/// `w(t) = Σ Re[ŵ_k e^{jω_k t}]` (road inputs first; missing entries are 0):
+/// `x(0) = Σ Re[(jω_k I − A)⁻¹ B ŵ_k]`, the sum of the steady-state responses (A stable or at
+/// least without eigenvalues at ±jω_k). Zero for no sinusoids.
+pub fn stationary_state(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    sines: &[(f64, Vec<Complex<f64>>)],
+) -> Result<DVector<f64>, ExperimentError> {
+    let n = a.nrows();
+    let mut x = DVector::<f64>::zeros(n);
+    let ac = a.map(|v| Complex::new(v, 0.0));
+    for (w, amp) in sines {
+        let mut bw = DVector::<Complex<f64>>::zeros(n);
+        for (j, aj) in amp.iter().enumerate().take(b.ncols()) {
+            for i in 0..n {
+                bw[i] += b[(i, j)] * aj;
+            }
+        }
+        let mut m = -&ac;
+        for i in 0..n {
+            m[(i, i)] += Complex::new(0.0, *w);
+        }
+        let sol = m.lu().solve(&bw).ok_or_else(|| {
+            ExperimentError::Numerics(format!(
+                "a mode at {} Hz is undamped: a random road has no stationary state",
+                crate::fmt_sig(w / std::f64::consts::TAU, 4)
+            ))
+        })?;
+        for i in 0..n {
+            x[i] += sol[i].re;
+        }
+    }
+    if x.iter().all(|v| v.is_finite()) {
+        Ok(x)
+    } else {
+        Err(ExperimentError::Numerics(
+            "the stationary state of the random road is not finite (an undamped mode)".into(),
+        ))
     }
 }
 

@@ -6,6 +6,7 @@
 //! front ones by wheelbase/speed. A profile with a named INPUT reaches only that input, with no
 //! delay.
 
+use nalgebra::Complex;
 use std::f64::consts::TAU;
 use std::fmt;
 
@@ -74,6 +75,14 @@ impl RandomRoad {
             seed,
             bands,
         }
+    }
+
+    /// The bands as sinusoids in time: `z(t) = Σ Re[â_i e^{jω_i t}]` with `ω_i = 2π n_i·speed`
+    /// rad/s and `â_i = A_i e^{jφ_i}` m.
+    pub fn sinusoids(&self) -> impl Iterator<Item = (f64, Complex<f64>)> + '_ {
+        self.bands
+            .iter()
+            .map(|(n, a, ph)| (TAU * n * self.speed, Complex::from_polar(*a, *ph)))
     }
 
     /// Profile height at distance `s` m.
@@ -157,13 +166,20 @@ impl Profile {
                     amplitude * (TAU * (f0 * tau + 0.5 * k * tau * tau)).sin()
                 }
             }
-            Profile::Random(r) => {
-                if t < 0.0 {
-                    0.0
-                } else {
-                    r.at_distance(r.speed * t)
-                }
-            }
+            // the car has been driving on the road forever (it starts stationary, see
+            // `RoadSet::sinusoids`): no start at t = 0, and the rear wheels see the road the
+            // front ones saw wheelbase/speed earlier
+            Profile::Random(r) => r.at_distance(r.speed * t),
+        }
+    }
+
+    /// Times at which the profile jumps (is discontinuous), s: a step at `at`, the end of a
+    /// chirp. Bumps, sines and random roads are continuous.
+    pub fn jumps(&self) -> Vec<f64> {
+        match self {
+            Profile::Step { height, at } if *height != 0.0 => vec![*at],
+            Profile::Chirp { at, duration, .. } => vec![at + duration],
+            _ => Vec::new(),
         }
     }
 
@@ -430,6 +446,49 @@ impl RoadSet {
     /// The largest displacement any profile reaches, m.
     pub fn scale(&self) -> f64 {
         self.profiles.iter().map(Profile::scale).fold(0.0, f64::max)
+    }
+
+    /// The times at which some input jumps (road steps, chirp ends, with their delays), s.
+    pub fn jumps(&self) -> Vec<f64> {
+        let mut out: Vec<f64> = self
+            .routes
+            .iter()
+            .flatten()
+            .flat_map(|(p, d)| self.profiles[*p].jumps().into_iter().map(move |t| t + d))
+            .collect();
+        out.sort_by(f64::total_cmp);
+        out.dedup();
+        out
+    }
+
+    /// The random-road part of the inputs as sinusoids: `(ω, â)` with `r(t) = Σ Re[â e^{jωt}]`,
+    /// `â` one complex amplitude per input (m), each input with its own delay d
+    /// (`â = A e^{j(φ − ωd)}`) and its track's phases. Empty without a random road.
+    pub fn sinusoids(&self) -> Vec<(f64, Vec<Complex<f64>>)> {
+        let mut out = Vec::new();
+        for (pi, prof) in self.profiles.iter().enumerate() {
+            let Profile::Random(base) = prof else {
+                continue;
+            };
+            let nb = base.bands.len();
+            let mut terms: Vec<(f64, Vec<Complex<f64>>)> = base
+                .sinusoids()
+                .map(|(w, _)| (w, vec![Complex::new(0.0, 0.0); self.routes.len()]))
+                .collect();
+            for (i, routes) in self.routes.iter().enumerate() {
+                let road = match &self.track_profiles[pi][i] {
+                    Some(Profile::Random(r)) => r,
+                    _ => base,
+                };
+                for (_, d) in routes.iter().filter(|(p, _)| *p == pi) {
+                    for (b, (w, amp)) in road.sinusoids().enumerate().take(nb) {
+                        terms[b].1[i] += amp * Complex::from_polar(1.0, -w * d);
+                    }
+                }
+            }
+            out.extend(terms);
+        }
+        out
     }
 }
 

@@ -1,6 +1,7 @@
 //! Time integration of `x' = f(t, x)` behind one trait: forward Euler, classic RK4,
-//! Dormand–Prince 5(4) with error control, and the exact zero-order-hold solution of a linear
-//! system `x' = A x + B w(t)`.
+//! Dormand–Prince 5(4) with error control, and the exact solution of a linear system
+//! `x' = A x + B w(t)` for inputs linear between samples (first-order hold), split at the
+//! inputs' jumps.
 //!
 //! Every method returns the state at the sample times `t_k = k·dt`, k = 0..=N. Fixed-step
 //! methods step with `h = dt`; their stability limit (largest stable `h` for the eigenvalues of
@@ -25,6 +26,39 @@ pub trait Dynamics {
     /// `(A, B)` when the system is linear, `x' = A x + B w(t)`: the exact solver needs it.
     fn linear(&self) -> Option<(&DMatrix<f64>, &DMatrix<f64>)> {
         None
+    }
+    /// Times at which the inputs jump (a road step), s. The exact solver splits its interval
+    /// there and takes the one-sided limits `w(t_j ∓ δ)`; between jumps the inputs must be
+    /// continuous. Default: none.
+    fn input_jumps(&self) -> Vec<f64> {
+        Vec::new()
+    }
+}
+
+/// A system with the jump times of its inputs made known (see [`Dynamics::input_jumps`]).
+pub struct WithJumps<'a> {
+    pub sys: &'a dyn Dynamics,
+    pub jumps: Vec<f64>,
+}
+
+impl Dynamics for WithJumps<'_> {
+    fn dim(&self) -> usize {
+        self.sys.dim()
+    }
+    fn n_inputs(&self) -> usize {
+        self.sys.n_inputs()
+    }
+    fn inputs(&self, t: f64, w: &mut DVector<f64>) {
+        self.sys.inputs(t, w)
+    }
+    fn deriv(&self, t: f64, x: &DVector<f64>, dx: &mut DVector<f64>) {
+        self.sys.deriv(t, x, dx)
+    }
+    fn linear(&self) -> Option<(&DMatrix<f64>, &DMatrix<f64>)> {
+        self.sys.linear()
+    }
+    fn input_jumps(&self) -> Vec<f64> {
+        self.jumps.clone()
     }
 }
 
@@ -421,9 +455,17 @@ impl Solver for DormandPrince {
     }
 }
 
-/// The exact solution of `x' = A x + B w` for inputs held constant over each sample interval
-/// (zero-order hold): `x_{k+1} = Φ x_k + Γ w(t_k)`, `[[Φ, Γ], [0, I]] = exp([[A, B], [0, 0]]·dt)`.
-/// Exact for steps at sample times; for smooth inputs the hold adds an O(dt) lag.
+/// The exact solution of `x' = A x + B w` for inputs linear between samples (first-order
+/// hold, as python-control's `forced_response` and SciPy's `lsim`):
+/// `x_{k+1} = Φ x_k + (Γ₁ − Γ₂) w_k⁺ + Γ₂ w_{k+1}⁻` with
+/// `exp([[A, B, 0], [0, 0, I], [0, 0, 0]]·h) = [[Φ, Γ₁, Γ₂], [0, I, I], [0, 0, I]]`,
+/// h = dt (the `I` block is `I/h` before scaling by h).
+///
+/// An interval that contains an input jump ([`Dynamics::input_jumps`]) is split there, and each
+/// piece uses the one-sided limits `w(t⁺)` at its start and `w(t⁻)` at its end. So the samples
+/// are exact (to round-off) for free responses, for steps at any time and for inputs linear
+/// between samples and jumps; for other smooth inputs the interpolation error is O(dt²).
+/// A jump within 1e-9·dt of a sample counts as at the sample.
 pub struct Exact;
 
 impl Solver for Exact {
@@ -438,23 +480,19 @@ impl Solver for Exact {
         t_end: f64,
     ) -> Result<Trajectory, SolveError> {
         let (a, b) = sys.linear().ok_or(SolveError::NotLinear)?;
-        let (phi, gamma) = zoh(a, b, dt)?;
-        exact_with(&phi, &gamma, sys, x0, dt, t_end)
+        let hold = foh(a, b, dt)?;
+        exact_with(&hold, sys, x0, dt, t_end)
     }
 }
 
-/// `(Φ, Γ)` of the zero-order-hold discretisation.
+/// `(Φ, Γ)` of the zero-order-hold discretisation:
+/// `[[Φ, Γ], [0, I]] = exp([[A, B], [0, 0]]·dt)`.
 pub fn zoh(
     a: &DMatrix<f64>,
     b: &DMatrix<f64>,
     dt: f64,
 ) -> Result<(DMatrix<f64>, DMatrix<f64>), SolveError> {
-    if !(dt > 0.0 && dt.is_finite()) {
-        return Err(SolveError::BadStep(dt));
-    }
-    if !a.iter().chain(b.iter()).all(|v| v.is_finite()) {
-        return Err(SolveError::NotFinite);
-    }
+    check_finite(a, b, dt)?;
     let (n, m) = (a.nrows(), b.ncols());
     let mut blk = DMatrix::zeros(n + m, n + m);
     blk.view_mut((0, 0), (n, n)).copy_from(&(a * dt));
@@ -466,10 +504,49 @@ pub fn zoh(
     ))
 }
 
-/// The ZOH recursion with a precomputed `(Φ, Γ)`.
+fn check_finite(a: &DMatrix<f64>, b: &DMatrix<f64>, dt: f64) -> Result<(), SolveError> {
+    if !(dt > 0.0 && dt.is_finite()) {
+        return Err(SolveError::BadStep(dt));
+    }
+    if !a.iter().chain(b.iter()).all(|v| v.is_finite()) {
+        return Err(SolveError::NotFinite);
+    }
+    Ok(())
+}
+
+/// The first-order-hold discretisation over one interval `h`:
+/// `x(t + h) = Φ x(t) + G0 w(t⁺) + G1 w((t + h)⁻)` for `w` linear in between.
+#[derive(Debug, Clone)]
+pub struct Foh {
+    pub h: f64,
+    pub phi: DMatrix<f64>,
+    pub g0: DMatrix<f64>,
+    pub g1: DMatrix<f64>,
+}
+
+/// [`Foh`] over `h`: `exp([[A h, B h, 0], [0, 0, I], [0, 0, 0]])` gives `Φ`, `Γ₁`, `Γ₂`;
+/// `G0 = Γ₁ − Γ₂`, `G1 = Γ₂`.
+pub fn foh(a: &DMatrix<f64>, b: &DMatrix<f64>, h: f64) -> Result<Foh, SolveError> {
+    check_finite(a, b, h)?;
+    let (n, m) = (a.nrows(), b.ncols());
+    let mut blk = DMatrix::zeros(n + 2 * m, n + 2 * m);
+    blk.view_mut((0, 0), (n, n)).copy_from(&(a * h));
+    blk.view_mut((0, n), (n, m)).copy_from(&(b * h));
+    blk.view_mut((n, n + m), (m, m)).fill_with_identity();
+    let e = blk.exp();
+    let g1 = e.view((0, n + m), (n, m)).into_owned();
+    Ok(Foh {
+        h,
+        phi: e.view((0, 0), (n, n)).into_owned(),
+        g0: e.view((0, n), (n, m)) - &g1,
+        g1,
+    })
+}
+
+/// The first-order-hold recursion with a precomputed [`Foh`] over `dt`; intervals holding an
+/// input jump are split there (see [`Exact`]).
 pub fn exact_with(
-    phi: &DMatrix<f64>,
-    gamma: &DMatrix<f64>,
+    hold: &Foh,
     sys: &dyn Dynamics,
     x0: &DVector<f64>,
     dt: f64,
@@ -477,17 +554,82 @@ pub fn exact_with(
 ) -> Result<Trajectory, SolveError> {
     let count = samples(dt, t_end)?;
     let n = sys.dim();
-    let mut rec = Recorder::new(n, sys.n_inputs(), count);
+    let m = sys.n_inputs();
+    let (a, b) = sys.linear().ok_or(SolveError::NotLinear)?;
+    let mut rec = Recorder::new(n, m, count);
     let mut x = x0.clone();
     let mut next = DVector::zeros(n);
+    // jumps within the run, sorted; one within 1e-9·dt of a sample is at the sample
+    let mut jumps: Vec<f64> = sys
+        .input_jumps()
+        .into_iter()
+        .filter(|t| t.is_finite() && *t < t_end + dt)
+        .map(|t| {
+            let k = (t / dt).round();
+            if (t - k * dt).abs() <= 1e-9 * dt {
+                k * dt
+            } else {
+                t
+            }
+        })
+        .collect();
+    jumps.sort_by(f64::total_cmp);
+    jumps.dedup();
+    // one-sided input values at a time that may be a jump
+    let delta = |t: f64| 1e-12 * t.abs().max(1.0);
+    let is_jump = |t: f64| jumps.contains(&t);
+    let (mut wa, mut wb) = (DVector::zeros(m), DVector::zeros(m));
+    let right = |t: f64, w: &mut DVector<f64>| {
+        if is_jump(t) {
+            sys.inputs(t + delta(t), w)
+        } else {
+            sys.inputs(t, w)
+        }
+    };
+    let left = |t: f64, w: &mut DVector<f64>| {
+        if is_jump(t) {
+            sys.inputs(t - delta(t), w)
+        } else {
+            sys.inputs(t, w)
+        }
+    };
+    let step = |h: &Foh, x: &DVector<f64>, wa: &DVector<f64>, wb: &DVector<f64>| {
+        let mut y = &h.phi * x;
+        y.gemv(1.0, &h.g0, wa, 1.0);
+        y.gemv(1.0, &h.g1, wb, 1.0);
+        y
+    };
+    let mut ji = 0;
     rec.push(sys, 0.0, &x);
     for k in 0..count - 1 {
-        let w = rec.w.column(k);
-        next.gemv(1.0, phi, &x, 0.0);
-        next.gemv(1.0, gamma, &w, 1.0);
+        let (t0, t1) = (k as f64 * dt, (k + 1) as f64 * dt);
+        while ji < jumps.len() && jumps[ji] <= t0 {
+            ji += 1;
+        }
+        let mut t = t0;
+        while ji < jumps.len() && jumps[ji] < t1 {
+            // a jump strictly inside (t0, t1): integrate to it with its own hold
+            let tj = jumps[ji];
+            let piece = foh(a, b, tj - t)?;
+            right(t, &mut wa);
+            left(tj, &mut wb);
+            x = step(&piece, &x, &wa, &wb);
+            t = tj;
+            ji += 1;
+        }
+        right(t, &mut wa);
+        left(t1, &mut wb);
+        if t == t0 {
+            next.gemv(1.0, &hold.phi, &x, 0.0);
+            next.gemv(1.0, &hold.g0, &wa, 1.0);
+            next.gemv(1.0, &hold.g1, &wb, 1.0);
+        } else {
+            let piece = foh(a, b, t1 - t)?;
+            next = step(&piece, &x, &wa, &wb);
+        }
         std::mem::swap(&mut x, &mut next);
-        if !rec.push(sys, (k + 1) as f64 * dt, &x) {
-            return Ok(rec.finish(Some((k + 1) as f64 * dt), k + 1, 0));
+        if !rec.push(sys, t1, &x) {
+            return Ok(rec.finish(Some(t1), k + 1, 0));
         }
     }
     Ok(rec.finish(None, count - 1, 0))
