@@ -364,6 +364,18 @@ fn stationary_vs_early_start(model: &str, controller: Option<&str>, t0: f64) -> 
         }
     };
     let shift = (t0 / dt).round() as usize;
+    // the road the early run drives over is continuous through t = 0 (the car has been on it
+    // for t0 s; it does not switch on at t = 0)
+    let (mut before, mut at0) = (
+        DVector::zeros(ss.inputs.len()),
+        DVector::zeros(ss.inputs.len()),
+    );
+    input(t0 - dt, &mut before);
+    input(t0, &mut at0);
+    assert!(
+        (&before - &at0).amax() < 5e-3 && at0.amax() > 5e-3,
+        "road jumps at t = 0: {before} → {at0}"
+    );
     let (x, w) = match controller {
         None => {
             let sys = LinearSystem {
