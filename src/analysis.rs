@@ -217,35 +217,203 @@ pub fn dc_gain(sys: &StateSpace) -> Option<DMatrix<f64>> {
     Some(&sys.d - &sys.c * x)
 }
 
+/// The input event that a time response's metrics are measured from.
+///
+/// `t_peak` and the settling time count from `t0`, the first input event: the earliest road
+/// step, bump, sine or chirp start; `t = 0` for an initial condition, a random road or a free
+/// response. The chart's time axis stays absolute.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct InputEvent {
+    /// Time of the first input event, s.
+    pub t0: f64,
+    /// What happens at `t0`: "step", "bump", "sine", "chirp", "random road", "initial condition"
+    /// or "free response".
+    pub kind: String,
+    /// A transient that settles (steps, bumps, initial conditions, free responses). Sine, chirp
+    /// and random roads keep the car moving: no settling time, overshoot or static value.
+    pub settles: bool,
+}
+
+impl Default for InputEvent {
+    fn default() -> Self {
+        InputEvent {
+            t0: 0.0,
+            kind: "free response".into(),
+            settles: true,
+        }
+    }
+}
+
+impl InputEvent {
+    /// The first input event of a simulation's roads and initial state (`initial` lists the
+    /// non-default initial values given).
+    pub fn of(roads: &[crate::road::RoadSpec], initial: &[(String, f64)]) -> InputEvent {
+        use crate::road::Profile;
+        let settles = !roads.iter().any(|r| {
+            matches!(
+                r.profile,
+                Profile::Sine { .. } | Profile::Chirp { .. } | Profile::Random(_)
+            )
+        });
+        if initial.iter().any(|(_, v)| *v != 0.0) {
+            return InputEvent {
+                t0: 0.0,
+                kind: "initial condition".into(),
+                settles,
+            };
+        }
+        let mut best: Option<(f64, &str)> = None;
+        for r in roads {
+            let (at, kind) = match &r.profile {
+                Profile::Step { at, .. } => (*at, "step"),
+                Profile::Bump { at, .. } => (*at, "bump"),
+                Profile::Sine { at, .. } => (*at, "sine"),
+                Profile::Chirp { at, .. } => (*at, "chirp"),
+                Profile::Random(_) => (0.0, "random road"),
+            };
+            let at = at.max(0.0);
+            if best.is_none_or(|(b, _)| at < b) {
+                best = Some((at, kind));
+            }
+        }
+        match best {
+            Some((t0, kind)) => InputEvent {
+                t0,
+                kind: kind.into(),
+                settles,
+            },
+            None => InputEvent::default(),
+        }
+    }
+
+    /// "t_peak and settling from the step at 1 s" (for table headers).
+    pub fn describe(&self) -> String {
+        let what = if self.settles {
+            "t_peak and settling"
+        } else {
+            "t_peak"
+        };
+        let from = match self.kind.as_str() {
+            "initial condition" | "free response" | "random road" => {
+                format!("from t = 0 ({})", self.kind)
+            }
+            k => format!("from the {k} at {} s", crate::fmt_sig(self.t0, 4)),
+        };
+        let tail = if self.settles {
+            String::new()
+        } else {
+            format!(
+                "; no settling time on a {} road",
+                self.kind.trim_end_matches(" road")
+            )
+        };
+        format!("{what} {from}{tail}")
+    }
+}
+
+/// Whether and when a response settles into its 2 % band.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Settling {
+    /// Inside the band from this time on (s after the first input event).
+    Settled(f64),
+    /// Still outside the band at t_end.
+    NotSettled,
+    /// Sine, chirp or random road, or no static value: a settling time means nothing.
+    NotApplicable,
+}
+
+impl Settling {
+    /// The settling time, s, when the response settled.
+    pub fn time(self) -> Option<f64> {
+        match self {
+            Settling::Settled(t) => Some(t),
+            _ => None,
+        }
+    }
+
+    /// The JSON status: "settled", "not_settled" or "not_applicable".
+    pub fn status(self) -> &'static str {
+        match self {
+            Settling::Settled(_) => "settled",
+            Settling::NotSettled => "not_settled",
+            Settling::NotApplicable => "not_applicable",
+        }
+    }
+
+    /// For tables: the time, "not settled" or "–".
+    pub fn text(self) -> String {
+        match self {
+            Settling::Settled(t) => crate::fmt_sig(t, 4),
+            Settling::NotSettled => "not settled".into(),
+            Settling::NotApplicable => "–".into(),
+        }
+    }
+}
+
 /// Metrics of one response.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Metrics {
-    /// Largest |y| and when.
+    /// `peak |y|` = max |y| over the run (not the highest point: a response that dips lower
+    /// than it rises has its peak |y| below zero).
     pub peak: f64,
+    /// When |y| peaks, s after the first input event.
     pub peak_time: f64,
-    /// Largest y above the final value, % of |final| (0 if the final value is 0).
-    pub overshoot_pct: f64,
-    /// Last time |y − final| exceeds 2 % of the reference band, s (0 if always inside).
-    pub settling_time: f64,
+    /// `100·max(0, max (y − y_static)·sgn Δ)/|Δ|`, %, with the static change
+    /// `Δ = y_static − 0` (the car is at rest, outputs 0, before the first event); `None` when
+    /// Δ = 0 or on sine, chirp and random roads.
+    pub overshoot_pct: Option<f64>,
+    /// The 2 % settling time from the first input event.
+    pub settling: Settling,
+    /// Half-width of the settling band, output unit (0 when not applicable).
+    pub band: f64,
     pub rms: f64,
-    pub final_value: f64,
+    /// The static (DC) value `G_dc r(t_end)` for the road at t_end; `None` on sine, chirp and
+    /// random roads or when A is singular.
+    pub static_value: Option<f64>,
+    /// The last sample, y(t_end).
+    pub at_t_end: f64,
 }
 
-/// Metrics of samples `y` at times `t`. `final_value` defaults to the last sample; the 2 %
-/// band is relative to |final| or, when the final value is 0, to the peak.
-pub fn metrics(t: &[f64], y: &[f64], final_value: Option<f64>) -> Metrics {
+/// The 2 % settling band: `0.02·|Δ|` of the static change Δ, or `0.02·peak_ref` when Δ is 0
+/// (at round-off level, |Δ| ≤ 1e-9·peak_ref).
+pub fn settling_band(static_value: f64, peak_ref: f64) -> f64 {
+    if static_value.abs() > 1e-9 * peak_ref {
+        0.02 * static_value.abs()
+    } else {
+        0.02 * peak_ref
+    }
+}
+
+/// Metrics of samples `y` at times `t`, measured from `event`; the band is
+/// [`settling_band`] of this response's own peak |y|.
+pub fn metrics(t: &[f64], y: &[f64], static_value: Option<f64>, event: &InputEvent) -> Metrics {
+    metrics_in_band(t, y, static_value, event, None)
+}
+
+/// [`metrics`] with a given settling band half-width (`Some(band)`, e.g. the passive run's in a
+/// comparison). Settling time = (first sample after the last one outside
+/// `|y − y_static| ≤ band`) − t0; "not settled" if the last sample is outside.
+pub fn metrics_in_band(
+    t: &[f64],
+    y: &[f64],
+    static_value: Option<f64>,
+    event: &InputEvent,
+    band: Option<f64>,
+) -> Metrics {
     if y.is_empty() || t.len() != y.len() {
         return Metrics {
             peak: 0.0,
             peak_time: 0.0,
-            overshoot_pct: 0.0,
-            settling_time: 0.0,
+            overshoot_pct: None,
+            settling: Settling::NotApplicable,
+            band: 0.0,
             rms: 0.0,
-            final_value: 0.0,
+            static_value: None,
+            at_t_end: 0.0,
         };
     }
-    let fin = final_value.unwrap_or(y[y.len() - 1]);
-    let (mut peak, mut peak_time) = (0.0f64, 0.0);
+    let (mut peak, mut peak_time) = (0.0f64, event.t0);
     let mut sum2 = 0.0;
     let mut max_signed = f64::NEG_INFINITY;
     let mut min_signed = f64::INFINITY;
@@ -258,29 +426,43 @@ pub fn metrics(t: &[f64], y: &[f64], final_value: Option<f64>) -> Metrics {
         max_signed = max_signed.max(yi);
         min_signed = min_signed.min(yi);
     }
-    // a final value at round-off level (e.g. −2e-17 for suspension travel) is zero
-    let fin = if fin.abs() <= 1e-9 * peak { 0.0 } else { fin };
-    let overshoot_pct = if fin > 0.0 {
-        ((max_signed - fin) / fin * 100.0).max(0.0)
-    } else if fin < 0.0 {
-        ((fin - min_signed) / -fin * 100.0).max(0.0)
-    } else {
-        0.0
-    };
-    let band = 0.02 * if fin != 0.0 { fin.abs() } else { peak };
-    let mut settling_time = 0.0;
-    for i in (0..y.len()).rev() {
-        if (y[i] - fin).abs() > band {
-            settling_time = t[(i + 1).min(y.len() - 1)];
-            break;
+    let at_t_end = y[y.len() - 1];
+    let static_value = static_value.filter(|_| event.settles).map(|s| {
+        // a static value at round-off level (e.g. −2e-17 for suspension travel) is zero
+        if s.abs() <= 1e-9 * peak {
+            0.0
+        } else {
+            s
         }
-    }
+    });
+    let (overshoot_pct, settling, band) = match static_value {
+        None => (None, Settling::NotApplicable, 0.0),
+        Some(fin) => {
+            let overshoot = if fin > 0.0 {
+                Some(((max_signed - fin) / fin * 100.0).max(0.0))
+            } else if fin < 0.0 {
+                Some(((fin - min_signed) / -fin * 100.0).max(0.0))
+            } else {
+                None
+            };
+            let band = band.unwrap_or_else(|| settling_band(fin, peak));
+            let last_out = (0..y.len()).rev().find(|&i| (y[i] - fin).abs() > band);
+            let settling = match last_out {
+                None => Settling::Settled(0.0),
+                Some(i) if i + 1 >= y.len() => Settling::NotSettled,
+                Some(i) => Settling::Settled((t[i + 1] - event.t0).max(0.0)),
+            };
+            (overshoot, settling, band)
+        }
+    };
     Metrics {
         peak,
-        peak_time,
+        peak_time: peak_time - event.t0,
         overshoot_pct,
-        settling_time,
+        settling,
+        band,
         rms: (sum2 / y.len() as f64).sqrt(),
-        final_value: fin,
+        static_value,
+        at_t_end,
     }
 }

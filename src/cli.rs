@@ -728,26 +728,32 @@ fn dispatch(
                 }
             }
             if common.json {
-                let v = json!({"model": cmp.model, "road": road, "t_end": t_end, "dt": dt, "outputs": cmp.outputs, "runs": cmp.runs});
+                let v = json!({"model": cmp.model, "road": road, "t_end": t_end, "dt": dt, "outputs": cmp.outputs, "event": cmp.event, "runs": cmp.runs});
                 return w(out, &format!("{v}\n"));
             }
             if common.csv {
-                let mut s = String::from("label,controller,method,body_accel_peak,body_accel_rms,body_peak,body_settling_time,travel_peak,travel_rms,tire_deflection_peak,force_peak,force_rms\n");
+                let mut s = String::from("label,controller,method,body_accel_peak,body_accel_rms,body_peak,body_settling_time,travel_peak,travel_rms,tire_deflection_peak,force_peak,force_rms,body_settling,tire_load_rms,tire_load_rms_pct,lift_off_pct\n");
+                // empty cell: not settled / not applicable (see body_settling), or no tyre load
+                let opt = |v: Option<f64>| v.map(|x| x.to_string()).unwrap_or_default();
                 for r in &cmp.runs {
                     s.push_str(&format!(
-                        "{},\"{}\",{},{},{},{},{},{},{},{},{},{}\n",
+                        "{},\"{}\",{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
                         r.label,
                         r.controller.clone().unwrap_or_default(),
                         r.method,
                         r.body_accel_peak,
                         r.body_accel_rms,
                         r.body_peak,
-                        r.body_settling_time,
+                        opt(r.body_settling_time),
                         r.travel_peak,
                         r.travel_rms,
                         r.tire_deflection_peak,
                         r.force_peak,
-                        r.force_rms
+                        r.force_rms,
+                        r.body_settling,
+                        opt(r.tire_load_rms),
+                        opt(r.tire_load_rms_pct),
+                        opt(r.lift_off_pct)
                     ));
                 }
                 return w(out, &s);
@@ -922,7 +928,7 @@ pub fn metrics_of(s: &crate::experiment::Series) -> Vec<(String, analysis::Metri
     s.outputs
         .iter()
         .zip(&s.final_values)
-        .map(|((n, _, y), f)| (n.clone(), analysis::metrics(&s.t, y, *f)))
+        .map(|((n, _, y), f)| (n.clone(), analysis::metrics(&s.t, y, *f, &s.event)))
         .collect()
 }
 

@@ -89,6 +89,8 @@ pub struct Series {
     pub stability_limit: Option<f64>,
     /// The steady-state value of each output for the final road input (DC gain).
     pub final_values: Vec<Option<f64>>,
+    /// The first input event, which `t_peak` and settling are measured from.
+    pub event: analysis::InputEvent,
 }
 
 impl Series {
@@ -407,6 +409,7 @@ impl Experiment {
             warnings,
             stability_limit,
             final_values,
+            event: analysis::InputEvent::of(&s.roads, &s.initial),
         })
     }
 }

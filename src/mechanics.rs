@@ -61,6 +61,23 @@ pub struct Mechanics {
     pub actuator_max: Vec<Option<f64>>,
     /// Parameter values used.
     pub params: Vec<f64>,
+    /// The tyres, in file order (for tyre loads).
+    pub tyres: Vec<TyreRow>,
+}
+
+/// One tyre: deflection `δ = T_P q − r_road` (positive = the tyre extends, i.e. unloads), tyre
+/// force on the wheel `−k δ − c δ'` (up positive).
+#[derive(Debug, Clone)]
+pub struct TyreRow {
+    pub id: String,
+    /// `T_P`: the contact point's vertical displacement per DOF.
+    pub point: DVector<f64>,
+    /// Index of the road input.
+    pub road: usize,
+    /// Stiffness, N/m.
+    pub k: f64,
+    /// Damping, N s/m (0 when none).
+    pub c: f64,
 }
 
 /// Why a model cannot be assembled at the given parameters.
@@ -186,6 +203,7 @@ pub fn assemble(model: &Model, params: &[f64]) -> Result<Mechanics, MechanicsErr
     }
     let mut kr = DMatrix::zeros(n, nr);
     let mut cr = DMatrix::zeros(n, nr);
+    let mut tyres = Vec::new();
     for t in &model.tyres {
         let what = format!("stiffness of tyre '{}'", t.id);
         let kv = check_nonneg(ctx.val(&t.k, &what)?, &what, &t.k.text, true)?;
@@ -194,6 +212,7 @@ pub fn assemble(model: &Model, params: &[f64]) -> Result<Mechanics, MechanicsErr
         for i in 0..n {
             kr[(i, t.road)] += kv * row[i];
         }
+        let mut ct = 0.0;
         if let Some(cv) = &t.c {
             let what = format!("damping of tyre '{}'", t.id);
             let cv = check_nonneg(ctx.val(cv, &what)?, &what, &cv.text, false)?;
@@ -201,7 +220,15 @@ pub fn assemble(model: &Model, params: &[f64]) -> Result<Mechanics, MechanicsErr
             for i in 0..n {
                 cr[(i, t.road)] += cv * row[i];
             }
+            ct = cv;
         }
+        tyres.push(TyreRow {
+            id: t.id.clone(),
+            point: row,
+            road: t.road,
+            k: kv,
+            c: ct,
+        });
     }
     let mut bu = DMatrix::zeros(n, na);
     let mut actuator_max = Vec::new();
@@ -249,6 +276,7 @@ pub fn assemble(model: &Model, params: &[f64]) -> Result<Mechanics, MechanicsErr
         road_y,
         actuator_max,
         params: params.to_vec(),
+        tyres,
     };
     for o in &model.outputs {
         let lin = output_lin(&ctx, &mech, o)
@@ -284,6 +312,7 @@ pub fn check_output(model: &Model, o: &OutputDef) -> Result<(), String> {
         road_y: vec![],
         actuator_max: vec![],
         params: params.clone(),
+        tyres: vec![],
     };
     for b in &model.bodies {
         for d in [&b.pitch_dof, &b.roll_dof].into_iter().flatten() {

@@ -44,6 +44,8 @@ pub fn table(header: &[&str], rows: &[Vec<String>]) -> String {
             rows.iter().all(|r| {
                 r.get(i).is_none_or(|c| {
                     c.is_empty()
+                        || c == "–"
+                        || c == "not settled"
                         || c.trim_start_matches('-')
                             .starts_with(|ch: char| ch.is_ascii_digit())
                 })
@@ -141,23 +143,26 @@ pub fn chart(
     out
 }
 
-/// Table of response metrics and one chart per output.
+/// Table of response metrics and one chart per output. `t_peak` and settling count from the
+/// first input event (said in the header); the charts' time axes are absolute.
 pub fn series_text(s: &Series) -> String {
     let mut out = String::new();
+    let opt = |v: Option<f64>| v.map(num).unwrap_or_else(|| "–".into());
     let rows: Vec<Vec<String>> = s
         .outputs
         .iter()
         .zip(&s.final_values)
         .map(|((name, unit, y), fin)| {
-            let m = crate::analysis::metrics(&s.t, y, *fin);
+            let m = crate::analysis::metrics(&s.t, y, *fin, &s.event);
             vec![
                 name.clone(),
                 unit.clone(),
                 num(m.peak),
                 num(m.peak_time),
-                num(m.final_value),
-                num(m.overshoot_pct),
-                num(m.settling_time),
+                opt(m.static_value),
+                num(m.at_t_end),
+                opt(m.overshoot_pct),
+                m.settling.text(),
                 num(m.rms),
             ]
         })
@@ -170,13 +175,19 @@ pub fn series_text(s: &Series) -> String {
         s.t.len(),
         num(s.t.last().copied().unwrap_or(0.0))
     );
+    let _ = writeln!(
+        out,
+        "{}; static = DC value for the road at t_end, at t_end = last sample",
+        s.event.describe()
+    );
     out.push_str(&table(
         &[
             "output",
             "unit",
             "peak |y|",
             "t_peak s",
-            "final",
+            "static",
+            "at t_end",
             "overshoot %",
             "settle 2% s",
             "rms",
@@ -362,17 +373,35 @@ pub fn comparison_text(c: &crate::control::compare::Comparison, road: &str) -> S
     out.push_str(
         "(body accel = body_accel; body = body displacement; change against passive in %)\n",
     );
-    type Metric = (&'static str, &'static str, fn(&RunMetrics) -> f64);
-    let metrics: [Metric; 9] = [
-        ("accel peak", "m/s²", |r| r.body_accel_peak),
-        ("accel RMS", "m/s²", |r| r.body_accel_rms),
-        ("body peak", "m", |r| r.body_peak),
+    let _ = writeln!(
+        out,
+        "({}; static wheel load {})",
+        c.event.describe(),
+        if c.outputs.tires.is_empty() {
+            "unknown: no tyre-deflection output is a model tyre's".to_string()
+        } else {
+            c.outputs
+                .tires
+                .iter()
+                .map(|t| format!("{} N ({})", fmt_sig(t.static_load, 4), t.tire))
+                .collect::<Vec<_>>()
+                .join(", ")
+        }
+    );
+    type Metric = (&'static str, &'static str, fn(&RunMetrics) -> Option<f64>);
+    let metrics: [Metric; 12] = [
+        ("accel peak |y|", "m/s²", |r| Some(r.body_accel_peak)),
+        ("accel RMS", "m/s²", |r| Some(r.body_accel_rms)),
+        ("body peak |y|", "m", |r| Some(r.body_peak)),
         ("body settle 2%", "s", |r| r.body_settling_time),
-        ("travel peak", "m", |r| r.travel_peak),
-        ("travel RMS", "m", |r| r.travel_rms),
-        ("tyre defl. peak", "m", |r| r.tire_deflection_peak),
-        ("force peak", "N", |r| r.force_peak),
-        ("force RMS", "N", |r| r.force_rms),
+        ("travel peak |y|", "m", |r| Some(r.travel_peak)),
+        ("travel RMS", "m", |r| Some(r.travel_rms)),
+        ("tyre defl. peak |y|", "m", |r| Some(r.tire_deflection_peak)),
+        ("tyre load RMS", "N", |r| r.tire_load_rms),
+        ("tyre load RMS", "% static", |r| r.tire_load_rms_pct),
+        ("tyre lift-off", "% of time", |r| r.lift_off_pct),
+        ("force peak |y|", "N", |r| Some(r.force_peak)),
+        ("force RMS", "N", |r| Some(r.force_rms)),
     ];
     let mut header: Vec<String> = vec!["metric".into(), "unit".into()];
     header.extend(c.runs.iter().map(|r| r.label.clone()));
@@ -383,15 +412,24 @@ pub fn comparison_text(c: &crate::control::compare::Comparison, road: &str) -> S
         .map(|(name, unit, f)| {
             let mut row = vec![name.to_string(), unit.to_string()];
             for (i, r) in c.runs.iter().enumerate() {
-                let v = f(r);
-                let p = base.map(f).unwrap_or(0.0);
-                let cell = if i > 0 && p != 0.0 && !name.starts_with("force") {
-                    let pct = ((v - p) / p * 100.0).round();
-                    let pct = if pct == 0.0 { 0.0 } else { pct };
-                    format!("{} ({:+}%)", fmt_sig(v, 4), pct)
-                } else {
-                    fmt_sig(v, 4)
+                let Some(v) = f(r) else {
+                    let why = if *name == "body settle 2%" && r.body_settling == "not_settled" {
+                        "not settled"
+                    } else {
+                        "–"
+                    };
+                    row.push(why.to_string());
+                    continue;
                 };
+                let p = base.and_then(f).unwrap_or(0.0);
+                let cell =
+                    if i > 0 && p != 0.0 && !name.starts_with("force") && !unit.starts_with('%') {
+                        let pct = ((v - p) / p * 100.0).round();
+                        let pct = if pct == 0.0 { 0.0 } else { pct };
+                        format!("{} ({:+}%)", fmt_sig(v, 4), pct)
+                    } else {
+                        fmt_sig(v, 4)
+                    };
                 row.push(cell);
             }
             row

@@ -72,14 +72,14 @@ fn one_dof_step_overshoot_and_peak_time() {
         },
     );
     let z = s.output("z").unwrap();
-    let m = analysis::metrics(&s.t, z, s.final_values[0]);
+    let m = analysis::metrics(&s.t, z, s.final_values[0], &s.event);
     let wd = WN * (1.0 - ZETA * ZETA).sqrt();
     let overshoot = (-ZETA * PI / (1.0 - ZETA * ZETA).sqrt()).exp();
-    assert!((m.final_value - 1.0).abs() < 1e-12);
+    assert!((m.static_value.unwrap() - 1.0).abs() < 1e-12);
     // the exact solver is exact at the samples: peak within the sampling of the grid
     assert!((m.peak - (1.0 + overshoot)).abs() < 1e-6, "peak {}", m.peak);
     assert!((m.peak_time - PI / wd).abs() <= 1e-4, "t_p {}", m.peak_time);
-    assert!((m.overshoot_pct - 100.0 * overshoot).abs() < 1e-4);
+    assert!((m.overshoot_pct.unwrap() - 100.0 * overshoot).abs() < 1e-4);
     // 2 % settling envelope: e^(−ζω t) ≈ 0.02 √(1−ζ²) gives ≈ 3.91 s > 3 s here; check the
     // envelope instead: |z − 1| ≤ e^(−ζωt)/√(1−ζ²) everywhere
     for (t, zi) in s.t.iter().zip(z) {

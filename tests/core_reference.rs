@@ -164,7 +164,7 @@ fn quarter_car_step_response() {
             y[k]
         );
     }
-    let m = analysis::metrics(&s.t, y, s.final_values[0]);
+    let m = analysis::metrics(&s.t, y, s.final_values[0], &s.event);
     assert!(
         (m.peak - 0.07943374329086342).abs() < 1e-6,
         "peak {}",
@@ -175,12 +175,9 @@ fn quarter_car_step_response() {
         "t_peak {}",
         m.peak_time
     );
-    assert!((m.overshoot_pct - 58.86748658172682).abs() < 1e-3);
-    assert!(
-        (m.settling_time - 2.643700994341463).abs() <= 5e-4,
-        "settling {}",
-        m.settling_time
-    );
+    assert!((m.overshoot_pct.unwrap() - 58.86748658172682).abs() < 1e-3);
+    let ts = m.settling.time().unwrap();
+    assert!((ts - 2.643700994341463).abs() <= 5e-4, "settling {ts}");
 }
 
 #[test]
@@ -252,7 +249,7 @@ fn half_car_damping_sweep_of_paper_000() {
                 y[k]
             );
         }
-        let m = analysis::metrics(&s.t, y, None);
+        let m = analysis::metrics(&s.t, y, None, &s.event);
         assert!((m.peak - peak).abs() < 1e-5, "c={c}: peak {}", m.peak);
         peaks.push(m.peak);
     }

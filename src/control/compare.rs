@@ -1,13 +1,21 @@
 //! Passive vs controllers on one road input: comfort and handling metrics as plain data (the
 //! table, JSON and CSV views are in [`crate::report`] and [`crate::cli`]).
 //!
-//! Metrics over `0 ≤ t ≤ t_end` (RMS = `sqrt(mean(y²))` over the samples):
-//! - comfort: peak and RMS body acceleration (m/s²), peak body displacement (m), 2 % settling
-//!   time of the body displacement (s, band 2 % of the final value, or of the peak when the final
-//!   value is 0);
-//! - suspension: peak and RMS suspension travel (m);
-//! - road holding: peak tyre deflection (m, about static equilibrium);
-//! - effort: peak and RMS actuator force (N).
+//! Metrics over `0 ≤ t ≤ t_end` (RMS = `sqrt(mean(y²))` over the samples; "peak" = max |y|):
+//! - comfort: peak |y| and RMS body acceleration (m/s²), peak |y| of the body displacement (m),
+//!   2 % settling time of the body displacement (s after the first input event; band 2 % of its
+//!   static change, or of the passive run's peak |y| when that is 0; every run uses the passive
+//!   run's band; none on sine, chirp and random roads);
+//! - suspension: peak |y| and RMS suspension travel (m);
+//! - road holding: peak |y| of the tyre deflection (m, about static equilibrium), RMS dynamic
+//!   tyre load (N and % of the static wheel load) and the share of time a tyre would lift off;
+//! - effort: peak |y| and RMS actuator force (N).
+//!
+//! Tyre loads: a tyre with deflection `δ = z_P − r` (positive = extends) carries the static load
+//! `F_s = −k_t δ_s` (δ_s from the static equilibrium under gravity, `K q_s = −g M u`, `u` = 1 on
+//! every heave DOF, g = 9.81 m/s²) plus the dynamic load `−F_d` with `F_d = k_t δ + c_t δ'`
+//! (the unloading). It would lift off when `F_d > F_s`. `δ'` is the sampled derivative of δ
+//! (central differences; exact for the shipped models, whose tyres have no damping).
 //!
 //! Models with several corners use the maximum over the corners (and over the actuators).
 
@@ -36,6 +44,86 @@ pub struct MetricOutputs {
     pub body: String,
     pub travel: Vec<String>,
     pub tire_deflection: Vec<String>,
+    /// The tyre behind each tyre-deflection output that is exactly `x(point) − r(road)` of a
+    /// model tyre (filled by [`tire_loads`]; empty when none matches).
+    pub tires: Vec<TireLoad>,
+}
+
+/// Standard gravity for static wheel loads, m/s².
+pub const GRAVITY: f64 = 9.81;
+
+/// A tyre's load data for the road-holding metrics.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct TireLoad {
+    /// The tyre-deflection output.
+    pub output: String,
+    /// The model's tyre.
+    pub tire: String,
+    /// N/m and N s/m.
+    pub k: f64,
+    pub c: f64,
+    /// Static wheel load from the static equilibrium under gravity, N (> 0 compresses).
+    pub static_load: f64,
+}
+
+/// Static equilibrium under gravity: `K q_s = −g M u` (`u` = 1 on heave DOFs, unit "m", 0 on
+/// pitch and roll: the bodies' reference points are their centres of mass), and each tyre's
+/// static load `F_s = −k_t T_P q_s`, N. Quarter car: `F_s = (m_s + m_u) g`.
+pub fn static_tire_loads(mech: &crate::mechanics::Mechanics) -> Option<Vec<(String, f64)>> {
+    let n = mech.dofs.len();
+    let u = nalgebra::DVector::from_iterator(
+        n,
+        mech.dof_units
+            .iter()
+            .map(|d| if *d == "m" { 1.0 } else { 0.0 }),
+    );
+    let f = -GRAVITY * (&mech.m * u);
+    let qs = mech.k.clone().lu().solve(&f)?;
+    Some(
+        mech.tyres
+            .iter()
+            .map(|t| (t.id.clone(), -t.k * t.point.dot(&qs)))
+            .collect(),
+    )
+}
+
+/// Matches each tyre-deflection output to the model tyre whose deflection it is (output row
+/// `T_P q − r_road` exactly) and adds the static loads.
+pub fn tire_loads(mech: &crate::mechanics::Mechanics, outs: &mut MetricOutputs) {
+    let Some(loads) = static_tire_loads(mech) else {
+        return;
+    };
+    outs.tires.clear();
+    for name in &outs.tire_deflection {
+        let Some(o) = mech.outputs.iter().find(|o| &o.name == name) else {
+            continue;
+        };
+        let zero = |v: &nalgebra::DVector<f64>| v.iter().all(|x| *x == 0.0);
+        if !(zero(&o.v) && zero(&o.a) && zero(&o.u) && zero(&o.rdot)) {
+            continue;
+        }
+        let found = mech.tyres.iter().zip(&loads).find(|(t, _)| {
+            (&o.q - &t.point).amax() <= 1e-12 * (1.0 + t.point.amax())
+                && o.r.iter().enumerate().all(
+                    |(i, x)| {
+                        if i == t.road {
+                            *x == -1.0
+                        } else {
+                            *x == 0.0
+                        }
+                    },
+                )
+        });
+        if let Some((t, (_, fs))) = found {
+            outs.tires.push(TireLoad {
+                output: name.clone(),
+                tire: t.id.clone(),
+                k: t.k,
+                c: t.c,
+                static_load: *fs,
+            });
+        }
+    }
 }
 
 /// Finds the metric outputs of a model by name: `body_accel`; `body` (else `heave`); `travel`
@@ -88,6 +176,7 @@ pub fn metric_outputs(model: &str, outputs: &[String]) -> Result<MetricOutputs, 
         body,
         travel,
         tire_deflection,
+        tires: Vec::new(),
     })
 }
 
@@ -102,11 +191,26 @@ pub struct RunMetrics {
     pub method: String,
     pub body_accel_peak: f64,
     pub body_accel_rms: f64,
+    /// Peak |y| of the body displacement, m.
     pub body_peak: f64,
-    pub body_settling_time: f64,
+    /// s after the first input event; `null` when not settled or not applicable (see
+    /// `body_settling`).
+    pub body_settling_time: Option<f64>,
+    /// "settled", "not_settled" or "not_applicable" (sine, chirp, random roads).
+    pub body_settling: String,
+    /// Half-width of the 2 % band used (the passive run's), m.
+    pub body_settling_band: f64,
     pub travel_peak: f64,
     pub travel_rms: f64,
     pub tire_deflection_peak: f64,
+    /// RMS of the dynamic tyre load `k_t δ + c_t δ'`, N (max over tyres); `null` when no
+    /// tyre-deflection output is a model tyre's.
+    pub tire_load_rms: Option<f64>,
+    /// The same, % of that tyre's static load (max over tyres).
+    pub tire_load_rms_pct: Option<f64>,
+    /// Share of the samples in which a tyre would lift off (`k_t δ + c_t δ' > F_s`), % (max over
+    /// tyres).
+    pub lift_off_pct: Option<f64>,
     pub force_peak: f64,
     pub force_rms: f64,
     pub warnings: Vec<String>,
@@ -117,6 +221,8 @@ pub struct RunMetrics {
 pub struct Comparison {
     pub model: String,
     pub outputs: MetricOutputs,
+    /// What `t_peak` and settling count from.
+    pub event: analysis::InputEvent,
     pub runs: Vec<RunMetrics>,
 }
 
@@ -125,7 +231,7 @@ fn peak_rms(s: &Series, names: &[String]) -> (f64, f64) {
     let mut rms = 0.0f64;
     for n in names {
         if let Some(y) = s.output(n) {
-            let m = analysis::metrics(&s.t, y, None);
+            let m = analysis::metrics(&s.t, y, None, &s.event);
             peak = peak.max(m.peak);
             rms = rms.max(m.rms);
         }
@@ -133,31 +239,73 @@ fn peak_rms(s: &Series, names: &[String]) -> (f64, f64) {
     (peak, rms)
 }
 
-/// Metrics of one simulated run.
+/// Dynamic tyre load `F_d = k δ + c δ'` from deflection samples (δ' by central differences,
+/// one-sided at the ends), N.
+pub fn dynamic_tire_load(t: &[f64], delta: &[f64], k: f64, c: f64) -> Vec<f64> {
+    let n = delta.len().min(t.len());
+    (0..n)
+        .map(|i| {
+            let rate = if c == 0.0 || n < 2 {
+                0.0
+            } else {
+                let (a, b) = (i.saturating_sub(1), (i + 1).min(n - 1));
+                (delta[b] - delta[a]) / (t[b] - t[a])
+            };
+            k * delta[i] + c * rate
+        })
+        .collect()
+}
+
+/// (RMS dynamic load N, the same in % of the static load, lift-off share %), max over tyres.
+fn tire_metrics(s: &Series, outs: &MetricOutputs) -> (Option<f64>, Option<f64>, Option<f64>) {
+    let (mut rms, mut pct, mut lift) = (None::<f64>, None::<f64>, None::<f64>);
+    for tl in &outs.tires {
+        let Some(d) = s.output(&tl.output) else {
+            continue;
+        };
+        let f = dynamic_tire_load(&s.t, d, tl.k, tl.c);
+        if f.is_empty() {
+            continue;
+        }
+        let r = (f.iter().map(|v| v * v).sum::<f64>() / f.len() as f64).sqrt();
+        let off = f.iter().filter(|v| **v > tl.static_load).count() as f64 / f.len() as f64;
+        rms = Some(rms.map_or(r, |x| x.max(r)));
+        if tl.static_load > 0.0 {
+            let p = 100.0 * r / tl.static_load;
+            pct = Some(pct.map_or(p, |x| x.max(p)));
+        }
+        lift = Some(lift.map_or(100.0 * off, |x| x.max(100.0 * off)));
+    }
+    (rms, pct, lift)
+}
+
+/// Metrics of one simulated run; `band` is the settling band to use (the passive run's
+/// `body_settling_band`), `None` for the passive run itself.
 pub fn run_metrics(
     label: &str,
     controller: Option<&str>,
     s: &Series,
     outs: &MetricOutputs,
+    band: Option<f64>,
 ) -> RunMetrics {
     let (accel_peak, accel_rms) = peak_rms(s, std::slice::from_ref(&outs.body_accel));
     let (travel_peak, travel_rms) = peak_rms(s, &outs.travel);
     let (tire_peak, _) = peak_rms(s, &outs.tire_deflection);
-    let (body_peak, settle) = match s.outputs.iter().position(|o| o.0 == outs.body) {
-        Some(i) => {
-            let m = analysis::metrics(
-                &s.t,
-                &s.outputs[i].2,
-                s.final_values.get(i).copied().flatten(),
-            );
-            (m.peak, m.settling_time)
-        }
-        None => (0.0, 0.0),
+    let (tire_load_rms, tire_load_rms_pct, lift_off_pct) = tire_metrics(s, outs);
+    let body = match s.outputs.iter().position(|o| o.0 == outs.body) {
+        Some(i) => analysis::metrics_in_band(
+            &s.t,
+            &s.outputs[i].2,
+            s.final_values.get(i).copied().flatten(),
+            &s.event,
+            band,
+        ),
+        None => analysis::metrics(&[], &[], None, &s.event),
     };
     let mut force_peak = 0.0f64;
     let mut force_rms = 0.0f64;
     for (_, f) in &s.forces {
-        let m = analysis::metrics(&s.t, f, None);
+        let m = analysis::metrics(&s.t, f, None, &s.event);
         force_peak = force_peak.max(m.peak);
         force_rms = force_rms.max(m.rms);
     }
@@ -172,11 +320,16 @@ pub fn run_metrics(
         method,
         body_accel_peak: accel_peak,
         body_accel_rms: accel_rms,
-        body_peak,
-        body_settling_time: settle,
+        body_peak: body.peak,
+        body_settling_time: body.settling.time(),
+        body_settling: body.settling.status().to_string(),
+        body_settling_band: body.band,
         travel_peak,
         travel_rms,
         tire_deflection_peak: tire_peak,
+        tire_load_rms,
+        tire_load_rms_pct,
+        lift_off_pct,
         force_peak,
         force_rms,
         warnings: s.warnings.clone(),
@@ -193,9 +346,11 @@ pub fn compare(
     let probe = Experiment::new(model.clone(), Kind::Modes);
     let mut probe = probe;
     probe.params = params.to_vec();
-    let (_, ss) = probe.system()?;
-    let outs = metric_outputs(&model.id, &ss.outputs)
+    let (mech, ss) = probe.system()?;
+    let mut outs = metric_outputs(&model.id, &ss.outputs)
         .map_err(|e| ExperimentError::Input(e.to_string()))?;
+    tire_loads(&mech, &mut outs);
+    let event = analysis::InputEvent::of(&spec.roads, &[]);
     let mut wanted = vec![outs.body_accel.clone(), outs.body.clone()];
     wanted.extend(outs.travel.iter().cloned());
     wanted.extend(outs.tire_deflection.iter().cloned());
@@ -241,11 +396,13 @@ pub fn compare(
             k += 1;
         }
         labels.push(l.clone());
-        runs.push(run_metrics(&l, c.map(|c| c.text.as_str()), &s, &outs));
+        let band = runs.first().map(|p: &RunMetrics| p.body_settling_band);
+        runs.push(run_metrics(&l, c.map(|c| c.text.as_str()), &s, &outs, band));
     }
     Ok(Comparison {
         model: model.id.clone(),
         outputs: outs,
+        event,
         runs,
     })
 }

@@ -190,6 +190,8 @@ pub const FUNCTIONS: &[&str] = &[
     "peak",
     "rms",
     "final",
+    "static_value",
+    "at_t_end",
     "bode_peak_freq",
     "bode_peak_db",
     "stability_limit_euler",
@@ -221,13 +223,33 @@ impl Context for AnswerContext<'_> {
                 let m = self.modes()?;
                 Ok(m.damped[self.index(name, args, m.damped.len(), "damped mode")?].damping_ratio)
             }
-            "peak" | "rms" | "final" => {
+            "peak" | "rms" | "final" | "static_value" | "at_t_end" => {
                 let s = self.series()?;
                 let y = self.output(name, args, &s)?;
                 Ok(match name {
+                    // peak |y|: the largest excursion either way, not the highest point
                     "peak" => y.iter().fold(0.0f64, |a, v| a.max(v.abs())),
                     "rms" => (y.iter().map(|v| v * v).sum::<f64>() / y.len().max(1) as f64).sqrt(),
-                    _ => y.last().copied().unwrap_or(0.0),
+                    "at_t_end" => y.last().copied().unwrap_or(0.0),
+                    // static_value, and final as its alias: the DC value for the road at t_end
+                    _ => {
+                        let i = match args {
+                            [Expr::Name(out)] => s.outputs.iter().position(|o| &o.0 == out),
+                            _ => None,
+                        };
+                        let m = crate::analysis::metrics(
+                            &s.t,
+                            y,
+                            i.and_then(|i| s.final_values.get(i).copied().flatten()),
+                            &s.event,
+                        );
+                        m.static_value.ok_or_else(|| {
+                            format!(
+                                "{name}(): no static value on a {} road input, which keeps moving; use at_t_end() for the last sample",
+                                s.event.kind
+                            )
+                        })?
+                    }
                 })
             }
             "bode_peak_freq" | "bode_peak_db" => {

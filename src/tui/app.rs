@@ -306,14 +306,20 @@ fn comparison_rows(
     first: &Experiment,
     runs: &[(String, Result<Outcome, String>)],
 ) -> Result<Vec<crate::control::compare::RunMetrics>, String> {
-    use crate::control::compare::{metric_outputs, run_metrics};
-    let mut rows = Vec::new();
+    use crate::control::compare::{metric_outputs, run_metrics, tire_loads, RunMetrics};
+    let mut rows: Vec<RunMetrics> = Vec::new();
+    let mech = first.system().ok().map(|(m, _)| m);
     for (label, r) in runs {
         match r {
             Ok(Outcome::Series(s)) => {
                 let names: Vec<String> = s.outputs.iter().map(|o| o.0.clone()).collect();
-                let outs = metric_outputs(&first.model.id, &names).map_err(|e| e.to_string())?;
-                rows.push(run_metrics(label, None, s, &outs));
+                let mut outs =
+                    metric_outputs(&first.model.id, &names).map_err(|e| e.to_string())?;
+                if let Some(m) = &mech {
+                    tire_loads(m, &mut outs);
+                }
+                let band = rows.first().map(|p| p.body_settling_band);
+                rows.push(run_metrics(label, None, s, &outs, band));
             }
             Ok(_) => return Err(format!("{label}: not a time response")),
             Err(e) => return Err(format!("{label}: {e}")),

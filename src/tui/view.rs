@@ -309,22 +309,25 @@ fn comparison_table(
         }
         Ok(r) => r,
     };
-    type Get = fn(&crate::control::compare::RunMetrics) -> f64;
-    let metrics: [(&str, Get); 9] = [
-        ("accel peak m/s²", |r| r.body_accel_peak),
-        ("accel RMS m/s²", |r| r.body_accel_rms),
-        ("body peak m", |r| r.body_peak),
+    type Get = fn(&crate::control::compare::RunMetrics) -> Option<f64>;
+    let metrics: [(&str, Get); 12] = [
+        ("accel peak|y| m/s²", |r| Some(r.body_accel_peak)),
+        ("accel RMS m/s²", |r| Some(r.body_accel_rms)),
+        ("body peak|y| m", |r| Some(r.body_peak)),
         ("settling 2% s", |r| r.body_settling_time),
-        ("travel peak m", |r| r.travel_peak),
-        ("travel RMS m", |r| r.travel_rms),
-        ("tyre defl. peak m", |r| r.tire_deflection_peak),
-        ("force peak N", |r| r.force_peak),
-        ("force RMS N", |r| r.force_rms),
+        ("travel peak|y| m", |r| Some(r.travel_peak)),
+        ("travel RMS m", |r| Some(r.travel_rms)),
+        ("tyre defl peak|y| m", |r| Some(r.tire_deflection_peak)),
+        ("tyre load RMS N", |r| r.tire_load_rms),
+        ("tyre load RMS %", |r| r.tire_load_rms_pct),
+        ("tyre lift-off % t", |r| r.lift_off_pct),
+        ("force peak|y| N", |r| Some(r.force_peak)),
+        ("force RMS N", |r| Some(r.force_rms)),
     ];
     let cell = |s: String| format!("{s:>10}");
     let mut lines = vec![Line::from(Span::styled(
         format!(
-            "{:<17}{}",
+            "{:<19}{}",
             "metric",
             rows.iter()
                 .map(|r| cell(r.label.chars().take(10).collect()))
@@ -333,9 +336,15 @@ fn comparison_table(
         theme.title(),
     ))];
     for (name, get) in metrics {
-        let mut text = format!("{name:<17}");
+        let mut text = format!("{name:<19}");
         for r in rows {
-            text.push_str(&cell(crate::fmt_sig(get(r), 4)));
+            text.push_str(&cell(match get(r) {
+                Some(v) => crate::fmt_sig(v, 4),
+                None if r.body_settling == "not_settled" && name.starts_with("settling") => {
+                    "unsettled".into()
+                }
+                None => "–".into(),
+            }));
         }
         lines.push(Line::from(text));
     }
