@@ -7,13 +7,19 @@
 //! Both controllers regulate to the **passive static equilibrium for the current road**, so a
 //! road step changes the ride height without the controller fighting it:
 //! - PID: `e = y − y_ss(r)`, `y_ss(r) = G_dc,r r` with the passive DC gain
-//!   `G_dc,r = D_r − C A⁻¹ B_r`; `u = −(Kp e + Ki ∫e dt + Kd ė_f)`, `ė_f = (e − z)/tf`,
-//!   `z' = (e − z)/tf` (first-order filtered derivative, `D(s) = s/(tf s + 1)`).
+//!   `G_dc,r = D_r − C A⁻¹ B_r`; `u = −(Kp e + Ki ∫e dt + Kd ẏ_f)`, `ẏ_f = (y − z)/tf`,
+//!   `z' = (y − z)/tf` (first-order filtered derivative of the **measurement** y,
+//!   `D(s) = s/(tf s + 1)`): P and I act on the error, D on y alone, so a road step moves the
+//!   set-point without a derivative kick.
 //! - LQR: `u = −K (x − x_ss(r))`, `x_ss(r) = −A⁻¹ B_r r`; `K` minimises
 //!   `J = ∫ yᵀ Q_y y + uᵀ R u dt` with `y = C_y x + D_yu u` at `r = 0` ([`lqr`]).
 //!
 //! Positive gains act like extra springs/dampers on the measured output: `u = −Kp·travel` is a
-//! spring between body and wheel, `u = −Kp·body_velocity` a skyhook damper.
+//! spring between body and wheel, `u = −Kp·body_velocity` a skyhook damper, and `Kd` on `body`
+//! is the same skyhook damper seen through the derivative filter,
+//! `Kd s/(tf s + 1)·body = Kd/(tf s + 1)·body_velocity`. Where the output's rest value moves
+//! with the road (`body` after a step), P and I pull towards the new rest value `y_ss(r)`, not
+//! towards 0: they are springs to the new ride height, not to the old one.
 //!
 //! Force limits: each actuator's `max_force` from the model, or `umax=` in the controller
 //! (`umax=none` removes it), clamps `u` to `[−umax, umax]`; the PID integrator then stops
@@ -415,6 +421,8 @@ struct PidAux {
     /// `e = c·x + dr·w + du·u_act`; `dr` already contains `−G_dc,r`.
     c: DVector<f64>,
     dr: DVector<f64>,
+    /// `y = c·x + dy·w + du·u_act` (the measurement, which the derivative filter sees).
+    dy: DVector<f64>,
     du: f64,
     /// Integrator contribution to u per unit ξ (`−γ Ki`).
     ui: f64,
@@ -484,6 +492,7 @@ impl Dynamics for ClosedDyn<'_> {
         dx.rows_mut(0, self.n).copy_from(&plant);
         if let Some(p) = &self.pid {
             let e = p.c.dot(&xp) + p.dr.dot(&w) + p.du * u[p.act];
+            let y = p.c.dot(&xp) + p.dy.dot(&w) + p.du * u[p.act];
             if let Some(i) = p.integ {
                 // clamping anti-windup: freeze ξ while saturated and e would deepen it
                 let push = p.ui * e;
@@ -492,7 +501,7 @@ impl Dynamics for ClosedDyn<'_> {
                 dx[i] = if frozen { 0.0 } else { e };
             }
             if let Some(i) = p.filt {
-                dx[i] = (e - x[i]) / p.tf;
+                dx[i] = (y - x[i]) / p.tf;
             }
         }
     }
@@ -521,8 +530,8 @@ impl ClosedLoop<'_> {
         &self.dynamics
     }
 
-    /// The augmented initial state: the plant's, integrator 0, filter state at the initial error
-    /// (so that an initial offset gives no derivative kick).
+    /// The augmented initial state: the plant's, integrator 0, filter state at the initial
+    /// measurement (so that an initial offset gives no derivative kick).
     pub fn x0(&self, plant: &DVector<f64>) -> DVector<f64> {
         let d = &self.dynamics;
         let mut x = DVector::zeros(d.dim());
@@ -531,7 +540,7 @@ impl ClosedLoop<'_> {
             if let Some(i) = p.filt {
                 let mut w = DVector::zeros(d.n_inputs());
                 (d.road)(0.0, &mut w);
-                x[i] = p.c.dot(plant) + p.dr.dot(&w);
+                x[i] = p.c.dot(plant) + p.dy.dot(&w);
             }
         }
         x
@@ -722,8 +731,10 @@ pub fn closed_loop<'a>(
             // y_ss(r) = G_dc,r r with G_dc,r = D_r − C A⁻¹ B_r = D_r + C x_ss
             let gdc = d.rows(0, nr).transpose() + c.transpose() * &xss;
             let mut dr = DVector::zeros(nin);
+            let mut dy = DVector::zeros(nin);
             for i in 0..nr {
                 dr[i] = d[i] - gdc[i];
+                dy[i] = d[i];
             }
             let du = d[nr + act];
             let beta = if p.kd != 0.0 { p.kd / p.tf } else { 0.0 };
@@ -747,7 +758,8 @@ pub fn closed_loop<'a>(
                 n + extra - 1
             });
             let m = n + extra;
-            // u = γ(−α c x − α dr w − Ki ξ + β z)
+            // u = −Kp e − Ki ξ − β (y − z), e = c x + dr w + du u, y = c x + dy w + du u:
+            // u = γ(−α c x − (Kp dr + β dy) w − Ki ξ + β z), α = Kp + β, γ = 1/(1 + α du)
             let mut f = DMatrix::zeros(na, m);
             for i in 0..n {
                 f[(act, i)] = -gam * alpha * c[i];
@@ -762,14 +774,15 @@ pub fn closed_loop<'a>(
             }
             let mut g = DMatrix::zeros(na, nin);
             for i in 0..nr {
-                g[(act, i)] = -gam * alpha * dr[i];
+                g[(act, i)] = -gam * (p.kp * dr[i] + beta * dy[i]);
             }
-            // e = E x_aug + H w
+            // e = E x_aug + H w, y = E x_aug + H_y w (same E: they differ only in the road)
             let mut e_row = f.row(act).transpose() * du;
             for i in 0..n {
                 e_row[i] += c[i];
             }
             let h_row = &dr + g.row(act).transpose() * du;
+            let hy_row = &dy + g.row(act).transpose() * du;
             let mut a_cl = DMatrix::zeros(m, m);
             a_cl.view_mut((0, 0), (n, n)).copy_from(&ss.a);
             let plant_u = &bu * &f;
@@ -786,13 +799,14 @@ pub fn closed_loop<'a>(
                 let mut r = e_row.clone();
                 r[i] -= 1.0;
                 a_cl.set_row(i, &(r.transpose() / p.tf));
-                b_cl.set_row(i, &(h_row.transpose() / p.tf));
+                b_cl.set_row(i, &(hy_row.transpose() / p.tf));
             }
             let limits = limits_for(mech, p.umax, &[act]);
             let aux = PidAux {
                 act,
                 c: c.clone(),
                 dr,
+                dy,
                 du,
                 ui: -gam * p.ki,
                 integ,

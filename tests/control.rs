@@ -725,3 +725,47 @@ fn metric_outputs_by_name() {
         control::compare::metric_outputs("m", &names(&["body", "travel"])).expect_err("missing");
     assert!(e.to_string().contains("no output 'body_accel'"), "{e}");
 }
+
+/// Peak |u| of a quarter-car run on a 5 cm road step at t = 0 with `controller`, N.
+fn peak_force_on_step(controller: &str) -> f64 {
+    let (code, out, err) = run_cli(&[
+        "simulate",
+        "quarter-car",
+        "--road",
+        "step:height=0.05",
+        "--controller",
+        controller,
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).expect("json");
+    v["forces"]["u"]
+        .as_array()
+        .expect("forces")
+        .iter()
+        .filter_map(|x| x.as_f64())
+        .fold(0.0f64, |a, b| a.max(b.abs()))
+}
+
+/// Derivative on measurement: `Kd` on `body` differentiates the body displacement, not the
+/// error `body − y_ss(r)` whose set-point jumps with the road step (that gave 25 000 N).
+/// `Kd s/(tf s + 1)·body = Kd/(tf s + 1)·body_velocity`: a filtered skyhook damper, close to
+/// `kp=500` on `body_velocity`. References: an independent SciPy closed loop, state
+/// `[zs, zu, vs, vu, zf]`, `ms vs' = −k(zs−zu) − c(vs−vu) + u`,
+/// `mu vu' = k(zs−zu) + c(vs−vu) − kt(zu − r) − u`, `zf' = (zs − zf)/tf`,
+/// `u = −Kd (zs − zf)/tf` (resp. `u = −500 vs`), quarter car 290/60 kg, 16812 N/m, 1000 N s/m,
+/// 190000 N/m, tf = 1 ms, r = 0.05 m from t = 0, exact ZOH by `scipy.linalg.expm` of
+/// `[[A, B h], [0, 0]]·1 ms`, max |u| over the samples t = 0..5 s.
+#[test]
+fn pid_derivative_acts_on_measurement_no_kick() {
+    let kd = peak_force_on_step("pid:output=body,kd=500,umax=none");
+    let kp_vel = peak_force_on_step("pid:output=body_velocity,kp=500,umax=none");
+    assert!(rel(kd, 174.39580308841752) < 1e-9, "kd on body: {kd} N");
+    assert!(
+        rel(kp_vel, 174.28820653426186) < 1e-9,
+        "kp on velocity: {kp_vel} N"
+    );
+    // with a much faster filter the two laws coincide
+    let fast = peak_force_on_step("pid:output=body,kd=500,tf=1e-6,umax=none");
+    assert!(rel(fast, kp_vel) < 1e-3, "{fast} vs {kp_vel}");
+}
