@@ -310,7 +310,9 @@ fn comparison_table(
         Ok(r) => r,
     };
     type Get = fn(&crate::control::compare::RunMetrics) -> Option<f64>;
-    let metrics: [(&str, Get); 12] = [
+    // the tyre load's % of the static load and the force RMS share their rows: at 80x24 the
+    // table has 11 lines
+    let metrics: [(&str, Get); 10] = [
         ("accel peak|y| m/s²", |r| Some(r.body_accel_peak)),
         ("accel RMS m/s²", |r| Some(r.body_accel_rms)),
         ("body peak|y| m", |r| Some(r.body_peak)),
@@ -318,16 +320,14 @@ fn comparison_table(
         ("travel peak|y| m", |r| Some(r.travel_peak)),
         ("travel RMS m", |r| Some(r.travel_rms)),
         ("tyre defl peak|y| m", |r| Some(r.tire_deflection_peak)),
-        ("tyre load RMS N", |r| r.tire_load_rms),
-        ("tyre load RMS %", |r| r.tire_load_rms_pct),
+        ("tyre load RMS N (%)", |r| r.tire_load_rms),
         ("tyre lift-off % t", |r| r.lift_off_pct),
-        ("force peak|y| N", |r| Some(r.force_peak)),
-        ("force RMS N", |r| Some(r.force_rms)),
+        ("force peak|y|/RMS N", |r| Some(r.force_peak)),
     ];
-    let cell = |s: String| format!("{s:>10}");
+    let cell = |s: String| format!(" {s:>10}");
     let mut lines = vec![Line::from(Span::styled(
         format!(
-            "{:<19}{}",
+            "{:<20}{}",
             "metric",
             rows.iter()
                 .map(|r| cell(r.label.chars().take(10).collect()))
@@ -336,9 +336,20 @@ fn comparison_table(
         theme.title(),
     ))];
     for (name, get) in metrics {
-        let mut text = format!("{name:<19}");
+        let mut text = format!("{name:<20}");
         for r in rows {
             text.push_str(&cell(match get(r) {
+                Some(v) if name.starts_with("tyre load") => match r.tire_load_rms_pct {
+                    Some(p) => format!("{} ({}%)", crate::fmt_sig(v, 3), crate::fmt_sig(p, 2)),
+                    None => crate::fmt_sig(v, 4),
+                },
+                Some(v) if name.starts_with("force") => {
+                    format!(
+                        "{}/{}",
+                        crate::fmt_sig(v, 3),
+                        crate::fmt_sig(r.force_rms, 3)
+                    )
+                }
                 Some(v) => crate::fmt_sig(v, 4),
                 None if r.body_settling == "not_settled" && name.starts_with("settling") => {
                     "unsettled".into()
