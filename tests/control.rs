@@ -769,3 +769,145 @@ fn pid_derivative_acts_on_measurement_no_kick() {
     let fast = peak_force_on_step("pid:output=body,kd=500,tf=1e-6,umax=none");
     assert!(rel(fast, kp_vel) < 1e-3, "{fast} vs {kp_vel}");
 }
+
+/// Static wheel loads from the static equilibrium under gravity (g = 9.81 m/s²): the quarter
+/// car carries (290 + 60)·9.81 N; the half car's axles share the body as a beam on two
+/// supports: front (600·l2/(l1 + l2) + 45)·9.81, rear (600·l1/(l1 + l2) + 45)·9.81 N with
+/// l1 = 1.29 m (CG to front), l2 = 1.26 m.
+#[test]
+fn static_wheel_loads_from_equilibrium() {
+    let cat = Catalog::builtin().expect("catalog");
+    let loads = |id: &str| {
+        let m = cat.get(id).expect("model");
+        let mech = mechanics::assemble(&m, &m.defaults()).expect("assembles");
+        control::compare::static_tire_loads(&mech).expect("K invertible")
+    };
+    let q = loads("quarter-car");
+    assert_eq!(q.len(), 1);
+    assert!(rel(q[0].1, 350.0 * 9.81) < 1e-12, "{q:?}");
+    let h = loads("half-car");
+    let (l1, l2) = (1.29, 1.26);
+    assert!(
+        rel(h[0].1, (600.0 * l2 / (l1 + l2) + 45.0) * 9.81) < 1e-12,
+        "{h:?}"
+    );
+    assert!(
+        rel(h[1].1, (600.0 * l1 / (l1 + l2) + 45.0) * 9.81) < 1e-12,
+        "{h:?}"
+    );
+}
+
+fn compare_json(road: &str) -> serde_json::Value {
+    let (code, out, err) = run_cli(&["compare", "quarter-car", "--road", road, "--json"]);
+    assert_eq!(code, 0, "{err}");
+    serde_json::from_str(&out).expect("json")
+}
+
+fn simulate_output(road: &str, output: &str) -> Vec<f64> {
+    let (code, out, err) = run_cli(&[
+        "simulate",
+        "quarter-car",
+        "--road",
+        road,
+        "--output",
+        output,
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).expect("json");
+    v["series"][output]
+        .as_array()
+        .expect("series")
+        .iter()
+        .filter_map(|x| x.as_f64())
+        .collect()
+}
+
+/// Without tyre damping the dynamic tyre load is k_t·δ: its RMS is k_t·RMS(tire_deflection)
+/// (k_t = 190 000 N/m), in % of the static load 350·9.81 N; a tyre lifts off where
+/// k_t·δ > 350·9.81 N.
+#[test]
+fn tyre_load_rms_is_kt_times_rms_deflection() {
+    let road = "random:class=C,speed=20,seed=1";
+    let v = compare_json(road);
+    let d = simulate_output(road, "tire_deflection");
+    let rms_d = (d.iter().map(|x| x * x).sum::<f64>() / d.len() as f64).sqrt();
+    let run = &v["runs"][0];
+    let got = run["tire_load_rms"].as_f64().expect("tire_load_rms");
+    assert!(
+        rel(got, 190_000.0 * rms_d) < 1e-12,
+        "{got} vs {}",
+        190_000.0 * rms_d
+    );
+    let pct = run["tire_load_rms_pct"].as_f64().expect("pct");
+    assert!(rel(pct, 100.0 * got / (350.0 * 9.81)) < 1e-12);
+    let lift = d.iter().filter(|x| 190_000.0 * **x > 350.0 * 9.81).count() as f64;
+    let share = run["lift_off_pct"].as_f64().expect("lift_off_pct");
+    assert!((share - 100.0 * lift / d.len() as f64).abs() < 1e-12);
+}
+
+/// A 30 cm kerb throws the wheel off the ground (the unloading k_t·δ exceeds the static load
+/// 3433.5 N); a 1 cm kerb does not (linear: the largest unloading scales with the height, and
+/// the 5 cm kerb's is only just above the static load).
+#[test]
+fn tyre_lift_off_share_big_vs_small_road() {
+    let big = compare_json("step:height=0.3,at=1");
+    let small = compare_json("step:height=0.01,at=1");
+    let share = |v: &serde_json::Value| v["runs"][0]["lift_off_pct"].as_f64().expect("share");
+    assert!(share(&big) > 1.0, "big kerb: {}", share(&big));
+    assert_eq!(share(&small), 0.0);
+    let d = simulate_output("step:height=0.01,at=1", "tire_deflection");
+    let max_unload = d
+        .iter()
+        .fold(f64::NEG_INFINITY, |a, x| a.max(190_000.0 * x));
+    assert!(max_unload < 350.0 * 9.81, "{max_unload}");
+}
+
+/// In a comparison every run uses the passive run's settling band: 2 % of the static change
+/// of the body (0.05 m step: 0.001 m), or of the passive peak |body| on a bump (static change 0).
+#[test]
+fn comparison_uses_the_passive_band() {
+    for (road, band) in [
+        ("step:height=0.05,at=1", Some(0.001)),
+        ("bump:height=0.05,length=2,speed=10,at=0.5", None),
+    ] {
+        let (code, out, err) = run_cli(&[
+            "compare",
+            "quarter-car",
+            "--road",
+            road,
+            "--controller",
+            "pid:output=body_velocity,kp=2000",
+            "--json",
+        ]);
+        assert_eq!(code, 0, "{err}");
+        let v: serde_json::Value = serde_json::from_str(&out).expect("json");
+        let runs = v["runs"].as_array().expect("runs");
+        let b0 = runs[0]["body_settling_band"].as_f64().expect("band");
+        let want = band.unwrap_or(0.02 * runs[0]["body_peak"].as_f64().expect("peak"));
+        assert!(rel(b0, want) < 1e-12, "{road}: {b0} vs {want}");
+        assert_ne!(runs[0]["body_peak"], runs[1]["body_peak"]);
+        assert_eq!(runs[1]["body_settling_band"].as_f64(), Some(b0), "{road}");
+    }
+}
+
+/// On a random road the comparison has no settling time: `null` with status "not_applicable",
+/// and "–" in the table.
+#[test]
+fn comparison_no_settling_on_random_road() {
+    let v = compare_json("random:class=C,speed=20,seed=1");
+    assert!(v["runs"][0]["body_settling_time"].is_null());
+    assert_eq!(v["runs"][0]["body_settling"], "not_applicable");
+    let (code, out, _) = run_cli(&[
+        "compare",
+        "quarter-car",
+        "--road",
+        "random:class=C,speed=20,seed=1",
+    ]);
+    assert_eq!(code, 0);
+    let row = out
+        .lines()
+        .find(|l| l.starts_with("body settle"))
+        .expect("row");
+    assert!(row.contains('–') && !row.contains("10"), "{row}");
+}

@@ -426,3 +426,136 @@ fn full_car_modes() {
         close(*z, wz, 1e-7, "full-car ζ");
     }
 }
+
+/// A simulation of a built-in model (parameters `set`), as the CLI would run it.
+fn series_of(id: &str, set: &[(&str, f64)], sim: Simulation) -> suspension_lab::experiment::Series {
+    let mut e = Experiment::new(builtin(id), Kind::Simulate(sim));
+    for (k, v) in set {
+        e.set(k, *v).unwrap();
+    }
+    match e.run().unwrap() {
+        Outcome::Series(s) => s,
+        _ => unreachable!(),
+    }
+}
+
+fn body_metrics_for_step_at(at: f64) -> analysis::Metrics {
+    let s = series_of(
+        "quarter-car",
+        &[],
+        Simulation {
+            roads: vec![RoadSpec::parse(&format!("step:height=0.05,at={at}")).unwrap()],
+            outputs: vec!["body".into()],
+            dt: 5e-4,
+            t_end: at + 10.0,
+            ..Default::default()
+        },
+    );
+    let y = s.output("body").unwrap();
+    analysis::metrics(&s.t, y, s.final_values[0], &s.event)
+}
+
+/// t_peak and settling count from the first input event: moving the step from 0.5 s to 2 s
+/// leaves them unchanged (they were 3.1 and 4.6 s from t = 0), and both equal the reference
+/// step response of values.md "Quarter car: step response" (a step at 0, SciPy).
+#[test]
+fn metrics_count_from_the_step_not_from_t0() {
+    let a = body_metrics_for_step_at(0.5);
+    let b = body_metrics_for_step_at(2.0);
+    assert!((a.peak_time - b.peak_time).abs() < 1e-9, "{a:?} vs {b:?}");
+    let (ta, tb) = (a.settling.time().unwrap(), b.settling.time().unwrap());
+    assert!((ta - tb).abs() < 1e-9, "settling {ta} vs {tb}");
+    assert!(
+        (a.peak_time - 0.38346966703137436).abs() <= 5e-4,
+        "{}",
+        a.peak_time
+    );
+    assert!((ta - 2.643700994341463).abs() <= 5e-4, "settling {ta}");
+    // band: 2 % of the static change 0.05 m
+    assert!((a.band - 0.001).abs() < 1e-15, "band {}", a.band);
+}
+
+/// A response still outside its band at t_end is "not settled" (never t_end), and the
+/// static value and the value at t_end are two numbers: half car, c = 500, unit step on the
+/// front input, t_end = 2 s: static 1 (the body follows the road), front_body(2 s) =
+/// 1.0876300408904456 (values.md "Half car: step response", SciPy).
+#[test]
+fn unsettled_response_and_static_vs_at_t_end() {
+    let s = series_of(
+        "half-car",
+        &[("c", 500.0)],
+        Simulation {
+            roads: vec![RoadSpec::parse("front=step:height=1").unwrap()],
+            outputs: vec!["front_body".into()],
+            t_end: 2.0,
+            ..Default::default()
+        },
+    );
+    let y = s.output("front_body").unwrap();
+    let m = analysis::metrics(&s.t, y, s.final_values[0], &s.event);
+    assert_eq!(m.settling, analysis::Settling::NotSettled);
+    assert!((m.static_value.unwrap() - 1.0).abs() < 1e-12);
+    assert!(
+        (m.at_t_end - 1.0876300408904456).abs() < 1e-10,
+        "{}",
+        m.at_t_end
+    );
+    let text = suspension_lab::report::series_text(&s);
+    assert!(text.contains("not settled"), "{text}");
+    assert!(
+        text.contains("t_peak and settling from the step at 0 s"),
+        "{text}"
+    );
+    assert!(
+        text.contains("static") && text.contains("at t_end"),
+        "{text}"
+    );
+}
+
+/// Sine and random roads keep the car moving: no settling time, static value or overshoot.
+#[test]
+fn no_settling_on_sine_or_random_roads() {
+    for road in [
+        "sine:amplitude=0.01,freq=1.5",
+        "random:class=C,speed=20,seed=1",
+    ] {
+        let s = series_of(
+            "quarter-car",
+            &[],
+            Simulation {
+                roads: vec![RoadSpec::parse(road).unwrap()],
+                outputs: vec!["body".into()],
+                t_end: 3.0,
+                ..Default::default()
+            },
+        );
+        let m = analysis::metrics(&s.t, s.output("body").unwrap(), s.final_values[0], &s.event);
+        assert_eq!(m.settling, analysis::Settling::NotApplicable, "{road}");
+        assert_eq!((m.static_value, m.overshoot_pct), (None, None), "{road}");
+        assert!(!s.event.settles, "{road}");
+        let text = suspension_lab::report::series_text(&s);
+        assert!(text.contains("no settling time"), "{text}");
+    }
+}
+
+/// An initial condition is an event at t = 0; its static change is 0, so the band is 2 % of
+/// peak |y| (the initial offset here) and there is no overshoot.
+#[test]
+fn initial_condition_band_from_peak() {
+    let s = series_of(
+        "quarter-car",
+        &[],
+        Simulation {
+            initial: vec![("body".into(), 0.02)],
+            outputs: vec!["body".into()],
+            t_end: 8.0,
+            ..Default::default()
+        },
+    );
+    assert_eq!(s.event.kind, "initial condition");
+    let m = analysis::metrics(&s.t, s.output("body").unwrap(), s.final_values[0], &s.event);
+    assert!((m.peak - 0.02).abs() < 1e-15);
+    assert!((m.band - 0.02 * 0.02).abs() < 1e-15);
+    assert_eq!(m.overshoot_pct, None);
+    assert!(m.settling.time().is_some());
+}

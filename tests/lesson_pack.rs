@@ -127,3 +127,45 @@ fn example_pack_adds_a_model_and_lessons_without_rust() {
     );
     assert_eq!(pack.lessons.len(), 2);
 }
+
+/// `static_value(OUTPUT)` is the DC value for the road at t_end, `at_t_end(OUTPUT)` the last
+/// sample, and `final(OUTPUT)` an alias of `static_value`. Half car, c = 500, unit step on the
+/// front input, t_end = 2 s: static 1 (the body follows the road), front_body(2 s) =
+/// 1.0876300408904456 (tests/reference/values.md "Half car: step response", SciPy). On a sine
+/// road there is no static value.
+#[test]
+fn static_value_at_t_end_and_final_alias() {
+    let dir = std::env::temp_dir().join(format!("suspension-lab-answers-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    std::fs::write(
+        dir.join("pack.toml"),
+        "format_version = 1\nid = \"answers\"\ntitle = \"Answers\"\nlessons = [\"01-a.md\"]\n",
+    )
+    .expect("write");
+    let q = |id: &str, answer: &str, road: &str| {
+        format!(
+            "```question\nid = \"{id}\"\nprompt = \"?\"\nanswer = \"{answer}\"\nset = {{ c = 500 }}\nroad = [\"{road}\"]\nt_end = 2\ntolerance = 0.01\n```\n\n"
+        )
+    };
+    let step = "front=step:height=1";
+    let mut md =
+        String::from("+++\nid = \"a\"\ntitle = \"A\"\nmodel = \"half-car\"\n+++\n\n# A\n\n");
+    md += &q("static", "static_value(front_body)", step);
+    md += &q("end", "at_t_end(front_body)", step);
+    md += &q("final", "final(front_body)", step);
+    md += &q(
+        "sine",
+        "static_value(front_body)",
+        "front=sine:amplitude=0.01,freq=1",
+    );
+    std::fs::write(dir.join("01-a.md"), md).expect("write");
+    let pack = Pack::load(&dir).expect("pack loads");
+    let _ = std::fs::remove_dir_all(&dir);
+    let qs: Vec<_> = pack.lessons[0].questions().collect();
+    let v = |i: usize| qs[i].answer_value();
+    assert!((v(0).expect("static") - 1.0).abs() < 1e-12);
+    assert!((v(1).expect("at_t_end") - 1.0876300408904456).abs() < 1e-10);
+    assert_eq!(v(2), v(0), "final() is static_value()");
+    let e = v(3).expect_err("no static value on a sine road");
+    assert!(e.contains("at_t_end"), "{e}");
+}
