@@ -288,11 +288,27 @@ impl InputEvent {
 
     /// "t_peak and settling from the step at 1 s" (for table headers).
     pub fn describe(&self) -> String {
-        let what = if self.settles {
+        self.describe_with(if self.settles {
             "t_peak and settling"
         } else {
             "t_peak"
-        };
+        })
+    }
+
+    /// "settling from the step at 1 s" / "no settling time on a random road" (tables without
+    /// t_peak).
+    pub fn describe_settling(&self) -> String {
+        if self.settles {
+            self.describe_with("settling")
+        } else {
+            format!(
+                "no settling time on a {} road",
+                self.kind.trim_end_matches(" road")
+            )
+        }
+    }
+
+    fn describe_with(&self, what: &str) -> String {
         let from = match self.kind.as_str() {
             "initial condition" | "free response" | "random road" => {
                 format!("from t = 0 ({})", self.kind)

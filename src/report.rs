@@ -376,7 +376,7 @@ pub fn comparison_text(c: &crate::control::compare::Comparison, road: &str) -> S
     let _ = writeln!(
         out,
         "({}; static wheel load {})",
-        c.event.describe(),
+        c.event.describe_settling(),
         if c.outputs.tires.is_empty() {
             "unknown: no tyre-deflection output is a model tyre's".to_string()
         } else {
