@@ -546,6 +546,16 @@ fn dispatch(
                         .collect();
                     v["forces"] = Value::Object(f);
                 }
+                // metrics as in the table: null settling_time unless settling == "settled"
+                let metrics: Map<String, Value> = metrics_of(&s)
+                    .into_iter()
+                    .map(|(n, m)| {
+                        let o = json!({"peak_abs": m.peak, "t_peak": m.peak_time, "static": m.static_value, "at_t_end": m.at_t_end, "overshoot_pct": m.overshoot_pct, "settling_time": m.settling.time(), "settling": m.settling.status(), "settling_band": m.band, "rms": m.rms});
+                        (n, o)
+                    })
+                    .collect();
+                v["metrics"] = Value::Object(metrics);
+                v["event"] = json!(s.event);
                 if let Some(t) = s.diverged_at {
                     v["diverged_at"] = json!(t);
                 }

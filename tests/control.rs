@@ -911,3 +911,32 @@ fn comparison_no_settling_on_random_road() {
         .expect("row");
     assert!(row.contains('–') && !row.contains("10"), "{row}");
 }
+
+/// `simulate --json` metrics: an unsettled run has `settling_time: null` and
+/// `settling: "not_settled"`; static 1 vs at_t_end 1.0876300408904456 (half car, c = 500, unit
+/// front step, t_end 2 s; values.md "Half car: step response", SciPy).
+#[test]
+fn simulate_json_metrics_not_settled() {
+    let (code, out, err) = run_cli(&[
+        "simulate",
+        "half-car",
+        "--set",
+        "c=500",
+        "--road",
+        "front=step:height=1",
+        "--output",
+        "front_body",
+        "--t-end",
+        "2",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).expect("json");
+    let m = &v["metrics"]["front_body"];
+    assert!(m["settling_time"].is_null(), "{m}");
+    assert_eq!(m["settling"], "not_settled");
+    assert_eq!(m["static"].as_f64(), Some(1.0));
+    let end = m["at_t_end"].as_f64().expect("at_t_end");
+    assert!((end - 1.0876300408904456).abs() < 1e-10, "{end}");
+    assert_eq!(v["event"]["kind"], "step");
+}
