@@ -200,6 +200,8 @@ pub struct RunMetrics {
     pub body_settling: String,
     /// Half-width of the 2 % band used (the passive run's), m.
     pub body_settling_band: f64,
+    /// The first input event the settling time counts from, s.
+    pub settling_from: f64,
     pub travel_peak: f64,
     pub travel_rms: f64,
     pub tire_deflection_peak: f64,
@@ -324,6 +326,7 @@ pub fn run_metrics(
         body_settling_time: body.settling.time(),
         body_settling: body.settling.status().to_string(),
         body_settling_band: body.band,
+        settling_from: s.event.t0,
         travel_peak,
         travel_rms,
         tire_deflection_peak: tire_peak,

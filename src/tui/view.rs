@@ -335,7 +335,19 @@ fn comparison_table(
         ),
         theme.title(),
     ))];
+    // settling counts from the first input event: say which when it is not t = 0
+    let t0 = rows.first().map_or(0.0, |r| r.settling_from);
+    let settle_name = if t0 > 0.0 {
+        format!("settle s from {}", crate::fmt_sig(t0, 3))
+    } else {
+        "settling 2% s".to_string()
+    };
     for (name, get) in metrics {
+        let name = if name.starts_with("settling") {
+            settle_name.as_str()
+        } else {
+            name
+        };
         let mut text = format!("{name:<20}");
         for r in rows {
             text.push_str(&cell(match get(r) {
@@ -351,7 +363,7 @@ fn comparison_table(
                     )
                 }
                 Some(v) => crate::fmt_sig(v, 4),
-                None if r.body_settling == "not_settled" && name.starts_with("settling") => {
+                None if r.body_settling == "not_settled" && name.starts_with("settl") => {
                     "unsettled".into()
                 }
                 None => "–".into(),
