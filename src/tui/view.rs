@@ -309,22 +309,25 @@ fn comparison_table(
         }
         Ok(r) => r,
     };
-    type Get = fn(&crate::control::compare::RunMetrics) -> f64;
-    let metrics: [(&str, Get); 9] = [
-        ("accel peak m/s²", |r| r.body_accel_peak),
-        ("accel RMS m/s²", |r| r.body_accel_rms),
-        ("body peak m", |r| r.body_peak),
+    type Get = fn(&crate::control::compare::RunMetrics) -> Option<f64>;
+    // the tyre load's % of the static load and the force RMS share their rows: at 80x24 the
+    // table has 11 lines
+    let metrics: [(&str, Get); 10] = [
+        ("accel peak|y| m/s²", |r| Some(r.body_accel_peak)),
+        ("accel RMS m/s²", |r| Some(r.body_accel_rms)),
+        ("body peak|y| m", |r| Some(r.body_peak)),
         ("settling 2% s", |r| r.body_settling_time),
-        ("travel peak m", |r| r.travel_peak),
-        ("travel RMS m", |r| r.travel_rms),
-        ("tyre defl. peak m", |r| r.tire_deflection_peak),
-        ("force peak N", |r| r.force_peak),
-        ("force RMS N", |r| r.force_rms),
+        ("travel peak|y| m", |r| Some(r.travel_peak)),
+        ("travel RMS m", |r| Some(r.travel_rms)),
+        ("tyre defl peak|y| m", |r| Some(r.tire_deflection_peak)),
+        ("tyre load RMS N (%)", |r| r.tire_load_rms),
+        ("tyre lift-off % t", |r| r.lift_off_pct),
+        ("force peak|y|/RMS N", |r| Some(r.force_peak)),
     ];
-    let cell = |s: String| format!("{s:>10}");
+    let cell = |s: String| format!(" {s:>10}");
     let mut lines = vec![Line::from(Span::styled(
         format!(
-            "{:<17}{}",
+            "{:<20}{}",
             "metric",
             rows.iter()
                 .map(|r| cell(r.label.chars().take(10).collect()))
@@ -332,10 +335,39 @@ fn comparison_table(
         ),
         theme.title(),
     ))];
+    // settling counts from the first input event: say which when it is not t = 0
+    let t0 = rows.first().map_or(0.0, |r| r.settling_from);
+    let settle_name = if t0 > 0.0 {
+        format!("settle s from {}", crate::fmt_sig(t0, 3))
+    } else {
+        "settling 2% s".to_string()
+    };
     for (name, get) in metrics {
-        let mut text = format!("{name:<17}");
+        let name = if name.starts_with("settling") {
+            settle_name.as_str()
+        } else {
+            name
+        };
+        let mut text = format!("{name:<20}");
         for r in rows {
-            text.push_str(&cell(crate::fmt_sig(get(r), 4)));
+            text.push_str(&cell(match get(r) {
+                Some(v) if name.starts_with("tyre load") => match r.tire_load_rms_pct {
+                    Some(p) => format!("{} ({}%)", crate::fmt_sig(v, 3), crate::fmt_sig(p, 2)),
+                    None => crate::fmt_sig(v, 4),
+                },
+                Some(v) if name.starts_with("force") => {
+                    format!(
+                        "{}/{}",
+                        crate::fmt_sig(v, 3),
+                        crate::fmt_sig(r.force_rms, 3)
+                    )
+                }
+                Some(v) => crate::fmt_sig(v, 4),
+                None if r.body_settling == "not_settled" && name.starts_with("settl") => {
+                    "unsettled".into()
+                }
+                None => "–".into(),
+            }));
         }
         lines.push(Line::from(text));
     }
