@@ -16,16 +16,56 @@ pub struct UndampedMode {
     pub scaled: DVector<f64>,
 }
 
-/// A damped mode from an eigenvalue `λ` of A (one of each complex pair, Im λ ≥ 0).
+/// Relative tolerance below which a part of an eigenvalue is round-off: `|Re λ| ≤ 1e-9·|λ|`
+/// is an undamped (purely imaginary) eigenvalue, `|Im λ| ≤ 1e-9·|λ|` a real one.
+pub const EIG_TOL: f64 = 1e-9;
+
+/// An eigenvalue with its round-off parts set to zero: `Re λ = 0` when `|Re λ| ≤ 1e-9·|λ|`
+/// (an undamped mode: c = 0 gives `Re λ ≈ ±5e-15`, which must read ζ = 0, not ζ = −5e-15), and
+/// `Im λ = 0` when `|Im λ| ≤ 1e-9·|λ|`. The one test of "on the imaginary axis" used for ζ, the
+/// fixed-step stability limits and unbounded Bode peaks.
+pub fn clean_eigenvalue(l: Complex<f64>) -> Complex<f64> {
+    let r = l.norm();
+    Complex::new(
+        if l.re.abs() <= EIG_TOL * r { 0.0 } else { l.re },
+        if l.im.abs() <= EIG_TOL * r { 0.0 } else { l.im },
+    )
+}
+
+/// True when `λ ≠ 0` lies on the imaginary axis (within [`EIG_TOL`]): an undamped mode.
+pub fn is_undamped(l: Complex<f64>) -> bool {
+    let l = clean_eigenvalue(l);
+    l.re == 0.0 && l.im != 0.0
+}
+
+/// Damping ratio `ζ = −Re λ/|λ|` of a cleaned eigenvalue (exactly 0 for an undamped mode, 1
+/// for a negative real eigenvalue as MATLAB's `damp`; 1 for λ = 0).
+pub fn damping_ratio(l: Complex<f64>) -> f64 {
+    let l = clean_eigenvalue(l);
+    let wn = l.norm();
+    if wn > 0.0 {
+        -l.re / wn + 0.0 // + 0.0 turns −0 into 0
+    } else {
+        1.0
+    }
+}
+
+/// A damped mode from an eigenvalue `λ` of A (one of each complex pair, Im λ ≥ 0; a real
+/// eigenvalue is a mode of its own).
 #[derive(Debug, Clone)]
 pub struct DampedMode {
+    /// The eigenvalue, cleaned by [`clean_eigenvalue`].
     pub eigenvalue: Complex<f64>,
-    /// Natural frequency `|λ|/2π`, Hz.
+    /// Natural frequency `f_n = ω_n/2π = |λ|/2π`, Hz (MATLAB `damp`'s; also for a real λ).
     pub freq_hz: f64,
-    /// Damped frequency `Im λ/2π`, Hz.
+    /// Damped frequency `f_d = ω_d/2π = Im λ/2π`, Hz (0 for a real λ).
     pub damped_freq_hz: f64,
-    /// `ζ = −Re λ/|λ|`.
+    /// `ζ = −Re λ/|λ|` (1 for a negative real λ, as MATLAB's `damp`; 0 when undamped).
     pub damping_ratio: f64,
+    /// A real eigenvalue: a non-oscillating (first-order) decay `e^{λt}`, not a vibration.
+    pub real: bool,
+    /// For a real λ ≠ 0: the time constant `τ = −1/λ`, s (negative for a growing λ > 0).
+    pub time_constant_s: Option<f64>,
 }
 
 /// Both kinds of modes of one model.
@@ -70,19 +110,23 @@ pub fn undamped_modes(mech: &Mechanics) -> Result<Vec<UndampedMode>, LtiError> {
     Ok(modes)
 }
 
-/// Damped modes: eigenvalues of A, one of each complex pair, sorted by natural frequency.
+/// Damped modes: eigenvalues of A, one of each complex pair and every real one, sorted by
+/// natural frequency `|λ|/2π` (so real eigenvalues sit among the pairs, as in MATLAB's `damp`).
 pub fn damped_modes(sys: &StateSpace) -> Result<Vec<DampedMode>, LtiError> {
     let eigs = sys.eigenvalues()?;
     let mut modes: Vec<DampedMode> = eigs
         .into_iter()
+        .map(clean_eigenvalue)
         .filter(|l| l.im >= 0.0)
         .map(|l| {
-            let wn = l.norm();
+            let real = l.im == 0.0;
             DampedMode {
                 eigenvalue: l,
-                freq_hz: wn / TAU,
+                freq_hz: l.norm() / TAU,
                 damped_freq_hz: l.im / TAU,
-                damping_ratio: if wn > 0.0 { -l.re / wn } else { 1.0 },
+                damping_ratio: damping_ratio(l),
+                real,
+                time_constant_s: (real && l.re != 0.0).then(|| -1.0 / l.re),
             }
         })
         .collect();
@@ -103,7 +147,12 @@ pub fn modes(mech: &Mechanics, sys: &StateSpace) -> Result<Modes, LtiError> {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Peak {
     pub f_hz: f64,
+    /// `20 log10 |G|` at the peak; `+∞` when `unbounded`.
     pub magnitude_db: f64,
+    /// An undamped pole `λ = ±j2πf` (Re λ = 0 within [`EIG_TOL`]) that the transfer function
+    /// does not cancel: `|G(j2πf)|` is infinite, and `f_hz` is the pole's frequency `Im λ/2π`
+    /// (the sampled grid's large values near it are not a peak value).
+    pub unbounded: bool,
 }
 
 /// Frequency response from one input to one output.
@@ -130,7 +179,9 @@ pub fn log_grid(f_min: f64, f_max: f64, n: usize) -> Vec<f64> {
 }
 
 /// Bode magnitude `20 log10 |G(j2πf)|` and unwrapped phase of `G = C(jωI − A)⁻¹B + D` on a log
-/// grid, with resonance peaks (local maxima, refined by golden-section search in log f).
+/// grid, with resonance peaks sorted by frequency: the local maxima, refined by golden-section
+/// search in log f, and an unbounded peak at each undamped pole `G` does not cancel (which
+/// replaces the grid's local maximum beside it).
 pub fn bode(
     sys: &StateSpace,
     input: usize,
@@ -157,13 +208,24 @@ pub fn bode(
         prev = Some(ph);
         phase_deg.push(ph);
     }
-    let mut peaks = Vec::new();
+    let poles = undamped_poles(sys, &mut ev, f_min, f_max)?;
+    let mut peaks: Vec<Peak> = poles
+        .iter()
+        .map(|&f| Peak {
+            f_hz: f,
+            magnitude_db: f64::INFINITY,
+            unbounded: true,
+        })
+        .collect();
     for i in 1..f_hz.len().saturating_sub(1) {
         let (a, b, c) = (magnitude_db[i - 1], magnitude_db[i], magnitude_db[i + 1]);
-        if b > a && b >= c && b.is_finite() {
-            peaks.push(refine_peak(&mut ev, f_hz[i - 1], f_hz[i + 1]));
+        // a local maximum next to an undamped pole is that pole's (unbounded) peak
+        let (lo, hi) = (f_hz[i - 1], f_hz[i + 1]);
+        if b > a && b >= c && b.is_finite() && !poles.iter().any(|&f| f >= lo && f <= hi) {
+            peaks.push(refine_peak(&mut ev, lo, hi));
         }
     }
+    peaks.sort_by(|a, b| a.f_hz.total_cmp(&b.f_hz));
     let in_unit = if input < sys.n_road { "m" } else { "N" };
     let unit = format!(
         "{}/{in_unit}",
@@ -178,6 +240,41 @@ pub fn bode(
         phase_deg,
         peaks,
     })
+}
+
+/// Frequencies (Hz, ascending, in `[f_min, f_max]`) of the undamped poles of A (Re λ = 0 within
+/// [`EIG_TOL`], Im λ > 0) that `G` does not cancel. A pole the input cannot excite or the output
+/// cannot see leaves `G` finite there; one that stays grows like `|r|/|ω − ω_p|`. The test:
+/// `|G|` at `ω_p(1 ± 1e-6)` is more than 10 times `|G|` at `ω_p(1 ± 1e-3)` (a simple pole gives
+/// 1000, a cancelled one about 1).
+fn undamped_poles(
+    sys: &StateSpace,
+    ev: &mut FrequencyEvaluator,
+    f_min: f64,
+    f_max: f64,
+) -> Result<Vec<f64>, LtiError> {
+    let mut out: Vec<f64> = Vec::new();
+    for l in sys.eigenvalues()? {
+        let l = clean_eigenvalue(l);
+        if !(is_undamped(l) && l.im > 0.0) {
+            continue;
+        }
+        let f = l.im / TAU;
+        if f < f_min || f > f_max || out.iter().any(|&g| (g - f).abs() <= EIG_TOL * f) {
+            continue;
+        }
+        let mut at = |rel: f64| {
+            ev.eval(l.im * (1.0 - rel))
+                .norm()
+                .max(ev.eval(l.im * (1.0 + rel)).norm())
+        };
+        let (near, far) = (at(1e-6), at(1e-3));
+        if near > 10.0 * far {
+            out.push(f);
+        }
+    }
+    out.sort_by(f64::total_cmp);
+    Ok(out)
 }
 
 /// Golden-section search for the maximum of |G| between `lo` and `hi` Hz (in log f).
@@ -207,6 +304,7 @@ fn refine_peak(ev: &mut FrequencyEvaluator, lo: f64, hi: f64) -> Peak {
     Peak {
         f_hz: 10f64.powf(lf),
         magnitude_db: 20.0 * mag(lf).log10(),
+        unbounded: false,
     }
 }
 

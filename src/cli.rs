@@ -479,7 +479,14 @@ fn dispatch(
                 let dam: Vec<Value> = m
                     .damped
                     .iter()
-                    .map(|d| json!({"eigenvalue": [d.eigenvalue.re, d.eigenvalue.im], "freq_hz": d.freq_hz, "damped_freq_hz": d.damped_freq_hz, "damping_ratio": d.damping_ratio}))
+                    .map(|d| {
+                        // freq_hz and damping_ratio as MATLAB's damp (ζ = 1 for a real λ)
+                        let mut v = json!({"eigenvalue": [d.eigenvalue.re, d.eigenvalue.im], "freq_hz": d.freq_hz, "natural_freq_hz": d.freq_hz, "damped_freq_hz": d.damped_freq_hz, "damping_ratio": d.damping_ratio, "real": d.real});
+                        if let Some(tau) = d.time_constant_s {
+                            v["time_constant_s"] = json!(tau);
+                        }
+                        v
+                    })
                     .collect();
                 return w(
                     out,
@@ -601,7 +608,14 @@ fn dispatch(
                 let peaks: Vec<Value> = fr
                     .peaks
                     .iter()
-                    .map(|p| json!({"f_hz": p.f_hz, "magnitude_db": p.magnitude_db}))
+                    .map(|p| {
+                        // JSON has no infinity: an unbounded peak has no magnitude_db
+                        if p.unbounded {
+                            json!({"f_hz": p.f_hz, "unbounded": true})
+                        } else {
+                            json!({"f_hz": p.f_hz, "magnitude_db": p.magnitude_db, "unbounded": false})
+                        }
+                    })
                     .collect();
                 let v = json!({"model": model.id, "from": fr.from, "to": fr.to, "unit": fr.unit, "f_hz": fr.f_hz, "magnitude_db": fr.magnitude_db, "phase_deg": fr.phase_deg, "peaks": peaks});
                 return w(out, &format!("{v}\n"));

@@ -354,13 +354,21 @@ impl Experiment {
         };
         // the stability limit matters for the fixed-step methods only (an eigenvalue solve
         // is not free on a slider move)
-        let stability_limit = match s.method {
-            Method::Euler | Method::Rk4 => {
-                let eigs = crate::lti::eigenvalues(&a_eff).unwrap_or_default();
-                solve::stability_limit(s.method, &eigs)
-            }
-            _ => None,
+        let eigs = match s.method {
+            Method::Euler | Method::Rk4 => crate::lti::eigenvalues(&a_eff).unwrap_or_default(),
+            _ => Vec::new(),
         };
+        let stability_limit = solve::stability_limit(s.method, &eigs);
+        // Euler's |1 + hλ| > 1 for every h > 0 when Re λ = 0
+        if s.method == Method::Euler {
+            if let Some(l) = eigs.iter().find(|l| analysis::is_undamped(**l)) {
+                warnings.push(format!(
+                    "no time step is stable for an undamped mode (λ = ±{}j 1/s, {} Hz): Euler's |1 + hλ| > 1 for every step, so the numerical solution grows without bound",
+                    crate::fmt_sig(l.im.abs(), 4),
+                    crate::fmt_sig(l.im.abs() / std::f64::consts::TAU, 4)
+                ));
+            }
+        }
         if let Some(lim) = stability_limit {
             if s.dt > lim {
                 warnings.push(format!(

@@ -191,11 +191,15 @@ pub fn series_text(s: &Series) -> String {
     out
 }
 
-/// Mode tables: undamped (frequency and scaled shape) and damped (eigenvalue, ζ).
+/// Mode tables: undamped (frequency and scaled shape), the oscillatory damped modes
+/// (eigenvalue, `f_n = |λ|/2π`, `f_d = Im λ/2π`, ζ) and, apart, the real eigenvalues with their
+/// time constants. Damped modes keep one numbering (by |λ|, as `--json` and the answer
+/// functions), so a real eigenvalue's number is missing from the oscillatory table.
 pub fn modes_text(model: &str, m: &Modes) -> String {
-    let mut out =
-        format!("model {model}: undamped modes (K − ω²M)φ = 0, shapes scaled to max |φ| = 1\n");
-    let mut hdr = vec!["mode".to_string(), "f Hz".to_string()];
+    let mut out = format!(
+        "model {model}: undamped modes (K − ω²M)φ = 0, f_n = ω/2π, shapes scaled to max |φ| = 1\n"
+    );
+    let mut hdr = vec!["mode".to_string(), "f_n Hz".to_string()];
     hdr.extend(m.dofs.iter().cloned());
     let h: Vec<&str> = hdr.iter().map(|s| s.as_str()).collect();
     let rows: Vec<Vec<String>> = m
@@ -222,11 +226,14 @@ pub fn modes_text(model: &str, m: &Modes) -> String {
         })
         .collect();
     out.push_str(&table(&h, &rows));
-    out.push_str("\ndamped modes (eigenvalues λ of A; f_n = |λ|/2π, ζ = −Re λ/|λ|)\n");
+    out.push_str(
+        "\ndamped modes (eigenvalues λ of A, one of each pair; natural f_n = |λ|/2π, damped f_d = Im λ/2π, ζ = −Re λ/|λ|)\n",
+    );
     let rows: Vec<Vec<String>> = m
         .damped
         .iter()
         .enumerate()
+        .filter(|(_, d)| !d.real)
         .map(|(i, d)| {
             vec![
                 format!("{}", i + 1),
@@ -242,6 +249,26 @@ pub fn modes_text(model: &str, m: &Modes) -> String {
         &["mode", "Re λ 1/s", "Im λ rad/s", "f_n Hz", "f_d Hz", "ζ"],
         &rows,
     ));
+    let real: Vec<Vec<String>> = m
+        .damped
+        .iter()
+        .enumerate()
+        .filter(|(_, d)| d.real)
+        .map(|(i, d)| {
+            vec![
+                format!("{}", i + 1),
+                num(d.eigenvalue.re),
+                d.time_constant_s.map(num).unwrap_or_else(|| "-".into()),
+            ]
+        })
+        .collect();
+    if !real.is_empty() {
+        out.push_str(
+            "\nreal eigenvalues (no oscillation: the response decays as e^(λt), time constant τ = −1/λ;\n\
+             MATLAB's damp and --json list them with ζ = 1 and f_n = |λ|/2π, which is not critical damping)\n",
+        );
+        out.push_str(&table(&["mode", "λ 1/s", "τ s"], &real));
+    }
     out
 }
 
@@ -261,16 +288,31 @@ pub fn bode_text(model: &str, fr: &FrequencyResponse) -> String {
         .iter()
         .enumerate()
         .map(|(i, p)| {
-            vec![
-                format!("{}", i + 1),
-                num(p.f_hz),
-                fmt_sig(p.magnitude_db, 4),
-                fmt_sig(10f64.powf(p.magnitude_db / 20.0), 4),
-            ]
+            if p.unbounded {
+                vec![
+                    format!("{}", i + 1),
+                    num(p.f_hz),
+                    "unbounded".into(),
+                    "∞".into(),
+                ]
+            } else {
+                vec![
+                    format!("{}", i + 1),
+                    num(p.f_hz),
+                    fmt_sig(p.magnitude_db, 4),
+                    fmt_sig(10f64.powf(p.magnitude_db / 20.0), 4),
+                ]
+            }
         })
         .collect();
     out.push_str("resonance peaks\n");
     out.push_str(&table(&["peak", "f Hz", "|G| dB", "|G|"], &rows));
+    if fr.peaks.iter().any(|p| p.unbounded) {
+        out.push_str(
+            "unbounded: an undamped mode (Re λ = 0) at that frequency; |G| has no finite peak\n\
+             (the chart's values near it are just where the grid happens to fall)\n",
+        );
+    }
     let mag: Vec<(f64, f64)> = fr
         .f_hz
         .iter()
@@ -301,10 +343,11 @@ pub fn sorted_eigs(eigs: &[nalgebra::Complex<f64>]) -> Vec<nalgebra::Complex<f64
 fn eigen_rows(eigs: &[nalgebra::Complex<f64>]) -> Vec<Vec<String>> {
     sorted_eigs(eigs)
         .iter()
+        .map(|l| crate::analysis::clean_eigenvalue(*l))
         .filter(|l| l.im >= 0.0)
         .map(|l| {
             let wn = l.norm();
-            let zeta = if wn > 0.0 { -l.re / wn } else { 1.0 };
+            let zeta = crate::analysis::damping_ratio(l);
             vec![
                 fmt_sig(l.re, 6),
                 fmt_sig(l.im, 6),

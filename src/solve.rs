@@ -494,14 +494,18 @@ pub fn exact_with(
 }
 
 /// Largest stable fixed step of `method` for eigenvalues `eigs`, s. `None` when no step is
-/// stable (an eigenvalue with Re λ ≥ 0, which no explicit method damps) or for methods without
-/// a limit (exact, rk45).
+/// stable or for methods without a limit (exact, rk45). Eigenvalues are first cleaned by
+/// [`crate::analysis::clean_eigenvalue`] (`|Re λ| ≤ 1e-9·|λ|` is 0: an undamped mode).
 ///
-/// Euler: `|1 + hλ| ≤ 1` ⇔ `h ≤ −2 Re λ / |λ|²`. RK4: the first `h` with `|R(hλ)| = 1`,
-/// `R(z) = 1 + z + z²/2 + z³/6 + z⁴/24`, found by scanning and bisection along the ray.
+/// Euler: `|1 + hλ| ≤ 1` ⇔ `h ≤ −2 Re λ / |λ|²`, so no step is stable when Re λ ≥ 0 (an
+/// undamped or unstable mode). RK4: the first `h` with `|R(hλ)| = 1`,
+/// `R(z) = 1 + z + z²/2 + z³/6 + z⁴/24`, found by scanning and bisection along the ray; its
+/// region holds the imaginary axis up to `|hλ| = 2√2`, so an undamped mode has a finite limit;
+/// no step is stable when Re λ > 0.
 pub fn stability_limit(method: Method, eigs: &[Complex<f64>]) -> Option<f64> {
     let mut limit = f64::INFINITY;
     for l in eigs {
+        let l = &crate::analysis::clean_eigenvalue(*l);
         if l.norm() < 1e-12 {
             continue;
         }

@@ -185,6 +185,7 @@ impl AnswerContext<'_> {
 /// The functions of answer expressions.
 pub const FUNCTIONS: &[&str] = &[
     "mode_freq",
+    "natural_freq",
     "damped_freq",
     "damping_ratio",
     "peak",
@@ -213,9 +214,14 @@ impl Context for AnswerContext<'_> {
                 let m = self.modes()?;
                 Ok(m.undamped[self.index(name, args, m.undamped.len(), "undamped mode")?].freq_hz)
             }
-            "damped_freq" => {
+            // f_n = |λ|/2π and f_d = Im λ/2π of the n-th damped mode (by |λ|, as --json)
+            "natural_freq" => {
                 let m = self.modes()?;
                 Ok(m.damped[self.index(name, args, m.damped.len(), "damped mode")?].freq_hz)
+            }
+            "damped_freq" => {
+                let m = self.modes()?;
+                Ok(m.damped[self.index(name, args, m.damped.len(), "damped mode")?].damped_freq_hz)
             }
             "damping_ratio" => {
                 let m = self.modes()?;
@@ -238,12 +244,19 @@ impl Context for AnswerContext<'_> {
                         b.from, b.to, self.spec.bode.f_min, self.spec.bode.f_max
                     ));
                 }
-                let p = b.peaks[self.index(name, args, b.peaks.len(), "resonance peak")?];
-                Ok(if name == "bode_peak_freq" {
-                    p.f_hz
+                let n = self.index(name, args, b.peaks.len(), "resonance peak")?;
+                let p = b.peaks[n];
+                if name == "bode_peak_freq" {
+                    Ok(p.f_hz)
+                } else if p.unbounded {
+                    Err(format!(
+                        "{name}({}): the peak at {} Hz is unbounded (an undamped mode): it has no dB value",
+                        n + 1,
+                        crate::fmt_sig(p.f_hz, 4)
+                    ))
                 } else {
-                    p.magnitude_db
-                })
+                    Ok(p.magnitude_db)
+                }
             }
             "stability_limit_euler" => self.limit(name, args, Method::Euler),
             "stability_limit_rk4" => self.limit(name, args, Method::Rk4),
