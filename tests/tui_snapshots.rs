@@ -75,6 +75,15 @@ snap!(modes_half_car_second_mode, {
     }
     app
 });
+// 7 undamped modes, 6 oscillatory damped modes and 2 real eigenvalues in separate sections
+snap!(modes_full_car, session("full-car", "6"));
+// c = 0: an undamped Bode peak says "unbounded", never a dB value
+snap!(bode_half_car_undamped, {
+    let mut app =
+        App::lab(model("half-car"), &[("c".into(), 0.0)], Theme::default()).expect("lab opens");
+    press(&mut app, "5");
+    app
+});
 snap!(help_overlay, session("quarter-car", "?"));
 snap!(
     euler_above_stability_limit,

@@ -239,11 +239,16 @@ pub fn live_panel(
                 .iter()
                 .take(3)
                 .map(|p| {
-                    format!(
-                        "{} Hz {} dB",
-                        crate::fmt_sig(p.f_hz, 3),
-                        crate::fmt_sig(p.magnitude_db, 3)
-                    )
+                    if p.unbounded {
+                        // an undamped mode: |G| is infinite there, no dB value to show
+                        format!("{} Hz unbounded", crate::fmt_sig(p.f_hz, 3))
+                    } else {
+                        format!(
+                            "{} Hz {} dB",
+                            crate::fmt_sig(p.f_hz, 3),
+                            crate::fmt_sig(p.magnitude_db, 3)
+                        )
+                    }
                 })
                 .collect();
             let info = if peaks.is_empty() {

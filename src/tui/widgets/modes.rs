@@ -1,12 +1,12 @@
-//! The modes view: a table of natural frequencies and damping ratios, and a side view of the
-//! car (body, wheels, springs, road) moving in the selected mode shape.
+//! The modes view: tables of the undamped modes, the damped modes and the real eigenvalues, and
+//! a side view of the car (body, wheels, springs, road) moving in the selected mode shape.
 
 use ratatui::buffer::Buffer;
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::style::Color;
 use ratatui::text::{Line, Span};
 use ratatui::widgets::canvas::{Canvas, Circle, Line as CLine};
-use ratatui::widgets::{Block, Borders, Cell, Paragraph, Row, Table, Widget};
+use ratatui::widgets::{Block, Borders, Paragraph, Widget};
 
 use crate::analysis::Modes;
 use crate::tui::app::SideView;
@@ -29,53 +29,178 @@ fn dominant(m: &Modes, i: usize) -> String {
         .unwrap_or_default()
 }
 
-/// The table of modes: the undamped modes (M, K) with the DOF each moves most, and beside them
-/// the damped modes (eigenvalues of A: natural frequency |λ|/2π and damping ratio), each list
-/// sorted by frequency. Overdamped modes have ζ >= 1.
+/// `text` cut or padded to `w` columns (the table's labels are one column a character).
+fn cell(text: &str, w: usize) -> String {
+    let t: String = text.chars().take(w).collect();
+    format!("{t:<w$}")
+}
+
+/// One section of the modes table: a header line (`title` in the first column, then the
+/// column names; when compact, `short` names the section and its columns at once) and rows;
+/// `focus` marks the selected row.
+struct Section {
+    title: &'static str,
+    short: &'static str,
+    header: Vec<&'static str>,
+    rows: Vec<Vec<String>>,
+    focus: Option<usize>,
+}
+
+/// The three sections, undamped, damped (oscillatory) and real eigenvalues (when there are
+/// any). Damped modes are numbered by |λ| as in `modes --json` and the answer functions.
+fn sections(m: &Modes, selected: usize) -> Vec<Section> {
+    let fmt = |x: f64, sig| crate::fmt_sig(x, sig);
+    let mut out = vec![Section {
+        title: "undamped",
+        short: "undamped (f_n Hz)",
+        header: vec!["f_n Hz", "mostly"],
+        rows: m
+            .undamped
+            .iter()
+            .enumerate()
+            .map(|(i, u)| {
+                let mark = if i == selected { "▶" } else { " " };
+                vec![
+                    format!("{mark}{}", i + 1),
+                    fmt(u.freq_hz, 4),
+                    dominant(m, i),
+                ]
+            })
+            .collect(),
+        focus: (selected < m.undamped.len()).then_some(selected),
+    }];
+    out.push(Section {
+        title: "damped",
+        short: "damped (f_n, f_d Hz; ζ)",
+        header: vec!["f_n Hz", "f_d Hz", "ζ"],
+        rows: m
+            .damped
+            .iter()
+            .enumerate()
+            .filter(|(_, d)| !d.real)
+            .map(|(i, d)| {
+                vec![
+                    format!(" {}", i + 1),
+                    fmt(d.freq_hz, 4),
+                    fmt(d.damped_freq_hz, 4),
+                    fmt(d.damping_ratio, 3),
+                ]
+            })
+            .collect(),
+        focus: None,
+    });
+    if m.damped.iter().any(|d| d.real) {
+        out.push(Section {
+            title: "real pole",
+            short: "real poles (λ 1/s; τ s)",
+            header: vec!["λ 1/s", "τ s"],
+            rows: m
+                .damped
+                .iter()
+                .enumerate()
+                .filter(|(_, d)| d.real)
+                .map(|(i, d)| {
+                    vec![
+                        format!(" {}", i + 1),
+                        fmt(d.eigenvalue.re, 4),
+                        d.time_constant_s.map(|t| fmt(t, 3)).unwrap_or_default(),
+                    ]
+                })
+                .collect(),
+            focus: None,
+        });
+    }
+    out
+}
+
+/// Lines of sections stacked: full form (`compact == false`: the title heads the first column,
+/// columns 9, 7, 7, 5 wide) or compact (one title line naming the columns, columns 3, 6, 6, 5).
+fn section_lines(secs: &[Section], compact: bool, theme: &Theme) -> Vec<Line<'static>> {
+    let widths: [usize; 4] = if compact { [3, 6, 6, 5] } else { [9, 7, 7, 5] };
+    let join = |cells: &[String], last_wide: bool| -> String {
+        let mut line = String::new();
+        for (k, c) in cells.iter().enumerate() {
+            // the "mostly" column: a DOF name, up to 14 characters
+            let w = if last_wide && k == 2 {
+                14
+            } else {
+                widths[k.min(3)]
+            };
+            line.push_str(&cell(c, w));
+            line.push(' ');
+        }
+        line.trim_end().to_string()
+    };
+    let mut out = Vec::new();
+    for s in secs {
+        let wide = s.title == "undamped";
+        if compact {
+            out.push(Line::from(Span::styled(s.short, theme.title())));
+        } else {
+            let mut head = vec![s.title.to_string()];
+            head.extend(s.header.iter().map(|h| h.to_string()));
+            out.push(Line::from(Span::styled(join(&head, wide), theme.title())));
+        }
+        for (k, r) in s.rows.iter().enumerate() {
+            let text = join(r, wide);
+            out.push(if s.focus == Some(k) {
+                Line::from(Span::styled(text, theme.focus()))
+            } else {
+                Line::from(text)
+            });
+        }
+    }
+    out
+}
+
+/// Width of the undamped column of the compact table: number, f_n and the longest DOF name
+/// (at most 14 characters).
+fn compact_left_width(m: &Modes) -> u16 {
+    let name = m.dofs.iter().map(|d| d.chars().count()).max().unwrap_or(6);
+    (3 + 1 + 6 + 1 + name.clamp(6, 14)) as u16
+}
+
+/// Width the table wants: 44 stacked, or both columns of the compact form.
+fn table_width(m: &Modes, height: u16) -> u16 {
+    if (height as usize) < table_len(m) {
+        (compact_left_width(m) + 2 + 23).max(44)
+    } else {
+        44
+    }
+}
+
+/// Lines the stacked table needs.
+fn table_len(m: &Modes) -> usize {
+    sections(m, 0).iter().map(|s| 1 + s.rows.len()).sum()
+}
+
+/// The table of modes, in sections one under the other: the undamped modes (M, K: natural
+/// frequency `f_n` and the DOF each moves most; `m` selects the one animated), the oscillatory
+/// damped modes (eigenvalues of A: `f_n = |λ|/2π`, `f_d = Im λ/2π`, ζ) and the real
+/// eigenvalues (no oscillation: λ and the time constant τ = −1/λ). An undamped mode and a
+/// damped mode are never printed on one row: they are not pairs. When the area is too short,
+/// the undamped section and the others go in two columns, each section under its own title
+/// (their rows are still not pairs: the numbers differ).
 pub fn table(m: &Modes, selected: usize, theme: &Theme, area: Rect, buf: &mut Buffer) {
     if area.width == 0 || area.height == 0 {
         return;
     }
-    let n = m.undamped.len().max(m.damped.len());
-    let header = Row::new(["#", "f_n Hz", "mostly", "│ f Hz", "ζ"]).style(theme.title());
-    let rows: Vec<Row> = (0..n)
-        .map(|i| {
-            let fmt = |v: Option<f64>, sig| v.map(|x| crate::fmt_sig(x, sig)).unwrap_or_default();
-            let un = m.undamped.get(i).map(|u| u.freq_hz);
-            let df = m.damped.get(i).map(|d| d.freq_hz);
-            let z = m.damped.get(i).map(|d| d.damping_ratio);
-            let mark = if i == selected { "▶" } else { " " };
-            let num = if i < m.undamped.len() {
-                format!("{mark}{}", i + 1)
-            } else {
-                String::new()
-            };
-            let row = Row::new(vec![
-                Cell::from(num),
-                Cell::from(fmt(un, 4)),
-                Cell::from(dominant(m, i)),
-                Cell::from(format!("│ {}", fmt(df, 4))),
-                Cell::from(fmt(z, 3)),
-            ]);
-            if i == selected {
-                row.style(theme.focus())
-            } else {
-                row
-            }
-        })
-        .collect();
-    let widths = [
-        Constraint::Length(3),
-        Constraint::Length(7),
-        Constraint::Length(11),
-        Constraint::Length(9),
-        Constraint::Length(6),
-    ];
-    Widget::render(
-        Table::new(rows, widths).header(header).column_spacing(1),
-        area,
-        buf,
-    );
+    let secs = sections(m, selected);
+    if (area.height as usize) >= table_len(m) || area.width < 44 {
+        Paragraph::new(section_lines(&secs, false, theme)).render(area, buf);
+        return;
+    }
+    let (left, right) = secs.split_at(1);
+    let [l, sep, r] = Layout::horizontal([
+        Constraint::Length(compact_left_width(m)),
+        Constraint::Length(2),
+        Constraint::Fill(1),
+    ])
+    .areas(area);
+    Paragraph::new(section_lines(left, true, theme)).render(l, buf);
+    let rule: Vec<Line> = (0..sep.height).map(|_| Line::from("│")).collect();
+    Paragraph::new(rule).style(theme.dim()).render(sep, buf);
+    Paragraph::new(section_lines(right, true, theme)).render(r, buf);
 }
 
 /// The animated side view of the selected mode at animation frame `frame`.
@@ -240,9 +365,13 @@ pub fn render(
     if area.width == 0 || area.height == 0 {
         return;
     }
-    let rows = m.undamped.len().max(m.damped.len()) as u16 + 1;
+    let rows = table_len(m) as u16;
     let [left, right] = if area.width >= 70 && area.height < rows + 14 {
-        Layout::horizontal([Constraint::Length(44), Constraint::Fill(1)]).areas(area)
+        Layout::horizontal([
+            Constraint::Length(table_width(m, area.height)),
+            Constraint::Fill(1),
+        ])
+        .areas(area)
     } else {
         Layout::vertical([
             Constraint::Length((rows + 1).min(area.height / 2)),
