@@ -598,3 +598,175 @@ fn every_question_and_experiment_of_a_page_is_reachable() {
     let screen = frame(&app, 120, 40).backend().to_string();
     assert!(screen.contains("[2/2, v: next]"), "{screen}");
 }
+
+/// The symbol of the cell at column `x`, row `y`.
+fn sym(buf: &ratatui::buffer::Buffer, x: u16, y: u16) -> String {
+    buf.cell((x, y))
+        .map(|c| c.symbol().to_string())
+        .unwrap_or_default()
+}
+
+/// Every chart x axis in a buffer: `(axis row, first data column, data width)`. An axis is a
+/// `└` followed by a run of `─`/`┴` that does not end in `┘` (a block's bottom border does).
+fn x_axes(buf: &ratatui::buffer::Buffer) -> Vec<(u16, u16, u16)> {
+    let a = buf.area;
+    let mut out = Vec::new();
+    for y in a.top()..a.bottom() {
+        for x in a.left()..a.right() {
+            if sym(buf, x, y) != "└" {
+                continue;
+            }
+            let mut e = x + 1;
+            while e < a.right() && matches!(sym(buf, e, y).as_str(), "─" | "┴") {
+                e += 1;
+            }
+            if e > x + 1 && (e == a.right() || sym(buf, e, y) != "┘") {
+                out.push((y, x + 1, e - x - 1));
+            }
+        }
+    }
+    out
+}
+
+/// The words of row `y` between columns `x0..x1`: `(first column, text)`.
+fn words(buf: &ratatui::buffer::Buffer, y: u16, x0: u16, x1: u16) -> Vec<(u16, String)> {
+    let mut out: Vec<(u16, String)> = Vec::new();
+    let mut cur: Option<(u16, String)> = None;
+    for x in x0..x1 {
+        let s = sym(buf, x, y);
+        if s.trim().is_empty() || s == "│" {
+            if let Some(w) = cur.take() {
+                out.push(w);
+            }
+        } else {
+            match &mut cur {
+                Some((_, t)) => t.push_str(&s),
+                None => cur = Some((x, s)),
+            }
+        }
+    }
+    out.extend(cur);
+    out
+}
+
+/// The column ratatui's braille canvas draws x on, for data starting at column `x0`, `w`
+/// columns wide, bounds `b`: dot `round(u·(2w − 1))`, u = (x − b0)/(b1 − b0), two dots a column
+/// (ratatui-widgets 0.3 `canvas::Painter::get_point` with `BrailleGrid::resolution`).
+fn braille_column(x: f64, b: [f64; 2], x0: u16, w: u16) -> f64 {
+    let u = (x - b[0]) / (b[1] - b[0]);
+    x0 as f64 + ((u * (2.0 * w as f64 - 1.0)).round() / 2.0).floor()
+}
+
+/// Checks that the labels under each x axis sit on the column of their value (centre within
+/// ±1 column); `value` maps a label to its x (None: not a label). Returns the labels checked.
+fn check_x_labels(
+    buf: &ratatui::buffer::Buffer,
+    bounds: [f64; 2],
+    value: impl Fn(&str) -> Option<f64>,
+    what: &str,
+) -> usize {
+    let mut n = 0;
+    let axes = x_axes(buf);
+    assert!(!axes.is_empty(), "{what}: no x axis found");
+    for (row, x0, w) in axes {
+        // the labels' row is under the axis, from the y-label column to the panel edge
+        let lo = x0.saturating_sub(8);
+        let hi = (x0 + w + 3).min(buf.area.right());
+        for (start, text) in words(buf, row + 1, lo, hi) {
+            let Some(v) = value(&text) else { continue };
+            let want = braille_column(v, bounds, x0, w);
+            let centre = start as f64 + (text.chars().count() as f64 - 1.0) / 2.0;
+            assert!(
+                (centre - want).abs() <= 1.0,
+                "{what}: label {text:?} centred at column {centre}, its value {v} is drawn at column {want} (data {x0}..{})",
+                x0 + w
+            );
+            n += 1;
+        }
+    }
+    n
+}
+
+/// Item 7 of issue 8: ratatui spreads more than three axis labels only approximately (its
+/// issue #334: at 120x40 the "1" stood 2–3 columns right of 1 Hz, "10" about 5 left of 10 Hz).
+/// Every decade label of a Bode chart must sit on its frequency's column, at every size: the
+/// lab's Bode page at 80x24, 100x30, 120x40 and the Bode chart alone at widths 30..140.
+#[test]
+fn bode_frequency_labels_sit_at_their_frequencies() {
+    let decade = |t: &str| -> Option<f64> {
+        let f: f64 = t.parse().ok()?;
+        let l = f.log10();
+        (f > 0.0 && (l - l.round()).abs() < 1e-12).then_some(l)
+    };
+    for (w, h) in [(80, 24), (100, 30), (120, 40), (90, 28), (140, 45)] {
+        let app = session("quarter-car", "5");
+        let t = frame(&app, w, h);
+        // default grid 0.1..100 Hz: the axis spans log10 f = -1..2, labels 0.1, 1, 10, 100
+        let n = check_x_labels(t.backend().buffer(), [-1.0, 2.0], decade, &format!("{w}x{h}"));
+        assert!(n >= 4, "{w}x{h}: only {n} decade labels found");
+    }
+    // the chart alone, every width from 30 to 140 columns
+    use suspension_lab::experiment::{BodeSpec, Experiment, Kind, Outcome};
+    use suspension_lab::tui::widgets::chart;
+    let Outcome::Bode(fr) = Experiment::new(model("quarter-car"), Kind::Bode(BodeSpec::default()))
+        .run()
+        .expect("bode runs")
+    else {
+        panic!("not a Bode result");
+    };
+    for w in 30..=140u16 {
+        for part in [chart::BodePart::Magnitude, chart::BodePart::Phase] {
+            let plot = chart::bode_plot(&fr, None, part, w as usize);
+            let area = ratatui::layout::Rect::new(0, 0, w, 14);
+            let mut buf = ratatui::buffer::Buffer::empty(area);
+            chart::render(&plot, &Theme::default(), area, &mut buf);
+            let n = check_x_labels(&buf, [-1.0, 2.0], decade, &format!("chart {w} wide"));
+            assert_eq!(n, 4, "chart {w} wide: {n} labels");
+        }
+    }
+}
+
+/// Time axes and y axes keep ratatui's placement of two or three labels, which is right to
+/// ±1 column / row: checked here so that a change in ratatui would show.
+#[test]
+fn time_and_y_axis_labels_sit_at_their_values() {
+    use suspension_lab::experiment::Outcome;
+    use suspension_lab::tui::widgets::chart;
+    for (w, h) in [(80, 24), (100, 30), (120, 40)] {
+        let app = session("quarter-car", "");
+        let t = frame(&app, w, h);
+        // the step page: t = 0..5 s, labels 0, 2.5, 5
+        let time = |s: &str| s.parse::<f64>().ok().filter(|v| [0.0, 2.5, 5.0].contains(v));
+        let n = check_x_labels(t.backend().buffer(), [0.0, 5.0], time, &format!("{w}x{h}"));
+        assert_eq!(n, 3, "{w}x{h}: time labels");
+    }
+    // y labels: ratatui puts label i of 3 on row bottom − 1 − i·(H − 1)/2 of the data area; the
+    // canvas draws y on row top + round((y1 − y)/(y1 − y0)·(4H − 1))/4
+    let app = session("quarter-car", "");
+    let Some(Outcome::Series(s)) = app.live().and_then(|l| l.result.as_ref().ok()) else {
+        panic!("no series");
+    };
+    for (w, h) in [(60u16, 12u16), (80, 20), (100, 31), (120, 40)] {
+        let plot = chart::series_plot(s, None, &[0], 1.0, w as usize);
+        let area = ratatui::layout::Rect::new(0, 0, w, h);
+        let mut buf = ratatui::buffer::Buffer::empty(area);
+        chart::render(&plot, &Theme::default(), area, &mut buf);
+        let (axis_row, x0, _) = x_axes(&buf)[0];
+        // data rows: from the row under the legend line to the row above the axis
+        let (top, bottom) = (1u16, axis_row);
+        let rows = bottom - top;
+        let [y0, y1] = plot.y_bounds;
+        for (k, label) in plot.y_labels.iter().enumerate() {
+            let v = y0 + (y1 - y0) * k as f64 / 2.0;
+            let want = top as f64
+                + (((y1 - v) / (y1 - y0) * (4.0 * rows as f64 - 1.0)).round() / 4.0).floor();
+            let row = (top..bottom)
+                .find(|&r| words(&buf, r, 0, x0).iter().any(|(_, t)| t == label))
+                .unwrap_or_else(|| panic!("{w}x{h}: y label {label} not found"));
+            assert!(
+                (row as f64 - want).abs() <= 1.0,
+                "{w}x{h}: y label {label} on row {row}, its value on row {want}"
+            );
+        }
+    }
+}

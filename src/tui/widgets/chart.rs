@@ -26,6 +26,10 @@ pub struct Plot {
     pub x_bounds: [f64; 2],
     pub y_bounds: [f64; 2],
     pub x_labels: Vec<String>,
+    /// Where each of `x_labels` belongs, in x units: the labels are then drawn centred on the
+    /// column the chart maps that x to. Empty: ratatui spreads `x_labels` evenly, which is
+    /// exact to ±1 column for two or three labels only (ratatui issue #334).
+    pub x_label_at: Vec<f64>,
     pub y_labels: Vec<String>,
     pub curves: Vec<Curve>,
     /// Previous curves, drawn faintly under the current ones.
@@ -153,6 +157,7 @@ pub fn series_plot(
         x_bounds: [0.0, t1],
         y_bounds: yb,
         x_labels: three_labels([0.0, t1]),
+        x_label_at: Vec::new(),
         y_labels: three_labels(yb),
         curves,
         ghosts,
@@ -201,11 +206,10 @@ pub fn bode_plot(
         std::iter::once(curve.points.as_slice()).chain(ghosts.iter().map(|g| g.as_slice())),
     );
     let decades = (d1 - d0) as i32;
-    let x_labels = (0..=decades.clamp(1, 12))
-        .map(|k| {
-            let f = 10f64.powi(d0 as i32 + k);
-            crate::fmt_sig(f, 3)
-        })
+    let x_label_at: Vec<f64> = (0..=decades.clamp(1, 12)).map(|k| d0 + k as f64).collect();
+    let x_labels = x_label_at
+        .iter()
+        .map(|&lf| crate::fmt_sig(10f64.powf(lf), 3))
         .collect();
     Plot {
         x_title: "f [Hz]".into(),
@@ -216,6 +220,7 @@ pub fn bode_plot(
         x_bounds: [d0, d1],
         y_bounds: yb,
         x_labels,
+        x_label_at,
         y_labels: three_labels(yb),
         curves: vec![curve],
         ghosts,
@@ -271,12 +276,30 @@ pub fn render(plot: &Plot, theme: &Theme, area: Rect, buf: &mut Buffer) {
     }
     let labels =
         |v: &[String]| -> Vec<Span<'static>> { v.iter().map(|s| Span::raw(s.clone())).collect() };
+    // labels at their x: ratatui lays out blank stand-ins of the same first width (so the
+    // chart's layout is unchanged) and the labels are drawn afterwards; the chart leaves room
+    // on the right for half of the last label
+    let placed = !plot.x_label_at.is_empty() && plot.x_label_at.len() == plot.x_labels.len();
+    let full = area;
+    let (area, x_labels) = if placed {
+        let w = |s: &String| s.chars().count();
+        let first = plot.x_labels.first().map(w).unwrap_or(0);
+        let pad = plot.x_labels.last().map(w).unwrap_or(0) as u16 / 2;
+        let stand_ins = vec![Span::raw(" ".repeat(first)), Span::raw(" ")];
+        let narrower = Rect {
+            width: area.width.saturating_sub(pad),
+            ..area
+        };
+        (narrower, stand_ins)
+    } else {
+        (area, labels(&plot.x_labels))
+    };
     let chart = Chart::new(datasets)
         .x_axis(
             Axis::default()
                 .title(Span::styled(plot.x_title.clone(), theme.dim()))
                 .bounds(plot.x_bounds)
-                .labels(labels(&plot.x_labels)),
+                .labels(x_labels),
         )
         .y_axis(
             Axis::default()
@@ -286,6 +309,83 @@ pub fn render(plot: &Plot, theme: &Theme, area: Rect, buf: &mut Buffer) {
         )
         .legend_position(None);
     chart.render(area, buf);
+    if placed {
+        place_x_labels(plot, area, full, buf);
+    }
+}
+
+/// The x-axis rows and data columns of a ratatui `Chart` without a block in `area`, as its
+/// layout computes them (ratatui 0.30 `Chart::layout`): the label row is the last row, the
+/// axis the one above; the y axis sits right of the widest y label (or of the first x label
+/// minus one column, at most a third of the width) and the data start one column further.
+/// `None` when the area is too small for x labels.
+fn x_axis_layout(plot: &Plot, first_label_width: u16, area: Rect) -> Option<(u16, u16, u16, u16)> {
+    if area.height < 3 || area.width == 0 {
+        return None;
+    }
+    let label_row = area.bottom() - 1;
+    let axis_row = label_row - 1;
+    let y_w = plot
+        .y_labels
+        .iter()
+        .map(|l| l.chars().count())
+        .max()
+        .unwrap_or(0) as u16;
+    let has_y = !plot.y_labels.is_empty();
+    let left = y_w
+        .max(first_label_width.saturating_sub(u16::from(has_y)))
+        .min(area.width / 3);
+    let mut x = area.left() + left;
+    if has_y && x + 1 < area.right() {
+        x += 1;
+    }
+    let width = area.right().saturating_sub(x);
+    (width > 0).then_some((label_row, axis_row, x, width))
+}
+
+/// The data column of `v` in a chart whose data area starts at column `x0` and is `w` wide:
+/// ratatui's braille canvas puts `v` on dot `round(u·(2w − 1))`, `u = (v − b0)/(b1 − b0)`,
+/// two dots a column.
+pub fn data_column(v: f64, bounds: [f64; 2], x0: u16, w: u16) -> u16 {
+    let u = ((v - bounds[0]) / (bounds[1] - bounds[0])).clamp(0.0, 1.0);
+    let dot = (u * (2.0 * w as f64 - 1.0)).round() as u16;
+    x0 + dot / 2
+}
+
+/// Draws `plot.x_labels` centred on the columns of `plot.x_label_at` (within `full`, the area
+/// before the right margin was taken), with a tick `┴` on the axis; a label that would touch
+/// the previous one is left out.
+fn place_x_labels(plot: &Plot, area: Rect, full: Rect, buf: &mut Buffer) {
+    let first = plot
+        .x_labels
+        .first()
+        .map(|s| s.chars().count())
+        .unwrap_or(0) as u16;
+    let Some((label_row, axis_row, x0, w)) = x_axis_layout(plot, first, area) else {
+        return;
+    };
+    let mut free_from = full.left();
+    for (text, &at) in plot.x_labels.iter().zip(&plot.x_label_at) {
+        if !at.is_finite() {
+            continue;
+        }
+        let col = data_column(at, plot.x_bounds, x0, w);
+        let n = text.chars().count() as u16;
+        let start = col
+            .saturating_sub(n.saturating_sub(1) / 2)
+            .max(full.left())
+            .min(full.right().saturating_sub(n));
+        if start < free_from {
+            continue;
+        }
+        buf.set_string(start, label_row, text, ratatui::style::Style::default());
+        free_from = start + n + 1;
+        if let Some(c) = buf.cell_mut((col, axis_row)) {
+            if c.symbol() == ratatui::symbols::line::HORIZONTAL {
+                c.set_symbol("┴");
+            }
+        }
+    }
 }
 
 #[cfg(test)]
