@@ -171,3 +171,224 @@ fn json_contracts() {
     assert_eq!(csv.lines().next(), Some("t,body"));
     assert_eq!(csv.lines().count(), 4);
 }
+
+/// Undamped natural frequencies of the quarter car, rad/s, in closed form: the roots of
+/// det(K − ω²M) = 0, i.e. ms·mu·ω⁴ − (k·mu + (k + kt)·ms)·ω² + k·kt = 0, with the values of
+/// models/quarter-car.toml (ms 290 kg, mu 60 kg, k 16812 N/m, kt 190000 N/m).
+fn quarter_car_omegas() -> (f64, f64) {
+    let (ms, mu, k, kt) = (290.0f64, 60.0f64, 16812.0f64, 190000.0f64);
+    let (a, b, c) = (ms * mu, -(k * mu + (k + kt) * ms), k * kt);
+    let d = (b * b - 4.0 * a * c).sqrt();
+    (((-b - d) / (2.0 * a)).sqrt(), ((-b + d) / (2.0 * a)).sqrt())
+}
+
+/// Issue 8, item 2: with c = 0 the eigenvalues are ±jω up to round-off (Re λ ≈ ±5e-15 before);
+/// ζ must be exactly 0, Re λ exactly 0, and the frequencies the closed-form ω/2π.
+#[test]
+fn undamped_modes_have_zeta_exactly_zero_in_json() {
+    let (code, out, err) = run(&["modes", "quarter-car", "--set", "c=0", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let (w1, w2) = quarter_car_omegas();
+    let damped = v["damped"].as_array().unwrap();
+    assert_eq!(damped.len(), 2);
+    for (d, w) in damped.iter().zip([w1, w2]) {
+        assert_eq!(d["damping_ratio"].as_f64(), Some(0.0), "{d}");
+        assert_eq!(d["eigenvalue"][0].as_f64(), Some(0.0), "{d}");
+        assert_eq!(d["real"], false);
+        assert!(d.get("time_constant_s").is_none());
+        let f = w / std::f64::consts::TAU;
+        for key in ["freq_hz", "natural_freq_hz", "damped_freq_hz"] {
+            let got = d[key].as_f64().unwrap();
+            assert!((got - f).abs() <= 1e-10 * f, "{key} {got} vs {f}");
+        }
+    }
+    // the text table says 0 too
+    let (_, out, _) = run(&["modes", "quarter-car", "--set", "c=0"]);
+    assert!(!out.contains("e-15") && !out.contains("e-16"), "{out}");
+}
+
+/// Issue 8, item 2: Euler's region |1 + hλ| ≤ 1 touches the imaginary axis only at 0, so no
+/// step is stable for an undamped mode: say so (before: no warning, the wheel grew to 243 m).
+/// RK4's region holds the imaginary axis up to |hλ| = 2√2, so its limit stays finite.
+#[test]
+fn euler_warns_that_no_step_is_stable_for_an_undamped_mode() {
+    let args = |m: &'static str| {
+        [
+            "simulate",
+            "quarter-car",
+            "--set",
+            "c=0",
+            "--road",
+            "step:height=0.05",
+            "--output",
+            "wheel",
+            "--method",
+            m,
+            "--json",
+        ]
+    };
+    let (_, out, err) = run(&args("euler"));
+    assert!(
+        err.contains("no time step is stable for an undamped mode"),
+        "{err}"
+    );
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert!(v["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|w| w.as_str().unwrap().contains("no time step is stable")));
+    let (code, _, err) = run(&args("rk4"));
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        err.is_empty(),
+        "rk4 at dt = 1 ms is inside its limit: {err}"
+    );
+    // rk4 above its limit 2√2/ω₂ says so with the closed-form number (3 digits)
+    let (_, w2) = quarter_car_omegas();
+    let limit = 2.0 * 2f64.sqrt() / w2;
+    let (_, _, err) = run(&[
+        "simulate",
+        "quarter-car",
+        "--set",
+        "c=0",
+        "--road",
+        "step:height=0.05",
+        "--method",
+        "rk4",
+        "--dt",
+        "0.05",
+        "--t-end",
+        "1",
+    ]);
+    let want = format!(
+        "rk4 stability limit {} s",
+        suspension_lab::fmt_sig(limit, 3)
+    );
+    assert!(err.contains(&want), "{err} (want {want})");
+}
+
+/// Issue 8, item 5: the full car's in-phase heave-with-wheels pair is overdamped: two real
+/// eigenvalues. Reference: tests/reference/full_car.py (numpy.linalg.eig of
+/// A = [[0, I], [−M⁻¹K, −M⁻¹C]] with M, C, K written out term by term) prints
+/// "real eigenvalue -16.653396672577863" and "-50.30536855961452"; τ = −1/λ.
+#[test]
+fn real_eigenvalues_are_flagged_with_time_constants() {
+    let (code, out, err) = run(&["modes", "full-car", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let damped = v["damped"].as_array().unwrap();
+    let real: Vec<&serde_json::Value> = damped.iter().filter(|d| d["real"] == true).collect();
+    assert_eq!(real.len(), 2);
+    assert_eq!(damped.iter().filter(|d| d["real"] == false).count(), 6);
+    for (d, lam) in real
+        .iter()
+        .zip([-16.653396672577863f64, -50.30536855961452])
+    {
+        let re = d["eigenvalue"][0].as_f64().unwrap();
+        assert!((re - lam).abs() <= 1e-9 * lam.abs(), "{re} vs {lam}");
+        assert_eq!(d["eigenvalue"][1].as_f64(), Some(0.0));
+        // MATLAB damp's convention: ζ = 1, freq_hz = |λ|/2π
+        assert_eq!(d["damping_ratio"].as_f64(), Some(1.0));
+        let f = lam.abs() / std::f64::consts::TAU;
+        assert!((d["freq_hz"].as_f64().unwrap() - f).abs() <= 1e-9 * f);
+        assert!((d["natural_freq_hz"].as_f64().unwrap() - f).abs() <= 1e-9 * f);
+        assert_eq!(d["damped_freq_hz"].as_f64(), Some(0.0));
+        let tau = d["time_constant_s"].as_f64().unwrap();
+        assert!((tau + 1.0 / lam).abs() <= 1e-9 / lam.abs(), "τ {tau}");
+    }
+    // τ: 0.0600478100450605 s and 0.019878594047371727 s (−1/λ of the values above)
+    let (_, text, _) = run(&["modes", "full-car"]);
+    assert!(text.contains("real eigenvalues"), "{text}");
+    assert!(
+        text.contains("0.0600478") && text.contains("0.0198786"),
+        "{text}"
+    );
+}
+
+/// Issue 8, item 6: without damping the front body's response to the front road has four
+/// undamped poles, all seen (reference: tests/reference/half_car.py, scipy.linalg.eigh(K, M)
+/// with c = 0 gives f = 1.174378059493023, 1.3579301111819018, 10.563764555572547,
+/// 10.566036037020533 Hz, and every modal residue (c·φ)(φ·F) is non-zero: 25.0, 40.5, −25.0,
+/// −40.5). Their peaks are unbounded (before: "282 dB", the grid's sampled value).
+#[test]
+fn undamped_bode_peaks_are_unbounded() {
+    let (code, out, err) = run(&[
+        "bode",
+        "half-car",
+        "--set",
+        "c=0",
+        "--from",
+        "front",
+        "--to",
+        "front_body",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let peaks = v["peaks"].as_array().unwrap();
+    let want = [
+        1.174378059493023,
+        1.3579301111819018,
+        10.563764555572547,
+        10.566036037020533,
+    ];
+    assert_eq!(peaks.len(), 4, "{peaks:?}");
+    for (p, f) in peaks.iter().zip(want) {
+        assert_eq!(p["unbounded"], true, "{p}");
+        assert!(p.get("magnitude_db").is_none(), "{p}");
+        let got = p["f_hz"].as_f64().unwrap();
+        assert!((got - f).abs() <= 1e-9 * f, "{got} vs {f}");
+    }
+    let (_, text, _) = run(&[
+        "bode",
+        "half-car",
+        "--set",
+        "c=0",
+        "--from",
+        "front",
+        "--to",
+        "front_body",
+    ]);
+    let table: String = text.lines().take(9).collect::<Vec<_>>().join("\n");
+    assert_eq!(table.matches("unbounded").count(), 5, "{table}");
+    assert!(!table.contains("282"), "{table}");
+    // damped: ordinary peaks say "unbounded": false and keep magnitude_db
+    let (_, out, _) = run(&[
+        "bode",
+        "quarter-car",
+        "--from",
+        "road",
+        "--to",
+        "body",
+        "--json",
+    ]);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    for p in v["peaks"].as_array().unwrap() {
+        assert_eq!(p["unbounded"], false);
+        assert!(p["magnitude_db"].is_number());
+    }
+}
+
+/// Issue 8, item 6: an undamped pole that the response cannot see is no peak. The full car
+/// has a = b, so with c = 0 heave couples only to the in-phase wheel motion: of the seven
+/// undamped modes (tests/reference/full_car.py, eigh(K, M)) only mode 3 (2.486224486935685 Hz)
+/// and mode 7 (9.854125878651162 Hz) have a heave component; roll, pitch and the other wheel
+/// modes are cancelled in fr → heave.
+#[test]
+fn cancelled_undamped_poles_are_no_peaks() {
+    let (code, out, err) = run(&[
+        "bode", "full-car", "--set", "c=0", "--from", "fr", "--to", "heave", "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let peaks = v["peaks"].as_array().unwrap();
+    let f: Vec<f64> = peaks.iter().map(|p| p["f_hz"].as_f64().unwrap()).collect();
+    assert_eq!(peaks.len(), 2, "{f:?}");
+    for (p, want) in peaks.iter().zip([2.486224486935685, 9.854125878651162]) {
+        assert_eq!(p["unbounded"], true);
+        let got = p["f_hz"].as_f64().unwrap();
+        assert!((got - want).abs() <= 1e-9 * want, "{got} vs {want}");
+    }
+}

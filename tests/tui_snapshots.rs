@@ -702,7 +702,12 @@ fn bode_frequency_labels_sit_at_their_frequencies() {
         let app = session("quarter-car", "5");
         let t = frame(&app, w, h);
         // default grid 0.1..100 Hz: the axis spans log10 f = -1..2, labels 0.1, 1, 10, 100
-        let n = check_x_labels(t.backend().buffer(), [-1.0, 2.0], decade, &format!("{w}x{h}"));
+        let n = check_x_labels(
+            t.backend().buffer(),
+            [-1.0, 2.0],
+            decade,
+            &format!("{w}x{h}"),
+        );
         assert!(n >= 4, "{w}x{h}: only {n} decade labels found");
     }
     // the chart alone, every width from 30 to 140 columns
@@ -736,7 +741,11 @@ fn time_and_y_axis_labels_sit_at_their_values() {
         let app = session("quarter-car", "");
         let t = frame(&app, w, h);
         // the step page: t = 0..5 s, labels 0, 2.5, 5
-        let time = |s: &str| s.parse::<f64>().ok().filter(|v| [0.0, 2.5, 5.0].contains(v));
+        let time = |s: &str| {
+            s.parse::<f64>()
+                .ok()
+                .filter(|v| [0.0, 2.5, 5.0].contains(v))
+        };
         let n = check_x_labels(t.backend().buffer(), [0.0, 5.0], time, &format!("{w}x{h}"));
         assert_eq!(n, 3, "{w}x{h}: time labels");
     }
