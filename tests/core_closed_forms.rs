@@ -468,3 +468,38 @@ fn bad_steps_are_errors_not_panics() {
         assert!(r.is_err(), "dt {dt} t_end {t_end}");
     }
 }
+
+/// Issue 8, item 2: round-off on the imaginary axis (c = 0 gives Re λ ≈ ±4e-14 for the quarter
+/// car) is an undamped mode. Closed forms: ζ = 0; Euler's |1 + hλ|² = 1 + h²ω² > 1 for every
+/// h > 0, so no step is stable; RK4's |R(jy)|² = 1 − y⁶/72 + y⁸/576 is 1 again at y² = 8, so its
+/// limit is h = 2√2/ω (before, Re λ = +4e-14 > 0 gave "no step" for RK4 as well).
+#[test]
+fn undamped_eigenvalues_have_zero_damping_and_the_rk4_limit_2_sqrt2_over_omega() {
+    use nalgebra::Complex;
+    let w = 58.75077166976479;
+    for re in [3.7e-14, -3.7e-14, 1.7e-13, 0.0] {
+        let eigs = [Complex::new(re, w), Complex::new(re, -w)];
+        assert_eq!(analysis::damping_ratio(eigs[0]), 0.0, "Re λ = {re}");
+        assert!(analysis::is_undamped(eigs[0]));
+        assert_eq!(solve::stability_limit(Method::Euler, &eigs), None);
+        let h = solve::stability_limit(Method::Rk4, &eigs).expect("RK4 has a limit");
+        let want = 2.0 * 2f64.sqrt() / w;
+        assert!((h - want).abs() <= 1e-10 * want, "{h} vs {want}");
+    }
+    // a real damping above the tolerance is kept: ζ = 1e-6 stays 1e-6
+    let l = Complex::new(-1e-6 * w, w * (1.0f64 - 1e-12).sqrt());
+    assert!(!analysis::is_undamped(l));
+    assert!((analysis::damping_ratio(l) - 1e-6).abs() < 1e-12);
+    // and the quarter car at c = 0 through the whole pipeline
+    let mut e = Experiment::new(builtin("quarter-car"), Kind::Modes);
+    e.set("c", 0.0).unwrap();
+    let m = match e.run().unwrap() {
+        Outcome::Modes(m) => m,
+        _ => unreachable!(),
+    };
+    for d in &m.damped {
+        assert_eq!(d.damping_ratio, 0.0);
+        assert_eq!(d.eigenvalue.re, 0.0);
+        assert!(!d.real);
+    }
+}

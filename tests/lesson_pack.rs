@@ -127,3 +127,84 @@ fn example_pack_adds_a_model_and_lessons_without_rust() {
     );
     assert_eq!(pack.lessons.len(), 2);
 }
+
+/// Issue 8, item 9: one name for one quantity. `natural_freq(n)` is f_n = |λ|/2π and
+/// `damped_freq(n)` is f_d = Im λ/2π of the n-th damped mode (before, `damped_freq` returned
+/// |λ|/2π). References: tests/reference/values.md "Quarter car: modes" (numpy eigenvalues of
+/// A = [[0, I], [−M⁻¹K, −M⁻¹C]]): λ₁ = −1.4692815433925595 + 7.199245500062578j,
+/// λ₂ = −8.588189720975246 + 57.67686086429847j; "Full car: modes": the second damped mode is
+/// the real eigenvalue −16.653396672577863 (f_n = 2.650470399710889 Hz, f_d = 0).
+#[test]
+fn answer_functions_name_natural_and_damped_frequencies() {
+    let dir = std::env::temp_dir().join(format!("suspension-lab-names-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(
+        dir.join("pack.toml"),
+        "format_version = 1\nid = \"names\"\ntitle = \"Names\"\nlessons = [\"a.md\", \"b.md\"]\n",
+    )
+    .unwrap();
+    let q = |id: &str, answer: &str| {
+        format!("```question\nid = \"{id}\"\nprompt = \"?\"\nanswer = \"{answer}\"\n```\n\n")
+    };
+    let mut a =
+        String::from("+++\nid = \"a\"\ntitle = \"A\"\nmodel = \"quarter-car\"\n+++\n\n# A\n\n");
+    for (id, e) in [
+        ("fn1", "natural_freq(1)"),
+        ("fd1", "damped_freq(1)"),
+        ("fn2", "natural_freq(2)"),
+        ("fd2", "damped_freq(2)"),
+    ] {
+        a.push_str(&q(id, e));
+    }
+    std::fs::write(dir.join("a.md"), a).unwrap();
+    let mut b =
+        String::from("+++\nid = \"b\"\ntitle = \"B\"\nmodel = \"full-car\"\n+++\n\n# B\n\n");
+    for (id, e) in [
+        ("fn2", "natural_freq(2)"),
+        ("fd2", "damped_freq(2)"),
+        ("z2", "damping_ratio(2)"),
+    ] {
+        b.push_str(&q(id, e));
+    }
+    std::fs::write(dir.join("b.md"), b).unwrap();
+    let pack = Pack::load_strict(&dir).expect("the pack loads");
+    let _ = std::fs::remove_dir_all(&dir);
+    let value = |lesson: usize, id: &str| {
+        pack.lessons[lesson]
+            .questions()
+            .find(|q| q.id == id)
+            .expect("question")
+            .answer_value()
+            .expect("answer")
+    };
+    let tau = std::f64::consts::TAU;
+    let close = |got: f64, want: f64, what: &str| {
+        assert!(
+            (got - want).abs() <= 1e-9 * want.abs().max(1e-300),
+            "{what}: {got} vs {want}"
+        )
+    };
+    let (l1, l2) = (
+        (-1.4692815433925595f64, 7.199245500062578f64),
+        (-8.588189720975246f64, 57.67686086429847f64),
+    );
+    close(value(0, "fn1"), l1.0.hypot(l1.1) / tau, "natural_freq(1)");
+    close(value(0, "fd1"), l1.1 / tau, "damped_freq(1)");
+    close(value(0, "fn2"), l2.0.hypot(l2.1) / tau, "natural_freq(2)");
+    close(value(0, "fd2"), l2.1 / tau, "damped_freq(2)");
+    close(
+        value(1, "fn2"),
+        2.650470399710889,
+        "full car natural_freq(2)",
+    );
+    assert_eq!(
+        value(1, "fd2"),
+        0.0,
+        "a real eigenvalue has no damped frequency"
+    );
+    assert_eq!(
+        value(1, "z2"),
+        1.0,
+        "ζ = 1 for a real eigenvalue, as MATLAB's damp"
+    );
+}
