@@ -363,7 +363,7 @@ impl Experiment {
         if s.method == Method::Euler {
             if let Some(l) = eigs.iter().find(|l| analysis::is_undamped(**l)) {
                 warnings.push(format!(
-                    "no time step is stable for an undamped mode (λ = ±{}j 1/s, {} Hz): Euler's |1 + hλ| > 1 for every step, so the numerical solution grows without bound",
+                    "no time step is stable for an undamped mode (λ = ±{}j 1/s, {} Hz): Euler multiplies its amplitude by √(1 + h²ω²) > 1 at every step, so any motion of it grows without bound",
                     crate::fmt_sig(l.im.abs(), 4),
                     crate::fmt_sig(l.im.abs() / std::f64::consts::TAU, 4)
                 ));

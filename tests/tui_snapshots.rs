@@ -89,6 +89,13 @@ snap!(
     euler_above_stability_limit,
     session("quarter-car", "sss<Up><Enter>0.02<Enter>")
 );
+// c = 0 with Euler: no step is stable for the undamped modes, and the lab says so
+snap!(euler_undamped_mode, {
+    let mut app =
+        App::lab(model("quarter-car"), &[("c".into(), 0.0)], Theme::default()).expect("lab opens");
+    press(&mut app, "sss");
+    app
+});
 snap!(
     typed_value_rejected,
     session("quarter-car", "<Down><Down><Down><Enter>9000<Enter>")
