@@ -259,7 +259,7 @@ pub fn dynamic_tire_load(t: &[f64], delta: &[f64], k: f64, c: f64) -> Vec<f64> {
 }
 
 /// (RMS dynamic load N, the same in % of the static load, lift-off share %), max over tyres.
-fn tire_metrics(s: &Series, outs: &MetricOutputs) -> (Option<f64>, Option<f64>, Option<f64>) {
+pub fn tire_metrics(s: &Series, outs: &MetricOutputs) -> (Option<f64>, Option<f64>, Option<f64>) {
     let (mut rms, mut pct, mut lift) = (None::<f64>, None::<f64>, None::<f64>);
     for tl in &outs.tires {
         let Some(d) = s.output(&tl.output) else {

@@ -99,9 +99,18 @@ impl AnswerContext<'_> {
         if let Some(s) = self.series.borrow().as_ref() {
             return Ok(s.clone());
         }
+        let s = self.series_by(self.spec.simulation.method, true)?;
+        *self.series.borrow_mut() = Some(s.clone());
+        Ok(s)
+    }
+
+    /// The experiment's time response solved by `method`, with its first controller or
+    /// passive (not cached).
+    fn series_by(&self, method: Method, controlled: bool) -> Result<Series, String> {
         let mut sim = self.spec.simulation.clone();
+        sim.method = method;
         sim.outputs.clear();
-        if let Some(c) = self.spec.controllers.first() {
+        if let Some(c) = self.spec.controllers.first().filter(|_| controlled) {
             sim.controller = Some(
                 crate::control::ControllerSpec::parse(c)
                     .map_err(|e| format!("controller '{c}': {e}"))?,
@@ -120,7 +129,6 @@ impl AnswerContext<'_> {
                 crate::fmt_sig(t, 3)
             ));
         }
-        *self.series.borrow_mut() = Some(s.clone());
         Ok(s)
     }
 
@@ -192,6 +200,12 @@ pub const FUNCTIONS: &[&str] = &[
     "rms",
     "final",
     "overshoot",
+    "settling_time",
+    "max_error",
+    "peak_force",
+    "rms_force",
+    "tyre_load_rms",
+    "lift_off",
     "static_value",
     "at_t_end",
     "bode_peak_freq",
@@ -257,6 +271,86 @@ impl Context for AnswerContext<'_> {
                             )
                         })?
                     }
+                })
+            }
+            "max_error" => {
+                // max over the run of |y_method − y_exact| at the same samples
+                let s = self.series()?;
+                let y = self.output(name, args, &s)?;
+                let e = self.series_by(Method::Exact, true)?;
+                let ye = self.output(name, args, &e)?;
+                Ok(y.iter()
+                    .zip(ye)
+                    .fold(0.0f64, |a, (p, q)| a.max((p - q).abs())))
+            }
+            "settling_time" => {
+                // 2 % settling, s after the first input event (see `analysis::metrics`)
+                let s = self.series()?;
+                let y = self.output(name, args, &s)?;
+                let i = s.outputs.iter().position(|o| o.2.as_slice() == y);
+                let fin = i.and_then(|i| s.final_values.get(i).copied().flatten());
+                // with a controller, the passive run's band, as `compare` does
+                let band = if self.spec.controllers.is_empty() {
+                    None
+                } else {
+                    let p = self.series_by(self.spec.simulation.method, false)?;
+                    let yp = self.output(name, args, &p)?;
+                    Some(crate::analysis::metrics(&p.t, yp, fin, &p.event).band)
+                };
+                match crate::analysis::metrics_in_band(&s.t, y, fin, &s.event, band).settling {
+                    crate::analysis::Settling::Settled(t) => Ok(t),
+                    crate::analysis::Settling::NotSettled => {
+                        Err("settling_time(): the response has not settled by t_end".into())
+                    }
+                    crate::analysis::Settling::NotApplicable => Err(format!(
+                        "settling_time(): no settling time on a {} road",
+                        s.event.kind
+                    )),
+                }
+            }
+            "peak_force" | "rms_force" => {
+                // the actuator force of the controlled run, N (max over actuators)
+                if !args.is_empty() {
+                    return Err(format!("{name}() takes no arguments"));
+                }
+                let s = self.series()?;
+                if s.forces.is_empty() {
+                    return Err(format!(
+                        "{name}(): the experiment has no controller (add `controller = [...]`)"
+                    ));
+                }
+                Ok(s.forces.iter().fold(0.0f64, |acc, (_, f)| {
+                    let v = if name == "peak_force" {
+                        f.iter().fold(0.0f64, |a, v| a.max(v.abs()))
+                    } else {
+                        (f.iter().map(|v| v * v).sum::<f64>() / f.len().max(1) as f64).sqrt()
+                    };
+                    acc.max(v)
+                }))
+            }
+            "tyre_load_rms" | "lift_off" => {
+                // RMS dynamic tyre load k_t δ + c_t δ', N, and the share of time it exceeds the
+                // static wheel load (a fraction), max over tyres, as `compare` reports them
+                if !args.is_empty() {
+                    return Err(format!("{name}() takes no arguments"));
+                }
+                let s = self.series()?;
+                let (mech, _) = self
+                    .experiment(Kind::Modes)
+                    .system()
+                    .map_err(|e| e.to_string())?;
+                let names: Vec<String> = s.outputs.iter().map(|o| o.0.clone()).collect();
+                let mut outs = crate::control::compare::metric_outputs(&self.spec.model.id, &names)
+                    .map_err(|e| e.to_string())?;
+                crate::control::compare::tire_loads(&mech, &mut outs);
+                let (rms, _, lift) = crate::control::compare::tire_metrics(&s, &outs);
+                let v = if name == "tyre_load_rms" {
+                    rms
+                } else {
+                    lift.map(|p| p / 100.0)
+                };
+                v.ok_or_else(|| {
+                    format!("{name}(): no tyre-deflection output of this model is a tyre's")
                 })
             }
             "overshoot" => {

@@ -4,7 +4,9 @@
 //! `EXPR` is an answer expression (the functions of `docs/lesson-format.md`), evaluated once
 //! when the pack loads, on the experiment of the nearest directive before it on the same page
 //! (chart, compare, modes or question; else the first one after it; else the lesson's model),
-//! with the extra parameter overrides of `with`. `with controller = N` picks the directive's
+//! with the extra parameter overrides of `with` (also `dt`, `t_end`, `method = NAME` and the
+//! controllers' keys, e.g. `r` or `kp`, as a gain slider changes them).
+//! `with controller = N` picks the directive's
 //! N-th controller (0: the passive car); `change EXPR` is the relative change of EXPR with the
 //! controller against the passive car, (x_ctrl − x_passive) / |x_passive|. `FORMAT` is `%`
 //! (the value × 100, two significant digits, then " %") or a number of significant digits
@@ -69,6 +71,14 @@ fn value(inner: &str, spec: Option<&ChartSpec>) -> Result<String, String> {
             return Err(format!("`with {item}`: write NAME = VALUE"));
         };
         let name = name.trim();
+        if name == "method" {
+            let m = crate::solve::Method::parse(v.trim()).ok_or_else(|| {
+                format!("`with method = {}`: exact, rk45, rk4 or euler", v.trim())
+            })?;
+            spec.simulation.method = m;
+            spec.methods = vec![m];
+            continue;
+        }
         let v: f64 = v
             .trim()
             .parse()
@@ -83,7 +93,31 @@ fn value(inner: &str, spec: Option<&ChartSpec>) -> Result<String, String> {
             controller = Some(v as usize);
             continue;
         }
+        if name == "dt" || name == "t_end" {
+            if !(v > 0.0 && v.is_finite()) {
+                return Err(format!("`with {name} = {v}`: must be > 0"));
+            }
+            if name == "dt" {
+                spec.simulation.dt = v;
+            } else {
+                spec.simulation.t_end = v;
+            }
+            continue;
+        }
         if spec.model.param_index(name).is_none() {
+            // a controller key (`r`, `kp`, ...) of the directive's controllers, as a gain slider
+            if spec
+                .controllers
+                .iter()
+                .any(|c| super::controller_key(c, name).is_some())
+            {
+                for c in spec.controllers.iter_mut() {
+                    if super::controller_key(c, name).is_some() {
+                        *c = super::set_controller_key(c, name, v);
+                    }
+                }
+                continue;
+            }
             return Err(spec.model.unknown_param(name));
         }
         spec.set.retain(|(n, _)| n != name);
@@ -122,11 +156,12 @@ fn value(inner: &str, spec: Option<&ChartSpec>) -> Result<String, String> {
     if !v.is_finite() {
         return Err(format!("the value is {v}"));
     }
+    let sign = if change && v > 0.0 { "+" } else { "" };
     Ok(match format {
-        "" => crate::fmt_sig(v, 3),
-        "%" => format!("{} %", crate::fmt_sig(100.0 * v, 2)),
+        "" => format!("{sign}{}", sig_round(v, 3)),
+        "%" => format!("{sign}{} %", sig_round(100.0 * v, 2)),
         n => match n.parse::<usize>() {
-            Ok(sig @ 1..=8) => crate::fmt_sig(v, sig),
+            Ok(sig @ 1..=8) => format!("{sign}{}", sig_round(v, sig)),
             _ => {
                 return Err(format!(
                     "unknown format '{n}' (use `as %` or `as N`, N significant digits 1..8)"
@@ -134,4 +169,19 @@ fn value(inner: &str, spec: Option<&ChartSpec>) -> Result<String, String> {
             }
         },
     })
+}
+
+/// `v` rounded to `sig` significant digits, also left of the point (2123 → "2100" at 2).
+fn sig_round(v: f64, sig: usize) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return crate::fmt_sig(v, sig);
+    }
+    let mag = v.abs().log10().floor() as i32;
+    let drop = mag + 1 - sig as i32;
+    if drop > 0 {
+        let scale = 10f64.powi(drop);
+        crate::fmt_num((v / scale).round() * scale)
+    } else {
+        crate::fmt_sig(v, sig)
+    }
 }
