@@ -96,7 +96,8 @@ pub static KEYMAP: &[Binding] = &[
     ),
     b(
         Edit,
-        &[(KeyCode::Esc, NONE)],
+        // Ctrl-C while typing cancels the typing (anywhere else it quits)
+        &[(KeyCode::Esc, NONE), (KeyCode::Char('c'), CTRL)],
         "Esc",
         "cancel typing",
         Some("cancel"),
@@ -126,6 +127,14 @@ pub static KEYMAP: &[Binding] = &[
         "close this help",
         Some("close"),
         Message::Back,
+    ),
+    b(
+        Help,
+        &[(KeyCode::Char('c'), CTRL)],
+        "C-c",
+        "quit at once",
+        None,
+        Message::Quit,
     ),
     // the pack home
     b(
