@@ -21,8 +21,8 @@ use std::sync::OnceLock;
 
 use libc::c_int;
 
-/// CAN, SGR reset, show the cursor, leave the alternate screen.
-const RESTORE: &[u8] = b"\x18\x1b[0m\x1b[?25h\x1b[?1049l";
+/// CAN: ends an escape sequence that was cut off mid-way (then [`super::session::LEAVE`]).
+const CAN: &[u8] = b"\x18";
 
 /// The fatal signals handled, and the handler each had before.
 const FATAL: [c_int; 3] = [libc::SIGABRT, libc::SIGSEGV, libc::SIGBUS];
@@ -94,7 +94,9 @@ extern "C" fn on_fatal(sig: c_int, info: *mut libc::siginfo_t, _context: *mut li
     unsafe {
         if ARMED.swap(false, Ordering::SeqCst) {
             if let Some((fd, modes)) = SAVED.get() {
-                let _ = libc::write(libc::STDOUT_FILENO, RESTORE.as_ptr().cast(), RESTORE.len());
+                for bytes in [CAN, super::session::LEAVE] {
+                    let _ = libc::write(libc::STDOUT_FILENO, bytes.as_ptr().cast(), bytes.len());
+                }
                 let _ = libc::tcsetattr(*fd, libc::TCSANOW, modes);
             }
         }
