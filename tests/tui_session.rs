@@ -277,3 +277,10 @@ fn resize_to_too_small_and_back() {
     s.feed(b"q", t0);
     assert!(s.wants_quit());
 }
+
+/// The SSH classroom runs each session on a worker of an async runtime: it must be Send.
+#[test]
+fn a_session_can_move_between_threads() {
+    fn send<T: Send>() {}
+    send::<Session<Vec<u8>>>();
+}
