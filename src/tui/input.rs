@@ -5,8 +5,8 @@
 //!
 //! What it understands (xterm, VT220, the Linux console, tmux, PuTTY, kitty's `CSI u`):
 //!
-//! - printable UTF-8 (a character's bytes may be split), Enter (CR, LF, or CR LF as one key),
-//!   Tab, Shift-Tab (`ESC [ Z`), Backspace (DEL 0x7f and BS 0x08), Ctrl-letters (0x01..0x1a,
+//! - printable UTF-8 (a character's bytes may be split), Enter (CR, LF, or CR LF within
+//!   [`ESC_TIMEOUT`] as one key), Tab, Shift-Tab (`ESC [ Z`), Backspace (DEL 0x7f and BS 0x08), Ctrl-letters (0x01..0x1a,
 //!   except the four above), Ctrl-Space (0x00);
 //! - arrows, Home, End, Page Up/Down, Insert, Delete and F1-F12 in their CSI (`ESC [`) and SS3
 //!   (`ESC O`) forms, with xterm's modifier parameter: `ESC [ 1 ; m X` where m − 1 is a bit set
@@ -43,8 +43,9 @@ pub struct Decoder {
     pending: Vec<u8>,
     /// When the pending bytes arrived.
     since: Option<Instant>,
-    /// The last key was a CR: an LF right after it is the same Enter (CR LF).
-    after_cr: bool,
+    /// The last key was a CR, at this time: an LF right after it (within [`ESC_TIMEOUT`]) is
+    /// the same Enter (CR LF).
+    after_cr: Option<Instant>,
 }
 
 /// What the bytes at the front of the buffer are.
@@ -69,7 +70,7 @@ impl Decoder {
         let mut out = self.flush_timeout(now);
         let before = self.pending.len();
         self.pending.extend_from_slice(bytes);
-        let used = self.drain(false, &mut out);
+        let used = self.drain(false, now, &mut out);
         if self.pending.is_empty() {
             self.since = None;
         } else if before == 0 || used > 0 {
@@ -83,7 +84,7 @@ impl Decoder {
     pub fn flush_timeout(&mut self, now: Instant) -> Vec<KeyEvent> {
         let mut out = Vec::new();
         if self.pending_deadline().is_some_and(|d| now >= d) {
-            self.drain(true, &mut out);
+            self.drain(true, now, &mut out);
             self.pending.clear();
             self.since = None;
         }
@@ -97,23 +98,26 @@ impl Decoder {
 
     /// Decodes from the front of the pending bytes while it can; `last` resolves what would
     /// otherwise wait. Returns the number of bytes used.
-    fn drain(&mut self, last: bool, out: &mut Vec<KeyEvent>) -> usize {
+    fn drain(&mut self, last: bool, now: Instant, out: &mut Vec<KeyEvent>) -> usize {
         let mut at = 0;
         while at < self.pending.len() {
             let rest = &self.pending[at..];
-            if self.after_cr && rest[0] == b'\n' {
-                self.after_cr = false;
+            let cr_lf = self
+                .after_cr
+                .is_some_and(|t| now.saturating_duration_since(t) < ESC_TIMEOUT);
+            if cr_lf && rest[0] == b'\n' {
+                self.after_cr = None;
                 at += 1;
                 continue;
             }
             match parse(rest, last) {
                 Step::Key(key, n) => {
-                    self.after_cr = n == 1 && rest[0] == b'\r';
+                    self.after_cr = (n == 1 && rest[0] == b'\r').then_some(now);
                     out.push(key);
                     at += n;
                 }
                 Step::Skip(n) => {
-                    self.after_cr = false;
+                    self.after_cr = None;
                     at += n.max(1);
                 }
                 Step::Incomplete => break,
@@ -521,6 +525,13 @@ mod tests {
         assert_eq!(decode(b"\n\n"), vec![enter, enter]);
         assert_eq!(decode(b"\n\r"), vec![enter, enter]);
         assert_eq!(decode(b"\rq\n"), vec![enter, c('q'), enter]);
+        // split across feeds: one Enter if close together, two if a person pressed them
+        let t0 = Instant::now();
+        let mut d = Decoder::new();
+        assert_eq!(d.feed(b"\r", t0), vec![enter]);
+        assert!(d.feed(b"\n", t0 + ESC_TIMEOUT / 2).is_empty());
+        assert_eq!(d.feed(b"\r", t0 + ESC_TIMEOUT), vec![enter]);
+        assert_eq!(d.feed(b"\n", t0 + ESC_TIMEOUT * 3), vec![enter]);
     }
 
     /// Unknown and malformed input is dropped, and only its own bytes.
