@@ -6,8 +6,8 @@
 //! What it understands (xterm, VT220, the Linux console, tmux, PuTTY, kitty's `CSI u`):
 //!
 //! - printable UTF-8 (a character's bytes may be split), Enter (CR, LF, or CR LF within
-//!   [`ESC_TIMEOUT`] as one key), Tab, Shift-Tab (`ESC [ Z`), Backspace (DEL 0x7f and BS 0x08), Ctrl-letters (0x01..0x1a,
-//!   except the four above), Ctrl-Space (0x00);
+//!   [`ESC_TIMEOUT`] as one key), Tab, Shift-Tab (`ESC [ Z`), Backspace (DEL 0x7f and BS
+//!   0x08), Ctrl-letters (0x01..0x1a, except the four above), Ctrl-Space (0x00);
 //! - arrows, Home, End, Page Up/Down, Insert, Delete and F1-F12 in their CSI (`ESC [`) and SS3
 //!   (`ESC O`) forms, with xterm's modifier parameter: `ESC [ 1 ; m X` where m − 1 is a bit set
 //!   (1 Shift, 2 Alt, 4 Ctrl, 8 Meta), so `ESC [ 1 ; 5 C` is Ctrl-→;
