@@ -1,7 +1,7 @@
 //! Modal analysis, frequency response and response metrics. Functions return plain data;
 //! tables, charts, JSON and CSV are views of it.
 
-use crate::lti::{FrequencyEvaluator, LtiError, StateSpace};
+use crate::lti::{FrequencyEvaluator, LtiError, ModalForm, StateSpace};
 use crate::mechanics::Mechanics;
 use nalgebra::{Complex, DMatrix, DVector};
 use std::f64::consts::TAU;
@@ -182,6 +182,10 @@ pub fn log_grid(f_min: f64, f_max: f64, n: usize) -> Vec<f64> {
 /// grid, with resonance peaks sorted by frequency: the local maxima, refined by golden-section
 /// search in log f, and an unbounded peak at each undamped pole `G` does not cancel (which
 /// replaces the grid's local maximum beside it).
+///
+/// `G` is evaluated in modal form, `G(jω) = D + Σ rᵢ/(jω − λᵢ)` (O(n) a frequency), after one
+/// eigendecomposition of A, or by the Hessenberg/LU evaluator when the eigenvector basis is
+/// ill-conditioned (see [`FrequencyEvaluator`]).
 pub fn bode(
     sys: &StateSpace,
     input: usize,
@@ -193,7 +197,25 @@ pub fn bode(
     if !sys.is_finite() {
         return Err(LtiError::NotFinite);
     }
-    let mut ev = FrequencyEvaluator::new(sys, input, output);
+    let modal = ModalForm::new(&sys.a)?;
+    bode_with(sys, &modal, input, output, f_min, f_max, points)
+}
+
+/// [`bode`] with the modal form of `sys.a` already computed (one eigendecomposition per slider
+/// move, shared with the time response and the modes).
+pub fn bode_with(
+    sys: &StateSpace,
+    modal: &ModalForm,
+    input: usize,
+    output: usize,
+    f_min: f64,
+    f_max: f64,
+    points: usize,
+) -> Result<FrequencyResponse, LtiError> {
+    if !sys.is_finite() {
+        return Err(LtiError::NotFinite);
+    }
+    let mut ev = FrequencyEvaluator::new(sys, modal, input, output);
     let f_hz = log_grid(f_min, f_max, points);
     let mut magnitude_db = Vec::with_capacity(f_hz.len());
     let mut phase_deg = Vec::with_capacity(f_hz.len());
@@ -208,7 +230,7 @@ pub fn bode(
         prev = Some(ph);
         phase_deg.push(ph);
     }
-    let poles = undamped_poles(sys, &mut ev, f_min, f_max)?;
+    let poles = undamped_poles(&modal.eigenvalues, &mut ev, f_min, f_max);
     let mut peaks: Vec<Peak> = poles
         .iter()
         .map(|&f| Peak {
@@ -248,13 +270,13 @@ pub fn bode(
 /// `|G|` at `ω_p(1 ± 1e-6)` is more than 10 times `|G|` at `ω_p(1 ± 1e-3)` (a simple pole gives
 /// 1000, a cancelled one about 1).
 fn undamped_poles(
-    sys: &StateSpace,
+    eigenvalues: &[Complex<f64>],
     ev: &mut FrequencyEvaluator,
     f_min: f64,
     f_max: f64,
-) -> Result<Vec<f64>, LtiError> {
+) -> Vec<f64> {
     let mut out: Vec<f64> = Vec::new();
-    for l in sys.eigenvalues()? {
+    for &l in eigenvalues {
         let l = clean_eigenvalue(l);
         if !(is_undamped(l) && l.im > 0.0) {
             continue;
@@ -274,7 +296,7 @@ fn undamped_poles(
         }
     }
     out.sort_by(f64::total_cmp);
-    Ok(out)
+    out
 }
 
 /// Golden-section search for the maximum of |G| between `lo` and `hi` Hz (in log f).

@@ -8,7 +8,7 @@ use crate::lti::StateSpace;
 use crate::mechanics::{self, Mechanics};
 use crate::model::Model;
 use crate::road::{RoadSet, RoadSpec};
-use crate::solve::{self, LinearSystem, Method, Solver, WithJumps};
+use crate::solve::{self, LinearSystem, Method, WithJumps};
 use nalgebra::{Complex, DMatrix, DVector};
 use std::sync::Arc;
 
@@ -551,13 +551,24 @@ pub fn slider_rerun(model: &Arc<Model>, param: usize, value: f64) -> Result<f64,
         b: &ss.b,
         input: &road,
     };
-    let traj = solve::Exact
-        .solve(&sys, &DVector::zeros(ss.n_states()), 1e-3, 5.0)
-        .map_err(|e| ExperimentError::Numerics(e.to_string()))?;
-    let y = ss.c.row(0) * &traj.x;
-    let fr = analysis::bode(&ss, 0, 0, 0.1, 100.0, 400)
+    // one eigendecomposition for the time response and the Bode plot
+    let modal =
+        crate::lti::ModalForm::new(&ss.a).map_err(|e| ExperimentError::Numerics(e.to_string()))?;
+    let (c0, d0) = (ss.c.rows(0, 1).into_owned(), ss.d.rows(0, 1).into_owned());
+    let out = solve::exact_outputs(
+        &sys,
+        Some(&modal),
+        &c0,
+        &d0,
+        &DVector::zeros(ss.n_states()),
+        1e-3,
+        5.0,
+    )
+    .map_err(|e| ExperimentError::Numerics(e.to_string()))?;
+    let y: Vec<f64> = out.y.into_iter().flatten().collect();
+    let fr = analysis::bode_with(&ss, &modal, 0, 0, 0.1, 100.0, 400)
         .map_err(|e| ExperimentError::Numerics(e.to_string()))?;
     let modes =
         analysis::modes(&mech, &ss).map_err(|e| ExperimentError::Numerics(e.to_string()))?;
-    Ok(y.sum() + fr.magnitude_db.iter().sum::<f64>() + modes.undamped[0].freq_hz)
+    Ok(y.iter().sum::<f64>() + fr.magnitude_db.iter().sum::<f64>() + modes.undamped[0].freq_hz)
 }
