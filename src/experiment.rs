@@ -281,6 +281,13 @@ impl Experiment {
                 for i in 0..n_road {
                     w[i] = cache.samples[(i, k as usize)];
                 }
+            } else if n_road <= 8 {
+                // no allocation per right-hand-side call (issue 11)
+                let mut buf = [0.0; 8];
+                cache.set.eval(t, &mut buf[..n_road]);
+                for (i, v) in buf.iter().take(n_road).enumerate() {
+                    w[i] = *v;
+                }
             } else {
                 let mut buf = vec![0.0; n_road];
                 cache.set.eval(t, &mut buf);

@@ -81,14 +81,27 @@ impl Dynamics for LinearSystem<'_> {
         (self.input)(t, w)
     }
     fn deriv(&self, t: f64, x: &DVector<f64>, dx: &mut DVector<f64>) {
-        let mut w = DVector::zeros(self.b.ncols());
-        (self.input)(t, &mut w);
-        dx.gemv(1.0, self.a, x, 0.0);
-        dx.gemv(1.0, self.b, &w, 1.0);
+        // the input vector is a per-thread scratch buffer: no allocation per call
+        INPUT_SCRATCH.with(|cell| {
+            let mut w = cell.borrow_mut();
+            if w.len() != self.b.ncols() {
+                *w = DVector::zeros(self.b.ncols());
+            }
+            (self.input)(t, &mut w);
+            dx.gemv(1.0, self.a, x, 0.0);
+            dx.gemv(1.0, self.b, &w, 1.0);
+        })
     }
     fn linear(&self) -> Option<(&DMatrix<f64>, &DMatrix<f64>)> {
         Some((self.a, self.b))
     }
+}
+
+thread_local! {
+    /// The inputs `w(t)` of [`LinearSystem::deriv`] (re-entrant calls would need a second one;
+    /// an input function does not call `deriv`).
+    static INPUT_SCRATCH: std::cell::RefCell<DVector<f64>> =
+        std::cell::RefCell::new(DVector::zeros(0));
 }
 
 /// States and inputs at the sample times.
