@@ -370,7 +370,7 @@ pub fn run_command_with(
 fn load(catalog: &Catalog, id: &str, common: &Common) -> Result<(Arc<Model>, Vec<f64>), Failure> {
     let model = catalog.resolve(id)?;
     let sets = parse_assignments(&common.set, "--set")?;
-    let params = model.params_with(&sets)?;
+    let params = model.params_with(&sets).map_err(String::from)?;
     Ok((model, params))
 }
 
@@ -737,15 +737,15 @@ fn dispatch(
                 .map(|c| ControllerSpec::parse(c))
                 .collect();
             let controllers = controllers.map_err(|e| e.to_string())?;
-            let spec = control::compare::CompareSpec {
+            let spec = crate::scenario::compare::CompareSpec {
                 roads,
                 controllers,
                 method,
                 dt: *dt,
                 t_end: *t_end,
             };
-            let cmp =
-                control::compare::compare(&model, &params, &spec).map_err(|e| e.to_string())?;
+            let cmp = crate::scenario::compare::compare(&model, &params, &spec)
+                .map_err(|e| e.to_string())?;
             for r in &cmp.runs {
                 for wn in &r.warnings {
                     let _ = writeln!(err, "warning ({}): {wn}", r.label);

@@ -155,6 +155,23 @@ impl<'de, V: serde::Deserialize<'de>> serde::Deserialize<'de> for Ordered<V> {
     }
 }
 
+/// "unknown output 'x' in model 'm', did you mean 'y'? (outputs: ...)"
+pub fn unknown(what: &str, name: &str, known: &[String], model: &str) -> String {
+    let refs: Vec<&str> = known.iter().map(|s| s.as_str()).collect();
+    let in_model = if model.is_empty() {
+        String::new()
+    } else {
+        format!(" in model '{model}'")
+    };
+    match did_you_mean(name, &refs) {
+        Some(b) => format!("unknown {what} '{name}'{in_model}, did you mean '{b}'?"),
+        None => format!(
+            "unknown {what} '{name}'{in_model} (known: {})",
+            refs.join(", ")
+        ),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -510,22 +510,7 @@ pub fn run_bode(ss: &StateSpace, b: &BodeSpec) -> Result<FrequencyResponse, Expe
         .map_err(|e| ExperimentError::Numerics(e.to_string()))
 }
 
-/// "unknown output 'x' in model 'm', did you mean 'y'? (outputs: ...)"
-pub fn unknown(what: &str, name: &str, known: &[String], model: &str) -> String {
-    let refs: Vec<&str> = known.iter().map(|s| s.as_str()).collect();
-    let in_model = if model.is_empty() {
-        String::new()
-    } else {
-        format!(" in model '{model}'")
-    };
-    match crate::diag::did_you_mean(name, &refs) {
-        Some(b) => format!("unknown {what} '{name}'{in_model}, did you mean '{b}'?"),
-        None => format!(
-            "unknown {what} '{name}'{in_model} (known: {})",
-            refs.join(", ")
-        ),
-    }
-}
+pub use crate::diag::unknown;
 
 /// The work of one slider move, timed by `bench` and the criterion benchmark: re-assemble with
 /// one parameter changed, an exact step response over 5 s at 1 kHz, a 400-point Bode plot and

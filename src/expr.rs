@@ -43,6 +43,8 @@ impl fmt::Display for ExprError {
     }
 }
 
+impl std::error::Error for ExprError {}
+
 /// Resolves names and function calls during evaluation.
 pub trait Context {
     /// The value of a bare name, or an error message.

@@ -17,6 +17,7 @@ pub mod mechanics;
 pub mod model;
 pub mod report;
 pub mod road;
+pub mod scenario;
 pub mod solve;
 pub mod tui;
 

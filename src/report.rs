@@ -410,8 +410,8 @@ pub fn lqr_text(
 
 /// The `compare` table: one row per metric, one column per run; active runs show the change
 /// against passive in %.
-pub fn comparison_text(c: &crate::control::compare::Comparison, road: &str) -> String {
-    use crate::control::compare::RunMetrics;
+pub fn comparison_text(c: &crate::scenario::compare::Comparison, road: &str) -> String {
+    use crate::scenario::compare::RunMetrics;
     let mut out = format!("model {}: passive vs active on road {road}\n", c.model);
     out.push_str(
         "(body accel = body_accel; body = body displacement; change against passive in %)\n",

@@ -164,7 +164,7 @@ impl AnswerContext<'_> {
         };
         s.output(out).ok_or_else(|| {
             let names: Vec<String> = s.outputs.iter().map(|o| o.0.clone()).collect();
-            crate::experiment::unknown("output", out, &names, &self.spec.model.id)
+            crate::diag::unknown("output", out, &names, &self.spec.model.id)
         })
     }
 

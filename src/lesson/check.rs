@@ -104,10 +104,14 @@ pub fn check_pack(pack: &Pack) -> Vec<Diagnostic> {
                         }
                     }
                     DirectiveKind::Equations(e) => {
-                        let r = e.model.params_with(&e.set).and_then(|p| {
-                            crate::mechanics::equations(&e.model, &p, true)
-                                .map_err(|e| e.to_string())
-                        });
+                        let r = e
+                            .model
+                            .params_with(&e.set)
+                            .map_err(String::from)
+                            .and_then(|p| {
+                                crate::mechanics::equations(&e.model, &p, true)
+                                    .map_err(|e| e.to_string())
+                            });
                         if let Err(m) = r {
                             out.push(at(
                                 &file,
@@ -118,14 +122,18 @@ pub fn check_pack(pack: &Pack) -> Vec<Diagnostic> {
                         }
                     }
                     DirectiveKind::Matrix(m) => {
-                        let r = m.model.params_with(&m.set).and_then(|p| {
-                            let mut e = crate::experiment::Experiment::new(
-                                m.model.clone(),
-                                crate::experiment::Kind::Modes,
-                            );
-                            e.params = p;
-                            e.system().map(|_| ()).map_err(|e| e.to_string())
-                        });
+                        let r = m
+                            .model
+                            .params_with(&m.set)
+                            .map_err(String::from)
+                            .and_then(|p| {
+                                let mut e = crate::experiment::Experiment::new(
+                                    m.model.clone(),
+                                    crate::experiment::Kind::Modes,
+                                );
+                                e.params = p;
+                                e.system().map(|_| ()).map_err(|e| e.to_string())
+                            });
                         if let Err(msg) = r {
                             out.push(at(
                                 &file,

@@ -354,7 +354,7 @@ pub(crate) fn unknown_model_message(id: &str, catalog: &Catalog) -> String {
 }
 
 fn unknown_name(what: &str, name: &str, known: &[String], model: &str) -> String {
-    crate::experiment::unknown(what, name, known, model)
+    crate::diag::unknown(what, name, known, model)
 }
 
 fn positive(v: &Option<Spanned<f64>>, key: &str, default: f64, base: usize, d: &mut Diags) -> f64 {

@@ -287,7 +287,7 @@ pub struct Live {
     pub label: String,
     /// A `compare` directive: the metrics table of every run, or why there is none.
     pub compare: bool,
-    pub comparison: Option<Result<Vec<crate::control::compare::RunMetrics>, String>>,
+    pub comparison: Option<Result<Vec<crate::scenario::compare::RunMetrics>, String>>,
 }
 
 /// Takes the parameters and kind of `src` into `dst`, keeping `dst`'s cached road samples
@@ -305,8 +305,8 @@ fn adopt(dst: &mut Experiment, src: Experiment) {
 fn comparison_rows(
     first: &Experiment,
     runs: &[(String, Result<Outcome, String>)],
-) -> Result<Vec<crate::control::compare::RunMetrics>, String> {
-    use crate::control::compare::{metric_outputs, run_metrics, tire_loads, RunMetrics};
+) -> Result<Vec<crate::scenario::compare::RunMetrics>, String> {
+    use crate::scenario::compare::{metric_outputs, run_metrics, tire_loads, RunMetrics};
     let mut rows: Vec<RunMetrics> = Vec::new();
     let mech = first.system().ok().map(|(m, _)| m);
     for (label, r) in runs {

@@ -296,7 +296,7 @@ pub fn live_panel(
 /// Draws message lines at the top of `area` (at most half of it) and returns the rest.
 /// The metrics table of a `compare` directive at the top of `area`; returns the rest.
 fn comparison_table(
-    c: &Result<Vec<crate::control::compare::RunMetrics>, String>,
+    c: &Result<Vec<crate::scenario::compare::RunMetrics>, String>,
     theme: &Theme,
     area: Rect,
     buf: &mut Buffer,
@@ -314,7 +314,7 @@ fn comparison_table(
         }
         Ok(r) => r,
     };
-    type Get = fn(&crate::control::compare::RunMetrics) -> Option<f64>;
+    type Get = fn(&crate::scenario::compare::RunMetrics) -> Option<f64>;
     // the tyre load's % of the static load and the force RMS share their rows: at 80x24 the
     // table has 11 lines
     let metrics: [(&str, Get); 10] = [

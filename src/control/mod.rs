@@ -336,7 +336,7 @@ fn output_row(
             .filter(|s| !ss.outputs.contains(s))
             .cloned(),
     );
-    Err(ControlError::Spec(crate::experiment::unknown(
+    Err(ControlError::Spec(crate::diag::unknown(
         "output", name, &known, model,
     )))
 }
@@ -381,7 +381,7 @@ pub fn lqr(ss: &StateSpace, spec: &LqrSpec, model: &str) -> Result<LqrDesign, Co
         RWeight::PerActuator(list) => {
             for (name, x) in list {
                 let j = acts.iter().position(|a| a == name).ok_or_else(|| {
-                    ControlError::Spec(crate::experiment::unknown("actuator", name, &acts, model))
+                    ControlError::Spec(crate::diag::unknown("actuator", name, &acts, model))
                 })?;
                 r[(j, j)] = *x;
             }
@@ -718,7 +718,7 @@ pub fn closed_loop<'a>(
                 Some(a) => acts
                     .iter()
                     .position(|x| x == a)
-                    .ok_or_else(|| ControlError::Spec(crate::experiment::unknown("actuator", a, &acts, model)))?,
+                    .ok_or_else(|| ControlError::Spec(crate::diag::unknown("actuator", a, &acts, model)))?,
                 None if na == 1 => 0,
                 None => {
                     return Err(ControlError::Spec(format!(

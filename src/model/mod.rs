@@ -1,6 +1,12 @@
 //! Model files: the TOML format of `docs/model-format.md`, parameters, and validation with
 //! `FILE:LINE:COL` diagnostics. No mechanics here: [`crate::mechanics`] assembles the matrices.
 
+pub mod outputs;
+pub mod points;
+
+pub use outputs::{OutputError, OutputRow, Quantity};
+pub use points::PointTerm;
+
 use crate::diag::{did_you_mean, Diagnostic, Ordered, Source};
 use crate::expr::{self, Expr};
 use serde::Deserialize;
@@ -42,6 +48,10 @@ pub struct Body {
     pub heave_dof: String,
     pub pitch_dof: Option<String>,
     pub roll_dof: Option<String>,
+    /// The same DOFs as indices into [`Model::dofs`], resolved once by the parser.
+    pub heave_index: usize,
+    pub pitch_index: Option<usize>,
+    pub roll_index: Option<usize>,
     pub points: Vec<PointDef>,
 }
 
@@ -144,6 +154,35 @@ impl fmt::Display for ModelError {
 }
 
 impl std::error::Error for ModelError {}
+
+/// Why a value, or a parameter override, cannot be used at the given parameters.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ValueError {
+    /// The expression does not evaluate ("unknown name 'x'", a function's domain).
+    #[error("{0}")]
+    Eval(#[from] expr::ExprError),
+    /// The message names the parameter, the model and a suggestion.
+    #[error("{0}")]
+    UnknownParameter(String),
+    #[error("parameter '{name}' must be a finite number, got {value}")]
+    NotFinite { name: String, value: f64 },
+    /// `what` says which value ("point x", "stiffness of spring 'k'").
+    #[error("{what}: {source}")]
+    In {
+        what: String,
+        #[source]
+        source: Box<ValueError>,
+    },
+}
+
+/// Compatibility for callers that still carry messages as `String` (the TUI, until it moves to
+/// the typed scenario API).
+impl From<ValueError> for String {
+    fn from(e: ValueError) -> String {
+        e.to_string()
+    }
+}
 
 // ---------------------------------------------------------------- raw TOML layer
 
@@ -308,27 +347,41 @@ impl Model {
     }
 
     /// Evaluates a value with the given parameter values (aligned with `parameters`).
-    pub fn eval(&self, v: &Value, params: &[f64]) -> Result<f64, String> {
+    pub fn eval(&self, v: &Value, params: &[f64]) -> Result<f64, ValueError> {
         let lookup = |n: &str| self.param_index(n).and_then(|i| params.get(i).copied());
-        expr::eval(&v.expr, &expr::Table(&lookup)).map_err(|e| e.message)
+        Ok(expr::eval(&v.expr, &expr::Table(&lookup))?)
+    }
+
+    /// [`Model::eval`] with `what` ("point x", "mass of body 'b'") in front of its message.
+    pub fn eval_what(&self, v: &Value, params: &[f64], what: &str) -> Result<f64, ValueError> {
+        self.eval(v, params).map_err(|e| ValueError::In {
+            what: what.to_string(),
+            source: Box::new(e),
+        })
     }
 
     /// Parameter values with `NAME=VALUE` overrides applied; unknown names are errors with a
     /// suggestion.
-    pub fn params_with(&self, overrides: &[(String, f64)]) -> Result<Vec<f64>, String> {
+    pub fn params_with(&self, overrides: &[(String, f64)]) -> Result<Vec<f64>, ValueError> {
         let mut p = self.defaults();
         for (name, v) in overrides {
             let i = self
                 .param_index(name)
-                .ok_or_else(|| self.unknown_param(name))?;
+                .ok_or_else(|| self.unknown_param_error(name))?;
             if !v.is_finite() {
-                return Err(format!(
-                    "parameter '{name}' must be a finite number, got {v}"
-                ));
+                return Err(ValueError::NotFinite {
+                    name: name.clone(),
+                    value: *v,
+                });
             }
             p[i] = *v;
         }
         Ok(p)
+    }
+
+    /// [`Model::unknown_param`] as an error.
+    pub fn unknown_param_error(&self, name: &str) -> ValueError {
+        ValueError::UnknownParameter(self.unknown_param(name))
     }
 
     /// "unknown parameter 'x' (did you mean 'c'?; parameters: ...)".
@@ -675,6 +728,9 @@ impl Builder<'_> {
                 heave_dof,
                 pitch_dof,
                 roll_dof,
+                heave_index: 0,
+                pitch_index: None,
+                roll_index: None,
                 points,
             });
         }
@@ -852,6 +908,32 @@ impl Builder<'_> {
                 model.dofs = order.iter().map(|d| d.get_ref().clone()).collect();
             }
         }
+        // every body's DOFs are in `model.dofs` by construction; resolve them to indices once
+        let index = |d: &str| model.dofs.iter().position(|x| x == d);
+        let resolved: Vec<_> = model
+            .bodies
+            .iter()
+            .map(|b| {
+                (
+                    index(&b.heave_dof),
+                    b.pitch_dof.as_deref().map(index),
+                    b.roll_dof.as_deref().map(index),
+                )
+            })
+            .collect();
+        for (b, (h, p, r)) in model.bodies.iter_mut().zip(resolved) {
+            match (h, p, r) {
+                (Some(h), p, r) if p != Some(None) && r != Some(None) => {
+                    b.heave_index = h;
+                    b.pitch_index = p.flatten();
+                    b.roll_index = r.flatten();
+                }
+                _ => self.err(
+                    0,
+                    format!("body '{}': a DOF is missing from the DOF order", b.id),
+                ),
+            }
+        }
         if self.errors.is_empty() {
             // only meaningful once every element resolved
             self.check_connected(
@@ -886,7 +968,7 @@ impl Builder<'_> {
                         text: text.get_ref().clone(),
                         offset,
                     };
-                    if let Err(e) = crate::mechanics::check_output(&model, &out) {
+                    if let Err(e) = outputs::check_output(&model, &out) {
                         self.err(offset, format!("output '{n}': {e}"));
                     }
                     model.outputs.push(out);

@@ -1,0 +1,255 @@
+//! Passive vs controllers on one road input: comfort and handling metrics as plain data (the
+//! table, JSON and CSV views are in [`crate::report`] and [`crate::cli`]).
+//!
+//! Metrics over `0 ≤ t ≤ t_end` (RMS = `sqrt(mean(y²))` over the samples; "peak" = max |y|):
+//! - comfort: peak |y| and RMS body acceleration (m/s²), peak |y| of the body displacement (m),
+//!   2 % settling time of the body displacement (s after the first input event; band 2 % of its
+//!   static change, or of the passive run's peak |y| when that is 0; every run uses the passive
+//!   run's band; none on sine, chirp and random roads);
+//! - suspension: peak |y| and RMS suspension travel (m);
+//! - road holding: peak |y| of the tyre deflection (m, about static equilibrium), RMS dynamic
+//!   tyre load (N and % of the static wheel load) and the share of time a tyre would lift off;
+//! - effort: peak |y| and RMS actuator force (N).
+//!
+//! Tyre loads: a tyre with deflection `δ = z_P − r` (positive = extends) carries the static load
+//! `F_s = −k_t δ_s` (δ_s from the static equilibrium under gravity, `K q_s = −g M u`, `u` = 1 on
+//! every heave DOF, g = 9.81 m/s²) plus the dynamic load `−F_d` with `F_d = k_t δ + c_t δ'`
+//! (the unloading). It would lift off when `F_d > F_s`. `δ'` is the sampled derivative of δ
+//! (central differences; exact for the shipped models, whose tyres have no damping).
+//!
+//! Models with several corners use the maximum over the corners (and over the actuators).
+
+use crate::analysis;
+pub use crate::control::compare::{
+    dynamic_tire_load, metric_outputs, static_tire_loads, tire_loads, MetricOutputs, TireLoad,
+    GRAVITY,
+};
+use crate::control::ControllerSpec;
+use crate::experiment::{Experiment, ExperimentError, Kind, Outcome, Series, Simulation};
+use crate::model::Model;
+use crate::road::RoadSpec;
+use crate::solve::Method;
+use std::sync::Arc;
+
+/// What to compare.
+#[derive(Debug, Clone)]
+pub struct CompareSpec {
+    pub roads: Vec<RoadSpec>,
+    pub controllers: Vec<ControllerSpec>,
+    pub method: Method,
+    pub dt: f64,
+    pub t_end: f64,
+}
+
+/// The metrics of one run.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct RunMetrics {
+    /// "passive", "pid travel", "lqr".
+    pub label: String,
+    /// The controller as written, or None for passive.
+    pub controller: Option<String>,
+    /// The method actually used (exact falls back to rk45 when a force limit is hit).
+    pub method: String,
+    pub body_accel_peak: f64,
+    pub body_accel_rms: f64,
+    /// Peak |y| of the body displacement, m.
+    pub body_peak: f64,
+    /// s after the first input event; `null` when not settled or not applicable (see
+    /// `body_settling`).
+    pub body_settling_time: Option<f64>,
+    /// "settled", "not_settled" or "not_applicable" (sine, chirp, random roads).
+    pub body_settling: String,
+    /// Half-width of the 2 % band used (the passive run's), m.
+    pub body_settling_band: f64,
+    /// The first input event the settling time counts from, s.
+    pub settling_from: f64,
+    pub travel_peak: f64,
+    pub travel_rms: f64,
+    pub tire_deflection_peak: f64,
+    /// RMS of the dynamic tyre load `k_t δ + c_t δ'`, N (max over tyres); `null` when no
+    /// tyre-deflection output is a model tyre's.
+    pub tire_load_rms: Option<f64>,
+    /// The same, % of that tyre's static load (max over tyres).
+    pub tire_load_rms_pct: Option<f64>,
+    /// Share of the samples in which a tyre would lift off (`k_t δ + c_t δ' > F_s`), % (max over
+    /// tyres).
+    pub lift_off_pct: Option<f64>,
+    pub force_peak: f64,
+    pub force_rms: f64,
+    pub warnings: Vec<String>,
+}
+
+/// A comparison: the passive run first, then one run per controller.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Comparison {
+    pub model: String,
+    pub outputs: MetricOutputs,
+    /// What `t_peak` and settling count from.
+    pub event: analysis::InputEvent,
+    pub runs: Vec<RunMetrics>,
+}
+
+fn peak_rms(s: &Series, names: &[String]) -> (f64, f64) {
+    let mut peak = 0.0f64;
+    let mut rms = 0.0f64;
+    for n in names {
+        if let Some(y) = s.output(n) {
+            let m = analysis::metrics(&s.t, y, None, &s.event);
+            peak = peak.max(m.peak);
+            rms = rms.max(m.rms);
+        }
+    }
+    (peak, rms)
+}
+
+/// (RMS dynamic load N, the same in % of the static load, lift-off share %), max over tyres.
+fn tire_metrics(s: &Series, outs: &MetricOutputs) -> (Option<f64>, Option<f64>, Option<f64>) {
+    let (mut rms, mut pct, mut lift) = (None::<f64>, None::<f64>, None::<f64>);
+    for tl in &outs.tires {
+        let Some(d) = s.output(&tl.output) else {
+            continue;
+        };
+        let f = dynamic_tire_load(&s.t, d, tl.k, tl.c);
+        if f.is_empty() {
+            continue;
+        }
+        let r = (f.iter().map(|v| v * v).sum::<f64>() / f.len() as f64).sqrt();
+        let off = f.iter().filter(|v| **v > tl.static_load).count() as f64 / f.len() as f64;
+        rms = Some(rms.map_or(r, |x| x.max(r)));
+        if tl.static_load > 0.0 {
+            let p = 100.0 * r / tl.static_load;
+            pct = Some(pct.map_or(p, |x| x.max(p)));
+        }
+        lift = Some(lift.map_or(100.0 * off, |x| x.max(100.0 * off)));
+    }
+    (rms, pct, lift)
+}
+
+/// Metrics of one simulated run; `band` is the settling band to use (the passive run's
+/// `body_settling_band`), `None` for the passive run itself.
+pub fn run_metrics(
+    label: &str,
+    controller: Option<&str>,
+    s: &Series,
+    outs: &MetricOutputs,
+    band: Option<f64>,
+) -> RunMetrics {
+    let (accel_peak, accel_rms) = peak_rms(s, std::slice::from_ref(&outs.body_accel));
+    let (travel_peak, travel_rms) = peak_rms(s, &outs.travel);
+    let (tire_peak, _) = peak_rms(s, &outs.tire_deflection);
+    let (tire_load_rms, tire_load_rms_pct, lift_off_pct) = tire_metrics(s, outs);
+    let body = match s.outputs.iter().position(|o| o.0 == outs.body) {
+        Some(i) => analysis::metrics_in_band(
+            &s.t,
+            &s.outputs[i].2,
+            s.final_values.get(i).copied().flatten(),
+            &s.event,
+            band,
+        ),
+        None => analysis::metrics(&[], &[], None, &s.event),
+    };
+    let mut force_peak = 0.0f64;
+    let mut force_rms = 0.0f64;
+    for (_, f) in &s.forces {
+        let m = analysis::metrics(&s.t, f, None, &s.event);
+        force_peak = force_peak.max(m.peak);
+        force_rms = force_rms.max(m.rms);
+    }
+    let method = if s.warnings.iter().any(|w| w.contains("uses rk45")) {
+        "rk45".to_string()
+    } else {
+        s.method.name().to_string()
+    };
+    RunMetrics {
+        label: label.to_string(),
+        controller: controller.map(str::to_string),
+        method,
+        body_accel_peak: accel_peak,
+        body_accel_rms: accel_rms,
+        body_peak: body.peak,
+        body_settling_time: body.settling.time(),
+        body_settling: body.settling.status().to_string(),
+        body_settling_band: body.band,
+        settling_from: s.event.t0,
+        travel_peak,
+        travel_rms,
+        tire_deflection_peak: tire_peak,
+        tire_load_rms,
+        tire_load_rms_pct,
+        lift_off_pct,
+        force_peak,
+        force_rms,
+        warnings: s.warnings.clone(),
+    }
+}
+
+/// Runs the passive model and each controller on the same road and computes the metrics.
+/// A run that diverges is an error (no inf/NaN in the table).
+pub fn compare(
+    model: &Arc<Model>,
+    params: &[f64],
+    spec: &CompareSpec,
+) -> Result<Comparison, ExperimentError> {
+    let probe = Experiment::new(model.clone(), Kind::Modes);
+    let mut probe = probe;
+    probe.params = params.to_vec();
+    let (mech, ss) = probe.system()?;
+    let mut outs = metric_outputs(&model.id, &ss.outputs)
+        .map_err(|e| ExperimentError::Input(e.to_string()))?;
+    tire_loads(&mech, &mut outs);
+    let event = analysis::InputEvent::of(&spec.roads, &[]);
+    let mut wanted = vec![outs.body_accel.clone(), outs.body.clone()];
+    wanted.extend(outs.travel.iter().cloned());
+    wanted.extend(outs.tire_deflection.iter().cloned());
+    let mut runs = Vec::new();
+    let mut labels: Vec<String> = Vec::new();
+    let cases: Vec<Option<&ControllerSpec>> = std::iter::once(None)
+        .chain(spec.controllers.iter().map(Some))
+        .collect();
+    for c in cases {
+        let sim = Simulation {
+            roads: spec.roads.clone(),
+            initial: Vec::new(),
+            outputs: wanted.clone(),
+            method: spec.method,
+            dt: spec.dt,
+            t_end: spec.t_end,
+            controller: c.cloned(),
+        };
+        let mut e = Experiment::new(model.clone(), Kind::Simulate(sim));
+        e.params = params.to_vec();
+        let label = c.map(|c| c.label()).unwrap_or_else(|| "passive".into());
+        let Outcome::Series(s) = e.run().map_err(|err| match err {
+            ExperimentError::Unstable(m) => ExperimentError::Unstable(format!("{label}: {m}")),
+            other => other,
+        })?
+        else {
+            return Err(ExperimentError::Numerics(
+                "internal: compare expected a time response".into(),
+            ));
+        };
+        if let Some(t) = s.diverged_at {
+            return Err(ExperimentError::Unstable(format!(
+                "{label}: the {} solution diverged at t = {} s; use a smaller dt or lower the gains",
+                s.method.name(),
+                crate::fmt_sig(t, 4)
+            )));
+        }
+        // unique labels ("lqr", "lqr #2")
+        let mut l = label.clone();
+        let mut k = 2;
+        while labels.contains(&l) {
+            l = format!("{label} #{k}");
+            k += 1;
+        }
+        labels.push(l.clone());
+        let band = runs.first().map(|p: &RunMetrics| p.body_settling_band);
+        runs.push(run_metrics(&l, c.map(|c| c.text.as_str()), &s, &outs, band));
+    }
+    Ok(Comparison {
+        model: model.id.clone(),
+        outputs: outs,
+        event,
+        runs,
+    })
+}
