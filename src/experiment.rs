@@ -75,7 +75,11 @@ impl Default for BodeSpec {
 #[derive(Debug, Clone)]
 pub struct Series {
     pub model: String,
+    /// The method asked for.
     pub method: Method,
+    /// The method that produced the samples: `method`, except that an exact solve of a
+    /// controlled loop whose force limit is reached is re-solved with rk45.
+    pub method_used: Method,
     pub t: Vec<f64>,
     /// (name, unit, samples)
     pub outputs: Vec<(String, String, Vec<f64>)>,
@@ -313,6 +317,7 @@ impl Experiment {
         let jumps = cache.set.jumps();
         let mut warnings = Vec::new();
         let solver = s.method.solver();
+        let mut method_used = s.method;
         let (traj, forces, a_eff) = match &s.controller {
             None => {
                 let plant = LinearSystem {
@@ -352,7 +357,8 @@ impl Experiment {
                 if s.method == Method::Exact {
                     if let Some(msg) = cl.limit_exceeded(&traj) {
                         warnings.push(msg);
-                        traj = Method::Rk45
+                        method_used = Method::Rk45;
+                        traj = method_used
                             .solver()
                             .solve(&sys, &x0, s.dt, s.t_end)
                             .map_err(|e| ExperimentError::Numerics(e.to_string()))?;
@@ -421,6 +427,7 @@ impl Experiment {
         Ok(Series {
             model: self.model.id.clone(),
             method: s.method,
+            method_used,
             t: traj.t,
             outputs,
             forces,

@@ -113,6 +113,93 @@ pub struct ControllerSpec {
     pub controller: Controller,
 }
 
+impl PidSpec {
+    /// The checks of a PID beyond its syntax; `text` names the controller in messages.
+    fn check(&self, text: &str) -> Result<(), ControlError> {
+        let bad = |why: String| Err(ControlError::Spec(format!("controller '{text}': {why}")));
+        if self.output.is_empty() {
+            return bad("pid needs output=NAME (e.g. output=travel)".into());
+        }
+        if self.tf <= 0.0 {
+            return bad(format!("tf must be > 0 s, got {}", self.tf));
+        }
+        if self.kp == 0.0 && self.ki == 0.0 && self.kd == 0.0 {
+            return bad("all gains are 0; give kp, ki or kd".into());
+        }
+        Ok(())
+    }
+}
+
+/// The controller text `kind:key=value,...` with `key` set to `value` (replaced in place, or
+/// appended).
+pub fn with_key(text: &str, key: &str, value: f64) -> String {
+    let (kind, rest) = text.split_once(':').unwrap_or((text, ""));
+    let mut found = false;
+    let mut parts: Vec<String> = rest
+        .split(',')
+        .filter(|s| !s.trim().is_empty())
+        .map(|kv| match kv.split_once('=') {
+            Some((k, _)) if k.trim() == key => {
+                found = true;
+                format!("{key}={value}")
+            }
+            _ => kv.trim().to_string(),
+        })
+        .collect();
+    if !found {
+        parts.push(format!("{key}={value}"));
+    }
+    format!("{kind}:{}", parts.join(","))
+}
+
+/// The canonical text of a controller: every key of [`SYNTAX`] that differs from its default,
+/// numbers as Rust prints them (shortest text that reads back exactly), so
+/// `ControllerSpec::parse(&spec.to_string())` gives the same controller.
+impl std::fmt::Display for ControllerSpec {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let pairs = |v: &[(String, f64)]| {
+            v.iter()
+                .map(|(n, x)| format!("{n}:{x}"))
+                .collect::<Vec<_>>()
+                .join(";")
+        };
+        let umax = |u: &ForceLimit| match u {
+            ForceLimit::Model => String::new(),
+            ForceLimit::None => ",umax=none".to_string(),
+            ForceLimit::Value(x) => format!(",umax={x}"),
+        };
+        match &self.controller {
+            Controller::Pid(p) => {
+                write!(f, "pid:output={}", p.output)?;
+                if let Some(a) = &p.actuator {
+                    write!(f, ",actuator={a}")?;
+                }
+                write!(
+                    f,
+                    ",kp={},ki={},kd={},tf={}{}",
+                    p.kp,
+                    p.ki,
+                    p.kd,
+                    p.tf,
+                    umax(&p.umax)
+                )
+            }
+            Controller::Lqr(l) => {
+                let r = match &l.r {
+                    RWeight::Scalar(r) => r.to_string(),
+                    RWeight::PerActuator(v) => pairs(v),
+                };
+                write!(
+                    f,
+                    "lqr:weights={},r={r}{}",
+                    pairs(&l.weights),
+                    umax(&l.umax)
+                )
+            }
+        }
+    }
+}
+
 /// The controller syntax, for `--help` and error messages.
 pub const SYNTAX: &str = "pid:output=NAME[,actuator=NAME],kp=N,ki=N,kd=N[,tf=S][,umax=N|none]  or  lqr:weights=NAME:Q;NAME:Q...,r=R|ACT:R;ACT:R...[,umax=N|none]";
 
@@ -218,22 +305,7 @@ impl ControllerSpec {
                         _ => return Err(unknown(k, &known)),
                     }
                 }
-                if p.output.is_empty() {
-                    return Err(ControlError::Spec(format!(
-                        "controller '{t}': pid needs output=NAME (e.g. output=travel)"
-                    )));
-                }
-                if p.tf <= 0.0 {
-                    return Err(ControlError::Spec(format!(
-                        "controller '{t}': tf must be > 0 s, got {}",
-                        p.tf
-                    )));
-                }
-                if p.kp == 0.0 && p.ki == 0.0 && p.kd == 0.0 {
-                    return Err(ControlError::Spec(format!(
-                        "controller '{t}': all gains are 0; give kp, ki or kd"
-                    )));
-                }
+                p.check(t)?;
                 Controller::Pid(p)
             }
             "lqr" => {
@@ -275,6 +347,77 @@ impl ControllerSpec {
             text: t.to_string(),
             controller,
         })
+    }
+
+    /// The numeric keys a gain slider may set on this kind of controller.
+    pub fn gain_keys(&self) -> &'static [&'static str] {
+        match &self.controller {
+            Controller::Pid(_) => &["kp", "ki", "kd", "tf", "umax"],
+            Controller::Lqr(_) => &["r", "umax"],
+        }
+    }
+
+    /// The value of a numeric key ([`ControllerSpec::gain_keys`]); `None` for another key, a
+    /// per-actuator `r` or a force limit that is not a number.
+    pub fn gain(&self, key: &str) -> Option<f64> {
+        let value = |u: &ForceLimit| match u {
+            ForceLimit::Value(x) => Some(*x),
+            _ => None,
+        };
+        match (&self.controller, key) {
+            (Controller::Pid(p), "kp") => Some(p.kp),
+            (Controller::Pid(p), "ki") => Some(p.ki),
+            (Controller::Pid(p), "kd") => Some(p.kd),
+            (Controller::Pid(p), "tf") => Some(p.tf),
+            (Controller::Pid(p), "umax") => value(&p.umax),
+            (Controller::Lqr(l), "r") => match l.r {
+                RWeight::Scalar(r) => Some(r),
+                RWeight::PerActuator(_) => None,
+            },
+            (Controller::Lqr(l), "umax") => value(&l.umax),
+            _ => None,
+        }
+    }
+
+    /// Sets one numeric key (what a gain slider does), checked as [`ControllerSpec::parse`]
+    /// checks it; on an error the spec is unchanged. `text` keeps the controller as written
+    /// with that key replaced (or appended), so labels and messages read as before; the typed
+    /// fields are what runs.
+    pub fn set_gain(&mut self, key: &str, value: f64) -> Result<(), ControlError> {
+        let text = with_key(&self.text, key, value);
+        let bad = |why: &str| ControlError::Spec(format!("controller '{text}': {why}"));
+        if !value.is_finite() {
+            return Err(bad(&format!("{key} must be finite, got {value}")));
+        }
+        let limit = || {
+            if value > 0.0 {
+                Ok(ForceLimit::Value(value))
+            } else {
+                Err(bad(&format!("umax must be > 0 N, got {value}")))
+            }
+        };
+        let mut controller = self.controller.clone();
+        match (&mut controller, key) {
+            (Controller::Pid(p), "kp") => p.kp = value,
+            (Controller::Pid(p), "ki") => p.ki = value,
+            (Controller::Pid(p), "kd") => p.kd = value,
+            (Controller::Pid(p), "tf") => p.tf = value,
+            (Controller::Pid(p), "umax") => p.umax = limit()?,
+            (Controller::Lqr(l), "r") => l.r = RWeight::Scalar(value),
+            (Controller::Lqr(l), "umax") => l.umax = limit()?,
+            _ => {
+                return Err(bad(&format!(
+                    "unknown key '{key}' (keys: {})",
+                    self.gain_keys().join(", ")
+                )))
+            }
+        }
+        if let Controller::Pid(p) = &controller {
+            p.check(&text)?;
+        }
+        self.controller = controller;
+        self.text = text;
+        Ok(())
     }
 
     /// A short label for tables ("pid", "lqr").

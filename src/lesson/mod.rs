@@ -24,7 +24,7 @@ pub use pack::{LoadError, PACK_FORMAT_VERSION};
 
 use crate::catalog::Catalog;
 use crate::control::ControllerSpec;
-use crate::experiment::{BodeSpec, Experiment, Kind, Simulation};
+use crate::experiment::{BodeSpec, Experiment, Simulation};
 use crate::expr::Expr;
 use crate::model::Model;
 use crate::solve::Method;
@@ -182,13 +182,10 @@ pub enum DirectiveKind {
     Question(Question),
 }
 
-/// What a chart computes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum ChartKind {
-    Simulate,
-    Bode,
-    Modes,
-}
+/// What a chart computes (the core's [`Compute`]).
+pub use crate::scenario::Compute as ChartKind;
+use crate::scenario::{Scenario, ScenarioError};
+pub use crate::scenario::{Slider, SliderTarget};
 
 /// Everything needed to build the experiments of a chart, modes table, comparison or a
 /// question's context.
@@ -230,110 +227,46 @@ impl ChartSpec {
     }
 }
 
-/// One slider of a chart.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Slider {
-    pub target: SliderTarget,
-    pub label: String,
-    pub unit: String,
-    pub min: f64,
-    pub max: f64,
-    pub step: f64,
-    /// The value the slider starts at (the parameter after `set`, the chart's dt, the gain
-    /// written in the controller).
-    pub value: f64,
-}
-
-/// What a slider changes.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum SliderTarget {
-    /// A model parameter.
-    Param(String),
-    /// The time step of the simulation.
-    Dt,
-    /// A key of every controller that has it (`kp`, `ki`, `kd`, `r`, ...).
-    Gain(String),
-}
-
 impl ChartSpec {
     /// The starting value of each slider.
     pub fn default_values(&self) -> Vec<f64> {
         self.sliders.iter().map(|s| s.value).collect()
     }
 
+    /// The typed scenario of this chart: `set` applied, controllers parsed (an error names
+    /// the controller as written).
+    pub fn scenario(&self) -> Result<Scenario, ScenarioError> {
+        let params = self.model.params_with(&self.set)?;
+        let controllers = self
+            .controllers
+            .iter()
+            .map(|c| {
+                ControllerSpec::parse(c).map_err(|source| ScenarioError::Controller {
+                    text: c.clone(),
+                    source,
+                })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        Scenario::new(
+            self.kind,
+            self.title.clone(),
+            self.model.clone(),
+            params,
+            self.simulation.clone(),
+            self.methods.clone(),
+            controllers,
+            self.bode.clone(),
+            self.sliders.clone(),
+        )
+    }
+
     /// The experiments to run for the given slider values (aligned with `sliders`; missing
     /// values take the slider's default), each with a legend label: one per method for a
-    /// method comparison, or the passive car then one per controller. Errors are for students
-    /// (e.g. a controller that does not parse).
-    pub fn experiments(&self, values: &[f64]) -> Result<Vec<(String, Experiment)>, String> {
-        let mut params = self.model.params_with(&self.set)?;
-        let mut sim = self.simulation.clone();
-        let mut controllers = self.controllers.clone();
-        for (i, s) in self.sliders.iter().enumerate() {
-            let v = values.get(i).copied().unwrap_or(s.value);
-            if !v.is_finite() {
-                return Err(format!("slider '{}' is not a finite number", s.label));
-            }
-            match &s.target {
-                SliderTarget::Param(p) => {
-                    let k = self
-                        .model
-                        .param_index(p)
-                        .ok_or_else(|| self.model.unknown_param(p))?;
-                    params[k] = v;
-                }
-                SliderTarget::Dt => sim.dt = v,
-                SliderTarget::Gain(g) => {
-                    for c in controllers.iter_mut() {
-                        if controller_key(c, g).is_some() {
-                            *c = set_controller_key(c, g, v);
-                        }
-                    }
-                }
-            }
-        }
-        let make = |kind: Kind| {
-            let mut e = Experiment::new(self.model.clone(), kind);
-            e.params = params.clone();
-            e
-        };
-        Ok(match self.kind {
-            ChartKind::Modes => vec![(self.model.id.clone(), make(Kind::Modes))],
-            ChartKind::Bode => vec![(self.model.id.clone(), make(Kind::Bode(self.bode.clone())))],
-            ChartKind::Simulate if controllers.is_empty() => self
-                .methods
-                .iter()
-                .map(|m| {
-                    let mut s = sim.clone();
-                    s.method = *m;
-                    (m.name().to_string(), make(Kind::Simulate(s)))
-                })
-                .collect(),
-            ChartKind::Simulate => {
-                let mut out = vec![("passive".to_string(), make(Kind::Simulate(sim.clone())))];
-                for (i, c) in controllers.iter().enumerate() {
-                    let spec =
-                        ControllerSpec::parse(c).map_err(|e| format!("controller '{c}': {e}"))?;
-                    let mut s = sim.clone();
-                    s.controller = Some(spec);
-                    out.push((controller_label(&controllers, i), make(Kind::Simulate(s))));
-                }
-                out
-            }
-        })
-    }
-}
-
-/// "pid", or "pid 2" when several controllers of one kind are overlaid.
-fn controller_label(all: &[String], i: usize) -> String {
-    let kind = |c: &str| c.split(':').next().unwrap_or(c).trim().to_string();
-    let k = kind(&all[i]);
-    let same: Vec<usize> = (0..all.len()).filter(|j| kind(&all[*j]) == k).collect();
-    if same.len() > 1 {
-        let n = same.iter().position(|j| *j == i).map_or(1, |p| p + 1);
-        format!("{k} {n}")
-    } else {
-        k
+    /// method comparison, or the passive car then one per controller (see
+    /// [`Scenario::experiments`]). Errors are for students (e.g. a controller that does not
+    /// parse).
+    pub fn experiments(&self, values: &[f64]) -> Result<Vec<(String, Experiment)>, ScenarioError> {
+        Ok(self.scenario()?.with_values(values)?.experiments())
     }
 }
 
@@ -346,25 +279,11 @@ pub fn controller_key<'a>(text: &'a str, key: &str) -> Option<&'a str> {
         .map(|(_, v)| v.trim())
 }
 
-/// The controller text with `key` set to `value` (replaced in place, or appended).
+/// The controller text with `key` set to `value` (replaced in place, or appended). Kept for
+/// callers that still edit controllers as text; [`crate::control::ControllerSpec::set_gain`] is
+/// the typed way.
 pub fn set_controller_key(text: &str, key: &str, value: f64) -> String {
-    let (kind, rest) = text.split_once(':').unwrap_or((text, ""));
-    let mut found = false;
-    let mut parts: Vec<String> = rest
-        .split(',')
-        .filter(|s| !s.trim().is_empty())
-        .map(|kv| match kv.split_once('=') {
-            Some((k, _)) if k.trim() == key => {
-                found = true;
-                format!("{key}={value}")
-            }
-            _ => kv.trim().to_string(),
-        })
-        .collect();
-    if !found {
-        parts.push(format!("{key}={value}"));
-    }
-    format!("{kind}:{}", parts.join(","))
+    crate::control::with_key(text, key, value)
 }
 
 /// The equations of motion of a model.
@@ -426,6 +345,7 @@ pub struct Question {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::experiment::Kind;
 
     #[test]
     fn controller_keys_are_rewritten_in_place() {
@@ -439,10 +359,19 @@ mod tests {
             set_controller_key(c, "ki", 5.0),
             "pid:output=travel,kp=0,kd=1400,ki=5"
         );
-        assert_eq!(
-            controller_label(&["pid:a=1".into(), "lqr:r=1".into(), "pid:b=2".into()], 2),
-            "pid 2"
-        );
+    }
+
+    #[test]
+    fn controllers_of_one_kind_are_numbered() {
+        let mut s = spec();
+        s.controllers = vec![
+            "pid:output=travel,kd=1400".into(),
+            "lqr:weights=travel:1000,r=0.03".into(),
+            "pid:output=body,kd=100".into(),
+        ];
+        let runs = s.experiments(&[]).expect("builds");
+        let labels: Vec<&str> = runs.iter().map(|r| r.0.as_str()).collect();
+        assert_eq!(labels, ["passive", "pid 1", "lqr", "pid 2"]);
     }
 
     fn spec() -> ChartSpec {

@@ -155,15 +155,10 @@ pub fn run_metrics(
         force_peak = force_peak.max(m.peak);
         force_rms = force_rms.max(m.rms);
     }
-    let method = if s.warnings.iter().any(|w| w.contains("uses rk45")) {
-        "rk45".to_string()
-    } else {
-        s.method.name().to_string()
-    };
     RunMetrics {
         label: label.to_string(),
         controller: controller.map(str::to_string),
-        method,
+        method: s.method_used.name().to_string(),
         body_accel_peak: accel_peak,
         body_accel_rms: accel_rms,
         body_peak: body.peak,

@@ -424,7 +424,7 @@ impl Live {
                     return;
                 }
                 Err(e) => {
-                    self.result = Err(e);
+                    self.result = Err(e.to_string());
                     return;
                 }
             }
