@@ -89,23 +89,44 @@ impl Catalog {
     }
 
     /// Resolves a MODEL argument: an id in the catalog, else a path to a model file.
-    pub fn resolve(&self, arg: &str) -> Result<Arc<Model>, String> {
+    pub fn resolve(&self, arg: &str) -> Result<Arc<Model>, CatalogError> {
         if let Some(m) = self.get(arg) {
             return Ok(m);
         }
         let p = Path::new(arg);
         if p.extension().is_some_and(|x| x == "toml") || p.exists() {
-            return Model::load(p).map(Arc::new).map_err(|e| e.to_string());
+            return Ok(Arc::new(Model::load(p)?));
         }
         let ids: Vec<&str> = self.models.iter().map(|m| m.id.as_str()).collect();
-        Err(match crate::diag::did_you_mean(arg, &ids) {
-            Some(b) => format!(
+        Err(CatalogError::Unknown(
+            match crate::diag::did_you_mean(arg, &ids) {
+                Some(b) => format!(
                 "unknown model '{arg}', did you mean '{b}'? (`suspension-lab models` lists them)"
             ),
-            None => format!(
-                "unknown model '{arg}'; models: {} (or give a path to a .toml file)",
-                ids.join(", ")
-            ),
-        })
+                None => format!(
+                    "unknown model '{arg}'; models: {} (or give a path to a .toml file)",
+                    ids.join(", ")
+                ),
+            },
+        ))
+    }
+}
+
+/// Why a MODEL argument names no model.
+#[derive(Debug, Clone, thiserror::Error)]
+#[non_exhaustive]
+pub enum CatalogError {
+    /// Neither an id in the catalog nor a model file; the message suggests one.
+    #[error("{0}")]
+    Unknown(String),
+    /// The model file does not load (its `FILE:LINE:COL` diagnostics).
+    #[error(transparent)]
+    Model(#[from] crate::model::ModelError),
+}
+
+/// Compatibility for callers that carry messages as `String`.
+impl From<CatalogError> for String {
+    fn from(e: CatalogError) -> String {
+        e.to_string()
     }
 }

@@ -287,6 +287,26 @@ impl From<String> for Failure {
     }
 }
 
+/// Typed errors from the core become a message and exit code 1.
+macro_rules! failure_from {
+    ($($t:ty),*) => {$(
+        impl From<$t> for Failure {
+            fn from(e: $t) -> Self {
+                Failure { message: e.to_string(), code: 1 }
+            }
+        }
+    )*};
+}
+failure_from!(
+    crate::catalog::CatalogError,
+    crate::model::ValueError,
+    crate::experiment::ExperimentError,
+    crate::scenario::ScenarioError,
+    crate::control::ControlError,
+    crate::mechanics::MechanicsError,
+    crate::lti::LtiError
+);
+
 fn fail<T>(msg: impl Into<String>) -> Result<T, Failure> {
     Err(Failure {
         message: msg.into(),
@@ -370,7 +390,7 @@ pub fn run_command_with(
 fn load(catalog: &Catalog, id: &str, common: &Common) -> Result<(Arc<Model>, Vec<f64>), Failure> {
     let model = catalog.resolve(id)?;
     let sets = parse_assignments(&common.set, "--set")?;
-    let params = model.params_with(&sets).map_err(String::from)?;
+    let params = model.params_with(&sets)?;
     Ok((model, params))
 }
 
@@ -423,7 +443,7 @@ fn dispatch(
         Command::Show { model, common } => {
             let (model, params) = load(catalog, model, common)?;
             let e = experiment(model.clone(), params.clone(), Kind::Modes);
-            let (mech, ss) = e.system().map_err(|e| e.to_string())?;
+            let (mech, ss) = e.system()?;
             if common.json {
                 let mat = |m: &nalgebra::DMatrix<f64>| -> Value {
                     Value::Array(
@@ -434,9 +454,8 @@ fn dispatch(
                             .collect(),
                     )
                 };
-                let eq = mechanics::equations(&model, &params, true).map_err(|e| e.to_string())?;
-                let eqn =
-                    mechanics::equations(&model, &params, false).map_err(|e| e.to_string())?;
+                let eq = mechanics::equations(&model, &params, true)?;
+                let eqn = mechanics::equations(&model, &params, false)?;
                 let v = json!({
                     "model": model.id, "dofs": mech.dofs, "states": ss.states, "inputs": ss.inputs, "outputs": ss.outputs,
                     "equations": eq, "equations_numeric": eqn,
@@ -453,7 +472,7 @@ fn dispatch(
         Command::Modes { model, common } => {
             let (model, params) = load(catalog, model, common)?;
             let mut e = experiment(model.clone(), params, Kind::Modes);
-            let Outcome::Modes(m) = e.run().map_err(|e| e.to_string())? else {
+            let Outcome::Modes(m) = e.run()? else {
                 return fail("internal: modes");
             };
             if common.json {
@@ -527,7 +546,7 @@ fn dispatch(
             let (model, params) = load(catalog, model, common)?;
             let spec = simulation(sim)?;
             let mut e = experiment(model.clone(), params, Kind::Simulate(spec));
-            let Outcome::Series(s) = e.run().map_err(|e| e.to_string())? else {
+            let Outcome::Series(s) = e.run()? else {
                 return fail("internal: simulate");
             };
             for wn in &s.warnings {
@@ -611,7 +630,7 @@ fn dispatch(
                 points: *points,
             };
             let mut e = experiment(model.clone(), params, Kind::Bode(spec));
-            let Outcome::Bode(fr) = e.run().map_err(|e| e.to_string())? else {
+            let Outcome::Bode(fr) = e.run()? else {
                 return fail("internal: bode");
             };
             if common.json {
@@ -656,7 +675,7 @@ fn dispatch(
         } => {
             let (model, params) = load(catalog, model, common)?;
             let e = experiment(model.clone(), params, Kind::Modes);
-            let (_, ss) = e.system().map_err(|e| e.to_string())?;
+            let (_, ss) = e.system()?;
             let weights = parse_assignments(weight, "--weight")?;
             if weights.is_empty() {
                 return fail(
@@ -671,11 +690,11 @@ fn dispatch(
                     .collect::<Vec<_>>()
                     .join(";")
             );
-            let spec = ControllerSpec::parse(&spec_text).map_err(|e| e.to_string())?;
+            let spec = ControllerSpec::parse(&spec_text)?;
             let control::Controller::Lqr(l) = &spec.controller else {
                 return fail("internal: lqr spec");
             };
-            let d = control::lqr(&ss, l, &model.id).map_err(|e| e.to_string())?;
+            let d = control::lqr(&ss, l, &model.id)?;
             if common.json {
                 let k: Vec<Value> = (0..d.k.nrows())
                     .map(|i| json!((0..d.k.ncols()).map(|j| d.k[(i, j)]).collect::<Vec<_>>()))
@@ -736,7 +755,7 @@ fn dispatch(
                 .iter()
                 .map(|c| ControllerSpec::parse(c))
                 .collect();
-            let controllers = controllers.map_err(|e| e.to_string())?;
+            let controllers = controllers?;
             let spec = crate::scenario::compare::CompareSpec {
                 roads,
                 controllers,
@@ -744,8 +763,7 @@ fn dispatch(
                 dt: *dt,
                 t_end: *t_end,
             };
-            let cmp = crate::scenario::compare::compare(&model, &params, &spec)
-                .map_err(|e| e.to_string())?;
+            let cmp = crate::scenario::compare::compare(&model, &params, &spec)?;
             for r in &cmp.runs {
                 for wn in &r.warnings {
                     let _ = writeln!(err, "warning ({}): {wn}", r.label);
@@ -822,7 +840,7 @@ pub fn simulation(sim: &SimArgs) -> Result<Simulation, Failure> {
     let roads = roads.map_err(|e| format!("--road: {e}"))?;
     let initial = parse_assignments(&sim.initial, "--initial")?;
     let controller = match &sim.controller {
-        Some(c) => Some(ControllerSpec::parse(c).map_err(|e| e.to_string())?),
+        Some(c) => Some(ControllerSpec::parse(c)?),
         None => None,
     };
     Ok(Simulation {
@@ -881,11 +899,11 @@ pub fn show_text(
         ));
     }
     s.push_str("\nequations of motion (z up, from static equilibrium; ' = d/dt)\n");
-    for l in mechanics::equations(model, params, true).map_err(|e| e.to_string())? {
+    for l in mechanics::equations(model, params, true)? {
         s.push_str(&format!("  {l}\n"));
     }
     s.push_str("with numbers:\n");
-    for l in mechanics::equations(model, params, false).map_err(|e| e.to_string())? {
+    for l in mechanics::equations(model, params, false)? {
         s.push_str(&format!("  {l}\n"));
     }
     s.push_str("\nM q'' + C q' + K q = K_r r + C_r r' + B_u u\n\n");
@@ -932,14 +950,12 @@ pub fn bench(model: &Arc<Model>, runs: usize) -> Result<(f64, usize), Failure> {
         .unwrap_or((0, 0.0));
     let mut sink = 0.0;
     for i in 0..20 {
-        sink += crate::experiment::slider_rerun(model, pi, v0 * (1.0 + 0.001 * i as f64))
-            .map_err(|e| e.to_string())?;
+        sink += crate::experiment::slider_rerun(model, pi, v0 * (1.0 + 0.001 * i as f64))?;
     }
     let mut times = Vec::with_capacity(runs);
     for i in 0..runs {
         let t = std::time::Instant::now();
-        sink += crate::experiment::slider_rerun(model, pi, v0 * (1.0 + 0.0001 * (i % 10) as f64))
-            .map_err(|e| e.to_string())?;
+        sink += crate::experiment::slider_rerun(model, pi, v0 * (1.0 + 0.0001 * (i % 10) as f64))?;
         times.push(t.elapsed().as_secs_f64());
     }
     std::hint::black_box(sink);

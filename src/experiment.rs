@@ -118,8 +118,15 @@ pub enum Outcome {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum ExperimentError {
-    #[error("{0}")]
-    Model(String),
+    /// The model cannot be assembled at these parameters.
+    #[error(transparent)]
+    Mechanics(#[from] crate::mechanics::MechanicsError),
+    /// The state space cannot be built or analysed.
+    #[error(transparent)]
+    Lti(#[from] crate::lti::LtiError),
+    /// The time integration failed.
+    #[error(transparent)]
+    Solve(#[from] solve::SolveError),
     #[error("{0}")]
     Input(String),
     #[error("{0}")]
@@ -173,10 +180,8 @@ impl Experiment {
 
     /// Assembles the mechanics and state space at the current parameters.
     pub fn system(&self) -> Result<(Mechanics, StateSpace), ExperimentError> {
-        let mech = mechanics::assemble(&self.model, &self.params)
-            .map_err(|e| ExperimentError::Model(e.to_string()))?;
-        let ss =
-            StateSpace::from_mechanics(&mech).map_err(|e| ExperimentError::Model(e.to_string()))?;
+        let mech = mechanics::assemble(&self.model, &self.params).map_err(ExperimentError::from)?;
+        let ss = StateSpace::from_mechanics(&mech).map_err(ExperimentError::from)?;
         if !ss.is_finite() {
             return Err(ExperimentError::Numerics(
                 "the state-space matrices are not finite".into(),
@@ -191,7 +196,7 @@ impl Experiment {
         match self.kind.clone() {
             Kind::Modes => analysis::modes(&mech, &ss)
                 .map(Outcome::Modes)
-                .map_err(|e| ExperimentError::Numerics(e.to_string())),
+                .map_err(ExperimentError::from),
             Kind::Bode(b) => run_bode(&ss, &b).map(Outcome::Bode),
             Kind::Simulate(s) => self.simulate(&mech, &ss, &s).map(Outcome::Series),
         }
@@ -332,7 +337,7 @@ impl Experiment {
                 let x0 = &x0 + stationary_state(&ss.a, &ss.b, &sines)?;
                 let traj = solver
                     .solve(&sys, &x0, s.dt, s.t_end)
-                    .map_err(|e| ExperimentError::Numerics(e.to_string()))?;
+                    .map_err(ExperimentError::from)?;
                 (traj, Vec::new(), ss.a.clone())
             }
             Some(c) => {
@@ -351,7 +356,7 @@ impl Experiment {
                 }
                 let mut traj = solver
                     .solve(&sys, &x0, s.dt, s.t_end)
-                    .map_err(|e| ExperimentError::Numerics(e.to_string()))?;
+                    .map_err(ExperimentError::from)?;
                 // the exact solver is linear: when a force limit is reached, re-solve the
                 // saturated loop with rk45 (and say so)
                 if s.method == Method::Exact {
@@ -361,7 +366,7 @@ impl Experiment {
                         traj = method_used
                             .solver()
                             .solve(&sys, &x0, s.dt, s.t_end)
-                            .map_err(|e| ExperimentError::Numerics(e.to_string()))?;
+                            .map_err(ExperimentError::from)?;
                     }
                 }
                 let forces = cl.forces(&traj);
@@ -513,8 +518,7 @@ pub fn run_bode(ss: &StateSpace, b: &BodeSpec) -> Result<FrequencyResponse, Expe
             b.points
         )));
     }
-    analysis::bode(ss, input, output, b.f_min, b.f_max, b.points)
-        .map_err(|e| ExperimentError::Numerics(e.to_string()))
+    analysis::bode(ss, input, output, b.f_min, b.f_max, b.points).map_err(ExperimentError::from)
 }
 
 pub use crate::diag::unknown;
@@ -527,10 +531,8 @@ pub fn slider_rerun(model: &Arc<Model>, param: usize, value: f64) -> Result<f64,
     if let Some(p) = params.get_mut(param) {
         *p = value;
     }
-    let mech =
-        mechanics::assemble(model, &params).map_err(|e| ExperimentError::Model(e.to_string()))?;
-    let ss =
-        StateSpace::from_mechanics(&mech).map_err(|e| ExperimentError::Model(e.to_string()))?;
+    let mech = mechanics::assemble(model, &params).map_err(ExperimentError::from)?;
+    let ss = StateSpace::from_mechanics(&mech).map_err(ExperimentError::from)?;
     let height = 0.05;
     let road = |t: f64, w: &mut DVector<f64>| {
         w.fill(0.0);
@@ -545,11 +547,9 @@ pub fn slider_rerun(model: &Arc<Model>, param: usize, value: f64) -> Result<f64,
     };
     let traj = solve::Exact
         .solve(&sys, &DVector::zeros(ss.n_states()), 1e-3, 5.0)
-        .map_err(|e| ExperimentError::Numerics(e.to_string()))?;
+        .map_err(ExperimentError::from)?;
     let y = ss.c.row(0) * &traj.x;
-    let fr = analysis::bode(&ss, 0, 0, 0.1, 100.0, 400)
-        .map_err(|e| ExperimentError::Numerics(e.to_string()))?;
-    let modes =
-        analysis::modes(&mech, &ss).map_err(|e| ExperimentError::Numerics(e.to_string()))?;
+    let fr = analysis::bode(&ss, 0, 0, 0.1, 100.0, 400).map_err(ExperimentError::from)?;
+    let modes = analysis::modes(&mech, &ss).map_err(ExperimentError::from)?;
     Ok(y.sum() + fr.magnitude_db.iter().sum::<f64>() + modes.undamped[0].freq_hz)
 }

@@ -4,6 +4,11 @@
 //! [`solve`] / [`analysis`] → charts and tables. [`experiment`] is the single thing the command
 //! line, the lessons and the sliders run. The core never depends on the front ends.
 
+#![cfg_attr(
+    not(test),
+    deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)
+)]
+
 pub mod analysis;
 pub mod catalog;
 pub mod cli;
