@@ -1,0 +1,449 @@
+//! The command line: clap subcommands over the core; output as a readable table and text plot,
+//! `--json` (one object on stdout) or `--csv` (header row, then data). Errors go to stderr
+//! with a non-zero exit code.
+
+mod bench;
+mod bode;
+mod check;
+mod compare;
+mod lqr;
+mod models;
+mod modes;
+mod progress;
+mod show;
+mod simulate;
+
+pub use bench::bench;
+pub use check::run_check;
+use progress::run_progress;
+pub use show::show_text;
+pub use simulate::simulation;
+
+use crate::catalog::Catalog;
+use crate::control::{self, ControllerSpec};
+use crate::experiment::{BodeSpec, Experiment, Kind, Outcome, Simulation};
+use crate::mechanics;
+use crate::model::Model;
+use crate::report::{self, num};
+use crate::road::RoadSpec;
+use crate::solve::Method;
+use clap::{Args, Parser, Subcommand};
+use serde_json::{json, Map, Value};
+use std::io::Write;
+use std::path::PathBuf;
+use std::sync::Arc;
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "suspension-lab",
+    version,
+    about = "A terminal teaching lab for vehicle suspension dynamics",
+    long_about = "A terminal teaching lab for vehicle suspension dynamics.\n\nWithout a subcommand it opens the lessons in the terminal UI. The subcommands compute the same things for scripts: `suspension-lab modes quarter-car --json`."
+)]
+pub struct Cli {
+    /// Load an instructor's lesson pack from DIR instead of the built-in one.
+    #[arg(long, global = true, value_name = "DIR")]
+    pub pack: Option<PathBuf>,
+    /// Where a student's progress is kept (default: the platform data directory, or
+    /// $SUSPENSION_LAB_PROGRESS).
+    #[arg(long, global = true, value_name = "FILE")]
+    pub progress: Option<PathBuf>,
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+/// Options shared by the model commands.
+#[derive(Args, Debug, Clone, Default)]
+pub struct Common {
+    /// Override a parameter, exactly what a slider does (repeatable), e.g. --set c=3000.
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    pub set: Vec<String>,
+    /// Print one JSON object on stdout.
+    #[arg(long, conflicts_with = "csv")]
+    pub json: bool,
+    /// Print CSV: a header row, then data.
+    #[arg(long)]
+    pub csv: bool,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// List the models (id, title, DOFs, source).
+    #[command(after_help = "Example: suspension-lab models --json")]
+    Models {
+        #[arg(long)]
+        json: bool,
+    },
+    /// Derived equations of motion and the matrices M, C, K, A, B, C, D.
+    #[command(after_help = "Example: suspension-lab show half-car --set c=3000")]
+    Show {
+        /// Model id or path to a .toml model file.
+        model: String,
+        #[command(flatten)]
+        common: Common,
+    },
+    /// Natural frequencies, damping ratios and mode shapes.
+    #[command(after_help = "Example: suspension-lab modes quarter-car --json")]
+    Modes {
+        model: String,
+        #[command(flatten)]
+        common: Common,
+    },
+    /// Time response to road inputs (and a controller).
+    #[command(after_help = SIMULATE_HELP)]
+    Simulate {
+        model: String,
+        #[command(flatten)]
+        common: Common,
+        #[command(flatten)]
+        sim: SimArgs,
+    },
+    /// Frequency response (Bode magnitude and phase) from one input to one output.
+    #[command(
+        after_help = "Examples:\n  suspension-lab bode quarter-car --from road --to body\n  suspension-lab bode half-car --from front --to front_body --f-min 0.5 --f-max 30 --json"
+    )]
+    Bode {
+        model: String,
+        #[command(flatten)]
+        common: Common,
+        /// Input (a road input or an actuator); default: the first.
+        #[arg(long)]
+        from: Option<String>,
+        /// Output; default: the first.
+        #[arg(long)]
+        to: Option<String>,
+        /// Lowest frequency, Hz.
+        #[arg(long, default_value_t = 0.1)]
+        f_min: f64,
+        /// Highest frequency, Hz.
+        #[arg(long, default_value_t = 100.0)]
+        f_max: f64,
+        /// Number of log-spaced frequencies.
+        #[arg(long, default_value_t = 400)]
+        points: usize,
+    },
+    /// The terminal sandbox: one model, every parameter a slider, live charts and modes.
+    #[command(
+        after_help = "Example: suspension-lab lab quarter-car --set c=2000\nPress ? in the lab for the keys."
+    )]
+    Lab {
+        /// Model id or path to a .toml model file.
+        model: String,
+        /// Start with a parameter changed (repeatable), e.g. --set c=3000.
+        #[arg(long = "set", value_name = "NAME=VALUE")]
+        set: Vec<String>,
+    },
+    /// Validate a lesson pack: every problem as FILE:LINE:COL: message; exit 1 on errors.
+    #[command(
+        after_help = "Checks pack.toml and every lesson (TOML, unknown keys, ids, models, parameters, outputs,\nroads, sliders), runs every chart once at its default slider values and evaluates every\nquestion's answer. Warnings do not fail the check.\nExample: suspension-lab check lessons"
+    )]
+    Check {
+        /// The pack directory (holding pack.toml).
+        dir: PathBuf,
+    },
+    /// A student's progress: lesson, step, questions right, done (--json for instructors).
+    #[command(
+        after_help = "Examples:\n  suspension-lab progress\n  suspension-lab progress --json > alice.json\n  suspension-lab progress reset quarter-car"
+    )]
+    Progress {
+        /// Print the progress file as one JSON object.
+        #[arg(long)]
+        json: bool,
+        #[command(subcommand)]
+        action: Option<ProgressAction>,
+    },
+    /// LQR gain, Riccati residual and closed-loop eigenvalues.
+    #[command(after_help = LQR_HELP)]
+    Lqr {
+        model: String,
+        #[command(flatten)]
+        common: Common,
+        /// Weight Q_ii on an output (or state), 1/unit², repeatable: --weight travel=1000.
+        #[arg(long = "weight", value_name = "NAME=VALUE")]
+        weight: Vec<String>,
+        /// Weight R on the actuator forces, 1/N²: one number for every actuator, or
+        /// per actuator NAME:VALUE;NAME:VALUE (quote the ';' in a shell).
+        #[arg(long = "r", value_name = "R")]
+        r: String,
+    },
+    /// Passive vs controllers on one road: comfort / handling metrics.
+    #[command(after_help = COMPARE_HELP)]
+    Compare {
+        model: String,
+        #[command(flatten)]
+        common: Common,
+        /// Road input, [INPUT=]KIND:key=value,... (repeatable; see `simulate --help`).
+        #[arg(long = "road", value_name = "SPEC")]
+        road: Vec<String>,
+        /// A controller to compare with the passive suspension (repeatable; syntax below).
+        #[arg(long = "controller", value_name = "SPEC")]
+        controller: Vec<String>,
+        /// Integration method: exact, rk45, rk4, euler.
+        #[arg(long, default_value = "exact")]
+        method: String,
+        /// Time step (sample interval), s.
+        #[arg(long, default_value_t = 0.001)]
+        dt: f64,
+        /// End time, s.
+        #[arg(long = "t-end", default_value_t = 5.0)]
+        t_end: f64,
+    },
+    /// In-process time of one slider re-run (median), to size a lab server.
+    #[command(
+        after_help = "The work timed: re-assemble the model with one parameter changed, an exact step response over 5 s at 1 kHz, a 400-point Bode plot, and the modes.\nExample: suspension-lab bench full-car --json"
+    )]
+    Bench {
+        /// Model id or path (default: full-car).
+        model: Option<String>,
+        /// Number of timed runs (after 20 warm-up runs).
+        #[arg(long, default_value_t = 200)]
+        runs: usize,
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// What `progress` does besides showing.
+#[derive(Subcommand, Debug)]
+pub enum ProgressAction {
+    /// Forget the progress of one lesson (by id), or of every lesson.
+    Reset {
+        /// Lesson id; without it, everything is reset.
+        lesson: Option<String>,
+    },
+}
+
+const SIMULATE_HELP: &str = "Road inputs (--road, repeatable): [INPUT=]KIND:key=value,...
+  step:height=H,at=T                      a step of H m at T s
+  bump:height=H,length=L,speed=V,at=T     a cosine bump L m long driven over at V m/s
+  sine:amplitude=A,freq=F,at=T            A·sin(2πF(t − T)) from T on
+  chirp:amplitude=A,f0=F0,f1=F1,duration=D a sine sweeping F0 → F1 Hz in D s
+  random:class=C,speed=V,seed=N           ISO 8608 road of class A..H at V m/s
+Without INPUT= a profile reaches every road input; one with a speed (bump, random) reaches the
+rear wheels later by wheelbase/speed. With INPUT= it reaches only that input.
+
+Examples:
+  suspension-lab simulate quarter-car --road step:height=0.05
+  suspension-lab simulate half-car --set c=500 --road front=step:height=1 --output front_body --t-end 2 --json
+  suspension-lab simulate mpv-pitch-plane --initial front_wheel=0.05 --t-end 1
+  suspension-lab simulate quarter-car --road sine:amplitude=0.05,freq=1 --method euler --dt 0.01
+  suspension-lab simulate quarter-car --road step:height=0.05 --controller pid:output=travel,kp=20000,ki=0,kd=1000
+  suspension-lab simulate quarter-car --road step:height=0.05 --controller 'lqr:weights=travel:1000;body_velocity:1000;tire_deflection:1000;wheel_velocity:1000,r=0.03'
+
+Controllers (--controller SPEC):
+  pid:output=NAME[,actuator=NAME],kp=KP,ki=KI,kd=KD[,tf=TF][,umax=N|none]
+      u = -(KP e + KI ∫e dt + KD de/dt), e = NAME - (its static value for the current road);
+      derivative filtered with time constant TF s (default 0.001); actuator: default the
+      model's only one; umax: force limit in N (default: the actuator's max_force; none = off).
+  lqr:weights=NAME:Q;NAME:Q...,r=R[,umax=N|none]
+      u = -K (x - x_ss(road)), K minimises ∫ Σ Q·NAME² + R·u² dt (NAME: any output or state);
+      r=R for every actuator, or r=ACT:R;ACT:R... per actuator.
+  In a shell, quote a spec that contains ';'. With a force limit the exact solver switches to
+  rk45 when the limit is reached (a warning says so). See docs/control.md.";
+
+const LQR_HELP: &str = "Prints K (u = -K x, one row per actuator, one column per state), the relative Riccati
+residual ‖AᵀP + PA − (PB+N)R⁻¹(BᵀP+Nᵀ) + Q‖/‖Q‖ and the closed-loop eigenvalues.
+Weights follow Bryson's rule: Q = 1/(largest acceptable output)², R = 1/(largest acceptable force)².
+
+Examples:
+  suspension-lab lqr quarter-car --weight travel=1000 --weight body_velocity=1000 --weight tire_deflection=1000 --weight wheel_velocity=1000 --r 0.03
+  suspension-lab lqr quarter-car --weight body_accel=1 --weight travel=100 --weight tire_deflection=10000 --r 1e-7 --json
+  suspension-lab lqr full-car --weight body_accel=1 --weight fr_travel=100 --weight fl_travel=100 --weight rr_travel=100 --weight rl_travel=100 --r 1e-7";
+
+const COMPARE_HELP: &str =
+    "Runs the passive suspension and each controller on the same road and tabulates peak/RMS body
+acceleration, peak body displacement and its 2 % settling time, peak/RMS suspension travel, peak
+tyre deflection and peak/RMS actuator force (percentages: change against passive).
+
+Controllers (--controller SPEC, repeatable):
+  pid:output=NAME[,actuator=NAME],kp=KP,ki=KI,kd=KD[,tf=TF][,umax=N|none]
+  lqr:weights=NAME:Q;NAME:Q...,r=R[,umax=N|none]
+(see `simulate --help`; quote specs containing ';')
+
+Example (recommended weights, see docs/control.md):
+  suspension-lab compare quarter-car --road step:height=0.3,at=1 \
+    --controller pid:output=body_velocity,kp=3000 \
+    --controller 'lqr:weights=body_accel:1;travel:100;tire_deflection:10000,r=1e-7'";
+
+/// Options of `simulate`.
+#[derive(Args, Debug, Clone)]
+pub struct SimArgs {
+    /// Road input, [INPUT=]KIND:key=value,... (repeatable; see below).
+    #[arg(long = "road", value_name = "SPEC")]
+    pub road: Vec<String>,
+    /// Integration method: exact (matrix exponential), rk45 (adaptive), rk4, euler.
+    #[arg(long, default_value = "exact")]
+    pub method: String,
+    /// Time step (sample interval), s.
+    #[arg(long, default_value_t = 0.001)]
+    pub dt: f64,
+    /// End time, s.
+    #[arg(long = "t-end", default_value_t = 5.0)]
+    pub t_end: f64,
+    /// Output to compute (repeatable; default: every output of the model).
+    #[arg(long = "output", value_name = "NAME")]
+    pub output: Vec<String>,
+    /// Initial displacement of a DOF (or any state), e.g. --initial front_wheel=0.05.
+    #[arg(long = "initial", value_name = "DOF=VALUE")]
+    pub initial: Vec<String>,
+    /// Feedback controller: pid:output=NAME,kp=..,ki=..,kd=.. or lqr:weights=NAME:Q;..,r=R (see below).
+    #[arg(long)]
+    pub controller: Option<String>,
+}
+
+/// A CLI failure: message for stderr and exit code.
+pub struct Failure {
+    pub message: String,
+    pub code: i32,
+}
+
+impl From<String> for Failure {
+    fn from(message: String) -> Self {
+        Failure { message, code: 1 }
+    }
+}
+
+/// Typed errors from the core become a message and exit code 1.
+macro_rules! failure_from {
+    ($($t:ty),*) => {$(
+        impl From<$t> for Failure {
+            fn from(e: $t) -> Self {
+                Failure { message: e.to_string(), code: 1 }
+            }
+        }
+    )*};
+}
+failure_from!(
+    crate::catalog::CatalogError,
+    crate::model::ValueError,
+    crate::experiment::ExperimentError,
+    crate::scenario::ScenarioError,
+    crate::control::ControlError,
+    crate::mechanics::MechanicsError,
+    crate::lti::LtiError
+);
+
+fn fail<T>(msg: impl Into<String>) -> Result<T, Failure> {
+    Err(Failure {
+        message: msg.into(),
+        code: 1,
+    })
+}
+
+/// Parses `NAME=VALUE` pairs.
+pub fn parse_assignments(items: &[String], what: &str) -> Result<Vec<(String, f64)>, String> {
+    items
+        .iter()
+        .map(|s| {
+            let (k, v) = s
+                .split_once('=')
+                .ok_or_else(|| format!("{what} '{s}' should be NAME=VALUE, e.g. c=3000"))?;
+            let v: f64 = v
+                .trim()
+                .parse()
+                .map_err(|_| format!("{what} '{s}': '{}' is not a number", v.trim()))?;
+            if !v.is_finite() {
+                return Err(format!("{what} '{s}': the value must be finite"));
+            }
+            Ok((k.trim().to_string(), v))
+        })
+        .collect()
+}
+
+/// Runs the command line with `args` (without the program name), writing to `out` / `err`.
+/// Returns the exit code. Subcommands the library does not handle (the TUI) return `None`.
+pub fn run_command(
+    cmd: &Command,
+    catalog: &Catalog,
+    out: &mut dyn Write,
+    err: &mut dyn Write,
+) -> i32 {
+    run_command_with(cmd, &Globals::default(), catalog, out, err)
+}
+
+/// The global options that some subcommands use.
+#[derive(Debug, Clone, Default)]
+pub struct Globals {
+    /// `--pack DIR`.
+    pub pack: Option<PathBuf>,
+    /// `--progress FILE`.
+    pub progress: Option<PathBuf>,
+}
+
+impl Globals {
+    pub fn of(cli: &Cli) -> Globals {
+        Globals {
+            pack: cli.pack.clone(),
+            progress: cli.progress.clone(),
+        }
+    }
+}
+
+/// [`run_command`] with the global options (`--pack`, `--progress`).
+pub fn run_command_with(
+    cmd: &Command,
+    globals: &Globals,
+    catalog: &Catalog,
+    out: &mut dyn Write,
+    err: &mut dyn Write,
+) -> i32 {
+    let r = match cmd {
+        Command::Check { dir } => return run_check(dir, out, err),
+        Command::Progress { json, action } => {
+            run_progress(globals, *json, action.as_ref(), out, err)
+        }
+        _ => dispatch(cmd, catalog, out, err),
+    };
+    match r {
+        Ok(()) => 0,
+        Err(f) => {
+            let _ = writeln!(err, "error: {}", f.message);
+            f.code
+        }
+    }
+}
+
+fn load(catalog: &Catalog, id: &str, common: &Common) -> Result<(Arc<Model>, Vec<f64>), Failure> {
+    let model = catalog.resolve(id)?;
+    let sets = parse_assignments(&common.set, "--set")?;
+    let params = model.params_with(&sets)?;
+    Ok((model, params))
+}
+
+fn experiment(model: Arc<Model>, params: Vec<f64>, kind: Kind) -> Experiment {
+    let mut e = Experiment::new(model, kind);
+    e.params = params;
+    e
+}
+
+/// Writes a subcommand's output.
+fn w(out: &mut dyn Write, s: &str) -> Result<(), Failure> {
+    out.write_all(s.as_bytes()).map_err(|e| Failure {
+        message: format!("cannot write output: {e}"),
+        code: 1,
+    })
+}
+
+fn dispatch(
+    cmd: &Command,
+    catalog: &Catalog,
+    out: &mut dyn Write,
+    err: &mut dyn Write,
+) -> Result<(), Failure> {
+    match cmd {
+        Command::Models { .. } => models::run(cmd, catalog, out),
+        Command::Show { .. } => show::run(cmd, catalog, out),
+        Command::Modes { .. } => modes::run(cmd, catalog, out),
+        Command::Simulate { .. } => simulate::run(cmd, catalog, out, err),
+        Command::Bode { .. } => bode::run(cmd, catalog, out),
+        Command::Lab { .. } => {
+            fail("the lab needs a terminal; run it from `suspension-lab lab MODEL`")
+        }
+        Command::Check { .. } | Command::Progress { .. } => {
+            fail("internal: handled by run_command_with")
+        }
+        Command::Lqr { .. } => lqr::run(cmd, catalog, out),
+        Command::Compare { .. } => compare::run(cmd, catalog, out, err),
+        Command::Bench { .. } => bench::run(cmd, catalog, out),
+    }
+}

@@ -1,0 +1,150 @@
+//! Assembly of M, C, K, K_r, C_r and B_u from the elements (the energy argument is in the
+//! module docs of [`super`]).
+
+use super::*;
+
+pub(super) fn check_nonneg(
+    x: f64,
+    what: &str,
+    text: &str,
+    strict: bool,
+) -> Result<f64, MechanicsError> {
+    let bad = if strict { x <= 0.0 } else { x < 0.0 };
+    if bad || !x.is_finite() {
+        let need = if strict { "> 0" } else { ">= 0" };
+        return Err(MechanicsError::BadValue(format!(
+            "{what} is {} ('{text}'); it must be {need}",
+            crate::fmt_num(x)
+        )));
+    }
+    Ok(x)
+}
+
+/// Assembles the matrices of `model` at parameter values `params` (aligned with
+/// `model.parameters`).
+pub fn assemble(model: &Model, params: &[f64]) -> Result<Mechanics, MechanicsError> {
+    let ctx = Ctx { model, params };
+    let n = model.dofs.len();
+    let (nr, na) = (model.roads.len(), model.actuators.len());
+    let mut m = DMatrix::zeros(n, n);
+    for b in &model.bodies {
+        let mass = check_nonneg(
+            ctx.val(&b.mass, "mass")?,
+            &format!("mass of body '{}'", b.id),
+            &b.mass.text,
+            true,
+        )?;
+        let h = b.heave_index;
+        m[(h, h)] = mass;
+        for (dof, inertia, what) in [
+            (b.pitch_index, &b.pitch_inertia, "pitch"),
+            (b.roll_index, &b.roll_inertia, "roll"),
+        ] {
+            if let (Some(i), Some(j)) = (dof, inertia) {
+                let what = format!("{what}_inertia of body '{}'", b.id);
+                let jv = check_nonneg(ctx.val(j, &what)?, &what, &j.text, true)?;
+                m[(i, i)] = jv;
+            }
+        }
+    }
+    let mut k = DMatrix::zeros(n, n);
+    let mut c = DMatrix::zeros(n, n);
+    for s in &model.springs {
+        let what = format!("stiffness of spring '{}'", s.id);
+        let kv = check_nonneg(ctx.val(&s.coef, &what)?, &what, &s.coef.text, false)?;
+        let t = ctx.row(&s.from)? - ctx.row(&s.to)?;
+        k += kv * &t * t.transpose();
+    }
+    for d in &model.dampers {
+        let what = format!("damping of damper '{}'", d.id);
+        let cv = check_nonneg(ctx.val(&d.coef, &what)?, &what, &d.coef.text, false)?;
+        let t = ctx.row(&d.from)? - ctx.row(&d.to)?;
+        c += cv * &t * t.transpose();
+    }
+    let mut kr = DMatrix::zeros(n, nr);
+    let mut cr = DMatrix::zeros(n, nr);
+    let mut tyres = Vec::new();
+    for t in &model.tyres {
+        let what = format!("stiffness of tyre '{}'", t.id);
+        let kv = check_nonneg(ctx.val(&t.k, &what)?, &what, &t.k.text, true)?;
+        let row = ctx.row(&t.point)?;
+        k += kv * &row * row.transpose();
+        for i in 0..n {
+            kr[(i, t.road)] += kv * row[i];
+        }
+        let mut ct = 0.0;
+        if let Some(cv) = &t.c {
+            let what = format!("damping of tyre '{}'", t.id);
+            let cv = check_nonneg(ctx.val(cv, &what)?, &what, &cv.text, false)?;
+            c += cv * &row * row.transpose();
+            for i in 0..n {
+                cr[(i, t.road)] += cv * row[i];
+            }
+            ct = cv;
+        }
+        tyres.push(TyreRow {
+            id: t.id.clone(),
+            point: row,
+            road: t.road,
+            k: kv,
+            c: ct,
+        });
+    }
+    let mut bu = DMatrix::zeros(n, na);
+    let mut actuator_max = Vec::new();
+    for (j, a) in model.actuators.iter().enumerate() {
+        let t = ctx.row(&a.from)? - ctx.row(&a.to)?;
+        bu.set_column(j, &t);
+        actuator_max.push(match &a.max_force {
+            Some(v) => Some(ctx.val(v, "max_force")?),
+            None => None,
+        });
+    }
+    for (i, d) in model.dofs.iter().enumerate() {
+        let pivot = k[(i, i)];
+        if pivot <= 0.0 {
+            return Err(MechanicsError::Singular(format!(
+                "nothing stiffens DOF '{d}'"
+            )));
+        }
+    }
+    if k.clone().cholesky().is_none() {
+        return Err(MechanicsError::Singular(
+            "the springs leave a free rigid-body motion (e.g. a body that can pitch on a single spring)".into(),
+        ));
+    }
+    let mut road_x = Vec::new();
+    let mut road_y = Vec::new();
+    for r in &model.roads {
+        road_x.push(ctx.val(&r.x, "road x")?);
+        road_y.push(ctx.val(&r.y, "road y")?);
+    }
+    let mut mech = Mechanics {
+        model_id: model.id.clone(),
+        dofs: model.dofs.clone(),
+        dof_units: model.dof_units(),
+        roads: model.roads.iter().map(|r| r.id.clone()).collect(),
+        actuators: model.actuators.iter().map(|a| a.id.clone()).collect(),
+        m,
+        c,
+        k,
+        kr,
+        cr,
+        bu,
+        outputs: Vec::new(),
+        road_x,
+        road_y,
+        actuator_max,
+        params: params.to_vec(),
+        tyres,
+    };
+    for o in &model.outputs {
+        let row =
+            outputs::output_row(model, params, o).map_err(|source| MechanicsError::Output {
+                name: o.name.clone(),
+                source,
+            })?;
+        mech.outputs.push(row);
+    }
+    Ok(mech)
+}
