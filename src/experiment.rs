@@ -553,3 +553,8 @@ pub fn slider_rerun(model: &Arc<Model>, param: usize, value: f64) -> Result<f64,
     let modes = analysis::modes(&mech, &ss).map_err(ExperimentError::from)?;
     Ok(y.sum() + fr.magnitude_db.iter().sum::<f64>() + modes.undamped[0].freq_hz)
 }
+
+/// "exact, rk45, rk4, euler": the methods, for messages (from [`Method::ALL`]).
+pub fn method_names() -> String {
+    Method::ALL.map(Method::name).join(", ")
+}

@@ -114,20 +114,6 @@ impl StateSpace {
             .all(|m| m.iter().all(|x| x.is_finite()))
     }
 
-    /// Exact zero-order-hold discretisation over `dt`: `x_{k+1} = Φ x_k + Γ w_k` with
-    /// `[[Φ, Γ], [0, I]] = exp([[A, B], [0, 0]]·dt)`.
-    pub fn discretize(&self, dt: f64) -> (DMatrix<f64>, DMatrix<f64>) {
-        let (n, m) = (self.n_states(), self.b.ncols());
-        let mut blk = DMatrix::zeros(n + m, n + m);
-        blk.view_mut((0, 0), (n, n)).copy_from(&(&self.a * dt));
-        blk.view_mut((0, n), (n, m)).copy_from(&(&self.b * dt));
-        let e = blk.exp();
-        (
-            e.view((0, 0), (n, n)).into_owned(),
-            e.view((0, n), (n, m)).into_owned(),
-        )
-    }
-
     /// Eigenvalues of A (real Schur form), or an error for NaN entries / no convergence.
     pub fn eigenvalues(&self) -> Result<Vec<Complex<f64>>, LtiError> {
         eigenvalues(&self.a)

@@ -20,8 +20,12 @@ pub(super) fn run(
         return fail("internal: not compare");
     };
     let (model, params) = load(catalog, model, common)?;
-    let method = Method::parse(method)
-        .ok_or_else(|| format!("unknown method '{method}'; methods: exact, rk45, rk4, euler"))?;
+    let method = Method::parse(method).ok_or_else(|| {
+        format!(
+            "unknown method '{method}'; methods: {}",
+            crate::experiment::method_names()
+        )
+    })?;
     let roads: Result<Vec<RoadSpec>, _> = road.iter().map(|r| RoadSpec::parse(r)).collect();
     let roads = roads.map_err(|e| format!("--road: {e}"))?;
     if roads.is_empty() {

@@ -86,8 +86,9 @@ pub(super) fn run(
 pub fn simulation(sim: &SimArgs) -> Result<Simulation, Failure> {
     let method = Method::parse(&sim.method).ok_or_else(|| {
         format!(
-            "unknown method '{}'; methods: exact, rk45, rk4, euler",
-            sim.method
+            "unknown method '{}'; methods: {}",
+            sim.method,
+            crate::experiment::method_names()
         )
     })?;
     let roads: Result<Vec<RoadSpec>, _> = sim.road.iter().map(|r| RoadSpec::parse(r)).collect();

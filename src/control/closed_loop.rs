@@ -269,7 +269,7 @@ pub fn closed_loop<'a>(
     let (n, nr, nin) = (ss.n_states(), ss.n_road, ss.inputs.len());
     let na = nin - nr;
     if na == 0 {
-        return Err(no_actuators(ss, model));
+        return Err(no_actuators(model));
     }
     let acts = actuator_names(ss).to_vec();
     let lu = ss.a.clone().lu();

@@ -25,8 +25,7 @@ pub(super) fn actuator_names(ss: &StateSpace) -> &[String] {
     &ss.inputs[ss.n_road..]
 }
 
-pub(super) fn no_actuators(ss: &StateSpace, model: &str) -> ControlError {
-    let _ = ss;
+pub(super) fn no_actuators(model: &str) -> ControlError {
     ControlError::Spec(format!(
         "model '{model}' has no actuators; a controller needs an [[actuators]] entry in the model file"
     ))
@@ -66,7 +65,7 @@ pub fn lqr(ss: &StateSpace, spec: &LqrSpec, model: &str) -> Result<LqrDesign, Co
     let acts = actuator_names(ss).to_vec();
     let na = acts.len();
     if na == 0 {
-        return Err(no_actuators(ss, model));
+        return Err(no_actuators(model));
     }
     let p = spec.weights.len();
     let mut cy = DMatrix::zeros(p, n);

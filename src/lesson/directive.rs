@@ -55,11 +55,9 @@ pub(crate) fn toml_piece<T: DeserializeOwned>(
             return None;
         }
     };
-    let mut bad = false;
     for (k, _) in table.get_ref().iter() {
         let name: &str = k.get_ref();
         if !allowed.contains(&name) {
-            bad = true;
             let hint = match did_you_mean(name, allowed) {
                 Some(b) => format!(", did you mean '{b}'?"),
                 None => format!(" (keys: {})", allowed.join(", ")),
@@ -70,7 +68,6 @@ pub(crate) fn toml_piece<T: DeserializeOwned>(
             );
         }
     }
-    let _ = bad;
     match toml::from_str::<T>(text) {
         Ok(v) => Some(v),
         Err(e) => {
@@ -454,7 +451,10 @@ fn chart_spec(
                     let off = body_find(d.src.text, base + off, &n).unwrap_or(base + off);
                     d.error(
                         off,
-                        format!("unknown method '{n}'{hint} (methods: exact, rk45, rk4, euler)"),
+                        format!(
+                            "unknown method '{n}'{hint} (methods: {})",
+                            crate::experiment::method_names()
+                        ),
                     );
                 }
             }
@@ -484,28 +484,26 @@ fn chart_spec(
         }
     }
     let inputs = model.input_names();
-    let from = raw.from.as_ref().and_then(|f| {
-        if inputs.contains(f.get_ref()) {
+    // a name that must be one of `known` (an error at its span otherwise)
+    let mut known_name = |f: &Spanned<String>, what: &str, known: &[String]| {
+        if known.contains(f.get_ref()) {
             Some(f.get_ref().clone())
         } else {
             d.error(
                 at(f.span()),
-                unknown_name("input", f.get_ref(), &inputs, &model.id),
+                unknown_name(what, f.get_ref(), known, &model.id),
             );
             None
         }
-    });
-    let to = raw.to.as_ref().and_then(|f| {
-        if out_names.contains(f.get_ref()) {
-            Some(f.get_ref().clone())
-        } else {
-            d.error(
-                at(f.span()),
-                unknown_name("output", f.get_ref(), &out_names, &model.id),
-            );
-            None
-        }
-    });
+    };
+    let from = raw
+        .from
+        .as_ref()
+        .and_then(|f| known_name(f, "input", &inputs));
+    let to = raw
+        .to
+        .as_ref()
+        .and_then(|f| known_name(f, "output", &out_names));
     let f_min = positive(&raw.f_min, "f_min", 0.1, base, d);
     let f_max = positive(&raw.f_max, "f_max", 100.0, base, d);
     if f_max <= f_min {
