@@ -1,29 +1,45 @@
 //! suspension-lab: a terminal teaching lab for vehicle suspension dynamics.
 //!
 //! One pipeline: model file → [`model`] → [`mechanics`] (M, C, K) → [`lti`] (A, B, C, D) →
-//! [`solve`] / [`analysis`] → charts and tables. [`experiment`] is the single thing the command
-//! line, the lessons and the sliders run. The core never depends on the front ends.
+//! [`solve`] / [`analysis`] → charts and tables. A [`scenario`] (model, parameters, roads,
+//! methods, typed controllers, sliders) builds the [`experiment`]s that the command line, the
+//! lessons and the sliders run. The core never depends on the front ends ([`cli`], [`tui`]).
 
 #![cfg_attr(
     not(test),
     deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)
 )]
 
-pub mod analysis;
-pub mod catalog;
-pub mod cli;
-pub mod control;
+// The pipeline, bottom up (docs/architecture.md draws it and states the dependency rule).
+
+// Helpers: diagnostics with FILE:LINE:COL, expressions.
 pub mod diag;
-pub mod experiment;
 pub mod expr;
-pub mod lesson;
+
+// Model files and the models that ship.
+pub mod catalog;
+pub mod model;
+
+// M, C, K → A, B, C, D → time responses and analyses.
+pub mod analysis;
 pub mod lti;
 pub mod mechanics;
-pub mod model;
-pub mod report;
 pub mod road;
-pub mod scenario;
 pub mod solve;
+
+// Controllers: specs, LQR, closed loops.
+pub mod control;
+
+// What views run: one experiment, and scenarios (sliders, overlays, comparisons).
+pub mod experiment;
+pub mod scenario;
+
+// Lessons, and plain-text views of results.
+pub mod lesson;
+pub mod report;
+
+// Front ends.
+pub mod cli;
 pub mod tui;
 
 /// Formats a number compactly for tables and messages: integers without a fraction, others
