@@ -75,7 +75,11 @@ impl Default for BodeSpec {
 #[derive(Debug, Clone)]
 pub struct Series {
     pub model: String,
+    /// The method asked for.
     pub method: Method,
+    /// The method that produced the samples: `method`, except that an exact solve of a
+    /// controlled loop whose force limit is reached is re-solved with rk45.
+    pub method_used: Method,
     pub t: Vec<f64>,
     /// (name, unit, samples)
     pub outputs: Vec<(String, String, Vec<f64>)>,
@@ -114,8 +118,15 @@ pub enum Outcome {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum ExperimentError {
-    #[error("{0}")]
-    Model(String),
+    /// The model cannot be assembled at these parameters.
+    #[error(transparent)]
+    Mechanics(#[from] crate::mechanics::MechanicsError),
+    /// The state space cannot be built or analysed.
+    #[error(transparent)]
+    Lti(#[from] crate::lti::LtiError),
+    /// The time integration failed.
+    #[error(transparent)]
+    Solve(#[from] solve::SolveError),
     #[error("{0}")]
     Input(String),
     #[error("{0}")]
@@ -169,10 +180,8 @@ impl Experiment {
 
     /// Assembles the mechanics and state space at the current parameters.
     pub fn system(&self) -> Result<(Mechanics, StateSpace), ExperimentError> {
-        let mech = mechanics::assemble(&self.model, &self.params)
-            .map_err(|e| ExperimentError::Model(e.to_string()))?;
-        let ss =
-            StateSpace::from_mechanics(&mech).map_err(|e| ExperimentError::Model(e.to_string()))?;
+        let mech = mechanics::assemble(&self.model, &self.params).map_err(ExperimentError::from)?;
+        let ss = StateSpace::from_mechanics(&mech).map_err(ExperimentError::from)?;
         if !ss.is_finite() {
             return Err(ExperimentError::Numerics(
                 "the state-space matrices are not finite".into(),
@@ -187,7 +196,7 @@ impl Experiment {
         match self.kind.clone() {
             Kind::Modes => analysis::modes(&mech, &ss)
                 .map(Outcome::Modes)
-                .map_err(|e| ExperimentError::Numerics(e.to_string())),
+                .map_err(ExperimentError::from),
             Kind::Bode(b) => run_bode(&ss, &b).map(Outcome::Bode),
             Kind::Simulate(s) => self.simulate(&mech, &ss, &s).map(Outcome::Series),
         }
@@ -320,6 +329,7 @@ impl Experiment {
         let jumps = cache.set.jumps();
         let mut warnings = Vec::new();
         let solver = s.method.solver();
+        let mut method_used = s.method;
         let (traj, forces, a_eff) = match &s.controller {
             None => {
                 let plant = LinearSystem {
@@ -334,7 +344,7 @@ impl Experiment {
                 let x0 = &x0 + stationary_state(&ss.a, &ss.b, &sines)?;
                 let traj = solver
                     .solve(&sys, &x0, s.dt, s.t_end)
-                    .map_err(|e| ExperimentError::Numerics(e.to_string()))?;
+                    .map_err(ExperimentError::from)?;
                 (traj, Vec::new(), ss.a.clone())
             }
             Some(c) => {
@@ -353,16 +363,17 @@ impl Experiment {
                 }
                 let mut traj = solver
                     .solve(&sys, &x0, s.dt, s.t_end)
-                    .map_err(|e| ExperimentError::Numerics(e.to_string()))?;
+                    .map_err(ExperimentError::from)?;
                 // the exact solver is linear: when a force limit is reached, re-solve the
                 // saturated loop with rk45 (and say so)
                 if s.method == Method::Exact {
                     if let Some(msg) = cl.limit_exceeded(&traj) {
                         warnings.push(msg);
-                        traj = Method::Rk45
+                        method_used = Method::Rk45;
+                        traj = method_used
                             .solver()
                             .solve(&sys, &x0, s.dt, s.t_end)
-                            .map_err(|e| ExperimentError::Numerics(e.to_string()))?;
+                            .map_err(ExperimentError::from)?;
                     }
                 }
                 let forces = cl.forces(&traj);
@@ -428,6 +439,7 @@ impl Experiment {
         Ok(Series {
             model: self.model.id.clone(),
             method: s.method,
+            method_used,
             t: traj.t,
             outputs,
             forces,
@@ -513,26 +525,10 @@ pub fn run_bode(ss: &StateSpace, b: &BodeSpec) -> Result<FrequencyResponse, Expe
             b.points
         )));
     }
-    analysis::bode(ss, input, output, b.f_min, b.f_max, b.points)
-        .map_err(|e| ExperimentError::Numerics(e.to_string()))
+    analysis::bode(ss, input, output, b.f_min, b.f_max, b.points).map_err(ExperimentError::from)
 }
 
-/// "unknown output 'x' in model 'm', did you mean 'y'? (outputs: ...)"
-pub fn unknown(what: &str, name: &str, known: &[String], model: &str) -> String {
-    let refs: Vec<&str> = known.iter().map(|s| s.as_str()).collect();
-    let in_model = if model.is_empty() {
-        String::new()
-    } else {
-        format!(" in model '{model}'")
-    };
-    match crate::diag::did_you_mean(name, &refs) {
-        Some(b) => format!("unknown {what} '{name}'{in_model}, did you mean '{b}'?"),
-        None => format!(
-            "unknown {what} '{name}'{in_model} (known: {})",
-            refs.join(", ")
-        ),
-    }
-}
+pub use crate::diag::unknown;
 
 /// The work of one slider move, timed by `bench` and the criterion benchmark: re-assemble with
 /// one parameter changed, an exact step response over 5 s at 1 kHz, a 400-point Bode plot and
@@ -542,10 +538,8 @@ pub fn slider_rerun(model: &Arc<Model>, param: usize, value: f64) -> Result<f64,
     if let Some(p) = params.get_mut(param) {
         *p = value;
     }
-    let mech =
-        mechanics::assemble(model, &params).map_err(|e| ExperimentError::Model(e.to_string()))?;
-    let ss =
-        StateSpace::from_mechanics(&mech).map_err(|e| ExperimentError::Model(e.to_string()))?;
+    let mech = mechanics::assemble(model, &params).map_err(ExperimentError::from)?;
+    let ss = StateSpace::from_mechanics(&mech).map_err(ExperimentError::from)?;
     let height = 0.05;
     let road = |t: f64, w: &mut DVector<f64>| {
         w.fill(0.0);
@@ -578,4 +572,9 @@ pub fn slider_rerun(model: &Arc<Model>, param: usize, value: f64) -> Result<f64,
     let modes =
         analysis::modes(&mech, &ss).map_err(|e| ExperimentError::Numerics(e.to_string()))?;
     Ok(y.iter().sum::<f64>() + fr.magnitude_db.iter().sum::<f64>() + modes.undamped[0].freq_hz)
+}
+
+/// "exact, rk45, rk4, euler": the methods, for messages (from [`Method::ALL`]).
+pub fn method_names() -> String {
+    Method::ALL.map(Method::name).join(", ")
 }

@@ -172,7 +172,7 @@ impl AnswerContext<'_> {
         };
         s.output(out).ok_or_else(|| {
             let names: Vec<String> = s.outputs.iter().map(|o| o.0.clone()).collect();
-            crate::experiment::unknown("output", out, &names, &self.spec.model.id)
+            crate::diag::unknown("output", out, &names, &self.spec.model.id)
         })
     }
 
@@ -343,7 +343,7 @@ impl Context for AnswerContext<'_> {
                 let mut outs = crate::control::compare::metric_outputs(&self.spec.model.id, &names)
                     .map_err(|e| e.to_string())?;
                 crate::control::compare::tire_loads(&mech, &mut outs);
-                let (rms, _, lift) = crate::control::compare::tire_metrics(&s, &outs);
+                let (rms, _, lift) = crate::scenario::compare::tire_metrics(&s, &outs);
                 let v = if name == "tyre_load_rms" {
                     rms
                 } else {
