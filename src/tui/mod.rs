@@ -9,8 +9,15 @@
 
 pub mod app;
 pub mod keys;
+pub mod live;
 pub mod markdown;
+pub mod message;
+pub mod screens;
+pub mod side_view;
+pub mod sliders;
+pub mod state;
 pub mod theme;
+pub mod update;
 pub mod view;
 pub mod widgets;
 

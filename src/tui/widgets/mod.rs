@@ -3,5 +3,6 @@
 
 pub mod chart;
 pub mod help;
+pub mod matrix;
 pub mod modes;
 pub mod slider;

@@ -1,0 +1,340 @@
+//! A live experiment (the sandbox's chart, or a lesson directive's): the experiment, its
+//! sliders, its latest result and the view state of its chart.
+
+use crate::experiment::{Experiment, Kind, Outcome, Series};
+use crate::lesson::{ChartSpec, SliderTarget};
+use std::sync::Arc;
+
+use super::side_view::SideView;
+use super::sliders::{Slider, Target};
+
+/// Time-window zoom levels: the fraction of the simulated time shown.
+pub const ZOOMS: [f64; 6] = [1.0, 0.5, 0.25, 0.1, 0.05, 0.02];
+
+/// A live experiment: an experiment, its sliders and its latest result. The sandbox has one;
+/// a lesson's chart or modes directive has its own.
+#[derive(Debug, Clone)]
+pub struct Live {
+    pub experiment: Experiment,
+    pub sliders: Vec<Slider>,
+    pub focus: usize,
+    /// The latest result, or the message of why it failed.
+    pub result: Result<Outcome, String>,
+    /// The result before the last slider move, drawn faintly.
+    pub ghost: Option<Outcome>,
+    /// Output page of a time response (see [`output_pages`]).
+    pub page: usize,
+    /// Index into [`ZOOMS`].
+    pub zoom: usize,
+    /// The selected mode of the modes view.
+    pub mode: usize,
+    /// Text being typed into the focused slider.
+    pub edit: Option<String>,
+    /// A message under the sliders: (text, is an error).
+    pub message: Option<(String, bool)>,
+    pub geometry: SideView,
+    /// A lesson chart: the experiment is rebuilt from the spec and the slider values.
+    pub spec: Option<Arc<ChartSpec>>,
+    /// Further experiments overlaid on the first (other methods, or controllers): their
+    /// outputs are merged into one time response, labelled.
+    pub overlays: Vec<(String, Experiment)>,
+    /// The label of the first experiment when there are overlays ("exact", "passive").
+    pub label: String,
+    /// A `compare` directive: the metrics table of every run, or why there is none.
+    pub compare: bool,
+    pub comparison: Option<Result<Vec<crate::control::compare::RunMetrics>, String>>,
+}
+
+/// Takes the parameters and kind of `src` into `dst`, keeping `dst`'s cached road samples
+/// when the model is the same (a slider move changes parameters, never the road).
+fn adopt(dst: &mut Experiment, src: Experiment) {
+    if Arc::ptr_eq(&dst.model, &src.model) {
+        dst.params = src.params;
+        dst.kind = src.kind;
+    } else {
+        *dst = src;
+    }
+}
+
+/// The metrics of each run of a `compare` directive (passive first).
+fn comparison_rows(
+    first: &Experiment,
+    runs: &[(String, Result<Outcome, String>)],
+) -> Result<Vec<crate::control::compare::RunMetrics>, String> {
+    use crate::control::compare::{metric_outputs, run_metrics, tire_loads, RunMetrics};
+    let mut rows: Vec<RunMetrics> = Vec::new();
+    let mech = first.system().ok().map(|(m, _)| m);
+    for (label, r) in runs {
+        match r {
+            Ok(Outcome::Series(s)) => {
+                let names: Vec<String> = s.outputs.iter().map(|o| o.0.clone()).collect();
+                let mut outs =
+                    metric_outputs(&first.model.id, &names).map_err(|e| e.to_string())?;
+                if let Some(m) = &mech {
+                    tire_loads(m, &mut outs);
+                }
+                let band = rows.first().map(|p| p.body_settling_band);
+                rows.push(run_metrics(label, None, s, &outs, band));
+            }
+            Ok(_) => return Err(format!("{label}: not a time response")),
+            Err(e) => return Err(format!("{label}: {e}")),
+        }
+    }
+    Ok(rows)
+}
+
+/// Merges overlaid runs into one time response: each output is renamed `name (label)`;
+/// a run that fails becomes a warning, so the others still show.
+fn merge_runs(runs: Vec<(String, Result<Outcome, String>)>) -> Result<Series, String> {
+    let mut merged: Option<Series> = None;
+    let mut warnings = Vec::new();
+    for (label, r) in runs {
+        match r {
+            Ok(Outcome::Series(s)) => {
+                warnings.extend(s.warnings.iter().map(|w| format!("{label}: {w}")));
+                let m = merged.get_or_insert_with(|| Series {
+                    outputs: Vec::new(),
+                    forces: Vec::new(),
+                    warnings: Vec::new(),
+                    final_values: Vec::new(),
+                    ..s.clone()
+                });
+                if s.t.len() > m.t.len() {
+                    m.t = s.t.clone();
+                }
+                for ((name, unit, y), f) in s.outputs.into_iter().zip(s.final_values) {
+                    m.outputs.push((format!("{name} ({label})"), unit, y));
+                    m.final_values.push(f);
+                }
+                m.forces.extend(
+                    s.forces
+                        .into_iter()
+                        .map(|(n, f)| (format!("{n} ({label})"), f)),
+                );
+            }
+            Ok(_) => warnings.push(format!("{label}: not a time response")),
+            Err(e) => warnings.push(format!("{label}: {e}")),
+        }
+    }
+    match merged {
+        Some(mut m) => {
+            m.warnings = warnings;
+            Ok(m)
+        }
+        None => Err(warnings.join("; ")),
+    }
+}
+
+impl Live {
+    pub fn new(experiment: Experiment, sliders: Vec<Slider>) -> Live {
+        let mut live = Live {
+            experiment,
+            sliders,
+            focus: 0,
+            result: Err(String::new()),
+            ghost: None,
+            page: 0,
+            zoom: 0,
+            mode: 0,
+            edit: None,
+            message: None,
+            geometry: SideView::default(),
+            spec: None,
+            overlays: Vec::new(),
+            label: String::new(),
+            compare: false,
+            comparison: None,
+        };
+        live.solve();
+        live.ghost = None;
+        live
+    }
+
+    /// Pushes the slider values into the experiment and re-runs it. The previous result
+    /// becomes the ghost.
+    pub fn solve(&mut self) {
+        if let Some(spec) = &self.spec {
+            let values: Vec<f64> = self.sliders.iter().map(|s| s.value).collect();
+            match spec.experiments(&values) {
+                Ok(v) if !v.is_empty() => {
+                    let mut it = v.into_iter();
+                    if let Some((label, first)) = it.next() {
+                        self.label = label;
+                        adopt(&mut self.experiment, first);
+                    }
+                    let rest: Vec<(String, Experiment)> = it.collect();
+                    self.overlays.truncate(rest.len());
+                    for (i, (label, e)) in rest.into_iter().enumerate() {
+                        match self.overlays.get_mut(i) {
+                            Some(slot) => {
+                                slot.0 = label;
+                                adopt(&mut slot.1, e);
+                            }
+                            None => self.overlays.push((label, e)),
+                        }
+                    }
+                }
+                Ok(_) => {
+                    self.result = Err("the chart has no experiment".into());
+                    return;
+                }
+                Err(e) => {
+                    self.result = Err(e);
+                    return;
+                }
+            }
+        }
+        for s in &self.sliders {
+            match &s.target {
+                Target::Param(name) => {
+                    if let Err(e) = self.experiment.set(name, s.value) {
+                        self.result = Err(e.to_string());
+                        return;
+                    }
+                }
+                Target::Dt => {
+                    if let Kind::Simulate(sim) = &mut self.experiment.kind {
+                        sim.dt = s.value;
+                    }
+                }
+                Target::Gain(_) => {}
+            }
+        }
+        self.geometry = SideView::of(&self.experiment.model, &self.experiment.params);
+        let previous = std::mem::replace(&mut self.result, Err(String::new()));
+        let first = self.experiment.run();
+        let first = if self.overlays.is_empty() && !self.compare {
+            first
+        } else {
+            let mut runs = vec![(self.label.clone(), first.map_err(|e| e.to_string()))];
+            for (label, e) in &mut self.overlays {
+                runs.push((label.clone(), e.run().map_err(|e| e.to_string())));
+            }
+            if self.compare {
+                self.comparison = Some(comparison_rows(&self.experiment, &runs));
+            }
+            if runs.len() == 1 {
+                runs.remove(0)
+                    .1
+                    .map_err(crate::experiment::ExperimentError::Numerics)
+            } else {
+                merge_runs(runs)
+                    .map(Outcome::Series)
+                    .map_err(crate::experiment::ExperimentError::Numerics)
+            }
+        };
+        match first {
+            Ok(outcome) => {
+                if let Ok(p) = previous {
+                    if std::mem::discriminant(&p) == std::mem::discriminant(&outcome) {
+                        self.ghost = Some(p);
+                    }
+                }
+                self.result = Ok(outcome);
+            }
+            Err(e) => {
+                if let Ok(p) = previous {
+                    self.ghost = Some(p);
+                }
+                self.result = Err(e.to_string());
+            }
+        }
+    }
+
+    /// The live experiment of a lesson directive.
+    pub fn from_spec(spec: &ChartSpec) -> Result<Live, String> {
+        Live::from_spec_as(spec, false)
+    }
+
+    /// [`Live::from_spec`]; `compare` makes it a `compare` directive (metrics table).
+    pub fn from_spec_as(spec: &ChartSpec, compare: bool) -> Result<Live, String> {
+        let sliders: Vec<Slider> = spec
+            .sliders
+            .iter()
+            .map(|s| {
+                let (name, target) = match &s.target {
+                    SliderTarget::Param(p) => (p.clone(), Target::Param(p.clone())),
+                    SliderTarget::Dt => ("dt".to_string(), Target::Dt),
+                    SliderTarget::Gain(g) => (g.clone(), Target::Gain(g.clone())),
+                };
+                let step = if s.step > 0.0 && s.step.is_finite() {
+                    s.step
+                } else {
+                    ((s.max - s.min) / 100.0).abs().max(1e-12)
+                };
+                Slider {
+                    name,
+                    label: s.label.clone(),
+                    unit: s.unit.clone(),
+                    value: s.value,
+                    default: s.value,
+                    min: s.min.min(s.value),
+                    max: s.max.max(s.value),
+                    step,
+                    target,
+                }
+            })
+            .collect();
+        let mut first = spec.experiments(&spec.default_values())?;
+        if first.is_empty() {
+            return Err("the chart has no experiment".into());
+        }
+        let (label, experiment) = first.remove(0);
+        let mut live = Live::new(experiment, sliders);
+        live.label = label;
+        live.compare = compare;
+        live.overlays = first;
+        live.spec = Some(Arc::new(spec.clone()));
+        live.solve();
+        live.ghost = None;
+        Ok(live)
+    }
+
+    pub fn focused(&self) -> Option<&Slider> {
+        self.sliders.get(self.focus)
+    }
+
+    pub(crate) fn change(&mut self, f: impl FnOnce(&mut Slider)) {
+        let Some(s) = self.sliders.get_mut(self.focus) else {
+            return;
+        };
+        let before = s.value;
+        f(s);
+        if s.value != before {
+            self.message = None;
+            self.solve();
+        }
+    }
+
+    /// The number of output pages (time response) or outputs (Bode) the `o` key cycles through.
+    pub fn page_count(&self) -> usize {
+        match &self.result {
+            Ok(Outcome::Series(s)) => output_pages(s).len().max(1),
+            _ => 1,
+        }
+    }
+}
+
+/// The outputs of a time response grouped for one chart each: same unit, at most four.
+pub fn output_pages(s: &Series) -> Vec<Vec<usize>> {
+    let mut units: Vec<&str> = Vec::new();
+    for (_, u, _) in &s.outputs {
+        if !units.contains(&u.as_str()) {
+            units.push(u);
+        }
+    }
+    let mut pages = Vec::new();
+    for u in units {
+        let idx: Vec<usize> = s
+            .outputs
+            .iter()
+            .enumerate()
+            .filter(|(_, o)| o.1 == u)
+            .map(|(i, _)| i)
+            .collect();
+        for chunk in idx.chunks(4) {
+            pages.push(chunk.to_vec());
+        }
+    }
+    pages
+}

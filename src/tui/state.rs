@@ -1,0 +1,128 @@
+//! The whole state of the terminal app (`App`) and its screen stack.
+
+use crate::experiment::Outcome;
+use crate::lesson::progress::{Progress, ProgressStore};
+use crate::lesson::Pack;
+use crate::model::Model;
+use std::sync::Arc;
+
+use super::live::Live;
+use super::screens::home::Home;
+use super::screens::lesson::{LessonView, QuestionState};
+use super::screens::sandbox::{Choice, Lab};
+use super::theme::Theme;
+
+/// A screen of the app; `Back` returns to the one below it.
+#[derive(Debug, Clone)]
+pub enum Screen {
+    Lab(Box<Lab>),
+    Home(Home),
+    Lesson(Box<LessonView>),
+}
+
+/// The whole state of the terminal app.
+#[derive(Debug, Clone)]
+pub struct App {
+    pub screens: Vec<Screen>,
+    /// The lesson pack (None: the sandbox alone).
+    pub pack: Option<Arc<Pack>>,
+    pub progress: Progress,
+    /// Where progress is saved (None: not saved, e.g. in tests).
+    pub store: Option<ProgressStore>,
+    /// A message for the status line (e.g. progress could not be saved).
+    pub notice: Option<String>,
+    pub help: bool,
+    pub quit: bool,
+    pub theme: Theme,
+    /// Animation frame counter (advanced by `Tick`).
+    pub frame: u64,
+}
+
+impl App {
+    /// The sandbox on a model.
+    pub fn lab(
+        model: Arc<Model>,
+        overrides: &[(String, f64)],
+        theme: Theme,
+    ) -> Result<App, String> {
+        Ok(App {
+            screens: vec![Screen::Lab(Box::new(Lab::new(model, overrides)?))],
+            pack: None,
+            progress: Progress::default(),
+            store: None,
+            notice: None,
+            help: false,
+            quit: false,
+            theme,
+            frame: 0,
+        })
+    }
+
+    /// The pack home of a lesson pack.
+    pub fn home(
+        pack: Arc<Pack>,
+        progress: Progress,
+        store: Option<ProgressStore>,
+        theme: Theme,
+    ) -> App {
+        App {
+            screens: vec![Screen::Home(Home::default())],
+            pack: Some(pack),
+            progress,
+            store,
+            notice: None,
+            help: false,
+            quit: false,
+            theme,
+            frame: 0,
+        }
+    }
+
+    pub fn screen(&self) -> Option<&Screen> {
+        self.screens.last()
+    }
+
+    pub fn live(&self) -> Option<&Live> {
+        match self.screen()? {
+            Screen::Lab(l) => Some(&l.live),
+            Screen::Lesson(v) => v.live.as_ref().map(|x| &x.1),
+            Screen::Home(_) => None,
+        }
+    }
+
+    /// The question of the lesson on screen.
+    pub fn question(&self) -> Option<&QuestionState> {
+        match self.screen()? {
+            Screen::Lesson(v) => v.question.as_ref(),
+            _ => None,
+        }
+    }
+
+    pub(crate) fn save(&mut self) {
+        if let Some(store) = &self.store {
+            if let Err(e) = store.save(&self.progress) {
+                self.notice = Some(e);
+            }
+        }
+    }
+
+    /// Whether the screen animates (the modes view); the run loop ticks only then.
+    pub fn animating(&self) -> bool {
+        !self.help
+            && match self.screen() {
+                Some(Screen::Lab(l)) => {
+                    l.choice == Choice::Modes && matches!(l.live.result, Ok(Outcome::Modes(_)))
+                }
+                Some(Screen::Lesson(v)) => v
+                    .live
+                    .as_ref()
+                    .is_some_and(|l| matches!(l.1.result, Ok(Outcome::Modes(_)))),
+                _ => false,
+            }
+    }
+
+    pub fn editing(&self) -> bool {
+        self.live().is_some_and(|l| l.edit.is_some())
+            || self.question().is_some_and(|q| q.input.is_some())
+    }
+}
