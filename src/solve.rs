@@ -13,6 +13,32 @@ use nalgebra::{Complex, DMatrix, DVector};
 /// A state magnitude beyond which a solution is reported as diverged.
 pub const DIVERGENCE_BOUND: f64 = 1e6;
 
+thread_local! {
+    static CANCEL: std::cell::RefCell<Option<std::sync::Arc<std::sync::atomic::AtomicBool>>> =
+        const { std::cell::RefCell::new(None) };
+}
+
+/// Runs `f` with `flag` as this thread's cancel flag: once it is set, a time integration
+/// started inside stops at its next 64th sample as if it had diverged (the caller then drops
+/// the meaningless result). The TUI's solve worker abandons superseded solves with it.
+pub fn with_cancel<R>(
+    flag: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    f: impl FnOnce() -> R,
+) -> R {
+    let previous = CANCEL.with(|c| c.replace(Some(flag)));
+    let r = f();
+    CANCEL.with(|c| *c.borrow_mut() = previous);
+    r
+}
+
+fn cancelled() -> bool {
+    CANCEL.with(|c| {
+        c.borrow()
+            .as_ref()
+            .is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed))
+    })
+}
+
 /// The right-hand side of an ODE, with inputs `w(t)` exposed for output equations.
 pub trait Dynamics {
     /// Number of states.
@@ -207,6 +233,9 @@ impl Recorder {
     }
     /// Stores a sample; false when the state has diverged.
     fn push(&mut self, sys: &dyn Dynamics, t: f64, x: &DVector<f64>) -> bool {
+        if self.len > 0 && self.len.is_multiple_of(64) && cancelled() {
+            return false;
+        }
         if !x
             .iter()
             .all(|v| v.is_finite() && v.abs() < DIVERGENCE_BOUND)

@@ -5,6 +5,7 @@ use crate::experiment::{Experiment, Kind, Outcome, Series};
 use crate::lesson::{ChartSpec, SliderTarget};
 use std::sync::Arc;
 
+use super::background::{next_id, Done, Job, Runner};
 use super::side_view::SideView;
 use super::sliders::{Slider, Target};
 
@@ -43,85 +44,23 @@ pub struct Live {
     /// A `compare` directive: the metrics table of every run, or why there is none.
     pub compare: bool,
     pub comparison: Option<Result<Vec<crate::control::compare::RunMetrics>, String>>,
+    /// Which panel this is, for the solve worker (unique in the process).
+    pub id: u64,
+    /// The solve this panel waits for (the newest asked): while it is set, the chart on
+    /// screen is stale and its title says "solving…". Older solves are never applied.
+    pub pending: Option<u64>,
+    /// A solve asked for by the last change and not yet handed to the solver.
+    pub(crate) request: Option<Job>,
 }
 
 /// Takes the parameters and kind of `src` into `dst`, keeping `dst`'s cached road samples
 /// when the model is the same (a slider move changes parameters, never the road).
-fn adopt(dst: &mut Experiment, src: Experiment) {
+pub(crate) fn adopt(dst: &mut Experiment, src: Experiment) {
     if Arc::ptr_eq(&dst.model, &src.model) {
         dst.params = src.params;
         dst.kind = src.kind;
     } else {
         *dst = src;
-    }
-}
-
-/// The metrics of each run of a `compare` directive (passive first).
-fn comparison_rows(
-    first: &Experiment,
-    runs: &[(String, Result<Outcome, String>)],
-) -> Result<Vec<crate::control::compare::RunMetrics>, String> {
-    use crate::control::compare::{metric_outputs, run_metrics, tire_loads, RunMetrics};
-    let mut rows: Vec<RunMetrics> = Vec::new();
-    let mech = first.system().ok().map(|(m, _)| m);
-    for (label, r) in runs {
-        match r {
-            Ok(Outcome::Series(s)) => {
-                let names: Vec<String> = s.outputs.iter().map(|o| o.0.clone()).collect();
-                let mut outs =
-                    metric_outputs(&first.model.id, &names).map_err(|e| e.to_string())?;
-                if let Some(m) = &mech {
-                    tire_loads(m, &mut outs);
-                }
-                let band = rows.first().map(|p| p.body_settling_band);
-                rows.push(run_metrics(label, None, s, &outs, band));
-            }
-            Ok(_) => return Err(format!("{label}: not a time response")),
-            Err(e) => return Err(format!("{label}: {e}")),
-        }
-    }
-    Ok(rows)
-}
-
-/// Merges overlaid runs into one time response: each output is renamed `name (label)`;
-/// a run that fails becomes a warning, so the others still show.
-fn merge_runs(runs: Vec<(String, Result<Outcome, String>)>) -> Result<Series, String> {
-    let mut merged: Option<Series> = None;
-    let mut warnings = Vec::new();
-    for (label, r) in runs {
-        match r {
-            Ok(Outcome::Series(s)) => {
-                warnings.extend(s.warnings.iter().map(|w| format!("{label}: {w}")));
-                let m = merged.get_or_insert_with(|| Series {
-                    outputs: Vec::new(),
-                    forces: Vec::new(),
-                    warnings: Vec::new(),
-                    final_values: Vec::new(),
-                    ..s.clone()
-                });
-                if s.t.len() > m.t.len() {
-                    m.t = s.t.clone();
-                }
-                for ((name, unit, y), f) in s.outputs.into_iter().zip(s.final_values) {
-                    m.outputs.push((format!("{name} ({label})"), unit, y));
-                    m.final_values.push(f);
-                }
-                m.forces.extend(
-                    s.forces
-                        .into_iter()
-                        .map(|(n, f)| (format!("{n} ({label})"), f)),
-                );
-            }
-            Ok(_) => warnings.push(format!("{label}: not a time response")),
-            Err(e) => warnings.push(format!("{label}: {e}")),
-        }
-    }
-    match merged {
-        Some(mut m) => {
-            m.warnings = warnings;
-            Ok(m)
-        }
-        None => Err(warnings.join("; ")),
     }
 }
 
@@ -144,15 +83,38 @@ impl Live {
             label: String::new(),
             compare: false,
             comparison: None,
+            id: next_id(),
+            pending: None,
+            request: None,
         };
-        live.solve();
-        live.ghost = None;
+        live.solve_with(false, false);
         live
     }
 
-    /// Pushes the slider values into the experiment and re-runs it. The previous result
-    /// becomes the ghost.
+    /// Shows why the experiment cannot be computed, dropping any solve asked for.
+    pub fn fail(&mut self, message: String) {
+        self.result = Err(message);
+        self.pending = None;
+        self.request = None;
+    }
+
+    /// Solves the asked-for experiment on this thread now (a live built outside an app).
+    pub fn solve_here(&mut self) {
+        if let Some(job) = self.request.take() {
+            let done = Runner::default().run(job);
+            self.apply(done);
+        }
+    }
+
+    /// Pushes the slider values into the experiment and asks for a solve; the previous
+    /// result becomes the ghost when it arrives.
     pub fn solve(&mut self) {
+        self.solve_with(true, false);
+    }
+
+    /// [`Live::solve`]; `keep_ghost` false drops the ghost (a new experiment), `clamp_page`
+    /// keeps the output page in range of the new result.
+    pub(crate) fn solve_with(&mut self, keep_ghost: bool, clamp_page: bool) {
         if let Some(spec) = &self.spec {
             let values: Vec<f64> = self.sliders.iter().map(|s| s.value).collect();
             match spec.experiments(&values) {
@@ -175,11 +137,11 @@ impl Live {
                     }
                 }
                 Ok(_) => {
-                    self.result = Err("the chart has no experiment".into());
+                    self.fail("the chart has no experiment".into());
                     return;
                 }
                 Err(e) => {
-                    self.result = Err(e);
+                    self.fail(e);
                     return;
                 }
             }
@@ -188,7 +150,7 @@ impl Live {
             match &s.target {
                 Target::Param(name) => {
                     if let Err(e) = self.experiment.set(name, s.value) {
-                        self.result = Err(e.to_string());
+                        self.fail(e.to_string());
                         return;
                     }
                 }
@@ -201,29 +163,31 @@ impl Live {
             }
         }
         self.geometry = SideView::of(&self.experiment.model, &self.experiment.params);
+        let generation = next_id();
+        let mut runs = vec![(self.label.clone(), self.experiment.clone())];
+        runs.extend(self.overlays.iter().cloned());
+        self.request = Some(Job {
+            panel: self.id,
+            generation,
+            runs,
+            compare: self.compare,
+            keep_ghost,
+            clamp_page,
+        });
+        self.pending = Some(generation);
+    }
+
+    /// Applies a finished solve if it is the one this panel waits for; true if it was.
+    pub(crate) fn apply(&mut self, done: Done) -> bool {
+        if done.panel != self.id || self.pending != Some(done.generation) {
+            return false;
+        }
+        self.pending = None;
+        if let Some(c) = done.comparison {
+            self.comparison = Some(c);
+        }
         let previous = std::mem::replace(&mut self.result, Err(String::new()));
-        let first = self.experiment.run();
-        let first = if self.overlays.is_empty() && !self.compare {
-            first
-        } else {
-            let mut runs = vec![(self.label.clone(), first.map_err(|e| e.to_string()))];
-            for (label, e) in &mut self.overlays {
-                runs.push((label.clone(), e.run().map_err(|e| e.to_string())));
-            }
-            if self.compare {
-                self.comparison = Some(comparison_rows(&self.experiment, &runs));
-            }
-            if runs.len() == 1 {
-                runs.remove(0)
-                    .1
-                    .map_err(crate::experiment::ExperimentError::Numerics)
-            } else {
-                merge_runs(runs)
-                    .map(Outcome::Series)
-                    .map_err(crate::experiment::ExperimentError::Numerics)
-            }
-        };
-        match first {
+        match done.result {
             Ok(outcome) => {
                 if let Ok(p) = previous {
                     if std::mem::discriminant(&p) == std::mem::discriminant(&outcome) {
@@ -236,17 +200,27 @@ impl Live {
                 if let Ok(p) = previous {
                     self.ghost = Some(p);
                 }
-                self.result = Err(e.to_string());
+                self.result = Err(e);
             }
         }
+        if !done.keep_ghost {
+            self.ghost = None;
+        }
+        if done.clamp_page {
+            self.page = self.page.min(self.page_count().saturating_sub(1));
+        }
+        true
     }
 
     /// The live experiment of a lesson directive.
     pub fn from_spec(spec: &ChartSpec) -> Result<Live, String> {
-        Live::from_spec_as(spec, false)
+        let mut live = Live::from_spec_as(spec, false)?;
+        live.solve_here();
+        Ok(live)
     }
 
-    /// [`Live::from_spec`]; `compare` makes it a `compare` directive (metrics table).
+    /// [`Live::from_spec`] with the solve asked for, not done (the app's solver does it);
+    /// `compare` makes it a `compare` directive (metrics table).
     pub fn from_spec_as(spec: &ChartSpec, compare: bool) -> Result<Live, String> {
         let sliders: Vec<Slider> = spec
             .sliders
@@ -285,8 +259,7 @@ impl Live {
         live.compare = compare;
         live.overlays = first;
         live.spec = Some(Arc::new(spec.clone()));
-        live.solve();
-        live.ghost = None;
+        live.solve_with(false, false);
         Ok(live)
     }
 

@@ -8,6 +8,7 @@
 //! SIGHUP (a dropped SSH session), which are turned into a clean quit.
 
 pub mod app;
+pub mod background;
 pub mod keys;
 pub mod live;
 pub mod markdown;
@@ -34,6 +35,8 @@ use app::{update, App, Message};
 pub const TICK: Duration = Duration::from_millis(50);
 /// How often the loop wakes without events, to notice a termination signal.
 const IDLE: Duration = Duration::from_millis(200);
+/// How often the loop wakes while a solve is in flight, to draw its result.
+const BUSY: Duration = Duration::from_millis(10);
 
 /// Feeds one key event through the key map and `update`, as the run loop does. Returns
 /// whether the state may have changed (and the screen should be redrawn).
@@ -119,7 +122,9 @@ fn event_loop(
             terminal.draw(|f| view::view(app, f))?;
             dirty = false;
         }
-        let timeout = if app.animating() {
+        let timeout = if app.busy() {
+            BUSY
+        } else if app.animating() {
             TICK.saturating_sub(last_tick.elapsed())
         } else {
             IDLE
@@ -135,6 +140,7 @@ fn event_loop(
                 _ => {}
             }
         }
+        dirty |= app.poll_background();
         if app.animating() && last_tick.elapsed() >= TICK {
             update(app, Message::Tick);
             last_tick = Instant::now();
@@ -146,7 +152,7 @@ fn event_loop(
 
 /// `suspension-lab lab MODEL`: the sandbox on one model.
 pub fn run_lab(model: Arc<crate::model::Model>, overrides: &[(String, f64)]) -> Result<(), String> {
-    let app = App::lab(model, overrides, theme::Theme::from_env())?;
+    let app = App::lab(model, overrides, theme::Theme::from_env())?.in_background();
     run(app).map_err(|e| format!("terminal error: {e}"))
 }
 
@@ -165,7 +171,8 @@ pub fn run_home(
             Some("no place to save progress (no home directory); use --progress FILE".into()),
         ),
     };
-    let mut app = App::home(Arc::new(pack), progress, store, theme::Theme::from_env());
+    let mut app =
+        App::home(Arc::new(pack), progress, store, theme::Theme::from_env()).in_background();
     app.notice = warning;
     run(app).map_err(|e| format!("terminal error: {e}"))
 }

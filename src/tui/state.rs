@@ -6,6 +6,7 @@ use crate::lesson::Pack;
 use crate::model::Model;
 use std::sync::Arc;
 
+use super::background::Solver;
 use super::live::Live;
 use super::screens::home::Home;
 use super::screens::lesson::{LessonView, QuestionState};
@@ -21,7 +22,7 @@ pub enum Screen {
 }
 
 /// The whole state of the terminal app.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct App {
     pub screens: Vec<Screen>,
     /// The lesson pack (None: the sandbox alone).
@@ -36,6 +37,8 @@ pub struct App {
     pub theme: Theme,
     /// Animation frame counter (advanced by `Tick`).
     pub frame: u64,
+    /// Where solves run (inline unless [`App::in_background`]).
+    pub solver: Solver,
 }
 
 impl App {
@@ -55,7 +58,9 @@ impl App {
             quit: false,
             theme,
             frame: 0,
-        })
+            solver: Solver::default(),
+        }
+        .dispatched())
     }
 
     /// The pack home of a lesson pack.
@@ -75,7 +80,14 @@ impl App {
             quit: false,
             theme,
             frame: 0,
+            solver: Solver::default(),
         }
+        .dispatched()
+    }
+
+    fn dispatched(mut self) -> App {
+        self.dispatch();
+        self
     }
 
     pub fn screen(&self) -> Option<&Screen> {

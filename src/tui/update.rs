@@ -8,8 +8,13 @@ use super::screens::sandbox::update_lab;
 use super::screens::{home, lesson};
 use super::state::{App, Screen};
 
-/// Applies a message to the app.
+/// Applies a message to the app, then hands the solves it asked for to the app's solver.
 pub fn update(app: &mut App, msg: Message) {
+    apply(app, msg);
+    app.dispatch();
+}
+
+fn apply(app: &mut App, msg: Message) {
     match msg {
         Message::Quit => {
             app.quit = true;

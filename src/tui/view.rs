@@ -176,6 +176,10 @@ pub fn live_panel(
             ));
         }
     }
+    if live.pending.is_some() {
+        // the chart on screen is of the previous values; the new solve is on its way
+        title_spans.push(Span::styled("solving… ", theme.accent()));
+    }
     let block = Block::default()
         .borders(Borders::ALL)
         .title(Line::from(title_spans));
@@ -185,6 +189,8 @@ pub fn live_panel(
         return;
     }
     match &live.result {
+        // a new experiment whose first solve has not arrived yet: nothing to show
+        Err(msg) if msg.is_empty() && live.pending.is_some() => {}
         Err(msg) => {
             let text = vec![
                 Line::from(Span::styled(

@@ -75,7 +75,7 @@ impl LessonView {
                                         Experiment::new(spec.model.clone(), Kind::Modes),
                                         Vec::new(),
                                     );
-                                    l.result = Err(e);
+                                    l.fail(e);
                                     l
                                 }
                             };

@@ -271,14 +271,14 @@ impl Lab {
             let focus = self.live.focus;
             match self
                 .controller_spec()
-                .and_then(|spec| Live::from_spec(&spec))
+                .and_then(|spec| Live::from_spec_as(&spec, false))
             {
                 Ok(mut live) => {
                     live.focus = focus.min(live.sliders.len().saturating_sub(1));
                     self.live = live;
                 }
                 Err(e) => {
-                    self.live.result = Err(e);
+                    self.live.fail(e);
                     self.live.ghost = None;
                 }
             }
@@ -308,11 +308,7 @@ impl Lab {
             self.live.result = Err(String::new());
             self.live.ghost = None;
         }
-        self.live.solve();
-        if !keep_ghost {
-            self.live.ghost = None;
-        }
-        self.live.page = self.live.page.min(self.live.page_count().saturating_sub(1));
+        self.live.solve_with(keep_ghost, true);
     }
 }
 
