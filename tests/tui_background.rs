@@ -12,7 +12,7 @@ use std::sync::{mpsc, Arc};
 use suspension_lab::catalog::Catalog;
 use suspension_lab::experiment::{Experiment, Outcome, Series};
 use suspension_lab::model::Model;
-use suspension_lab::tui::app::App;
+use suspension_lab::tui::app::{App, SliderExt};
 use suspension_lab::tui::theme::Theme;
 use suspension_lab::tui::{handle_key, keys, view};
 
@@ -48,7 +48,7 @@ fn result(app: &App) -> Vec<(String, String, Vec<f64>)> {
 
 fn damping(app: &App) -> f64 {
     app.live()
-        .and_then(|l| l.sliders.iter().find(|s| s.name == "c"))
+        .and_then(|l| l.sliders.iter().find(|s| s.name() == "c"))
         .map_or(f64::NAN, |s| s.value)
 }
 

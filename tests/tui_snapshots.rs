@@ -8,7 +8,7 @@ use ratatui::Terminal;
 use std::sync::Arc;
 use suspension_lab::catalog::Catalog;
 use suspension_lab::model::Model;
-use suspension_lab::tui::app::{update, App, Message, Screen};
+use suspension_lab::tui::app::{update, App, Message, Screen, SliderExt};
 use suspension_lab::tui::theme::Theme;
 use suspension_lab::tui::{handle_key, keys, view};
 
@@ -138,7 +138,7 @@ fn full_car_damping_five_steps() {
     );
     let live = app.live().expect("lab");
     let s = &live.sliders[live.focus];
-    assert_eq!(s.name, "c");
+    assert_eq!(s.name(), "c");
     assert_eq!(s.value, 4500.0);
     assert!(live.ghost.is_some(), "the previous curve stays as a ghost");
     insta::assert_snapshot!(
@@ -380,7 +380,7 @@ fn lesson_3_damping_slider() {
     for _ in 0..10 {
         if app
             .live()
-            .is_some_and(|l| l.sliders.iter().any(|s| s.name == "c"))
+            .is_some_and(|l| l.sliders.iter().any(|s| s.name() == "c"))
         {
             break;
         }
@@ -388,7 +388,7 @@ fn lesson_3_damping_slider() {
     }
     let i = app
         .live()
-        .and_then(|l| l.sliders.iter().position(|s| s.name == "c"))
+        .and_then(|l| l.sliders.iter().position(|s| s.name() == "c"))
         .expect("lesson 3 has a damping slider");
     press(&mut app, &"<Down>".repeat(i));
     let before = app.live().map(|l| l.sliders[i].value).unwrap_or_default();

@@ -10,6 +10,6 @@ pub use super::screens::home::Home;
 pub use super::screens::lesson::{LessonView, QuestionState};
 pub use super::screens::sandbox::{Choice, Lab};
 pub use super::side_view::SideView;
-pub use super::sliders::{Slider, Target};
+pub use super::sliders::{Slider, SliderExt, Target};
 pub use super::state::{App, Screen};
 pub use super::update::{update, update_live};

@@ -2,12 +2,12 @@
 //! sliders, its latest result and the view state of its chart.
 
 use crate::experiment::{Experiment, Kind, Outcome, Series};
-use crate::lesson::{ChartSpec, SliderTarget};
+use crate::lesson::ChartSpec;
 use std::sync::Arc;
 
 use super::background::{next_id, Done, Job, Runner};
 use super::side_view::SideView;
-use super::sliders::{Slider, Target};
+use super::sliders::{self, Slider, Target};
 
 /// Time-window zoom levels: the fraction of the simulated time shown.
 pub const ZOOMS: [f64; 6] = [1.0, 0.5, 0.25, 0.1, 0.05, 0.02];
@@ -17,7 +17,11 @@ pub const ZOOMS: [f64; 6] = [1.0, 0.5, 0.25, 0.1, 0.05, 0.02];
 #[derive(Debug, Clone)]
 pub struct Live {
     pub experiment: Experiment,
+    /// The sliders; each one's `value` is where it is now.
     pub sliders: Vec<Slider>,
+    /// Where each slider goes back to on `r` / `R` (aligned with `sliders`).
+    pub defaults: Vec<f64>,
+    /// The focused slider.
     pub focus: usize,
     /// The latest result, or the message of why it failed.
     pub result: Result<Outcome, String>,
@@ -65,9 +69,11 @@ pub(crate) fn adopt(dst: &mut Experiment, src: Experiment) {
 }
 
 impl Live {
+    /// A live experiment whose sliders start at their values and reset to them.
     pub fn new(experiment: Experiment, sliders: Vec<Slider>) -> Live {
         let mut live = Live {
             experiment,
+            defaults: sliders.iter().map(|s| s.value).collect(),
             sliders,
             focus: 0,
             result: Err(String::new()),
@@ -225,29 +231,8 @@ impl Live {
         let sliders: Vec<Slider> = spec
             .sliders
             .iter()
-            .map(|s| {
-                let (name, target) = match &s.target {
-                    SliderTarget::Param(p) => (p.clone(), Target::Param(p.clone())),
-                    SliderTarget::Dt => ("dt".to_string(), Target::Dt),
-                    SliderTarget::Gain(g) => (g.clone(), Target::Gain(g.clone())),
-                };
-                let step = if s.step > 0.0 && s.step.is_finite() {
-                    s.step
-                } else {
-                    ((s.max - s.min) / 100.0).abs().max(1e-12)
-                };
-                Slider {
-                    name,
-                    label: s.label.clone(),
-                    unit: s.unit.clone(),
-                    value: s.value,
-                    default: s.value,
-                    min: s.min.min(s.value),
-                    max: s.max.max(s.value),
-                    step,
-                    target,
-                }
-            })
+            .cloned()
+            .map(sliders::normalized)
             .collect();
         let mut first = spec.experiments(&spec.default_values())?;
         if first.is_empty() {
@@ -265,6 +250,17 @@ impl Live {
 
     pub fn focused(&self) -> Option<&Slider> {
         self.sliders.get(self.focus)
+    }
+
+    /// The reset value of the focused slider.
+    pub fn focused_default(&self) -> Option<f64> {
+        self.defaults.get(self.focus).copied()
+    }
+
+    /// Replaces the sliders and their reset values, keeping the focus in range.
+    pub fn set_sliders(&mut self, sliders: Vec<(Slider, f64)>) {
+        (self.sliders, self.defaults) = sliders.into_iter().unzip();
+        self.focus = self.focus.min(self.sliders.len().saturating_sub(1));
     }
 
     pub(crate) fn change(&mut self, f: impl FnOnce(&mut Slider)) {

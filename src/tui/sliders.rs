@@ -1,68 +1,71 @@
-//! Sliders: a value in a range with a step, and what it changes.
+//! Sliders. The data is the lesson layer's [`Slider`] (what it changes, label, unit, range,
+//! step and value), used as is: the TUI keeps only the focus, the text being typed and each
+//! slider's reset value ([`crate::tui::live::Live`]). [`SliderExt`] adds what moving a slider
+//! needs; when the core's slider type lands, it replaces `lesson::Slider` here.
 
+pub use crate::lesson::{Slider, SliderTarget as Target};
 use crate::model::Parameter;
 
-/// What a slider changes.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Target {
-    /// A model parameter by name.
-    Param(String),
-    /// The time step of a time response, s.
-    Dt,
-    /// A controller gain of a lesson chart (`kp`, `r`, ...).
-    Gain(String),
+/// A slider over a model parameter, at its default value.
+pub fn param(p: &Parameter) -> Slider {
+    normalized(Slider {
+        target: Target::Param(p.name.clone()),
+        label: p.label.clone(),
+        unit: p.unit.clone(),
+        min: p.min,
+        max: p.max,
+        step: p.step,
+        value: p.value,
+    })
 }
 
-/// One slider: a value in a range with a step.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Slider {
-    pub name: String,
-    pub label: String,
-    pub unit: String,
-    pub value: f64,
-    pub default: f64,
-    pub min: f64,
-    pub max: f64,
-    pub step: f64,
-    pub target: Target,
+/// The slider of the solver's time step, s.
+pub fn dt(value: f64) -> Slider {
+    Slider {
+        target: Target::Dt,
+        label: "Time step of the solver".into(),
+        unit: "s".into(),
+        min: 0.0001,
+        max: 0.05,
+        step: 0.001,
+        value,
+    }
 }
 
-impl Slider {
-    pub fn param(p: &Parameter) -> Slider {
-        let step = if p.step > 0.0 && p.step.is_finite() {
-            p.step
-        } else {
-            ((p.max - p.min) / 100.0).abs().max(1e-12)
-        };
-        Slider {
-            name: p.name.clone(),
-            label: p.label.clone(),
-            unit: p.unit.clone(),
-            value: p.value,
-            default: p.value,
-            min: p.min.min(p.value),
-            max: p.max.max(p.value),
-            step,
-            target: Target::Param(p.name.clone()),
-        }
+/// A slider whose step is positive (a hundredth of the range when it is not) and whose
+/// range holds its value.
+pub fn normalized(mut s: Slider) -> Slider {
+    if !(s.step > 0.0 && s.step.is_finite()) {
+        s.step = ((s.max - s.min) / 100.0).abs().max(1e-12);
     }
+    s.min = s.min.min(s.value);
+    s.max = s.max.max(s.value);
+    s
+}
 
-    pub fn dt(value: f64) -> Slider {
-        Slider {
-            name: "dt".into(),
-            label: "Time step of the solver".into(),
-            unit: "s".into(),
-            value,
-            default: value,
-            min: 0.0001,
-            max: 0.05,
-            step: 0.001,
-            target: Target::Dt,
-        }
-    }
-
+/// Moving and reading a slider.
+pub trait SliderExt {
+    /// The short name shown and typed: the parameter, `dt`, or the gain.
+    fn name(&self) -> &str;
     /// Sets the value, clamped to the range and snapped to a tenth of the step.
-    pub fn set(&mut self, v: f64) {
+    fn set(&mut self, v: f64);
+    /// Position in the range, 0..=1.
+    fn ratio(&self) -> f64;
+    /// Checks a typed value: a finite number within the range (`example` is offered when
+    /// the text is not a number).
+    fn parse(&self, text: &str, example: f64) -> Result<f64, String>;
+}
+
+impl SliderExt for Slider {
+    fn name(&self) -> &str {
+        match &self.target {
+            Target::Param(p) => p,
+            Target::Dt => "dt",
+            Target::Gain(g) => g,
+        }
+    }
+
+    fn set(&mut self, v: f64) {
         if !v.is_finite() {
             return;
         }
@@ -80,8 +83,7 @@ impl Slider {
         self.value = v.clamp(self.min, self.max);
     }
 
-    /// Position in the range, 0..=1.
-    pub fn ratio(&self) -> f64 {
+    fn ratio(&self) -> f64 {
         if self.max > self.min {
             ((self.value - self.min) / (self.max - self.min)).clamp(0.0, 1.0)
         } else {
@@ -89,22 +91,21 @@ impl Slider {
         }
     }
 
-    /// Checks a typed value: a finite number within the range.
-    pub fn parse(&self, text: &str) -> Result<f64, String> {
+    fn parse(&self, text: &str, example: f64) -> Result<f64, String> {
         let t = text.trim();
         let v: f64 = t.parse().map_err(|_| {
             format!(
                 "'{t}' is not a number; type e.g. {}",
-                crate::fmt_num(self.default)
+                crate::fmt_num(example)
             )
         })?;
         if !v.is_finite() {
-            return Err(format!("{} must be a finite number", self.name));
+            return Err(format!("{} must be a finite number", self.name()));
         }
         if v < self.min || v > self.max {
             return Err(format!(
                 "{} must be between {} and {} {} (got {})",
-                self.name,
+                self.name(),
                 crate::fmt_num(self.min),
                 crate::fmt_num(self.max),
                 self.unit,
@@ -121,11 +122,9 @@ mod tests {
 
     fn slider() -> Slider {
         Slider {
-            name: "c".into(),
             label: "Damping".into(),
             unit: "N s/m".into(),
             value: 1000.0,
-            default: 1000.0,
             min: 0.0,
             max: 5000.0,
             step: 100.0,
@@ -149,12 +148,12 @@ mod tests {
     #[test]
     fn slider_validates_typed_values() {
         let s = slider();
-        assert_eq!(s.parse(" 2500 "), Ok(2500.0));
-        assert!(s.parse("abc").unwrap_err().contains("not a number"));
+        assert_eq!(s.parse(" 2500 ", 1000.0), Ok(2500.0));
+        assert!(s.parse("abc", 1000.0).unwrap_err().contains("not a number"));
         assert!(s
-            .parse("9000")
+            .parse("9000", 1000.0)
             .unwrap_err()
             .contains("between 0 and 5000 N s/m"));
-        assert!(s.parse("inf").is_err());
+        assert!(s.parse("inf", 1000.0).is_err());
     }
 }

@@ -6,6 +6,7 @@ use super::live::{Live, ZOOMS};
 use super::message::Message;
 use super::screens::sandbox::update_lab;
 use super::screens::{home, lesson};
+use super::sliders::SliderExt;
 use super::state::{App, Screen};
 
 /// Applies a message to the app, then hands the solves it asked for to the app's solver.
@@ -76,7 +77,7 @@ pub fn update_live(live: &mut Live, msg: Message) {
                     live.edit = None;
                     return;
                 };
-                match s.parse(&text) {
+                match s.parse(&text, live.focused_default().unwrap_or(s.value)) {
                     Ok(v) => {
                         live.edit = None;
                         live.message = None;
@@ -99,11 +100,19 @@ pub fn update_live(live: &mut Live, msg: Message) {
         }),
         Message::ToMin => live.change(|s| s.value = s.min),
         Message::ToMax => live.change(|s| s.value = s.max),
-        Message::Reset => live.change(|s| s.value = s.default),
+        Message::Reset => {
+            if let Some(d) = live.focused_default() {
+                live.change(|s| s.value = d);
+            }
+        }
         Message::ResetAll => {
-            let changed = live.sliders.iter().any(|s| s.value != s.default);
-            for s in &mut live.sliders {
-                s.value = s.default;
+            let changed = live
+                .sliders
+                .iter()
+                .zip(&live.defaults)
+                .any(|(s, d)| s.value != *d);
+            for (s, d) in live.sliders.iter_mut().zip(&live.defaults) {
+                s.value = *d;
             }
             if changed {
                 live.solve();
@@ -114,7 +123,7 @@ pub fn update_live(live: &mut Live, msg: Message) {
                 live.message = Some((
                     format!(
                         "type {} in {} ({}..{}), Enter to set, Esc to cancel",
-                        s.name,
+                        s.name(),
                         s.unit,
                         crate::fmt_num(s.min),
                         crate::fmt_num(s.max)

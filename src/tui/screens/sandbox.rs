@@ -9,7 +9,7 @@ use std::sync::Arc;
 
 use crate::tui::live::Live;
 use crate::tui::message::Message;
-use crate::tui::sliders::{Slider, Target};
+use crate::tui::sliders::{self, Slider, Target};
 use crate::tui::update::update_live;
 
 /// The experiments of the sandbox. PID and LQR overlay the controlled car on the passive one
@@ -103,22 +103,27 @@ impl Lab {
     /// Opens the sandbox on a model, with parameter overrides.
     pub fn new(model: Arc<Model>, overrides: &[(String, f64)]) -> Result<Lab, String> {
         let params = model.params_with(overrides)?;
-        let mut sliders: Vec<Slider> = model.parameters.iter().map(Slider::param).collect();
+        let mut sliders: Vec<Slider> = model.parameters.iter().map(sliders::param).collect();
+        // `r` goes back to the model's value, not to the override
+        let mut defaults: Vec<f64> = sliders.iter().map(|s| s.value).collect();
         for (s, v) in sliders.iter_mut().zip(&params) {
             s.value = *v;
             s.min = s.min.min(*v);
             s.max = s.max.max(*v);
         }
-        sliders.push(Slider::dt(Simulation::default().dt));
+        sliders.push(sliders::dt(Simulation::default().dt));
+        defaults.push(Simulation::default().dt);
         let choice = Choice::Step;
         let method = Method::Exact;
         let experiment = Experiment::new(model.clone(), Lab::kind(&model, choice, method, 0));
+        let mut live = Live::new(experiment, sliders);
+        live.defaults = defaults;
         Ok(Lab {
             model,
             choice,
             method,
             bode_output: 0,
-            live: Live::new(experiment, sliders),
+            live,
         })
     }
 
@@ -213,15 +218,7 @@ impl Lab {
             .sliders
             .iter()
             .filter(|s| matches!(s.target, Target::Param(_)))
-            .map(|s| LSlider {
-                target: T::Param(s.name.clone()),
-                label: s.label.clone(),
-                unit: s.unit.clone(),
-                min: s.min,
-                max: s.max,
-                step: s.step,
-                value: s.value,
-            })
+            .cloned()
             .collect();
         sliders.extend(gains);
         let mut set = Vec::new();
@@ -292,11 +289,16 @@ impl Lab {
                 Kind::Simulate(s) => s.dt,
                 _ => Simulation::default().dt,
             };
-            self.live
+            let kept: Vec<(Slider, f64)> = self
+                .live
                 .sliders
-                .retain(|s| matches!(s.target, Target::Param(_)));
-            self.live.sliders.push(Slider::dt(dt));
-            self.live.focus = self.live.focus.min(self.live.sliders.len() - 1);
+                .iter()
+                .cloned()
+                .zip(self.live.defaults.iter().copied())
+                .filter(|(s, _)| matches!(s.target, Target::Param(_)))
+                .chain(std::iter::once((sliders::dt(dt), dt)))
+                .collect();
+            self.live.set_sliders(kept);
         }
         let kind = Lab::kind(&self.model, self.choice, self.method, self.bode_output);
         let old = std::mem::replace(

@@ -7,7 +7,8 @@ use ratatui::style::Style;
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Borders, Paragraph, Widget, Wrap};
 
-use crate::tui::app::{Live, Slider};
+use crate::tui::live::Live;
+use crate::tui::sliders::{Slider, SliderExt};
 use crate::tui::theme::Theme;
 
 fn bar(s: &Slider, width: usize, theme: &Theme, focused: bool) -> Vec<Span<'static>> {
@@ -74,7 +75,7 @@ fn slider_lines(
         let mut spans = vec![
             Span::raw(mark),
             Span::styled(
-                fit(&format!("{:<3} {}", s.name, s.label), label_w),
+                fit(&format!("{:<3} {}", s.name(), s.label), label_w),
                 name_style,
             ),
             Span::raw(" "),
@@ -90,7 +91,7 @@ fn slider_lines(
         let lw = inner.saturating_sub(vw + 1);
         let top = Line::from(vec![
             Span::raw(mark),
-            Span::styled(fit(&format!("{:<3} {}", s.name, s.label), lw), name_style),
+            Span::styled(fit(&format!("{:<3} {}", s.name(), s.label), lw), name_style),
             Span::raw(" "),
             Span::styled(fit(&value, vw), value_style),
         ]);
