@@ -528,7 +528,7 @@ fn lesson_view(app: &App, v: &LessonView, header: Rect, body: Rect, buf: &mut Bu
             Layout::vertical([Constraint::Length(text_h), Constraint::Fill(1)]).areas(body);
         (a, b)
     };
-    Paragraph::new(v.text.clone())
+    Paragraph::new(crate::tui::screens::lesson::text_lines(&v.text, theme))
         .wrap(Wrap { trim: false })
         .scroll((v.scroll, 0))
         .block(Block::default().borders(Borders::ALL).title(Span::styled(

@@ -13,7 +13,6 @@ pub struct Home {
 
 /// The messages of the pack home: move the selection, open a lesson or a sandbox.
 pub fn update(app: &mut App, msg: Message) {
-    let theme = app.theme;
     let Some(Screen::Home(home)) = app.screens.last_mut() else {
         return;
     };
@@ -26,7 +25,7 @@ pub fn update(app: &mut App, msg: Message) {
             let sel = home.selected;
             if let Some(l) = pack.lessons.get(sel) {
                 let step = app.progress.lessons.get(&l.id).map(|p| p.step).unwrap_or(0);
-                if let Some(v) = LessonView::open(&pack, sel, step, &theme) {
+                if let Some(v) = LessonView::open(&pack, sel, step) {
                     app.progress.set_step(&l.id, v.step);
                     app.screens.push(Screen::Lesson(Box::new(v)));
                     app.save();

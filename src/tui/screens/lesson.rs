@@ -10,7 +10,7 @@ use crate::tui::message::Message;
 use crate::tui::state::{App, Screen};
 use crate::tui::theme::Theme;
 use crate::tui::update::update_live;
-use crate::tui::widgets::matrix::matrix_lines;
+use crate::tui::widgets::matrix;
 
 /// A question being worked on.
 #[derive(Debug, Clone)]
@@ -27,14 +27,64 @@ pub struct QuestionState {
     pub revealed: bool,
 }
 
+/// A piece of a lesson page's text, kept as data and drawn by [`text_lines`].
+#[derive(Debug, Clone)]
+pub enum TextBlock {
+    /// Markdown as written.
+    Markdown(String),
+    /// A further live experiment of the page, shown with `v`: its number and title.
+    OtherLive { number: usize, title: String },
+    /// The equations of motion of a model: symbolic and/or numeric, each the lines or why
+    /// they cannot be derived.
+    Equations {
+        model: String,
+        parts: Vec<Result<Vec<String>, String>>,
+    },
+    /// The matrices of a `matrix` directive ([`matrix::matrices`]).
+    Matrix(Result<Vec<Vec<String>>, String>),
+}
+
+/// The lines of a page's text.
+pub fn text_lines(text: &[TextBlock], theme: &Theme) -> Vec<Line<'static>> {
+    let mut out = Vec::new();
+    for b in text {
+        match b {
+            TextBlock::Markdown(md) => out.extend(crate::tui::markdown::render(md, theme)),
+            TextBlock::OtherLive { number, title } => out.push(Line::from(Span::styled(
+                format!("[experiment {number}: {title} (press v to show it)]"),
+                theme.dim(),
+            ))),
+            TextBlock::Equations { model, parts } => {
+                out.push(Line::from(Span::styled(
+                    format!("Equations of motion ({model})"),
+                    theme.title(),
+                )));
+                for part in parts {
+                    match part {
+                        Ok(lines) => {
+                            out.extend(lines.iter().map(|s| {
+                                Line::from(Span::styled(format!("    {s}"), theme.accent()))
+                            }))
+                        }
+                        Err(e) => out.push(Line::from(Span::styled(e.clone(), theme.error()))),
+                    }
+                }
+                out.push(Line::default());
+            }
+            TextBlock::Matrix(m) => out.extend(matrix::lines(m, theme)),
+        }
+    }
+    out
+}
+
 /// One lesson, one step (page) at a time.
 #[derive(Debug, Clone)]
 pub struct LessonView {
     pub lesson: usize,
     pub step: usize,
     pub scroll: u16,
-    /// The rendered text of the step (Markdown, equations, matrices).
-    pub text: Vec<Line<'static>>,
+    /// The text of the step (Markdown, equations, matrices), drawn at view time.
+    pub text: Vec<TextBlock>,
     /// The step's live chart or modes directive: (title, live).
     pub live: Option<(String, Live)>,
     pub question: Option<QuestionState>,
@@ -51,10 +101,10 @@ pub struct LessonView {
 
 impl LessonView {
     /// Opens step `step` of lesson `lesson` of a pack.
-    pub fn open(pack: &Pack, lesson: usize, step: usize, theme: &Theme) -> Option<LessonView> {
+    pub fn open(pack: &Pack, lesson: usize, step: usize) -> Option<LessonView> {
         let l = pack.lessons.get(lesson)?;
         let step = step.min(l.steps.len().saturating_sub(1));
-        let mut text: Vec<Line<'static>> = Vec::new();
+        let mut text: Vec<TextBlock> = Vec::new();
         let mut live = None;
         let mut question = None;
         let mut waiting_questions = Vec::new();
@@ -62,7 +112,7 @@ impl LessonView {
         if let Some(st) = l.steps.get(step) {
             for b in &st.blocks {
                 match b {
-                    Block::Markdown(md) => text.extend(crate::tui::markdown::render(md, theme)),
+                    Block::Markdown(md) => text.push(TextBlock::Markdown(md.clone())),
                     Block::Directive(d) => match &d.kind {
                         DirectiveKind::Chart(spec)
                         | DirectiveKind::Modes(spec)
@@ -82,14 +132,10 @@ impl LessonView {
                             if live.is_none() {
                                 live = Some((spec.title.clone(), l));
                             } else {
-                                text.push(Line::from(Span::styled(
-                                    format!(
-                                        "[experiment {}: {} (press v to show it)]",
-                                        waiting_lives.len() + 2,
-                                        spec.title
-                                    ),
-                                    theme.dim(),
-                                )));
+                                text.push(TextBlock::OtherLive {
+                                    number: waiting_lives.len() + 2,
+                                    title: spec.title.clone(),
+                                });
                                 waiting_lives.push((spec.title.clone(), l));
                             }
                         }
@@ -98,28 +144,21 @@ impl LessonView {
                                 .model
                                 .params_with(&eq.set)
                                 .unwrap_or_else(|_| eq.model.defaults());
-                            text.push(Line::from(Span::styled(
-                                format!("Equations of motion ({})", eq.model.id),
-                                theme.title(),
-                            )));
-                            for (symbolic, on) in [(true, eq.symbolic), (false, eq.numeric)] {
-                                if !on {
-                                    continue;
-                                }
-                                match crate::mechanics::equations(&eq.model, &params, symbolic) {
-                                    Ok(lines) => text.extend(lines.into_iter().map(|s| {
-                                        Line::from(Span::styled(format!("    {s}"), theme.accent()))
-                                    })),
-                                    Err(e) => text.push(Line::from(Span::styled(
-                                        e.to_string(),
-                                        theme.error(),
-                                    ))),
-                                }
-                            }
-                            text.push(Line::default());
+                            let parts = [(true, eq.symbolic), (false, eq.numeric)]
+                                .into_iter()
+                                .filter(|(_, on)| *on)
+                                .map(|(symbolic, _)| {
+                                    crate::mechanics::equations(&eq.model, &params, symbolic)
+                                        .map_err(|e| e.to_string())
+                                })
+                                .collect();
+                            text.push(TextBlock::Equations {
+                                model: eq.model.id.clone(),
+                                parts,
+                            });
                         }
                         DirectiveKind::Matrix(m) => {
-                            text.extend(matrix_lines(m, theme));
+                            text.push(TextBlock::Matrix(matrix::matrices(m)));
                         }
                         DirectiveKind::Question(q) => {
                             let state = QuestionState {
@@ -159,7 +198,6 @@ impl LessonView {
 /// The messages of a lesson page: turn pages, scroll, answer, hints; the rest go to the
 /// page's live experiment.
 pub fn update(app: &mut App, msg: Message) {
-    let theme = app.theme;
     let Some(Screen::Lesson(view)) = app.screens.last_mut() else {
         return;
     };
@@ -250,7 +288,7 @@ pub fn update(app: &mut App, msg: Message) {
     match msg {
         Message::NextStep => {
             if view.step + 1 < steps {
-                if let Some(v) = LessonView::open(&pack, view.lesson, view.step + 1, &theme) {
+                if let Some(v) = LessonView::open(&pack, view.lesson, view.step + 1) {
                     **view = v;
                     app.progress.set_step(&id, view.step);
                     app.save();
@@ -265,7 +303,7 @@ pub fn update(app: &mut App, msg: Message) {
             }
         }
         Message::PrevStep if view.step > 0 => {
-            if let Some(v) = LessonView::open(&pack, view.lesson, view.step - 1, &theme) {
+            if let Some(v) = LessonView::open(&pack, view.lesson, view.step - 1) {
                 **view = v;
                 app.progress.set_step(&id, view.step);
                 app.save();
