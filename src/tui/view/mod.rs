@@ -1,19 +1,25 @@
 //! Rendering: a pure function of the app state into a frame. Nothing here changes state.
 
+mod home;
+mod lesson;
+mod sandbox;
+
+use home::home_view;
+use lesson::lesson_view;
+use sandbox::lab_view;
+
 use ratatui::buffer::Buffer;
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Borders, Paragraph, Widget, Wrap};
 use ratatui::Frame;
 
-use super::app::{
-    output_pages, App, Choice, Home, Lab, LessonView, Live, QuestionState, Screen, ZOOMS,
-};
-use super::keys;
-use super::theme::Theme;
-use super::widgets::chart::{self, BodePart};
-use super::widgets::{help, modes, slider};
 use crate::experiment::Outcome;
+use crate::tui::app::{output_pages, App, Live, Screen, ZOOMS};
+use crate::tui::keys;
+use crate::tui::theme::Theme;
+use crate::tui::widgets::chart::{self, BodePart};
+use crate::tui::widgets::{help, modes, slider};
 
 /// Draws the app into a frame.
 pub fn view(app: &App, frame: &mut Frame) {
@@ -65,72 +71,6 @@ fn status_bar(app: &App, area: Rect, buf: &mut Buffer) {
         spans.push(Span::raw(format!(" {what}")));
     }
     Paragraph::new(Line::from(spans)).render(area, buf);
-}
-
-fn lab_header(app: &App, lab: &Lab, area: Rect, buf: &mut Buffer) {
-    let theme = &app.theme;
-    let mut spans = Vec::new();
-    if area.width >= 100 {
-        spans.push(Span::styled(" suspension-lab ", theme.title()));
-        spans.push(Span::styled("│", theme.dim()));
-    }
-    spans.extend([
-        Span::raw(" "),
-        Span::styled(
-            format!(
-                "{} ",
-                if area.width >= 140 {
-                    &lab.model.title
-                } else {
-                    &lab.model.id
-                }
-            ),
-            theme.accent(),
-        ),
-        Span::styled("│", theme.dim()),
-    ]);
-    let narrow = area.width < 140;
-    for (i, c) in Choice::ALL.iter().enumerate() {
-        let text = if narrow {
-            format!(" {}:{}", i + 1, c.label())
-        } else {
-            format!(" {} {} ", i + 1, c.label())
-        };
-        if *c == lab.choice {
-            spans.push(Span::styled(text, theme.focus()));
-        } else {
-            spans.push(Span::raw(text));
-        }
-    }
-    if !matches!(lab.choice, Choice::Bode | Choice::Modes) {
-        spans.push(Span::styled(
-            if narrow { " │ " } else { "│ solver " },
-            theme.dim(),
-        ));
-        spans.push(Span::styled(lab.method.name(), theme.title()));
-    }
-    Paragraph::new(Line::from(spans)).render(area, buf);
-}
-
-fn lab_view(app: &App, lab: &Lab, header: Rect, body: Rect, buf: &mut Buffer) {
-    lab_header(app, lab, header, buf);
-    let live = &lab.live;
-    let (chart_area, panel) = split(live, body);
-    let title = match lab.choice {
-        Choice::Bode => match &live.result {
-            Ok(Outcome::Bode(fr)) => format!("Bode: {} → {} (o: next output)", fr.from, fr.to),
-            _ => "Bode".into(),
-        },
-        c => c.title().to_string(),
-    };
-    live_panel(live, &app.theme, &title, app.frame, chart_area, buf);
-    slider::render(
-        live,
-        &app.theme,
-        &format!("Parameters of {}", lab.model.id),
-        panel,
-        buf,
-    );
 }
 
 /// Chart beside the sliders when wide (>= 120 columns), above them otherwise.
@@ -401,252 +341,4 @@ fn with_messages(lines: Vec<Line>, area: Rect, buf: &mut Buffer) -> Rect {
         .wrap(Wrap { trim: true })
         .render(top, buf);
     rest
-}
-
-fn home_view(app: &App, home: &Home, header: Rect, body: Rect, buf: &mut Buffer) {
-    let theme = &app.theme;
-    let Some(pack) = &app.pack else { return };
-    Paragraph::new(Line::from(vec![
-        Span::styled(" suspension-lab ", theme.title()),
-        Span::styled("│ ", theme.dim()),
-        Span::styled(pack.title.clone(), theme.accent()),
-    ]))
-    .render(header, buf);
-    let mut lines: Vec<Line> = Vec::new();
-    for (i, l) in pack.lessons.iter().enumerate() {
-        let p = app.progress.lessons.get(&l.id);
-        let total = l.questions().count();
-        let right = p
-            .map(|p| p.questions.values().filter(|q| q.correct).count())
-            .unwrap_or(0);
-        let status = match p {
-            Some(p) if p.completed => "✓ done       ".to_string(),
-            Some(p) => format!(
-                "… page {}/{}",
-                (p.step + 1).min(l.steps.len().max(1)),
-                l.steps.len()
-            ),
-            None => "  new        ".to_string(),
-        };
-        let score = if total > 0 {
-            format!("{right}/{total} questions")
-        } else {
-            String::new()
-        };
-        let minutes = l.minutes.map(|m| format!("{m} min")).unwrap_or_default();
-        let title: String = if l.title.chars().count() > 44 {
-            l.title
-                .chars()
-                .take(43)
-                .chain(std::iter::once('…'))
-                .collect()
-        } else {
-            l.title.clone()
-        };
-        let text = format!(
-            " {:>2}. {:<44} {:<13} {:<14} {}",
-            i + 1,
-            title,
-            status,
-            score,
-            minutes
-        );
-        let style = if i == home.selected {
-            theme.focus()
-        } else {
-            ratatui::style::Style::new()
-        };
-        lines.push(Line::from(Span::styled(text, style)));
-    }
-    lines.push(Line::default());
-    lines.push(Line::from(Span::styled(
-        " Sandbox: one model, every parameter a slider",
-        theme.title(),
-    )));
-    for (j, m) in pack.catalog.models.iter().enumerate() {
-        let i = pack.lessons.len() + j;
-        let text = format!("     {:<20} {}", m.id, m.title);
-        let style = if i == home.selected {
-            theme.focus()
-        } else {
-            ratatui::style::Style::new()
-        };
-        lines.push(Line::from(Span::styled(text, style)));
-    }
-    // keep the selection visible
-    let sel_line = if home.selected < pack.lessons.len() {
-        home.selected
-    } else {
-        home.selected + 2
-    };
-    let inner_h = body.height.saturating_sub(2) as usize;
-    let scroll = sel_line.saturating_sub(inner_h.saturating_sub(1)) as u16;
-    Paragraph::new(lines)
-        .scroll((scroll, 0))
-        .block(Block::default().borders(Borders::ALL).title(Span::styled(
-            " Lessons (Enter opens, resumes where you left) ",
-            theme.title(),
-        )))
-        .render(body, buf);
-}
-
-fn lesson_view(app: &App, v: &LessonView, header: Rect, body: Rect, buf: &mut Buffer) {
-    let theme = &app.theme;
-    let Some(pack) = &app.pack else { return };
-    let Some(lesson) = pack.lessons.get(v.lesson) else {
-        return;
-    };
-    Paragraph::new(Line::from(vec![
-        Span::styled(
-            format!(" Lesson {}/{}: ", v.lesson + 1, pack.lessons.len()),
-            theme.dim(),
-        ),
-        Span::styled(lesson.title.clone(), theme.accent()),
-        Span::styled(
-            format!(" │ page {}/{} (n/p)", v.step + 1, lesson.steps.len()),
-            theme.dim(),
-        ),
-    ]))
-    .render(header, buf);
-    let side = v.live.is_some() || v.question.is_some();
-    let (text_area, right) = if !side {
-        (body, Rect::default())
-    } else if body.width >= 120 {
-        let [a, b] =
-            Layout::horizontal([Constraint::Percentage(42), Constraint::Fill(1)]).areas(body);
-        (a, b)
-    } else {
-        // stacked (80x24): the experiment gets the room; the text scrolls (j/k)
-        let text_h = if v.text_folded {
-            3
-        } else if v.live.is_some() {
-            (body.height * 30 / 100).clamp(5, 14)
-        } else {
-            body.height * 35 / 100
-        };
-        let [a, b] =
-            Layout::vertical([Constraint::Length(text_h), Constraint::Fill(1)]).areas(body);
-        (a, b)
-    };
-    Paragraph::new(crate::tui::screens::lesson::text_lines(&v.text, theme))
-        .wrap(Wrap { trim: false })
-        .scroll((v.scroll, 0))
-        .block(Block::default().borders(Borders::ALL).title(Span::styled(
-            if v.text_folded {
-                " text folded: z unfolds "
-            } else if side && body.width < 120 {
-                " j/k scroll, z fold "
-            } else {
-                " j/k scroll "
-            },
-            theme.dim(),
-        )))
-        .render(text_area, buf);
-    if !side {
-        return;
-    }
-    let q_height = match &v.question {
-        // beside a chart a question takes a quarter until it is answered, then half (the
-        // explanation is worth reading)
-        Some(q) if v.live.is_some() && body.width < 120 => {
-            let share = if q.feedback.is_some() { 2 } else { 4 };
-            question_height(Some(q), right.width).min((right.height / share).max(4))
-        }
-        Some(q) => question_height(Some(q), right.width).min(right.height / 2),
-        None => 0,
-    };
-    let [live_area, q_area] =
-        Layout::vertical([Constraint::Fill(1), Constraint::Length(q_height)]).areas(right);
-    if let Some((title, live)) = &v.live {
-        let want = if live.sliders.is_empty() {
-            0
-        } else {
-            slider::wanted_height(live, live_area.width).min((live_area.height / 3).max(3))
-        };
-        let [chart_area, panel] =
-            Layout::vertical([Constraint::Fill(1), Constraint::Length(want)]).areas(live_area);
-        let title = if v.live_pos.1 > 1 {
-            format!("{title} [{}/{}, v: next]", v.live_pos.0, v.live_pos.1)
-        } else {
-            title.clone()
-        };
-        live_panel(live, theme, &title, app.frame, chart_area, buf);
-        if want > 0 {
-            slider::render(live, theme, "Sliders", panel, buf);
-        }
-    }
-    if let Some(q) = &v.question {
-        question_panel(
-            q,
-            v.question_pos,
-            theme,
-            if v.live.is_some() { q_area } else { right },
-            buf,
-        );
-    }
-}
-
-fn question_lines(q: &QuestionState, theme: &Theme) -> Vec<Line<'static>> {
-    let mut lines = vec![Line::from(Span::styled(
-        q.question.prompt.clone(),
-        theme.title(),
-    ))];
-    let unit = &q.question.unit;
-    match &q.input {
-        Some(t) => lines.push(Line::from(vec![
-            Span::raw("answer: "),
-            Span::styled(format!("{t}▏"), theme.accent()),
-            Span::raw(format!(" {unit}   (Enter to check, Esc to cancel)")),
-        ])),
-        None => lines.push(Line::from(Span::styled(
-            format!("a: type your answer in {unit}   h: hint   x: show the answer"),
-            theme.dim(),
-        ))),
-    }
-    if let Some((text, right)) = &q.feedback {
-        lines.push(Line::from(Span::styled(
-            text.clone(),
-            if *right { theme.good() } else { theme.error() },
-        )));
-    }
-    for (i, h) in q.question.hints.iter().take(q.hints).enumerate() {
-        lines.push(Line::from(Span::styled(
-            format!("hint {}: {h}", i + 1),
-            theme.warning(),
-        )));
-    }
-    if q.revealed && !q.question.explanation.is_empty() {
-        lines.push(Line::from(Span::raw(q.question.explanation.clone())));
-    }
-    lines
-}
-
-fn question_height(q: Option<&QuestionState>, width: u16) -> u16 {
-    let Some(q) = q else { return 0 };
-    let w = width.saturating_sub(2).max(1) as usize;
-    let lines = question_lines(q, &Theme::mono());
-    let n: usize = lines.iter().map(|l| l.width().div_ceil(w).max(1)).sum();
-    n as u16 + 2
-}
-
-fn question_panel(
-    q: &QuestionState,
-    pos: (usize, usize),
-    theme: &Theme,
-    area: Rect,
-    buf: &mut Buffer,
-) {
-    let title = if pos.1 > 1 {
-        format!(" Question {}/{} (w: next) ", pos.0, pos.1)
-    } else {
-        " Question ".to_string()
-    };
-    Paragraph::new(question_lines(q, theme))
-        .wrap(Wrap { trim: true })
-        .block(
-            Block::default()
-                .borders(Borders::ALL)
-                .title(Span::styled(title, theme.title())),
-        )
-        .render(area, buf);
 }
