@@ -155,7 +155,15 @@ fn lab_in_a_real_terminal_moves_a_slider_and_quits_cleanly() {
     );
     // focus the damping slider and move it three steps
     t.send(&["Down", "Down", "Down", "Right", "Right", "Right"]);
-    let after = t.wait_for("1300 N s/m", 20);
+    let mut after = t.wait_for("1300 N s/m", 20);
+    // the slider moves at once; the chart follows when its (background) solve is done
+    for _ in 0..200 {
+        if !after.contains("solving…") {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(100));
+        after = t.screen();
+    }
     assert_ne!(
         chart_rows(&before),
         chart_rows(&after),
