@@ -386,7 +386,11 @@ impl App {
     }
 
     fn apply(&mut self, done: Done) -> bool {
-        lives_mut(&mut self.screens).any(|l| l.id == done.panel && l.apply(done.clone()))
+        match lives_mut(&mut self.screens).find(|l| l.id == done.panel) {
+            Some(live) => live.apply(done),
+            // the panel is gone (its page was left)
+            None => false,
+        }
     }
 
     /// Applies the finished solves; true if the screen should be redrawn.
