@@ -47,7 +47,7 @@ fn key_to_frame(c: &mut Criterion) {
 /// ~0.4 s), really solving on the worker while keys cancel and re-queue it.
 fn key_to_frame_while_solving(c: &mut Criterion) {
     let catalog = Catalog::builtin().expect("built-in models load");
-    for (name, keys_, gated) in [("held", "", true), ("random_rk45", "4sss", false)] {
+    for (name, keys_, gated) in [("held", "", true), ("random_rk45", "4s", false)] {
         let model = catalog.get("full-car").expect("full car");
         let mut app = App::lab(model, &[], Theme::default()).expect("lab opens");
         for k in keys::parse_keys(keys_).expect("keys") {
