@@ -18,10 +18,17 @@ pub mod app;
 pub mod background;
 pub mod input;
 pub mod keys;
+pub mod live;
 pub mod markdown;
 mod restore;
 pub mod session;
+pub mod message;
+pub mod screens;
+pub mod side_view;
+pub mod sliders;
+pub mod state;
 pub mod theme;
+pub mod update;
 pub mod view;
 pub mod widgets;
 
@@ -224,7 +231,7 @@ fn event_loop(
 
 /// `suspension-lab lab MODEL`: the sandbox on one model.
 pub fn run_lab(model: Arc<crate::model::Model>, overrides: &[(String, f64)]) -> Result<(), String> {
-    let app = App::lab(model, overrides, theme::Theme::from_env())?;
+    let app = App::lab(model, overrides, theme::Theme::from_env())?.in_background();
     run(app).map_err(|e| format!("terminal error: {e}"))
 }
 
@@ -243,7 +250,8 @@ pub fn run_home(
             Some("no place to save progress (no home directory); use --progress FILE".into()),
         ),
     };
-    let mut app = App::home(Arc::new(pack), progress, store, theme::Theme::from_env());
+    let mut app =
+        App::home(Arc::new(pack), progress, store, theme::Theme::from_env()).in_background();
     app.notice = warning;
     run(app).map_err(|e| format!("terminal error: {e}"))
 }
