@@ -18,8 +18,8 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::{self, Receiver, Sender};
 use std::sync::{Arc, Condvar, Mutex};
 
-use crate::scenario::compare::RunMetrics;
 use crate::experiment::{Experiment, Outcome, Series};
+use crate::scenario::compare::RunMetrics;
 
 use super::live::{adopt, Live};
 use super::state::{App, Screen};
