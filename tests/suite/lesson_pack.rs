@@ -1,7 +1,6 @@
 //! The default pack: the embedded file list, a clean `check`, every computed answer
 //! (snapshotted, so a model change that moves an answer is seen), and the parsed structure.
 
-use suspension_lab::control::ControllerSpec;
 use suspension_lab::lesson::{self, Block, DirectiveKind, Pack, BUILTIN};
 
 #[test]
@@ -19,22 +18,14 @@ fn embedded_files_equal_the_pack_toml_list() {
     assert_eq!(listed, embedded);
 }
 
-/// Controllers come from the `control` issue; until its parser lands (the stub rejects
-/// everything), a controller that does not parse is the only error allowed.
-fn controllers_available() -> bool {
-    ControllerSpec::parse("pid:output=travel,actuator=u,kp=0,ki=0,kd=1400,tf=0.001").is_ok()
-}
-
 #[test]
 fn default_pack_passes_check() {
     let report = lesson::check::check_builtin();
     assert_eq!(report.lessons, 10, "{:#?}", report.diagnostics);
-    let stub = !controllers_available();
     let errors: Vec<String> = report
         .diagnostics
         .iter()
         .filter(|d| !d.warning)
-        .filter(|d| !(stub && d.message.starts_with("controller '")))
         .map(|d| d.to_string())
         .collect();
     assert!(

@@ -2,8 +2,10 @@
 //! private tmux socket). Start `suspension-lab lab quarter-car`, move a slider, see the chart
 //! change, quit; and quit by SIGTERM / SIGHUP. After each exit the terminal must be restored:
 //! `stty -a` before and after equal, the alternate screen left, a clean exit code.
-//! Skipped (with a message) when tmux is not installed.
+//! Without tmux these tests fail under CI (`CI` set, as in `.ci/run`); elsewhere they are
+//! skipped with a note on the terminal.
 
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::{Duration, Instant};
@@ -20,6 +22,27 @@ impl Tmux {
             .output()
             .map(|o| o.status.success())
             .unwrap_or(false)
+    }
+
+    /// Whether the test `test` can run. Under CI a missing tmux fails it: a test that never
+    /// ran must not report a pass. Elsewhere it is skipped with a note written straight to
+    /// stderr (past the test harness's capture, so a plain `cargo test` shows it).
+    fn available_or_skip(test: &str) -> bool {
+        if Tmux::available() {
+            return true;
+        }
+        let ci = std::env::var("CI").is_ok_and(|v| !v.is_empty() && v != "false" && v != "0");
+        assert!(
+            !ci,
+            "tmux is not installed and CI is set: the end-to-end test {test} cannot run \
+             (apt-get install tmux; .ci/run installs it)"
+        );
+        let _ = writeln!(
+            std::io::stderr(),
+            "SKIPPED tui_e2e::{test}: tmux is not installed (apt-get install tmux); \
+             with CI=true this is a failure"
+        );
+        false
     }
 
     fn start(name: &str) -> Tmux {
@@ -139,8 +162,7 @@ fn chart_rows(screen: &str) -> String {
 
 #[test]
 fn lab_in_a_real_terminal_moves_a_slider_and_quits_cleanly() {
-    if !Tmux::available() {
-        eprintln!("SKIPPED: tmux is not installed (apt-get install tmux) - the end-to-end terminal test did not run");
+    if !Tmux::available_or_skip("lab_in_a_real_terminal_moves_a_slider_and_quits_cleanly") {
         return;
     }
     let t = Tmux::start("keys");
@@ -180,8 +202,7 @@ fn lab_in_a_real_terminal_moves_a_slider_and_quits_cleanly() {
 }
 
 fn signal_restores(sig: &str) {
-    if !Tmux::available() {
-        eprintln!("SKIPPED: tmux is not installed (apt-get install tmux) - the {sig} terminal test did not run");
+    if !Tmux::available_or_skip(&format!("sig{}_restores_the_terminal", sig.to_lowercase())) {
         return;
     }
     let t = Tmux::start(&sig.to_lowercase());
@@ -221,8 +242,7 @@ fn sighup_restores_the_terminal() {
 /// burnt a core until killed with -9.
 #[test]
 fn a_vanished_terminal_ends_the_process() {
-    if !Tmux::available() {
-        eprintln!("SKIPPED: tmux is not installed - the hang-up test did not run");
+    if !Tmux::available_or_skip("a_vanished_terminal_ends_the_process") {
         return;
     }
     let t = Tmux::start("vanish");

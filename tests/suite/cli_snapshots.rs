@@ -21,7 +21,7 @@ fn run(args: &[&str]) -> (i32, String, String) {
 
 #[test]
 fn show_and_modes_of_every_model() {
-    insta::glob!("../models", "*.toml", |path| {
+    insta::glob!("../../models", "*.toml", |path| {
         let p = path.to_str().unwrap();
         let (code, out, err) = run(&["modes", p]);
         assert_eq!(code, 0, "{err}");

@@ -113,7 +113,7 @@ fn too_small_terminal() {
 /// computed, and the lab keeps running.
 #[test]
 fn model_that_fails_to_solve() {
-    let text = include_str!("../models/quarter-car.toml").replace(
+    let text = include_str!("../../models/quarter-car.toml").replace(
         "mu = { value = 60, unit = \"kg\", label = \"Wheel (unsprung) mass\", min = 20,",
         "mu = { value = 60, unit = \"kg\", label = \"Wheel (unsprung) mass\", min = 0,",
     );
