@@ -18,9 +18,9 @@
 //!     tests here use a prefix of their own plus the process id), and no test may change
 //!     process-wide state (environment variables, the current directory).
 //!
-//! `cargo test --test suite MODULE::` runs one module (`cargo test --test suite lesson_`
-//! every module whose path contains `lesson_`). The binary the tests run is
-//! `env!("CARGO_BIN_EXE_suspension-lab")`, built by cargo for the same run.
+//! `cargo test --test suite MODULE::` runs one module (the filter is a substring of
+//! `MODULE::test_name`). The binary the tests run is `env!("CARGO_BIN_EXE_suspension-lab")`,
+//! built by cargo for the same run.
 
 mod cli_snapshots;
 mod control;
