@@ -15,6 +15,7 @@
 // Helpers: diagnostics with FILE:LINE:COL, expressions.
 pub mod diag;
 pub mod expr;
+pub mod files;
 
 // Model files and the models that ship.
 pub mod catalog;

@@ -18,7 +18,13 @@ fn main() {
         if !matches!(cmd, cli::Command::Check { .. }) {
             match suspension_lab::lesson::Pack::load(dir) {
                 Ok(pack) => catalog = pack.catalog,
-                Err(e) => eprintln!("warning: --pack {}: {e}", dir.display()),
+                Err(e) => eprintln!(
+                    "{}",
+                    suspension_lab::report::sanitize(&format!(
+                        "warning: --pack {}: {e}",
+                        dir.display()
+                    ))
+                ),
             }
         }
     }
@@ -46,14 +52,20 @@ fn lab(catalog: &Catalog, model: &str, set: &[String]) -> i32 {
     let model = match catalog.resolve(model) {
         Ok(m) => m,
         Err(e) => {
-            eprintln!("error: {e}");
+            eprintln!(
+                "error: {}",
+                suspension_lab::report::sanitize(&e.to_string())
+            );
             return 1;
         }
     };
     let overrides = match cli::parse_assignments(set, "--set") {
         Ok(o) => o,
         Err(e) => {
-            eprintln!("error: {e}");
+            eprintln!(
+                "error: {}",
+                suspension_lab::report::sanitize(&e.to_string())
+            );
             return 1;
         }
     };
@@ -64,7 +76,10 @@ fn lab(catalog: &Catalog, model: &str, set: &[String]) -> i32 {
     match suspension_lab::tui::run_lab(model, &overrides) {
         Ok(()) => 0,
         Err(e) => {
-            eprintln!("error: {e}");
+            eprintln!(
+                "error: {}",
+                suspension_lab::report::sanitize(&e.to_string())
+            );
             1
         }
     }
@@ -80,7 +95,10 @@ fn home(pack: Option<&std::path::Path>, progress: Option<&std::path::Path>) -> i
     let pack = match pack {
         Ok(p) => p,
         Err(e) => {
-            eprintln!("error: {e}");
+            eprintln!(
+                "error: {}",
+                suspension_lab::report::sanitize(&e.to_string())
+            );
             return 1;
         }
     };
@@ -94,7 +112,10 @@ fn home(pack: Option<&std::path::Path>, progress: Option<&std::path::Path>) -> i
     match suspension_lab::tui::run_home(pack, store) {
         Ok(()) => 0,
         Err(e) => {
-            eprintln!("error: {e}");
+            eprintln!(
+                "error: {}",
+                suspension_lab::report::sanitize(&e.to_string())
+            );
             1
         }
     }

@@ -9,6 +9,27 @@ use nalgebra::DMatrix;
 use std::fmt::Write;
 use textplots::{Chart, LabelBuilder, LabelFormat, Plot, Shape};
 
+/// Makes text safe to print on a terminal: every control character but `\n` and `\t` (C0,
+/// DEL, C1, so also ESC, which starts every escape sequence: OSC 52 writes the clipboard, OSC 0
+/// the window title) is written as the visible escape `\u001b`. The rest of a neutralised
+/// sequence is plain text. Inside a JSON string that escape means the same character, so JSON
+/// text stays valid and keeps its content (serde_json already escapes C0, not DEL or C1).
+pub fn sanitize(s: &str) -> std::borrow::Cow<'_, str> {
+    let bad = |c: char| c.is_control() && c != '\n' && c != '\t';
+    if !s.chars().any(bad) {
+        return std::borrow::Cow::Borrowed(s);
+    }
+    let mut o = String::with_capacity(s.len() + 16);
+    for c in s.chars() {
+        if bad(c) {
+            let _ = write!(o, "\\u{:04x}", c as u32);
+        } else {
+            o.push(c);
+        }
+    }
+    std::borrow::Cow::Owned(o)
+}
+
 /// A number for a table: 6 significant digits, `-0` shown as `0`.
 pub fn num(x: f64) -> String {
     let s = fmt_sig(x, 6);

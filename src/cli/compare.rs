@@ -46,7 +46,11 @@ pub(super) fn run(
     let cmp = crate::scenario::compare::compare(&model, &params, &spec)?;
     for r in &cmp.runs {
         for wn in &r.warnings {
-            let _ = writeln!(err, "warning ({}): {wn}", r.label);
+            let _ = writeln!(
+                err,
+                "{}",
+                report::sanitize(&format!("warning ({}): {wn}", r.label))
+            );
         }
     }
     if common.json {

@@ -397,7 +397,7 @@ pub fn run_command_with(
     match r {
         Ok(()) => 0,
         Err(f) => {
-            let _ = writeln!(err, "error: {}", f.message);
+            let _ = writeln!(err, "error: {}", report::sanitize(&f.message));
             f.code
         }
     }
@@ -416,12 +416,48 @@ fn experiment(model: Arc<Model>, params: Vec<f64>, kind: Kind) -> Experiment {
     e
 }
 
-/// Writes a subcommand's output.
+/// The memory budget of one command's samples: 256 MiB of `f64` (32 Mi values).
+pub const SAMPLE_BUDGET_BYTES: f64 = 256.0 * 1024.0 * 1024.0;
+
+/// Refuses a run whose samples would pass [`SAMPLE_BUDGET_BYTES`], before anything is allocated.
+///
+/// A run of `t_end / dt + 1` samples keeps, per sample, the time, every state and input of the
+/// solver (`ss.a` is n×n, `ss.b` n×m), the road samples, the chosen outputs and the actuator
+/// forces: `bytes = 8 · samples · (1 + n + 2m + outputs)`, times `runs` for `compare`. The
+/// count is computed in `f64`, so a huge `t_end / dt` cannot overflow past the check.
+fn check_budget(
+    dt: f64,
+    t_end: f64,
+    ss: &crate::lti::StateSpace,
+    outputs: usize,
+    runs: usize,
+) -> Result<(), Failure> {
+    if !(dt > 0.0 && t_end > 0.0 && dt.is_finite() && t_end.is_finite()) {
+        return Ok(()); // the solver names the bad value
+    }
+    let samples = (t_end / dt).floor() + 1.0;
+    let columns = 1 + ss.states.len() + 2 * ss.inputs.len() + outputs;
+    let bytes = 8.0 * samples * columns as f64 * runs.max(1) as f64;
+    if bytes > SAMPLE_BUDGET_BYTES {
+        let max_samples =
+            (SAMPLE_BUDGET_BYTES / (8.0 * columns as f64 * runs.max(1) as f64)).floor();
+        return fail(&format!(
+            "{samples:.0} samples of {columns} columns need {:.0} MB, over the {:.0} MB budget of one command; use at most {max_samples:.0} samples (a larger --dt, a shorter --t-end, or fewer --output)",
+            bytes / 1e6,
+            SAMPLE_BUDGET_BYTES / 1e6
+        ));
+    }
+    Ok(())
+}
+
+/// Writes a subcommand's output, with control characters made visible ([`report::sanitize`]:
+/// a model's title or unit must not drive the terminal).
 fn w(out: &mut dyn Write, s: &str) -> Result<(), Failure> {
-    out.write_all(s.as_bytes()).map_err(|e| Failure {
-        message: format!("cannot write output: {e}"),
-        code: 1,
-    })
+    out.write_all(report::sanitize(s).as_bytes())
+        .map_err(|e| Failure {
+            message: format!("cannot write output: {e}"),
+            code: 1,
+        })
 }
 
 fn dispatch(

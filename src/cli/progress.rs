@@ -31,7 +31,7 @@ pub(super) fn run_progress(
     })?;
     let loaded = store.load()?;
     if let Some(w) = &loaded.warning {
-        let _ = writeln!(err, "warning: {w}");
+        let _ = writeln!(err, "warning: {}", report::sanitize(w));
     }
     let mut progress = loaded.progress;
     let w = |out: &mut dyn Write, s: &str| -> Result<(), Failure> {

@@ -12,65 +12,22 @@ pub(super) fn run(
     };
     let (model, params) = load(catalog, model, common)?;
     let spec = simulation(sim)?;
+    let n_out = spec.outputs.len();
+    let (dt, t_end) = (spec.dt, spec.t_end);
     let mut e = experiment(model.clone(), params, Kind::Simulate(spec));
+    let (_, ss) = e.system()?;
+    let n_out = if n_out == 0 { ss.outputs.len() } else { n_out };
+    check_budget(dt, t_end, &ss, n_out, 1)?;
     let Outcome::Series(s) = e.run()? else {
         return fail("internal: simulate");
     };
     for wn in &s.warnings {
-        let _ = writeln!(err, "warning: {wn}");
+        let _ = writeln!(err, "warning: {}", report::sanitize(wn));
     }
     if common.json {
-        let series: Map<String, Value> = s
-            .outputs
-            .iter()
-            .map(|(n, _, y)| (n.clone(), json!(y)))
-            .collect();
-        let units: Map<String, Value> = s
-            .outputs
-            .iter()
-            .map(|(n, u, _)| (n.clone(), json!(u)))
-            .collect();
-        let mut v = json!({"model": model.id, "method": s.method.name(), "t": s.t, "series": series, "units": units});
-        if !s.forces.is_empty() {
-            let f: Map<String, Value> = s
-                .forces
-                .iter()
-                .map(|(n, y)| (n.clone(), json!(y)))
-                .collect();
-            v["forces"] = Value::Object(f);
-        }
-        // metrics as in the table: null settling_time unless settling == "settled"
-        let metrics: Map<String, Value> = metrics_of(&s)
-            .into_iter()
-            .map(|(n, m)| {
-                let o = json!({"peak_abs": m.peak, "t_peak": m.peak_time, "static": m.static_value, "at_t_end": m.at_t_end, "overshoot_pct": m.overshoot_pct, "settling_time": m.settling.time(), "settling": m.settling.status(), "settling_band": m.band, "rms": m.rms});
-                (n, o)
-            })
-            .collect();
-        v["metrics"] = Value::Object(metrics);
-        v["event"] = json!(s.event);
-        if let Some(t) = s.diverged_at {
-            v["diverged_at"] = json!(t);
-        }
-        if !s.warnings.is_empty() {
-            v["warnings"] = json!(s.warnings);
-        }
-        w(out, &format!("{v}\n"))?;
+        write_json(out, &model.id, &s)?;
     } else if common.csv {
-        let mut txt = String::from("t");
-        for (n, _, _) in &s.outputs {
-            txt.push(',');
-            txt.push_str(n);
-        }
-        txt.push('\n');
-        for (k, t) in s.t.iter().enumerate() {
-            txt.push_str(&format!("{t}"));
-            for (_, _, y) in &s.outputs {
-                txt.push_str(&format!(",{}", y[k]));
-            }
-            txt.push('\n');
-        }
-        w(out, &txt)?;
+        write_csv(out, &s)?;
     } else {
         w(out, &report::series_text(&s))?;
     }
@@ -116,4 +73,96 @@ fn metrics_of(s: &crate::experiment::Series) -> Vec<(String, crate::analysis::Me
         .zip(&s.final_values)
         .map(|((n, _, y), f)| (n.clone(), crate::analysis::metrics(&s.t, y, *f, &s.event)))
         .collect()
+}
+
+/// A write error as a [`Failure`].
+fn io_fail(e: std::io::Error) -> Failure {
+    Failure {
+        message: format!("cannot write output: {e}"),
+        code: 1,
+    }
+}
+
+/// `simulate --json`, streamed: the layout of DESIGN.md (one object, keys sorted as serde_json
+/// sorts a map), written sample by sample through a buffer instead of built as one text, so the
+/// output costs a few KB on top of the samples.
+fn write_json(
+    out: &mut dyn Write,
+    model: &str,
+    s: &crate::experiment::Series,
+) -> Result<(), Failure> {
+    use std::collections::BTreeMap;
+    #[derive(serde::Serialize)]
+    struct Doc<'a> {
+        #[serde(skip_serializing_if = "Option::is_none")]
+        diverged_at: Option<f64>,
+        event: Value,
+        #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+        forces: BTreeMap<&'a str, &'a [f64]>,
+        method: &'a str,
+        metrics: Map<String, Value>,
+        model: &'a str,
+        series: BTreeMap<&'a str, &'a [f64]>,
+        t: &'a [f64],
+        units: BTreeMap<&'a str, &'a str>,
+        #[serde(skip_serializing_if = "<[String]>::is_empty")]
+        warnings: &'a [String],
+    }
+    // metrics as in the table: null settling_time unless settling == "settled"
+    let metrics: Map<String, Value> = metrics_of(s)
+        .into_iter()
+        .map(|(n, m)| {
+            let o = json!({"peak_abs": m.peak, "t_peak": m.peak_time, "static": m.static_value, "at_t_end": m.at_t_end, "overshoot_pct": m.overshoot_pct, "settling_time": m.settling.time(), "settling": m.settling.status(), "settling_band": m.band, "rms": m.rms});
+            (n, o)
+        })
+        .collect();
+    let doc = Doc {
+        diverged_at: s.diverged_at,
+        event: json!(s.event),
+        forces: s
+            .forces
+            .iter()
+            .map(|(n, y)| (n.as_str(), y.as_slice()))
+            .collect(),
+        method: s.method.name(),
+        metrics,
+        model,
+        series: s
+            .outputs
+            .iter()
+            .map(|(n, _, y)| (n.as_str(), y.as_slice()))
+            .collect(),
+        t: &s.t,
+        units: s
+            .outputs
+            .iter()
+            .map(|(n, u, _)| (n.as_str(), u.as_str()))
+            .collect(),
+        warnings: &s.warnings,
+    };
+    let mut buf = std::io::BufWriter::with_capacity(64 * 1024, out);
+    serde_json::to_writer(&mut buf, &doc).map_err(|e| io_fail(e.into()))?;
+    buf.write_all(b"\n").map_err(io_fail)?;
+    buf.flush().map_err(io_fail)
+}
+
+/// `simulate --csv`, streamed row by row through a buffer.
+fn write_csv(out: &mut dyn Write, s: &crate::experiment::Series) -> Result<(), Failure> {
+    let mut buf = std::io::BufWriter::with_capacity(64 * 1024, out);
+    let row = |buf: &mut std::io::BufWriter<&mut dyn Write>| -> std::io::Result<()> {
+        buf.write_all(b"t")?;
+        for (n, _, _) in &s.outputs {
+            write!(buf, ",{n}")?;
+        }
+        buf.write_all(b"\n")?;
+        for (k, t) in s.t.iter().enumerate() {
+            write!(buf, "{t}")?;
+            for (_, _, y) in &s.outputs {
+                write!(buf, ",{}", y[k])?;
+            }
+            buf.write_all(b"\n")?;
+        }
+        buf.flush()
+    };
+    row(&mut buf).map_err(io_fail)
 }

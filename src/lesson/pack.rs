@@ -81,7 +81,7 @@ impl Origin<'_> {
                 .find(|(n, _)| *n == file)
                 .map(|(_, t)| t.to_string())
                 .ok_or_else(|| format!("'{file}' is not one of the built-in lesson files")),
-            Origin::Dir(d) => std::fs::read_to_string(d.join(file))
+            Origin::Dir(d) => crate::files::read_user_file(&d.join(file))
                 .map_err(|e| format!("cannot read '{file}': {e}")),
         }
     }

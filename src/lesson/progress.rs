@@ -148,7 +148,7 @@ impl ProgressStore {
     /// truncated) is renamed to `.bak` and reported in `warning`; only an I/O error on an
     /// existing file is an error.
     pub fn load(&self) -> Result<Loaded, String> {
-        let text = match std::fs::read_to_string(&self.path) {
+        let text = match crate::files::read_user_file(&self.path) {
             Ok(t) => t,
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
                 return Ok(Loaded {

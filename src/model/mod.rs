@@ -307,7 +307,7 @@ impl Model {
     /// Reads and validates a model file.
     pub fn load(path: &Path) -> Result<Model, ModelError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| {
+        let text = crate::files::read_user_file(path).map_err(|e| {
             ModelError(vec![Diagnostic {
                 file: file.clone(),
                 line: 1,
