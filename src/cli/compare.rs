@@ -43,6 +43,12 @@ pub(super) fn run(
         dt: *dt,
         t_end: *t_end,
     };
+    {
+        let e = experiment(model.clone(), params.clone(), Kind::Modes);
+        let (_, ss) = e.system()?;
+        let runs = spec.controllers.len() + 1;
+        check_budget(*dt, *t_end, &ss, ss.outputs.len(), runs)?;
+    }
     let cmp = crate::scenario::compare::compare(&model, &params, &spec)?;
     for r in &cmp.runs {
         for wn in &r.warnings {
