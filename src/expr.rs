@@ -7,6 +7,11 @@
 //! Names may contain `.` so that `x(body.front)` parses. Evaluation is delegated to a
 //! [`Context`] that resolves names and functions, so the same parser serves model values,
 //! output definitions and lesson answers.
+//!
+//! Limits: a tree has at most [`MAX_NODES`] nodes and is at most [`MAX_TREE_DEPTH`] levels
+//! deep (a flat sum `1+1+…` of n terms is a left-leaning tree of depth n, and evaluating,
+//! printing and even dropping a tree recurse once a level), so no file or answer can overflow
+//! the stack; past a limit the parser stops with a message at the offending offset.
 
 use std::fmt;
 
@@ -131,8 +136,9 @@ pub fn parse(src: &str) -> Result<Expr, ExprError> {
         s: src.as_bytes(),
         i: 0,
         depth: 0,
+        nodes: 0,
     };
-    let e = p.expr()?;
+    let (e, _) = p.expr()?;
     p.ws();
     if p.i < p.s.len() {
         return Err(p.error(format!("unexpected '{}'", p.s[p.i] as char)));
@@ -145,9 +151,19 @@ struct Parser<'a> {
     i: usize,
     /// Nesting depth, limited so that a hostile file cannot overflow the stack.
     depth: usize,
+    /// Nodes built so far, limited by [`MAX_NODES`].
+    nodes: usize,
 }
 
+/// Parser recursion limit (parentheses, signs, powers).
 const MAX_DEPTH: usize = 100;
+/// The most nodes (numbers, names, operators, calls) one expression may have.
+pub const MAX_NODES: usize = 10_000;
+/// The deepest tree one expression may build: a chain of 200 `+` is the longest flat sum.
+pub const MAX_TREE_DEPTH: usize = 200;
+
+/// A subtree and its depth (a leaf is 1).
+type Sub = (Expr, usize);
 
 impl Parser<'_> {
     fn error(&self, message: String) -> ExprError {
@@ -155,6 +171,25 @@ impl Parser<'_> {
             offset: self.i,
             message,
         }
+    }
+    /// Counts one node of depth `depth`, refusing past the limits.
+    fn node(&mut self, e: Expr, depth: usize) -> Result<Sub, ExprError> {
+        self.nodes += 1;
+        if self.nodes > MAX_NODES {
+            return Err(self.error(format!(
+                "expression is too long (more than {MAX_NODES} terms); split it into parameters"
+            )));
+        }
+        if depth > MAX_TREE_DEPTH {
+            return Err(self.error(format!(
+                "expression is too long or nested too deeply (more than {MAX_TREE_DEPTH} \
+                 levels); split it into parameters"
+            )));
+        }
+        Ok((e, depth))
+    }
+    fn bin(&mut self, op: Op, (a, da): Sub, (b, db): Sub) -> Result<Sub, ExprError> {
+        self.node(Expr::Bin(op, Box::new(a), Box::new(b)), da.max(db) + 1)
     }
     fn ws(&mut self) {
         while self.i < self.s.len() && self.s[self.i].is_ascii_whitespace() {
@@ -173,7 +208,7 @@ impl Parser<'_> {
             false
         }
     }
-    fn expr(&mut self) -> Result<Expr, ExprError> {
+    fn expr(&mut self) -> Result<Sub, ExprError> {
         let mut a = self.term()?;
         loop {
             let op = match self.peek() {
@@ -182,10 +217,11 @@ impl Parser<'_> {
                 _ => return Ok(a),
             };
             self.i += 1;
-            a = Expr::Bin(op, Box::new(a), Box::new(self.term()?));
+            let b = self.term()?;
+            a = self.bin(op, a, b)?;
         }
     }
-    fn term(&mut self) -> Result<Expr, ExprError> {
+    fn term(&mut self) -> Result<Sub, ExprError> {
         let mut a = self.unary()?;
         loop {
             let op = match self.peek() {
@@ -194,10 +230,11 @@ impl Parser<'_> {
                 _ => return Ok(a),
             };
             self.i += 1;
-            a = Expr::Bin(op, Box::new(a), Box::new(self.unary()?));
+            let b = self.unary()?;
+            a = self.bin(op, a, b)?;
         }
     }
-    fn unary(&mut self) -> Result<Expr, ExprError> {
+    fn unary(&mut self) -> Result<Sub, ExprError> {
         self.depth += 1;
         if self.depth > MAX_DEPTH {
             return Err(self.error("expression is nested too deeply".into()));
@@ -206,20 +243,22 @@ impl Parser<'_> {
         self.depth -= 1;
         r
     }
-    fn unary_inner(&mut self) -> Result<Expr, ExprError> {
+    fn unary_inner(&mut self) -> Result<Sub, ExprError> {
         if self.eat(b'-') {
-            return Ok(Expr::Neg(Box::new(self.unary()?)));
+            let (a, d) = self.unary()?;
+            return self.node(Expr::Neg(Box::new(a)), d + 1);
         }
         if self.eat(b'+') {
             return self.unary();
         }
         let a = self.atom()?;
         if self.eat(b'^') {
-            return Ok(Expr::Bin(Op::Pow, Box::new(a), Box::new(self.unary()?)));
+            let b = self.unary()?;
+            return self.bin(Op::Pow, a, b);
         }
         Ok(a)
     }
-    fn atom(&mut self) -> Result<Expr, ExprError> {
+    fn atom(&mut self) -> Result<Sub, ExprError> {
         match self.peek() {
             None => Err(self.error("expression ends too early".into())),
             Some(b'(') => {
@@ -252,10 +291,11 @@ impl Parser<'_> {
                     }
                 }
                 let text = std::str::from_utf8(&self.s[start..self.i]).unwrap_or("");
-                text.parse::<f64>().map(Expr::Num).map_err(|_| ExprError {
+                let x = text.parse::<f64>().map_err(|_| ExprError {
                     offset: start,
                     message: format!("'{text}' is not a number"),
-                })
+                })?;
+                self.node(Expr::Num(x), 1)
             }
             Some(c) if c.is_ascii_alphabetic() || c == b'_' => {
                 let start = self.i;
@@ -268,9 +308,12 @@ impl Parser<'_> {
                 let name = String::from_utf8_lossy(&self.s[start..self.i]).into_owned();
                 if self.eat(b'(') {
                     let mut args = Vec::new();
+                    let mut depth = 1;
                     if !self.eat(b')') {
                         loop {
-                            args.push(self.expr()?);
+                            let (a, d) = self.expr()?;
+                            args.push(a);
+                            depth = depth.max(d + 1);
                             if self.eat(b')') {
                                 break;
                             }
@@ -279,9 +322,9 @@ impl Parser<'_> {
                             }
                         }
                     }
-                    Ok(Expr::Call(name, args))
+                    self.node(Expr::Call(name, args), depth)
                 } else {
-                    Ok(Expr::Name(name))
+                    self.node(Expr::Name(name), 1)
                 }
             }
             Some(c) => Err(self.error(format!("unexpected '{}'", c as char))),
@@ -377,5 +420,21 @@ mod tests {
         let deep = format!("{}1{}", "(".repeat(100_000), ")".repeat(100_000));
         assert!(parse(&deep).unwrap_err().message.contains("nested"));
         assert!(parse(&"-".repeat(100_000)).is_err());
+    }
+
+    #[test]
+    fn long_flat_sums_and_wide_calls_are_refused_not_overflowed() {
+        // 200 terms is the longest flat sum (a chain of 199 '+' plus its leaves: depth 200).
+        let ok = vec!["1"; 200].join("+");
+        assert_eq!(ev(&ok), 200.0);
+        let e = parse(&vec!["1"; 201].join("+")).unwrap_err();
+        assert!(e.message.contains("too long"), "{}", e.message);
+        // The offset is where the tree got too deep: after the 201st term.
+        assert_eq!(e.offset, 401);
+        let flat = vec!["1"; 50_000].join("+");
+        assert!(parse(&flat).unwrap_err().message.contains("too long"));
+        let wide = format!("max({})", vec!["1"; 20_000].join(","));
+        let e = parse(&wide).unwrap_err();
+        assert!(e.message.contains("more than 10000 terms"), "{}", e.message);
     }
 }

@@ -281,6 +281,11 @@ impl RoadSpec {
                     keys.join(", ")
                 )));
             }
+            if vals.iter().any(|(kk, _)| kk == k) {
+                return Err(RoadError(format!(
+                    "'{k}' is given twice in '{text}'; give it once"
+                )));
+            }
             vals.push((k.to_string(), v.trim().to_string()));
         }
         let get = |k: &str, default: Option<f64>| -> Result<f64, RoadError> {

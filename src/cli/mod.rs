@@ -407,6 +407,9 @@ fn load(catalog: &Catalog, id: &str, common: &Common) -> Result<(Arc<Model>, Vec
     let model = catalog.resolve(id)?;
     let sets = parse_assignments(&common.set, "--set")?;
     let params = model.params_with(&sets)?;
+    sets.iter()
+        .filter_map(|(n, v)| model.out_of_range(n, *v))
+        .for_each(|w| eprintln!("{w}"));
     Ok((model, params))
 }
 

@@ -81,10 +81,36 @@ impl Origin<'_> {
                 .find(|(n, _)| *n == file)
                 .map(|(_, t)| t.to_string())
                 .ok_or_else(|| format!("'{file}' is not one of the built-in lesson files")),
-            Origin::Dir(d) => std::fs::read_to_string(d.join(file))
+            Origin::Dir(d) => std::fs::read_to_string(inside_pack(d, file)?)
                 .map_err(|e| format!("cannot read '{file}': {e}")),
         }
     }
+}
+
+/// Resolves `rel` (a path written in `pack.toml`) under the pack directory `root`, refusing a
+/// path that leaves the pack: absolute, with `..`, or (after following symlinks) outside
+/// `root`. A pack is content from someone else; it may name only its own files.
+fn inside_pack(root: &Path, rel: &str) -> Result<PathBuf, String> {
+    use std::path::Component;
+    let p = Path::new(rel);
+    if p.is_absolute()
+        || p.components()
+            .any(|c| !matches!(c, Component::Normal(_) | Component::CurDir))
+    {
+        return Err(format!(
+            "'{rel}' is outside the pack: name a file inside the pack directory, without '/' at the start or '..'"
+        ));
+    }
+    let full = root.join(p);
+    if let (Ok(r), Ok(f)) = (root.canonicalize(), full.canonicalize()) {
+        if !f.starts_with(&r) {
+            return Err(format!(
+                "'{rel}' leads outside the pack (a symbolic link to '{}'): keep a pack's files inside it",
+                f.display()
+            ));
+        }
+    }
+    Ok(full)
 }
 
 impl Pack {
@@ -203,8 +229,20 @@ fn load(origin: Origin) -> (Pack, Vec<Diagnostic>) {
     // the pack's own models
     if let Origin::Dir(root) = &origin {
         let (mdir, off) = match &raw.models {
-            Some(m) => (Some(root.join(m.get_ref())), Some(m.span().start)),
-            None => (Some(root.join("models")).filter(|p| p.is_dir()), None),
+            Some(m) => match inside_pack(root, m.get_ref()) {
+                Ok(p) => (Some(p), Some(m.span().start)),
+                Err(e) => {
+                    d.error(m.span().start, format!("models: {e}"));
+                    (None, None)
+                }
+            },
+            None => match inside_pack(root, "models") {
+                Ok(p) => (Some(p).filter(|p| p.is_dir()), None),
+                Err(e) => {
+                    d.error(0, format!("models: {e}"));
+                    (None, None)
+                }
+            },
         };
         if let Some(mdir) = mdir {
             if !mdir.is_dir() {
@@ -234,6 +272,12 @@ fn load(origin: Origin) -> (Pack, Vec<Diagnostic>) {
         if files_seen.insert(name.clone(), off).is_some() {
             d.error(off, format!("lesson file '{name}' is listed twice"));
             continue;
+        }
+        if let Origin::Dir(root) = &origin {
+            if let Err(e) = inside_pack(root, name) {
+                d.error(off, format!("lesson {e}"));
+                continue;
+            }
         }
         let ltext = match origin.read(name) {
             Ok(t) => t,
@@ -327,7 +371,7 @@ fn parse_lesson(
         out,
     };
     let scanned = scan::scan(text, &|n| DIRECTIVES.contains(&n));
-    for e in &scanned.errors {
+    for e in scanned.errors.iter().chain(&scan::nesting_error(text)) {
         d.error(e.offset, e.message.clone());
     }
     let (front_text, front_off) = scanned.front?;

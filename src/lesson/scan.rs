@@ -37,6 +37,36 @@ pub struct Scanned<'a> {
     pub errors: Vec<ScanError>,
 }
 
+/// The deepest nesting of lists and block quotes a lesson may have. Deeper text is a mistake
+/// (or an attack: a line of 40 000 `- ` nests 40 000 lists); `check` reports it, and the TUI
+/// renders anything deeper flattened at this depth.
+pub const MAX_NESTING: usize = 16;
+
+/// The first place where lists and block quotes nest deeper than [`MAX_NESTING`].
+pub fn nesting_error(md: &str) -> Option<ScanError> {
+    use pulldown_cmark::{Event, Parser, Tag, TagEnd};
+    let mut depth = 0usize;
+    for (ev, range) in Parser::new(md).into_offset_iter() {
+        match ev {
+            Event::Start(Tag::List(_) | Tag::BlockQuote(_)) => {
+                depth += 1;
+                if depth > MAX_NESTING {
+                    return Some(ScanError {
+                        offset: range.start,
+                        message: format!(
+                            "lists and quotes nest more than {MAX_NESTING} levels deep here; \
+                             flatten them (the lab shows deeper levels at level {MAX_NESTING})"
+                        ),
+                    });
+                }
+            }
+            Event::End(TagEnd::List(_) | TagEnd::BlockQuote(_)) => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+    }
+    None
+}
+
 /// Lines with their byte offsets (the line includes its `\n`).
 fn lines(text: &str) -> Vec<(usize, &str)> {
     let mut out = Vec::new();

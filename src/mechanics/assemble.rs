@@ -20,6 +20,33 @@ pub(super) fn check_nonneg(
     Ok(x)
 }
 
+/// The largest ratio of M's largest to smallest diagonal entry (its condition number: M is
+/// diagonal in these coordinates) that double precision solves reliably. Past it, rounding in
+/// M⁻¹K swamps the physics: `ms = 1e-30` showed a passive car with an unstable mode (ζ = −1).
+pub const MAX_MASS_RATIO: f64 = 1e12;
+
+/// Refuses a mass matrix whose condition number max(mᵢ)/min(mᵢ) exceeds [`MAX_MASS_RATIO`],
+/// naming the smallest entry and the parameter text it came from.
+fn check_conditioning(entries: &[(f64, String, String)]) -> Result<(), MechanicsError> {
+    let max = entries.iter().map(|e| e.0).fold(0.0, f64::max);
+    let Some(min) = entries.iter().min_by(|a, b| a.0.total_cmp(&b.0)) else {
+        return Ok(());
+    };
+    if min.0 > 0.0 && max / min.0 > MAX_MASS_RATIO {
+        return Err(MechanicsError::BadValue(format!(
+            "{} is {} ('{}'), {} times smaller than the largest mass or inertia ({}): the mass \
+             matrix is too ill-conditioned for double precision (ratio above {}); raise it",
+            min.1,
+            crate::fmt_num(min.0),
+            min.2,
+            crate::fmt_num(max / min.0),
+            crate::fmt_num(max),
+            crate::fmt_num(MAX_MASS_RATIO),
+        )));
+    }
+    Ok(())
+}
+
 /// Assembles the matrices of `model` at parameter values `params` (aligned with
 /// `model.parameters`).
 pub fn assemble(model: &Model, params: &[f64]) -> Result<Mechanics, MechanicsError> {
@@ -27,6 +54,8 @@ pub fn assemble(model: &Model, params: &[f64]) -> Result<Mechanics, MechanicsErr
     let n = model.dofs.len();
     let (nr, na) = (model.roads.len(), model.actuators.len());
     let mut m = DMatrix::zeros(n, n);
+    // (value, what, text) of every diagonal entry of M, for the conditioning check below
+    let mut entries: Vec<(f64, String, String)> = Vec::new();
     for b in &model.bodies {
         let mass = check_nonneg(
             ctx.val(&b.mass, "mass")?,
@@ -36,6 +65,11 @@ pub fn assemble(model: &Model, params: &[f64]) -> Result<Mechanics, MechanicsErr
         )?;
         let h = b.heave_index;
         m[(h, h)] = mass;
+        entries.push((
+            mass,
+            format!("mass of body '{}'", b.id),
+            b.mass.text.clone(),
+        ));
         for (dof, inertia, what) in [
             (b.pitch_index, &b.pitch_inertia, "pitch"),
             (b.roll_index, &b.roll_inertia, "roll"),
@@ -44,9 +78,11 @@ pub fn assemble(model: &Model, params: &[f64]) -> Result<Mechanics, MechanicsErr
                 let what = format!("{what}_inertia of body '{}'", b.id);
                 let jv = check_nonneg(ctx.val(j, &what)?, &what, &j.text, true)?;
                 m[(i, i)] = jv;
+                entries.push((jv, what, j.text.clone()));
             }
         }
     }
+    check_conditioning(&entries)?;
     let mut k = DMatrix::zeros(n, n);
     let mut c = DMatrix::zeros(n, n);
     for s in &model.springs {

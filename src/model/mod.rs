@@ -184,6 +184,13 @@ impl From<ValueError> for String {
     }
 }
 
+/// The most degrees of freedom a model may have. Modes and the exact solver cost ~n³ in the
+/// states (2 per DOF): 60 DOFs take milliseconds a solve in release; a 1000-body model took
+/// minutes for `modes` before this limit.
+pub const MAX_DOFS: usize = 60;
+/// The most elements (springs, dampers, tyres and actuators together) a model may have.
+pub const MAX_ELEMENTS: usize = 200;
+
 // ---------------------------------------------------------------- raw TOML layer
 
 #[derive(Debug, Clone, Deserialize)]
@@ -334,6 +341,24 @@ impl Model {
         } else {
             Err(ModelError(b.errors))
         }
+    }
+
+    /// A warning when `value` is outside the declared range of parameter `name` (an override
+    /// is allowed there, as the model author's range is advice, but it is said): `None` inside
+    /// the range or for an unknown name.
+    pub fn out_of_range(&self, name: &str, value: f64) -> Option<String> {
+        let p = self.parameters.iter().find(|p| p.name == name)?;
+        if (p.min..=p.max).contains(&value) {
+            return None;
+        }
+        Some(format!(
+            "warning: {name} = {} {} is outside its range [{}, {}] in model '{}'",
+            crate::fmt_num(value),
+            p.unit,
+            crate::fmt_num(p.min),
+            crate::fmt_num(p.max),
+            self.id
+        ))
     }
 
     /// Default parameter values, in file order.
@@ -540,7 +565,71 @@ impl Builder<'_> {
         s
     }
 
+    /// Refuses a model past [`MAX_DOFS`] degrees of freedom or [`MAX_ELEMENTS`] elements, at
+    /// the body or element that goes past the limit; `true` when the model is within them.
+    fn check_size(&mut self, raw: &RawModel) -> bool {
+        let mut dofs = 0;
+        for b in &raw.bodies {
+            let r = b.get_ref();
+            dofs +=
+                1 + usize::from(r.pitch_inertia.is_some()) + usize::from(r.roll_inertia.is_some());
+            if dofs > MAX_DOFS {
+                self.err(
+                    b.span().start,
+                    format!("the model has more than {MAX_DOFS} degrees of freedom (the lab solves models of up to {MAX_DOFS} DOFs; its cost grows as the cube of the DOFs): split it or lump bodies"),
+                );
+                return false;
+            }
+        }
+        let spans = raw
+            .springs
+            .iter()
+            .map(|e| e.span().start)
+            .chain(raw.dampers.iter().map(|e| e.span().start))
+            .chain(raw.tyres.iter().map(|e| e.span().start))
+            .chain(raw.actuators.iter().map(|e| e.span().start));
+        if let Some(off) = spans.clone().nth(MAX_ELEMENTS) {
+            self.err(
+                off,
+                format!("the model has {} elements (springs, dampers, tyres and actuators); the lab takes at most {MAX_ELEMENTS}", spans.count()),
+            );
+            return false;
+        }
+        true
+    }
+
+    /// An element from a body to the same body adds no force (the two ends move together in
+    /// heave) or a force that is internal to one rigid body: a mistake in the file.
+    fn check_not_self(&mut self, what: &str, from: &Spanned<String>, to: &Spanned<String>) {
+        let body = |s: &str| s.split('.').next().unwrap_or("").to_string();
+        let (a, b) = (body(from.get_ref()), body(to.get_ref()));
+        if a == b && a != "ground" {
+            self.err(
+                to.span().start,
+                format!("{what} connects body '{a}' to itself, so it acts on nothing: connect it to another body or to ground"),
+            );
+        }
+    }
+
     fn build(&mut self, raw: RawModel) -> Model {
+        if !self.check_size(&raw) {
+            return Model {
+                id: raw.id.get_ref().clone(),
+                title: raw.title.clone(),
+                source: String::new(),
+                description: String::new(),
+                file: self.src.file.to_string(),
+                parameters: Vec::new(),
+                bodies: Vec::new(),
+                roads: Vec::new(),
+                springs: Vec::new(),
+                dampers: Vec::new(),
+                tyres: Vec::new(),
+                actuators: Vec::new(),
+                outputs: Vec::new(),
+                dofs: Vec::new(),
+            };
+        }
         if *raw.format_version.get_ref() != 1 {
             self.err(
                 raw.format_version.span().start,
@@ -779,6 +868,7 @@ impl Builder<'_> {
         for s in &raw.springs {
             let s = s.get_ref();
             let id = self.id(&s.id, &mut el_seen, "element");
+            self.check_not_self(&format!("spring '{id}'"), &s.from, &s.to);
             let from = self.point(&model, &s.from);
             let to = self.point(&model, &s.to);
             let coef = self.value(&s.k, &params, &format!("stiffness of spring '{id}'"));
@@ -795,6 +885,7 @@ impl Builder<'_> {
         for s in &raw.dampers {
             let s = s.get_ref();
             let id = self.id(&s.id, &mut el_seen, "element");
+            self.check_not_self(&format!("damper '{id}'"), &s.from, &s.to);
             let from = self.point(&model, &s.from);
             let to = self.point(&model, &s.to);
             let coef = self.value(&s.c, &params, &format!("damping of damper '{id}'"));
@@ -839,6 +930,7 @@ impl Builder<'_> {
         for a in &raw.actuators {
             let a = a.get_ref();
             let id = self.id(&a.id, &mut el_seen, "element");
+            self.check_not_self(&format!("actuator '{id}'"), &a.from, &a.to);
             let from = self.point(&model, &a.from);
             let to = self.point(&model, &a.to);
             let max_force = a.max_force.as_ref().map(|v| {

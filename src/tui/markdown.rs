@@ -133,7 +133,9 @@ impl Renderer<'_> {
             }
             Tag::BlockQuote(_) => {
                 self.push_style(self.theme.dim());
-                self.spans.push(Span::styled("│ ", self.theme.dim()));
+                if self.styles.len() <= crate::lesson::scan::MAX_NESTING + 1 {
+                    self.spans.push(Span::styled("│ ", self.theme.dim()));
+                }
             }
             Tag::CodeBlock(kind) => {
                 self.blank();
@@ -150,7 +152,14 @@ impl Renderer<'_> {
             }
             Tag::Item => {
                 self.flush();
-                let depth = self.lists.len().saturating_sub(1);
+                // Past the nesting limit, items render flattened at the limit: the indent of
+                // an item is bounded, so a line of 40 000 `- ` costs linear memory, not
+                // quadratic (`check` reports such a lesson).
+                let depth = self
+                    .lists
+                    .len()
+                    .saturating_sub(1)
+                    .min(crate::lesson::scan::MAX_NESTING);
                 let marker = match self.lists.last_mut() {
                     Some(Some(n)) => {
                         let m = format!("{n}. ");
@@ -294,5 +303,39 @@ mod tests {
         assert!(out.contains("1. first") && out.contains("2. second"));
         assert!(out.contains("a │ bb") && out.contains("1 │ 2 "), "{out}");
         assert!(out.contains("    x = 1"));
+    }
+
+    #[test]
+    fn deep_nesting_renders_flattened_in_bounded_memory() {
+        use ratatui::widgets::{Paragraph, Wrap};
+        // 80 KB: one line of 40 000 nested list markers. Before the limit each item was
+        // indented by its depth, 40 000²·2 bytes (3.2 GB) of spaces in all.
+        let md = format!("{}x\n", "- ".repeat(40_000));
+        let lines = render(&md, &Theme::mono());
+        let bytes: usize = lines
+            .iter()
+            .flat_map(|l| l.spans.iter())
+            .map(|s| s.content.len())
+            .sum();
+        // 40 000 items, each at most 16 levels of two spaces plus a marker
+        assert!(
+            bytes <= 40_000 * (2 * crate::lesson::scan::MAX_NESTING + 4) + 2,
+            "{bytes}"
+        );
+        let widest = lines.iter().map(|l| l.width()).max().unwrap_or(0);
+        assert!(
+            widest <= 2 * crate::lesson::scan::MAX_NESTING + 3,
+            "{widest}"
+        );
+        let mut term = ratatui::Terminal::new(ratatui::backend::TestBackend::new(80, 24)).unwrap();
+        term.draw(|f| {
+            f.render_widget(
+                Paragraph::new(lines.clone()).wrap(Wrap { trim: false }),
+                f.area(),
+            )
+        })
+        .unwrap();
+        let screen = format!("{}", term.backend());
+        assert!(screen.contains('•'), "{screen}");
     }
 }

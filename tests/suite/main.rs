@@ -27,6 +27,7 @@ mod control;
 mod core_closed_forms;
 mod core_properties;
 mod core_reference;
+mod hostile_model;
 mod invalid_models;
 mod lesson_check;
 mod lesson_pack;
