@@ -472,6 +472,14 @@ impl Model {
     }
 }
 
+/// An expression quoted in a message: at most 60 characters (a hostile file may hold 100 KB).
+fn short(text: &str) -> String {
+    match text.char_indices().nth(60) {
+        Some((i, _)) => format!("{}…", &text[..i]),
+        None => text.to_string(),
+    }
+}
+
 struct Builder<'a> {
     src: Source<'a>,
     errors: Vec<Diagnostic>,
@@ -494,7 +502,11 @@ impl Builder<'_> {
                 // +1 for the opening quote of the TOML string
                 self.err(
                     offset + 1 + e.offset,
-                    format!("{what}: invalid expression '{text}': {}", e.message),
+                    format!(
+                        "{what}: invalid expression '{}': {}",
+                        short(&text),
+                        e.message
+                    ),
                 );
                 return Value {
                     expr: Expr::Num(0.0),
@@ -1049,7 +1061,7 @@ impl Builder<'_> {
                     offset + 1 + e.offset,
                     format!(
                         "output '{n}': invalid expression '{}': {}",
-                        text.get_ref(),
+                        short(text.get_ref()),
                         e.message
                     ),
                 ),

@@ -65,7 +65,14 @@ fn a_100_kb_flat_sum_as_an_output_is_refused_by_the_binary() {
     std::fs::write(&path, text).unwrap();
     let (rc, _, err) = bin(&["modes", path.to_str().unwrap()]);
     assert_eq!(rc, 1, "{err}");
-    assert!(err.contains(&format!("{}:30:", path.display())), "{err}");
+    assert!(
+        err.contains(&format!("{}:29:416: ", path.display())),
+        "{err}"
+    );
+    assert!(
+        err.len() < 400,
+        "the message quotes the expression shortened: {err}"
+    );
     assert!(err.contains("too long"), "{err}");
     assert!(
         !err.contains("panicked") && !err.contains("overflow"),
@@ -97,9 +104,9 @@ fn a_1000_body_model_is_refused_at_the_61st_dof() {
     assert_eq!(err.0.len(), 1, "{err}");
     let d = &err.0[0];
     assert!(d.message.contains("more than 60 degrees of freedom"), "{d}");
-    // each body block is 9 lines; the 61st body's `[[bodies]]` header (span starts at its
-    // first key, `id`) is on line 7 + 60·9 + 1
-    assert_eq!(d.line, 7 + 60 * 9 + 1, "{d}");
+    // six header lines, then ten lines a body (blank, `[[bodies]]`, 3 keys, blank, the tyre):
+    // the 61st body's `[[bodies]]` is line 6 + 60·10 + 2
+    assert_eq!((d.line, d.col), (6 + 60 * 10 + 2, 1), "{d}");
     let ok = Model::parse(&many_bodies(60), "ok.toml");
     assert!(ok.is_ok(), "{:?}", ok.err().map(|e| e.to_string()));
 }
@@ -112,7 +119,7 @@ fn a_1000_body_model_is_refused_by_the_binary_at_once() {
     let (rc, _, err) = bin(&["modes", path.to_str().unwrap()]);
     assert_eq!(rc, 1, "{err}");
     assert!(
-        err.starts_with(&format!("{}:548:", path.display())),
+        err.contains(&format!("{}:608:1: ", path.display())),
         "{err}"
     );
 }
@@ -128,7 +135,7 @@ fn a_spring_from_a_body_to_itself_is_refused() {
             .contains("spring 'suspension' connects body 'body' to itself"),
         "{d}"
     );
-    assert_eq!(format!("{}:{}", d.line, d.col), "19:6", "{d}");
+    assert_eq!(format!("{}:{}", d.line, d.col), "18:6", "{d}");
 }
 
 #[test]
@@ -147,18 +154,18 @@ fn pack_paths_that_leave_the_pack_are_errors() {
         "{all}"
     );
     assert!(
-        all.contains("pack.toml:5:13: lesson '/etc/shadow' is outside the pack"),
+        all.contains("pack.toml:5:12: lesson '/etc/shadow' is outside the pack"),
         "{all}"
     );
     assert!(
-        all.contains("pack.toml:5:28: lesson '../x.md' is outside the pack"),
+        all.contains("pack.toml:5:27: lesson '../x.md' is outside the pack"),
         "{all}"
     );
     // the lab loader keeps only the lesson inside the pack
     assert_eq!(pack.lessons.len(), 1);
-    let (rc, _, err) = bin(&["check", dir.to_str().unwrap()]);
-    assert_eq!(rc, 1, "{err}");
-    assert!(err.contains("outside the pack"), "{err}");
+    let (rc, out, _) = bin(&["check", dir.to_str().unwrap()]);
+    assert_eq!(rc, 1, "{out}");
+    assert!(out.contains("1 lesson, 3 errors"), "{out}");
 }
 
 #[cfg(unix)]
@@ -205,7 +212,8 @@ fn nested_lesson_pack() -> PathBuf {
 #[test]
 fn check_reports_deep_nesting_at_its_position() {
     let dir = nested_lesson_pack();
-    let (rc, _, err) = bin(&["check", dir.to_str().unwrap()]);
+    let (rc, out, err) = bin(&["check", dir.to_str().unwrap()]);
+    let err = out + &err;
     assert_eq!(rc, 1, "{err}");
     // the 17th list starts at column 1 + 16·2 of line 7
     let at = format!(
