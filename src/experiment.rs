@@ -238,12 +238,9 @@ impl Experiment {
                 s.t_end
             )));
         }
-        let count = (s.t_end / s.dt + 1e-9).floor() as usize + 1;
-        if count > 2_000_000 {
-            return Err(ExperimentError::Input(format!(
-                "{count} samples are too many; use a larger dt or a shorter t_end"
-            )));
-        }
+        // checked: a count from user numbers never overflows (issue 10)
+        let count = solve::sample_count(s.dt, s.t_end)
+            .map_err(|e| ExperimentError::Input(e.to_string()))?;
         // road samples (cached across slider moves)
         let key = (
             mech.road_x.clone(),

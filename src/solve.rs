@@ -153,14 +153,26 @@ pub enum SolveError {
     BadStep(f64),
     #[error("end time must be > 0 and finite, got {0}")]
     BadEnd(f64),
-    #[error("{0} samples are too many; use a larger dt or a shorter t_end (limit 2,000,000)")]
-    TooManySamples(usize),
+    /// `t_end / dt` samples (a float: it may be far beyond `usize`, or infinite).
+    #[error("{:.3e} samples are too many; use a larger dt or a shorter t_end (limit {})", .0, MAX_SAMPLES)]
+    TooManySamples(f64),
     #[error("the exact solver needs a linear system")]
     NotLinear,
     #[error("the system has a non-finite entry (NaN or infinity)")]
     NotFinite,
     #[error("the adaptive step fell below {0:e} s at t = {1:.4} s: the problem is too stiff or singular")]
     StepTooSmall(f64, f64),
+    /// rk45 used up [`RK45_STEP_BUDGET`] steps (accepted plus rejected) by `t` s, with a last
+    /// step of `h` s.
+    #[error(
+        "rk45 gave up after {} steps more than the samples, at t = {:.4} s (step {:.1e} s): the \
+         problem is stiff (a mode far faster than the run) or its input changes too fast; use \
+         exact, or a larger mu, or a smoother road",
+        RK45_STEP_BUDGET,
+        .t,
+        .h
+    )]
+    StepBudget { t: f64, h: f64 },
 }
 
 /// The integration methods.
@@ -212,19 +224,38 @@ pub trait Solver {
     ) -> Result<Trajectory, SolveError>;
 }
 
-/// Sample count, after checking `dt` and `t_end`.
-fn samples(dt: f64, t_end: f64) -> Result<usize, SolveError> {
+/// The most samples one solve records (t = 0, dt, …, t_end): 2,000,000.
+pub const MAX_SAMPLES: usize = 2_000_000;
+
+/// The most steps (accepted plus rejected) one rk45 solve takes beyond one per sample before
+/// it gives up with [`SolveError::StepBudget`]: a run of `N` samples may take `N - 1 +
+/// RK45_STEP_BUDGET` steps. Counted in steps, not seconds, so the answer does not depend on the
+/// machine's load. rk45 lands on every sample, so the ordinary runs take one step per sample
+/// (a 5 s full-car run on a bump or a class-H road at 1 kHz: 5000 steps and ≤ 10 more); only a
+/// stiff system (`--set mu=1e-5`) or an input far faster than the samples reach the budget.
+pub const RK45_STEP_BUDGET: usize = 200_000;
+
+/// Sample count `⌊t_end / dt + 10⁻⁹⌋ + 1`, after checking `dt` and `t_end`.
+///
+/// The quotient is compared with [`MAX_SAMPLES`] as a float before any conversion, so that
+/// `t_end / dt` beyond `usize` (or infinite, `dt = 5e-324`) is an error, never an overflow.
+pub fn sample_count(dt: f64, t_end: f64) -> Result<usize, SolveError> {
     if !(dt > 0.0 && dt.is_finite()) {
         return Err(SolveError::BadStep(dt));
     }
     if !(t_end > 0.0 && t_end.is_finite()) {
         return Err(SolveError::BadEnd(t_end));
     }
-    let n = (t_end / dt + 1e-9).floor() as usize + 1;
-    if n > 2_000_000 {
-        return Err(SolveError::TooManySamples(n));
+    let q = (t_end / dt + 1e-9).floor();
+    // q + 1 > MAX_SAMPLES  ⇔  q ≥ MAX_SAMPLES (q is an integer); q is ≥ 0 or +inf, never NaN
+    if q >= MAX_SAMPLES as f64 {
+        return Err(SolveError::TooManySamples(q + 1.0));
     }
-    Ok(n)
+    Ok(q as usize + 1)
+}
+
+fn samples(dt: f64, t_end: f64) -> Result<usize, SolveError> {
+    sample_count(dt, t_end)
 }
 
 struct Recorder {
@@ -450,6 +481,9 @@ impl Solver for DormandPrince {
                 let hh = h.min(target - t);
                 if hh < 1e-14 * target.max(1.0) {
                     return Err(SolveError::StepTooSmall(hh, t));
+                }
+                if steps + rejected >= count + RK45_STEP_BUDGET {
+                    return Err(SolveError::StepBudget { t, h: hh });
                 }
                 for stage in 1..7 {
                     tmp.copy_from(&x);

@@ -34,6 +34,7 @@ mod lesson_progress;
 mod modal_forms;
 mod scenario_api;
 mod solver_conventions;
+mod solver_limits;
 mod tui_background;
 mod tui_e2e;
 mod tui_restore_e2e;
