@@ -441,7 +441,7 @@ fn check_budget(
     if bytes > SAMPLE_BUDGET_BYTES {
         let max_samples =
             (SAMPLE_BUDGET_BYTES / (8.0 * columns as f64 * runs.max(1) as f64)).floor();
-        return fail(&format!(
+        return fail(format!(
             "{samples:.0} samples of {columns} columns need {:.0} MB, over the {:.0} MB budget of one command; use at most {max_samples:.0} samples (a larger --dt, a shorter --t-end, or fewer --output)",
             bytes / 1e6,
             SAMPLE_BUDGET_BYTES / 1e6
