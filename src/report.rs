@@ -2,7 +2,7 @@
 //! the command line and by lesson renders; numbers are rounded here (6 significant digits)
 //! so that output is stable across machines.
 
-use crate::analysis::{FrequencyResponse, Modes};
+use crate::analysis::{DampedMode, FrequencyResponse, Modes, UndampedMode};
 use crate::experiment::Series;
 use crate::fmt_sig;
 use nalgebra::DMatrix;
@@ -202,6 +202,17 @@ pub fn series_text(s: &Series) -> String {
     out
 }
 
+/// The damped modes that are oscillatory (`real == false`) or real, each with its number in
+/// the one numbering of all damped modes (1-based, by |λ|, as `--json` and the answer
+/// functions): the rows of the mode tables here and in the terminal's modes panel.
+pub fn numbered_damped(m: &Modes, real: bool) -> impl Iterator<Item = (usize, &DampedMode)> {
+    m.damped
+        .iter()
+        .enumerate()
+        .filter(move |(_, d)| d.real == real)
+        .map(|(i, d)| (i + 1, d))
+}
+
 /// Mode tables: undamped (frequency and scaled shape), the oscillatory damped modes
 /// (eigenvalue, `f_n = |λ|/2π`, `f_d = Im λ/2π`, ζ) and, apart, the real eigenvalues with their
 /// time constants. Damped modes keep one numbering (by |λ|, as `--json` and the answer
@@ -213,41 +224,38 @@ pub fn modes_text(model: &str, m: &Modes) -> String {
     let mut hdr = vec!["mode".to_string(), "f_n Hz".to_string()];
     hdr.extend(m.dofs.iter().cloned());
     let h: Vec<&str> = hdr.iter().map(|s| s.as_str()).collect();
-    let rows: Vec<Vec<String>> = m
-        .undamped
-        .iter()
-        .enumerate()
-        .map(|(i, u)| {
-            let mut r = vec![format!("{}", i + 1), num(u.freq_hz)];
-            r.extend(u.scaled.iter().map(|v| fmt_sig(clean(*v, 1e3), 4)));
-            r
-        })
-        .collect();
+    // one row a mode: number, f_n, then the shape as `shape` writes it
+    let undamped = |shape: &dyn Fn(&UndampedMode) -> Vec<String>| -> Vec<Vec<String>> {
+        m.undamped
+            .iter()
+            .enumerate()
+            .map(|(i, u)| {
+                let mut r = vec![format!("{}", i + 1), num(u.freq_hz)];
+                r.extend(shape(u));
+                r
+            })
+            .collect()
+    };
+    let rows = undamped(&|u| {
+        u.scaled
+            .iter()
+            .map(|v| fmt_sig(clean(*v, 1e3), 4))
+            .collect()
+    });
     out.push_str(&table(&h, &rows));
     out.push_str("\nmass-normalised shapes (φᵀMφ = 1)\n");
-    let rows: Vec<Vec<String>> = m
-        .undamped
-        .iter()
-        .enumerate()
-        .map(|(i, u)| {
-            let mut r = vec![format!("{}", i + 1), num(u.freq_hz)];
-            let sc = u.shape.amax() * 1e3;
-            r.extend(u.shape.iter().map(|v| fmt_sig(clean(*v, sc), 4)));
-            r
-        })
-        .collect();
+    let rows = undamped(&|u| {
+        let sc = u.shape.amax() * 1e3;
+        u.shape.iter().map(|v| fmt_sig(clean(*v, sc), 4)).collect()
+    });
     out.push_str(&table(&h, &rows));
     out.push_str(
         "\ndamped modes (eigenvalues λ of A, one of each pair; natural f_n = |λ|/2π, damped f_d = Im λ/2π, ζ = −Re λ/|λ|)\n",
     );
-    let rows: Vec<Vec<String>> = m
-        .damped
-        .iter()
-        .enumerate()
-        .filter(|(_, d)| !d.real)
-        .map(|(i, d)| {
+    let rows: Vec<Vec<String>> = numbered_damped(m, false)
+        .map(|(n, d)| {
             vec![
-                format!("{}", i + 1),
+                format!("{n}"),
                 num(d.eigenvalue.re),
                 num(d.eigenvalue.im),
                 num(d.freq_hz),
@@ -260,14 +268,10 @@ pub fn modes_text(model: &str, m: &Modes) -> String {
         &["mode", "Re λ 1/s", "Im λ rad/s", "f_n Hz", "f_d Hz", "ζ"],
         &rows,
     ));
-    let real: Vec<Vec<String>> = m
-        .damped
-        .iter()
-        .enumerate()
-        .filter(|(_, d)| d.real)
-        .map(|(i, d)| {
+    let real: Vec<Vec<String>> = numbered_damped(m, true)
+        .map(|(n, d)| {
             vec![
-                format!("{}", i + 1),
+                format!("{n}"),
                 num(d.eigenvalue.re),
                 d.time_constant_s.map(num).unwrap_or_else(|| "-".into()),
             ]

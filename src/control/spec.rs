@@ -181,23 +181,42 @@ pub(super) fn limit(v: &str, text: &str) -> Result<ForceLimit, ControlError> {
     }
 }
 
-/// `NAME:VALUE;NAME:VALUE`.
+/// `NAME:VALUE;NAME:VALUE...` of `key` (`weights` or per-actuator `r`): each name once, each
+/// value a finite number >= 0.
 pub(super) fn pairs(key: &str, v: &str, text: &str) -> Result<Vec<(String, f64)>, ControlError> {
-    v.split(';')
-        .filter(|s| !s.trim().is_empty())
-        .map(|item| {
-            let (n, x) = item.split_once(':').ok_or_else(|| {
+    let mut out: Vec<(String, f64)> = Vec::new();
+    for item in v.split(';').filter(|s| !s.trim().is_empty()) {
+        let (name, x) = pair(key, item, text)?;
+        if out.iter().any(|(n, _)| *n == name) {
+            let what = if key == "weights" {
+                format!("weight '{name}'")
+            } else {
+                format!("{key} of '{name}'")
+            };
+            return Err(ControlError::Spec(format!(
+                "controller '{text}': {what} given twice; give each name once"
+            )));
+        }
+        out.push((name, x));
+    }
+    Ok(out)
+}
+
+/// One `NAME:VALUE` item of [`pairs`].
+fn pair(key: &str, item: &str, text: &str) -> Result<(String, f64), ControlError> {
+    let (n, x) = item.split_once(':').ok_or_else(|| {
                 ControlError::Spec(format!(
                     "controller '{text}': {key} item '{item}' should be NAME:VALUE, e.g. {key}=travel:1000;body_velocity:1000"
                 ))
             })?;
-            let x = number(&format!("{key} of '{}'", n.trim()), x, text)?;
-            if x < 0.0 {
-                return Err(ControlError::Spec(format!("controller '{text}': {key} of '{}' is {x}; weights must be >= 0", n.trim())));
-            }
-            Ok((n.trim().to_string(), x))
-        })
-        .collect()
+    let x = number(&format!("{key} of '{}'", n.trim()), x, text)?;
+    if x < 0.0 {
+        return Err(ControlError::Spec(format!(
+            "controller '{text}': {key} of '{}' is {x}; weights must be >= 0",
+            n.trim()
+        )));
+    }
+    Ok((n.trim().to_string(), x))
 }
 
 impl ControllerSpec {

@@ -24,6 +24,7 @@
 
 mod cli_snapshots;
 mod control;
+mod control_spec;
 mod core_closed_forms;
 mod core_properties;
 mod core_reference;

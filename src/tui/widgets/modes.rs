@@ -73,14 +73,10 @@ fn sections(m: &Modes, selected: usize) -> Vec<Section> {
         title: "damped",
         short: "damped (f_n, f_d Hz; ζ)",
         header: vec!["f_n Hz", "f_d Hz", "ζ"],
-        rows: m
-            .damped
-            .iter()
-            .enumerate()
-            .filter(|(_, d)| !d.real)
-            .map(|(i, d)| {
+        rows: crate::report::numbered_damped(m, false)
+            .map(|(n, d)| {
                 vec![
-                    format!(" {}", i + 1),
+                    format!(" {n}"),
                     fmt(d.freq_hz, 4),
                     fmt(d.damped_freq_hz, 4),
                     fmt(d.damping_ratio, 3),
@@ -94,14 +90,10 @@ fn sections(m: &Modes, selected: usize) -> Vec<Section> {
             title: "real pole",
             short: "real poles (λ 1/s; τ s)",
             header: vec!["λ 1/s", "τ s"],
-            rows: m
-                .damped
-                .iter()
-                .enumerate()
-                .filter(|(_, d)| d.real)
-                .map(|(i, d)| {
+            rows: crate::report::numbered_damped(m, true)
+                .map(|(n, d)| {
                     vec![
-                        format!(" {}", i + 1),
+                        format!(" {n}"),
                         fmt(d.eigenvalue.re, 4),
                         d.time_constant_s.map(|t| fmt(t, 3)).unwrap_or_default(),
                     ]

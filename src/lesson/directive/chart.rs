@@ -1,0 +1,219 @@
+//! `chart`, `bode`, `modes` and `compare` directives: the typed [`ChartSpec`] of a directive body.
+
+use super::super::{ChartKind, ChartSpec};
+use super::slider::slider;
+use super::{body_find, positive, unknown_name, Diags, RawDirective};
+use crate::control::ControllerSpec;
+use crate::diag::did_you_mean;
+use crate::experiment::{BodeSpec, Simulation};
+use crate::model::Model;
+use crate::road::RoadSpec;
+use crate::solve::Method;
+use std::sync::Arc;
+use toml::Spanned;
+
+pub(super) fn chart_spec(
+    name: &str,
+    kind: ChartKind,
+    raw: &RawDirective,
+    model: Arc<Model>,
+    set: Vec<(String, f64)>,
+    base: usize,
+    d: &mut Diags,
+) -> ChartSpec {
+    let at = |s: std::ops::Range<usize>| base + s.start;
+    let road_ids: Vec<String> = model.roads.iter().map(|r| r.id.clone()).collect();
+    let out_names: Vec<String> = model.outputs.iter().map(|o| o.name.clone()).collect();
+    let mut roads = Vec::new();
+    for r in raw.road.as_deref().unwrap_or(&[]) {
+        match RoadSpec::parse(r.get_ref()) {
+            Ok(spec) => {
+                if let Some(t) = &spec.target {
+                    if !road_ids.contains(t) {
+                        d.error(
+                            at(r.span()),
+                            unknown_name("road input", t, &road_ids, &model.id),
+                        );
+                        continue;
+                    }
+                }
+                roads.push(spec);
+            }
+            Err(e) => d.error(at(r.span()), format!("road: {e}")),
+        }
+    }
+    let states: Vec<String> = model
+        .dofs
+        .iter()
+        .cloned()
+        .chain(model.dofs.iter().map(|x| format!("{x}_velocity")))
+        .collect();
+    let mut initial = Vec::new();
+    for (k, v) in raw.initial.as_ref().map_or(&[][..], |s| &s.0[..]) {
+        if states.contains(k.get_ref()) {
+            initial.push((k.get_ref().clone(), *v.get_ref()));
+        } else {
+            d.error(
+                at(k.span()),
+                unknown_name("DOF", k.get_ref(), &model.dofs, &model.id),
+            );
+        }
+    }
+    let mut outputs = Vec::new();
+    for o in raw.outputs.as_deref().unwrap_or(&[]) {
+        if out_names.contains(o.get_ref()) {
+            outputs.push(o.get_ref().clone());
+        } else {
+            d.error(
+                at(o.span()),
+                unknown_name("output", o.get_ref(), &out_names, &model.id),
+            );
+        }
+    }
+    let mut methods = Vec::new();
+    if let Some(m) = &raw.method {
+        let names: Vec<(String, usize)> = match m.get_ref() {
+            toml::Value::String(s) => vec![(s.clone(), m.span().start)],
+            toml::Value::Array(a) => a
+                .iter()
+                .map(|v| {
+                    (
+                        v.as_str().map_or_else(|| v.to_string(), str::to_string),
+                        m.span().start,
+                    )
+                })
+                .collect(),
+            other => vec![(other.to_string(), m.span().start)],
+        };
+        for (n, off) in names {
+            match Method::parse(&n) {
+                Some(x) => methods.push(x),
+                None => {
+                    let all = ["exact", "rk45", "rk4", "euler"];
+                    let hint = did_you_mean(&n, &all)
+                        .map_or(String::new(), |b| format!(", did you mean '{b}'?"));
+                    let off = body_find(d.src.text, base + off, &n).unwrap_or(base + off);
+                    d.error(
+                        off,
+                        format!(
+                            "unknown method '{n}'{hint} (methods: {})",
+                            crate::experiment::method_names()
+                        ),
+                    );
+                }
+            }
+        }
+    }
+    if methods.is_empty() {
+        methods.push(Method::Exact);
+    }
+    let dt = positive(&raw.dt, "dt", 1e-3, base, d);
+    let t_end = positive(&raw.t_end, "t_end", 5.0, base, d);
+    let mut controllers = Vec::new();
+    for c in raw.controller.as_deref().unwrap_or(&[]) {
+        if let Err(e) = ControllerSpec::parse(c.get_ref()) {
+            d.error(at(c.span()), format!("controller '{}': {e}", c.get_ref()));
+        }
+        controllers.push(c.get_ref().clone());
+    }
+    if model.actuators.is_empty() {
+        if let Some(c) = raw.controller.as_deref().and_then(|c| c.first()) {
+            d.error(
+                at(c.span()),
+                format!(
+                    "model '{}' has no actuator, so it cannot take a controller",
+                    model.id
+                ),
+            );
+        }
+    }
+    let inputs = model.input_names();
+    // a name that must be one of `known` (an error at its span otherwise)
+    let mut known_name = |f: &Spanned<String>, what: &str, known: &[String]| {
+        if known.contains(f.get_ref()) {
+            Some(f.get_ref().clone())
+        } else {
+            d.error(
+                at(f.span()),
+                unknown_name(what, f.get_ref(), known, &model.id),
+            );
+            None
+        }
+    };
+    let from = raw
+        .from
+        .as_ref()
+        .and_then(|f| known_name(f, "input", &inputs));
+    let to = raw
+        .to
+        .as_ref()
+        .and_then(|f| known_name(f, "output", &out_names));
+    let f_min = positive(&raw.f_min, "f_min", 0.1, base, d);
+    let f_max = positive(&raw.f_max, "f_max", 100.0, base, d);
+    if f_max <= f_min {
+        if let Some(s) = raw.f_max.as_ref().or(raw.f_min.as_ref()) {
+            d.error(
+                at(s.span()),
+                format!("f_max ({f_max}) must be above f_min ({f_min})"),
+            );
+        }
+    }
+    let points = match &raw.points {
+        None => 400,
+        Some(p) if (2..=100_000).contains(p.get_ref()) => *p.get_ref() as usize,
+        Some(p) => {
+            d.error(
+                at(p.span()),
+                format!("points must be 2 .. 100000, got {}", p.get_ref()),
+            );
+            400
+        }
+    };
+    let title = raw.title.clone().unwrap_or_else(|| match kind {
+        ChartKind::Modes => format!("Modes of {}", model.title),
+        ChartKind::Bode => format!(
+            "{}: {} to {}",
+            model.title,
+            from.clone()
+                .unwrap_or_else(|| inputs.first().cloned().unwrap_or_default()),
+            to.clone()
+                .unwrap_or_else(|| out_names.first().cloned().unwrap_or_default())
+        ),
+        ChartKind::Simulate => model.title.clone(),
+    });
+    let mut spec = ChartSpec {
+        kind,
+        title,
+        model: model.clone(),
+        set,
+        simulation: Simulation {
+            roads,
+            initial,
+            outputs,
+            method: methods[0],
+            dt,
+            t_end,
+            controller: None,
+        },
+        methods,
+        controllers,
+        bode: BodeSpec {
+            from,
+            to,
+            f_min,
+            f_max,
+            points,
+        },
+        sliders: Vec::new(),
+    };
+    for s in raw.sliders.as_deref().unwrap_or(&[]) {
+        if let Some(sl) = slider(name, s, &spec, base, d) {
+            if spec.sliders.iter().any(|x| x.target == sl.target) {
+                d.error(at(s.span()), format!("two sliders for '{}'", sl.label));
+            } else {
+                spec.sliders.push(sl);
+            }
+        }
+    }
+    spec
+}
