@@ -87,7 +87,12 @@ fn huge_sample_counts_are_an_error_in_every_front_end() {
     ] {
         let (rc, err) = lab(args);
         assert_eq!(rc, 1, "{args:?}: {err}");
-        assert!(err.contains("samples are too many"), "{args:?}: {err}");
+        // the CLI's output budget (docs/limits.md) may refuse it first, before any solve
+        assert!(
+            err.contains("samples are too many") || err.contains("over the 268 MB budget"),
+            "{args:?}: {err}"
+        );
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
     }
     // what a pack's dt slider at its minimum 1e-300 asks of the core (the lab and `check`)
     for dt in [1e-300, 5e-324] {
