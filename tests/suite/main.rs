@@ -38,6 +38,7 @@ mod modal_forms;
 mod scenario_api;
 mod solver_conventions;
 mod solver_limits;
+mod tmux;
 mod tui_background;
 mod tui_e2e;
 mod tui_restore_e2e;

@@ -4,144 +4,17 @@
 //! Ctrl-\\ are keys, so these signals come from outside), SIGABRT and SIGSEGV (the process
 //! dies by the signal, exit code 128 + n, after the async-signal-safe restore). After each,
 //! `stty -a` must equal what it was before (so `icanon` and `echo` are back), the main screen
-//! must be shown and the cursor visible. Skipped (with a message) when tmux is not installed.
+//! must be shown and the cursor visible. Without tmux it fails under CI and is skipped with a note elsewhere.
 
-use std::path::{Path, PathBuf};
+use crate::tmux::Tmux;
 use std::process::Command;
-use std::time::{Duration, Instant};
-
-struct Tmux {
-    socket: String,
-    dir: PathBuf,
-}
-
-impl Tmux {
-    fn available() -> bool {
-        Command::new("tmux")
-            .arg("-V")
-            .output()
-            .map(|o| o.status.success())
-            .unwrap_or(false)
-    }
-
-    fn start(name: &str) -> Tmux {
-        let socket = format!("sl-restore-{}-{name}", std::process::id());
-        let dir = std::env::temp_dir().join(&socket);
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).expect("temp dir");
-        let t = Tmux { socket, dir };
-        let ok = t
-            .cmd(&[
-                "new-session",
-                "-d",
-                "-s",
-                "lab",
-                "-x",
-                "80",
-                "-y",
-                "24",
-                "env PS1='$ ' TERM=xterm-256color sh",
-            ])
-            .status
-            .success();
-        assert!(ok, "tmux new-session failed");
-        t
-    }
-
-    fn cmd(&self, args: &[&str]) -> std::process::Output {
-        Command::new("tmux")
-            .arg("-L")
-            .arg(&self.socket)
-            .args(args)
-            .output()
-            .expect("run tmux")
-    }
-
-    fn send(&self, keys: &[&str]) {
-        let mut a = vec!["send-keys", "-t", "lab"];
-        a.extend_from_slice(keys);
-        assert!(self.cmd(&a).status.success());
-    }
-
-    fn screen(&self) -> String {
-        String::from_utf8_lossy(&self.cmd(&["capture-pane", "-p", "-t", "lab"]).stdout).into_owned()
-    }
-
-    fn wait_for(&self, what: &str, secs: u64) -> String {
-        let t0 = Instant::now();
-        loop {
-            let s = self.screen();
-            if s.contains(what) {
-                return s;
-            }
-            if t0.elapsed() > Duration::from_secs(secs) {
-                panic!("timed out waiting for {what:?}; screen:\n{s}");
-            }
-            std::thread::sleep(Duration::from_millis(100));
-        }
-    }
-
-    fn wait_file(&self, name: &str, secs: u64) -> String {
-        let p = self.dir.join(name);
-        let t0 = Instant::now();
-        loop {
-            if let Ok(s) = std::fs::read_to_string(&p) {
-                if !s.is_empty() {
-                    return s;
-                }
-            }
-            if t0.elapsed() > Duration::from_secs(secs) {
-                panic!(
-                    "timed out waiting for {}; screen:\n{}",
-                    p.display(),
-                    self.screen()
-                );
-            }
-            std::thread::sleep(Duration::from_millis(100));
-        }
-    }
-
-    /// Types the command line that records `stty -a`, runs the lab (its pid in `pid`), and
-    /// records the exit code and `stty -a` again. No core files (`ulimit -c 0`).
-    fn run_lab(&self, bin: &Path) {
-        let d = self.dir.display();
-        let line = format!(
-            "ulimit -c 0; stty -a > {d}/before; sh -c 'echo $$ > {d}/pid; exec {} lab quarter-car'; echo $? > {d}/code; stty -a > {d}/after",
-            bin.display()
-        );
-        self.send(&[&line, "Enter"]);
-    }
-
-    fn format(&self, what: &str) -> String {
-        String::from_utf8_lossy(
-            &self
-                .cmd(&["display-message", "-p", "-t", "lab", what])
-                .stdout,
-        )
-        .trim()
-        .to_string()
-    }
-}
-
-impl Drop for Tmux {
-    fn drop(&mut self) {
-        let _ = self.cmd(&["kill-server"]);
-        let _ = std::fs::remove_dir_all(&self.dir);
-    }
-}
-
-/// The binary cargo built for this test run.
-fn binary() -> PathBuf {
-    PathBuf::from(env!("CARGO_BIN_EXE_suspension-lab"))
-}
 
 fn restored_after(sig: &str, code: &str) {
-    if !Tmux::available() {
-        eprintln!("SKIPPED: tmux is not installed (apt-get install tmux) - the {sig} terminal-restore test did not run");
+    if !Tmux::available_or_skip(&format!("tui_restore_e2e {sig}")) {
         return;
     }
-    let t = Tmux::start(&sig.to_lowercase());
-    t.run_lab(&binary());
+    let t = Tmux::start("restore", &sig.to_lowercase());
+    t.run_lab("ulimit -c 0; ");
     t.wait_for("Parameters of quarter-car", 30);
     assert_eq!(
         t.format("#{alternate_on}"),
