@@ -172,18 +172,8 @@ impl Builder<'_> {
             return Model {
                 id: raw.id.get_ref().clone(),
                 title: raw.title.clone(),
-                source: String::new(),
-                description: String::new(),
                 file: self.src.file.to_string(),
-                parameters: Vec::new(),
-                bodies: Vec::new(),
-                roads: Vec::new(),
-                springs: Vec::new(),
-                dampers: Vec::new(),
-                tyres: Vec::new(),
-                actuators: Vec::new(),
-                outputs: Vec::new(),
-                dofs: Vec::new(),
+                ..Model::default()
             };
         }
         if *raw.format_version.get_ref() != 1 {
@@ -208,13 +198,8 @@ impl Builder<'_> {
             file: self.src.file.to_string(),
             parameters: params.clone(),
             bodies,
-            roads: Vec::new(),
-            springs: Vec::new(),
-            dampers: Vec::new(),
-            tyres: Vec::new(),
-            actuators: Vec::new(),
-            outputs: Vec::new(),
-            dofs: Vec::new(),
+            // filled below: roads, elements, DOF order, outputs
+            ..Model::default()
         };
         self.roads(&raw, &params, &mut model);
         self.elements(&raw, &params, &mut model);

@@ -114,7 +114,8 @@ pub struct OutputDef {
 }
 
 /// A validated model. Numeric fields stay expressions so that parameters can change.
-#[derive(Debug, Clone)]
+/// (`Default` is the empty skeleton the builder fills; it is not a valid model.)
+#[derive(Debug, Clone, Default)]
 pub struct Model {
     pub id: String,
     pub title: String,
