@@ -339,10 +339,27 @@ impl Experiment {
                     jumps: jumps.clone(),
                 };
                 let x0 = &x0 + stationary_state(&ss.a, &ss.b, &sines)?;
-                let traj = solver
-                    .solve(&sys, &x0, s.dt, s.t_end)
+                if s.method == Method::Exact {
+                    // only the selected outputs, in modal form when the basis is trusted
+                    // (issue 11); the same samples as the exact solver's C X + D W
+                    let modal = crate::lti::ModalForm::new(&ss.a).ok();
+                    let out = solve::exact_outputs(
+                        &sys,
+                        modal.as_ref(),
+                        &sel.c,
+                        &sel.d,
+                        &x0,
+                        s.dt,
+                        s.t_end,
+                    )
                     .map_err(ExperimentError::from)?;
-                (traj, Vec::new(), ss.a.clone())
+                    (Solved::Outputs(out), Vec::new(), ss.a.clone())
+                } else {
+                    let traj = solver
+                        .solve(&sys, &x0, s.dt, s.t_end)
+                        .map_err(ExperimentError::from)?;
+                    (Solved::States(traj), Vec::new(), ss.a.clone())
+                }
             }
             Some(c) => {
                 let cl = control::closed_loop(mech, ss, c, &road).map_err(|e| match e {
@@ -377,7 +394,7 @@ impl Experiment {
                 let traj = cl.plant_trajectory(traj);
                 warnings.extend(cl.warnings.clone());
                 let a = cl.a_closed.clone();
-                (traj, forces, a)
+                (Solved::States(traj), forces, a)
             }
         };
         // the stability limit matters for the fixed-step methods only (an eigenvalue solve
@@ -407,7 +424,18 @@ impl Experiment {
                 ));
             }
         }
-        if let Some(t) = traj.diverged_at {
+        let (t_samples, y_rows, diverged_at) = match traj {
+            Solved::Outputs(o) => (o.t, o.y, o.diverged_at),
+            Solved::States(traj) => {
+                // outputs: Y = C X + D W
+                let y = &sel.c * &traj.x + &sel.d * &traj.w;
+                let rows = (0..y.nrows())
+                    .map(|i| y.row(i).iter().copied().collect())
+                    .collect();
+                (traj.t, rows, traj.diverged_at)
+            }
+        };
+        if let Some(t) = diverged_at {
             warnings.push(format!(
                 "the {} solution diverged at t = {} s (|x| > {:e}); the samples stop there",
                 s.method.name(),
@@ -415,8 +443,6 @@ impl Experiment {
                 solve::DIVERGENCE_BOUND
             ));
         }
-        // outputs: Y = C X + D W
-        let y = &sel.c * &traj.x + &sel.d * &traj.w;
         let dc = analysis::dc_gain(&sel);
         let w_end = {
             let mut w = DVector::zeros(n_in);
@@ -430,23 +456,30 @@ impl Experiment {
             .outputs
             .iter()
             .zip(&sel.output_units)
-            .enumerate()
-            .map(|(i, (n, u))| (n.clone(), u.clone(), y.row(i).iter().copied().collect()))
+            .zip(y_rows)
+            .map(|((n, u), y)| (n.clone(), u.clone(), y))
             .collect();
         Ok(Series {
             model: self.model.id.clone(),
             method: s.method,
             method_used,
-            t: traj.t,
+            t: t_samples,
             outputs,
             forces,
-            diverged_at: traj.diverged_at,
+            diverged_at,
             warnings,
             stability_limit,
             final_values,
             event: analysis::InputEvent::of(&s.roads, &s.initial),
         })
     }
+}
+
+/// A time response as the solvers return it: the states (then `Y = C X + D W`) or, from the
+/// modal exact solver, the outputs themselves.
+enum Solved {
+    States(solve::Trajectory),
+    Outputs(solve::Outputs),
 }
 
 /// The stationary state at t = 0 of `x' = A x + B w` driven by the sinusoids
