@@ -198,19 +198,17 @@ pub fn bode(
         return Err(LtiError::NotFinite);
     }
     let modal = ModalForm::new(&sys.a)?;
-    bode_with(sys, &modal, input, output, f_min, f_max, points)
+    bode_with(sys, &modal, (input, output), (f_min, f_max, points))
 }
 
-/// [`bode`] with the modal form of `sys.a` already computed (one eigendecomposition per slider
-/// move, shared with the time response and the modes).
+/// [`bode`] from `(input, output)` on the grid `(f_min, f_max, points)`, with the modal form of
+/// `sys.a` already computed (one eigendecomposition per slider move, shared with the time
+/// response and the modes).
 pub fn bode_with(
     sys: &StateSpace,
     modal: &ModalForm,
-    input: usize,
-    output: usize,
-    f_min: f64,
-    f_max: f64,
-    points: usize,
+    (input, output): (usize, usize),
+    (f_min, f_max, points): (f64, f64, usize),
 ) -> Result<FrequencyResponse, LtiError> {
     if !sys.is_finite() {
         return Err(LtiError::NotFinite);

@@ -597,7 +597,7 @@ pub fn slider_rerun(model: &Arc<Model>, param: usize, value: f64) -> Result<f64,
     )
     .map_err(|e| ExperimentError::Numerics(e.to_string()))?;
     let y: Vec<f64> = out.y.into_iter().flatten().collect();
-    let fr = analysis::bode_with(&ss, &modal, 0, 0, 0.1, 100.0, 400)
+    let fr = analysis::bode_with(&ss, &modal, (0, 0), (0.1, 100.0, 400))
         .map_err(|e| ExperimentError::Numerics(e.to_string()))?;
     let modes =
         analysis::modes(&mech, &ss).map_err(|e| ExperimentError::Numerics(e.to_string()))?;
