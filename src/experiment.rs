@@ -127,12 +127,95 @@ pub enum ExperimentError {
     /// The time integration failed.
     #[error(transparent)]
     Solve(#[from] solve::SolveError),
-    #[error("{0}")]
-    Input(String),
-    #[error("{0}")]
-    Numerics(String),
-    #[error("{0}")]
-    Unstable(String),
+    /// What was asked for is not valid (a name, a number, a road, a controller).
+    #[error(transparent)]
+    Input(#[from] InputError),
+    /// A numerical step has no answer at these values.
+    #[error(transparent)]
+    Numerics(#[from] NumericsError),
+    /// A controlled loop cannot run; `label` names the controller in a comparison.
+    #[error("{}{cause}", .label.as_ref().map(|l| format!("{l}: ")).unwrap_or_default())]
+    Unstable {
+        label: Option<String>,
+        #[source]
+        cause: UnstableCause,
+    },
+}
+
+impl ExperimentError {
+    /// This error with `label` (a controller's) in front, when it is about a controlled loop.
+    pub fn labelled(self, label: &str) -> ExperimentError {
+        match self {
+            ExperimentError::Unstable { cause, .. } => ExperimentError::Unstable {
+                label: Some(label.to_string()),
+                cause,
+            },
+            other => other,
+        }
+    }
+}
+
+/// What is wrong with the experiment asked for.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum InputError {
+    /// A name the model does not have (`kind`: "parameter", "output", …); `message` says
+    /// which names there are.
+    #[error("{message}")]
+    Unknown {
+        kind: &'static str,
+        name: String,
+        message: String,
+    },
+    /// A value that must be finite (`what`: "parameter 'c'", "initial body", …).
+    #[error("{what} must be finite")]
+    NotFinite { what: String },
+    #[error("dt must be > 0, got {0}")]
+    BadStep(f64),
+    #[error("t_end must be > 0, got {0}")]
+    BadEnd(f64),
+    /// Too many samples, or a bad dt/t_end pair, as the solver counts them.
+    #[error(transparent)]
+    Samples(solve::SolveError),
+    #[error("frequency range must satisfy 0 < f_min < f_max, got {0} .. {1}")]
+    BadFrequencyRange(f64, f64),
+    #[error("points must be 2..100000, got {0}")]
+    BadPoints(usize),
+    #[error("the model has no inputs or outputs")]
+    NoInputsOrOutputs,
+    #[error(transparent)]
+    Road(#[from] crate::road::RoadError),
+    /// The controller's text or names are wrong (or its outputs for a comparison).
+    #[error(transparent)]
+    Controller(control::ControlError),
+}
+
+/// A numerical result that does not exist at these values.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum NumericsError {
+    #[error("the state-space matrices are not finite")]
+    NotFinite,
+    /// A random road's sinusoid at `freq_hz` meets an undamped mode.
+    #[error("a mode at {} Hz is undamped: a random road has no stationary state", crate::fmt_sig(*.freq_hz, 4))]
+    NoStationaryState { freq_hz: f64 },
+    #[error("the stationary state of the random road is not finite (an undamped mode)")]
+    StationaryNotFinite,
+    /// A broken invariant of the program, not of the student's input.
+    #[error("internal: {0}")]
+    Internal(&'static str),
+}
+
+/// Why a controlled loop cannot run.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum UnstableCause {
+    /// The closed loop is unstable or LQR has no solution.
+    #[error(transparent)]
+    Loop(control::ControlError),
+    /// The numerical solution of the loop diverged at `t` s.
+    #[error("the {} solution diverged at t = {} s; use a smaller dt or lower the gains", .method.name(), crate::fmt_sig(*.t, 4))]
+    Diverged { method: Method, t: f64 },
 }
 
 /// One experiment: model + parameter values + kind. Keeps a cache of the sampled road so that
@@ -168,11 +251,16 @@ impl Experiment {
         let i = self
             .model
             .param_index(name)
-            .ok_or_else(|| ExperimentError::Input(self.model.unknown_param(name)))?;
+            .ok_or_else(|| InputError::Unknown {
+                kind: "parameter",
+                name: name.to_string(),
+                message: self.model.unknown_param(name),
+            })?;
         if !value.is_finite() {
-            return Err(ExperimentError::Input(format!(
-                "parameter '{name}' must be finite"
-            )));
+            return Err(InputError::NotFinite {
+                what: format!("parameter '{name}'"),
+            }
+            .into());
         }
         self.params[i] = value;
         Ok(())
@@ -183,9 +271,7 @@ impl Experiment {
         let mech = mechanics::assemble(&self.model, &self.params).map_err(ExperimentError::from)?;
         let ss = StateSpace::from_mechanics(&mech).map_err(ExperimentError::from)?;
         if !ss.is_finite() {
-            return Err(ExperimentError::Numerics(
-                "the state-space matrices are not finite".into(),
-            ));
+            return Err(NumericsError::NotFinite.into());
         }
         Ok((mech, ss))
     }
@@ -215,32 +301,20 @@ impl Experiment {
         };
         for o in &out_names {
             if ss.output_index(o).is_none() {
-                return Err(ExperimentError::Input(unknown(
-                    "output",
-                    o,
-                    &ss.outputs,
-                    &self.model.id,
-                )));
+                return Err(unknown_name("output", o, &ss.outputs, &self.model.id).into());
             }
         }
         let sel = ss
             .select_outputs(&out_names)
-            .ok_or_else(|| ExperimentError::Input("bad outputs".into()))?;
+            .ok_or(NumericsError::Internal("outputs checked above"))?;
         if !(s.dt > 0.0 && s.dt.is_finite()) {
-            return Err(ExperimentError::Input(format!(
-                "dt must be > 0, got {}",
-                s.dt
-            )));
+            return Err(InputError::BadStep(s.dt).into());
         }
         if !(s.t_end > 0.0 && s.t_end.is_finite()) {
-            return Err(ExperimentError::Input(format!(
-                "t_end must be > 0, got {}",
-                s.t_end
-            )));
+            return Err(InputError::BadEnd(s.t_end).into());
         }
         // checked: a count from user numbers never overflows (issue 10)
-        let count = solve::sample_count(s.dt, s.t_end)
-            .map_err(|e| ExperimentError::Input(e.to_string()))?;
+        let count = solve::sample_count(s.dt, s.t_end).map_err(InputError::Samples)?;
         // road samples (cached across slider moves)
         let key = (
             mech.road_x.clone(),
@@ -260,7 +334,7 @@ impl Experiment {
                 &mech.road_x,
                 &mech.road_y,
             )
-            .map_err(|e| ExperimentError::Input(e.0))?;
+            .map_err(InputError::Road)?;
             let mut samples = DMatrix::zeros(ss.n_road, count);
             let mut buf = vec![0.0; ss.n_road];
             for k in 0..count {
@@ -274,7 +348,7 @@ impl Experiment {
         let cache = self
             .road_cache
             .as_ref()
-            .ok_or_else(|| ExperimentError::Numerics("road cache".into()))?;
+            .ok_or(NumericsError::Internal("the road cache is filled above"))?;
         let dt = s.dt;
         let n_road = ss.n_road;
         let n_in = ss.inputs.len();
@@ -309,13 +383,15 @@ impl Experiment {
         let n = ss.n_states();
         let mut x0 = DVector::zeros(n);
         for (name, v) in &s.initial {
-            let i = ss.states.iter().position(|st| st == name).ok_or_else(|| {
-                ExperimentError::Input(unknown("DOF or state", name, &ss.states, &self.model.id))
-            })?;
+            let i =
+                ss.states.iter().position(|st| st == name).ok_or_else(|| {
+                    unknown_name("DOF or state", name, &ss.states, &self.model.id)
+                })?;
             if !v.is_finite() {
-                return Err(ExperimentError::Input(format!(
-                    "initial {name} must be finite"
-                )));
+                return Err(InputError::NotFinite {
+                    what: format!("initial {name}"),
+                }
+                .into());
             }
             x0[i] = *v;
         }
@@ -363,8 +439,11 @@ impl Experiment {
             }
             Some(c) => {
                 let cl = control::closed_loop(mech, ss, c, &road).map_err(|e| match e {
-                    control::ControlError::Spec(m) => ExperimentError::Input(m),
-                    other => ExperimentError::Unstable(other.to_string()),
+                    e @ control::ControlError::Spec(_) => InputError::Controller(e).into(),
+                    other => ExperimentError::Unstable {
+                        label: None,
+                        cause: UnstableCause::Loop(other),
+                    },
                 })?;
                 let sys = WithJumps {
                     sys: cl.dynamics(),
@@ -506,10 +585,9 @@ pub fn stationary_state(
             m[(i, i)] += Complex::new(0.0, *w);
         }
         let sol = m.lu().solve(&bw).ok_or_else(|| {
-            ExperimentError::Numerics(format!(
-                "a mode at {} Hz is undamped: a random road has no stationary state",
-                crate::fmt_sig(w / std::f64::consts::TAU, 4)
-            ))
+            ExperimentError::from(NumericsError::NoStationaryState {
+                freq_hz: w / std::f64::consts::TAU,
+            })
         })?;
         for i in 0..n {
             x[i] += sol[i].re;
@@ -518,9 +596,7 @@ pub fn stationary_state(
     if x.iter().all(|v| v.is_finite()) {
         Ok(x)
     } else {
-        Err(ExperimentError::Numerics(
-            "the stationary state of the random road is not finite (an undamped mode)".into(),
-        ))
+        Err(NumericsError::StationaryNotFinite.into())
     }
 }
 
@@ -529,36 +605,37 @@ pub fn run_bode(ss: &StateSpace, b: &BodeSpec) -> Result<FrequencyResponse, Expe
     let input = match &b.from {
         Some(n) => ss
             .input_index(n)
-            .ok_or_else(|| ExperimentError::Input(unknown("input", n, &ss.inputs, "")))?,
+            .ok_or_else(|| unknown_name("input", n, &ss.inputs, ""))?,
         None => 0,
     };
     let output = match &b.to {
         Some(n) => ss
             .output_index(n)
-            .ok_or_else(|| ExperimentError::Input(unknown("output", n, &ss.outputs, "")))?,
+            .ok_or_else(|| unknown_name("output", n, &ss.outputs, ""))?,
         None => 0,
     };
     if ss.outputs.is_empty() || ss.inputs.is_empty() {
-        return Err(ExperimentError::Input(
-            "the model has no inputs or outputs".into(),
-        ));
+        return Err(InputError::NoInputsOrOutputs.into());
     }
     if !(b.f_min > 0.0 && b.f_max > b.f_min && b.f_max.is_finite()) {
-        return Err(ExperimentError::Input(format!(
-            "frequency range must satisfy 0 < f_min < f_max, got {} .. {}",
-            b.f_min, b.f_max
-        )));
+        return Err(InputError::BadFrequencyRange(b.f_min, b.f_max).into());
     }
     if !(2..=100_000).contains(&b.points) {
-        return Err(ExperimentError::Input(format!(
-            "points must be 2..100000, got {}",
-            b.points
-        )));
+        return Err(InputError::BadPoints(b.points).into());
     }
     analysis::bode(ss, input, output, b.f_min, b.f_max, b.points).map_err(ExperimentError::from)
 }
 
 pub use crate::diag::unknown;
+
+/// [`InputError::Unknown`] for `name` of `kind` among `known` (with [`unknown`]'s message).
+fn unknown_name(kind: &'static str, name: &str, known: &[String], model: &str) -> InputError {
+    InputError::Unknown {
+        kind,
+        name: name.to_string(),
+        message: unknown(kind, name, known, model),
+    }
+}
 
 /// The work of one slider move, timed by `bench` and the criterion benchmark: re-assemble with
 /// one parameter changed, an exact step response over 5 s at 1 kHz, a 400-point Bode plot and
@@ -583,8 +660,7 @@ pub fn slider_rerun(model: &Arc<Model>, param: usize, value: f64) -> Result<f64,
         input: &road,
     };
     // one eigendecomposition for the time response and the Bode plot
-    let modal =
-        crate::lti::ModalForm::new(&ss.a).map_err(|e| ExperimentError::Numerics(e.to_string()))?;
+    let modal = crate::lti::ModalForm::new(&ss.a).map_err(ExperimentError::from)?;
     let (c0, d0) = (ss.c.rows(0, 1).into_owned(), ss.d.rows(0, 1).into_owned());
     let out = solve::exact_outputs(
         &sys,
@@ -595,12 +671,11 @@ pub fn slider_rerun(model: &Arc<Model>, param: usize, value: f64) -> Result<f64,
         1e-3,
         5.0,
     )
-    .map_err(|e| ExperimentError::Numerics(e.to_string()))?;
+    .map_err(ExperimentError::from)?;
     let y: Vec<f64> = out.y.into_iter().flatten().collect();
     let fr = analysis::bode_with(&ss, &modal, (0, 0), (0.1, 100.0, 400))
-        .map_err(|e| ExperimentError::Numerics(e.to_string()))?;
-    let modes =
-        analysis::modes(&mech, &ss).map_err(|e| ExperimentError::Numerics(e.to_string()))?;
+        .map_err(ExperimentError::from)?;
+    let modes = analysis::modes(&mech, &ss).map_err(ExperimentError::from)?;
     Ok(y.iter().sum::<f64>() + fr.magnitude_db.iter().sum::<f64>() + modes.undamped[0].freq_hz)
 }
 

@@ -222,6 +222,8 @@ impl fmt::Display for RoadError {
     }
 }
 
+impl std::error::Error for RoadError {}
+
 /// The keys each kind takes (required first), for messages and `--help`.
 pub const KINDS: &[(&str, &[&str], &str)] = &[
     ("step", &["height", "at"], "step:height=0.05,at=0.5"),

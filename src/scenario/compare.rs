@@ -25,7 +25,10 @@ pub use crate::control::compare::{
     GRAVITY,
 };
 use crate::control::ControllerSpec;
-use crate::experiment::{Experiment, ExperimentError, Kind, Outcome, Series, Simulation};
+use crate::experiment::{
+    Experiment, ExperimentError, InputError, Kind, NumericsError, Outcome, Series, Simulation,
+    UnstableCause,
+};
 use crate::model::Model;
 use crate::road::RoadSpec;
 use crate::solve::Method;
@@ -190,7 +193,7 @@ pub fn compare(
     probe.params = params.to_vec();
     let (mech, ss) = probe.system()?;
     let mut outs = metric_outputs(&model.id, &ss.outputs)
-        .map_err(|e| ExperimentError::Input(e.to_string()))?;
+        .map_err(|e| ExperimentError::from(InputError::Controller(e)))?;
     tire_loads(&mech, &mut outs);
     let event = analysis::InputEvent::of(&spec.roads, &[]);
     let mut wanted = vec![outs.body_accel.clone(), outs.body.clone()];
@@ -214,21 +217,17 @@ pub fn compare(
         let mut e = Experiment::new(model.clone(), Kind::Simulate(sim));
         e.params = params.to_vec();
         let label = c.map(|c| c.label()).unwrap_or_else(|| "passive".into());
-        let Outcome::Series(s) = e.run().map_err(|err| match err {
-            ExperimentError::Unstable(m) => ExperimentError::Unstable(format!("{label}: {m}")),
-            other => other,
-        })?
-        else {
-            return Err(ExperimentError::Numerics(
-                "internal: compare expected a time response".into(),
-            ));
+        let Outcome::Series(s) = e.run().map_err(|err| err.labelled(&label))? else {
+            return Err(NumericsError::Internal("compare expected a time response").into());
         };
         if let Some(t) = s.diverged_at {
-            return Err(ExperimentError::Unstable(format!(
-                "{label}: the {} solution diverged at t = {} s; use a smaller dt or lower the gains",
-                s.method.name(),
-                crate::fmt_sig(t, 4)
-            )));
+            return Err(ExperimentError::Unstable {
+                label: Some(label),
+                cause: UnstableCause::Diverged {
+                    method: s.method,
+                    t,
+                },
+            });
         }
         // unique labels ("lqr", "lqr #2")
         let mut l = label.clone();

@@ -118,14 +118,9 @@ fn run_all(
     }
     let comparison = compare.then(|| comparison_rows(experiment, &results));
     let result = if results.len() == 1 {
-        results
-            .remove(0)
-            .1
-            .map_err(|e| crate::experiment::ExperimentError::Numerics(e).to_string())
+        results.remove(0).1
     } else {
-        merge_runs(results)
-            .map(Outcome::Series)
-            .map_err(|e| crate::experiment::ExperimentError::Numerics(e).to_string())
+        merge_runs(results).map(Outcome::Series)
     };
     (result, comparison)
 }
