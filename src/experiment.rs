@@ -328,13 +328,15 @@ impl Experiment {
             None => true,
         };
         if fresh {
-            let set = RoadSet::new(
+            let mut set = RoadSet::new(
                 &s.roads,
                 &ss.inputs[..ss.n_road],
                 &mech.road_x,
                 &mech.road_y,
             )
             .map_err(InputError::Road)?;
+            // random roads: one table per track over the run (issue 11), with a step of margin
+            set.tabulate(-s.dt, s.t_end + s.dt);
             let mut samples = DMatrix::zeros(ss.n_road, count);
             let mut buf = vec![0.0; ss.n_road];
             for k in 0..count {

@@ -10,6 +10,9 @@ use nalgebra::Complex;
 use std::f64::consts::TAU;
 use std::fmt;
 
+mod table;
+pub use table::{RoadTable, NODES_PER_WAVELENGTH};
+
 /// ISO 8608 classes A–H: geometric-mean displacement PSD at n0 = 0.1 cycle/m, in m³.
 pub const ISO8608_GD0: [f64; 8] = [
     16e-6, 64e-6, 256e-6, 1024e-6, 4096e-6, 16384e-6, 65536e-6, 262144e-6,
@@ -373,6 +376,10 @@ pub struct RoadSet {
     profiles: Vec<Profile>,
     /// Independent random profiles for each lateral track (left/right wheels).
     track_profiles: Vec<Vec<Option<Profile>>>,
+    /// The random roads tabulated by [`RoadSet::tabulate`], and for each (profile, input) the
+    /// table it reads (the rear wheels read their track's table shifted by their delay).
+    tables: Vec<RoadTable>,
+    table_of: Vec<Vec<Option<usize>>>,
 }
 
 impl RoadSet {
@@ -431,8 +438,46 @@ impl RoadSet {
         Ok(RoadSet {
             routes,
             profiles: specs.iter().map(|s| s.profile.clone()).collect(),
+            table_of: vec![vec![None; inputs.len()]; specs.len()],
             track_profiles,
+            tables: Vec::new(),
         })
+    }
+
+    /// Tabulates every random road once as height against distance ([`RoadTable`]) over the
+    /// distances the inputs reach for `t ∈ [t_min, t_max]` (each input at `speed·(t − delay)`):
+    /// one table per track, which the rear wheels read shifted. [`RoadSet::eval`] then reads
+    /// the tables (within [`RoadTable::error_bound`] of the cosine sums) and falls back to the
+    /// sums outside them.
+    pub fn tabulate(&mut self, t_min: f64, t_max: f64) {
+        self.tables.clear();
+        let mut roads: Vec<(RandomRoad, f64, f64)> = Vec::new();
+        for (i, routes) in self.routes.iter().enumerate() {
+            for &(pi, d) in routes {
+                let prof = self.track_profiles[pi][i]
+                    .as_ref()
+                    .unwrap_or(&self.profiles[pi]);
+                let Profile::Random(r) = prof else { continue };
+                let (lo, hi) = (r.speed * (t_min - d), r.speed * (t_max - d));
+                let (lo, hi) = (lo.min(hi), lo.max(hi));
+                let slot = match roads.iter().position(|(q, _, _)| q == r) {
+                    Some(k) => {
+                        roads[k].1 = roads[k].1.min(lo);
+                        roads[k].2 = roads[k].2.max(hi);
+                        k
+                    }
+                    None => {
+                        roads.push((r.clone(), lo, hi));
+                        roads.len() - 1
+                    }
+                };
+                self.table_of[pi][i] = Some(slot);
+            }
+        }
+        self.tables = roads
+            .iter()
+            .map(|(r, lo, hi)| RoadTable::new(r, *lo, *hi))
+            .collect();
     }
 
     /// Writes the road displacements at time `t` into `out` (one per input).
@@ -444,6 +489,15 @@ impl RoadSet {
                     let prof = self.track_profiles[*p][i]
                         .as_ref()
                         .unwrap_or(&self.profiles[*p]);
+                    if let (Some(k), Profile::Random(road)) = (self.table_of[*p][i], prof) {
+                        if let Some(z) = self
+                            .tables
+                            .get(k)
+                            .and_then(|tb| tb.at(road.speed * (t - d)))
+                        {
+                            return z;
+                        }
+                    }
                     prof.value(t - d)
                 })
                 .sum();

@@ -1,0 +1,152 @@
+//! A random road tabulated once as height against distance, read by a cubic Hermite
+//! interpolant: no solver stage re-evaluates the 200 cosines of [`RandomRoad::at_distance`].
+
+use super::RandomRoad;
+use std::f64::consts::TAU;
+
+/// Nodes per wavelength of the road's shortest band (`1/n_max`): `Δs = 1/(40·n_max)`.
+pub const NODES_PER_WAVELENGTH: f64 = 40.0;
+
+/// How many nodes the band phases are advanced by rotation before they are recomputed from
+/// `sin`/`cos` (keeps the recurrence's round-off at ~`256·ε`).
+const REANCHOR: usize = 256;
+
+/// `z(s)` and `Δs·z'(s)` at the nodes `s_k = s₀ + kΔs` of one [`RandomRoad`], and the cubic
+/// Hermite interpolant between them: on `[s_k, s_{k+1}]`, with `u = (s − s_k)/Δs`,
+///
+/// `p(s) = h₀₀(u) z_k + h₁₀(u) Δs z'_k + h₀₁(u) z_{k+1} + h₁₁(u) Δs z'_{k+1}`,
+/// `h₀₀ = 2u³ − 3u² + 1`, `h₁₀ = u³ − 2u² + u`, `h₀₁ = −2u³ + 3u²`, `h₁₁ = u³ − u²`.
+///
+/// `p` is C¹ (no kinks: RK4 keeps its order, rk45 its step size) and its error is
+/// `|z(s) − p(s)| ≤ Δs⁴/384 · max|z⁗| ≤ Δs⁴/384 · Σ_i A_i (2π n_i)⁴` ([`RoadTable::error_bound`]),
+/// the Hermite remainder `z⁗(ξ)/4! · (s − s_k)²(s − s_{k+1})²` at its worst point `u = ½`.
+/// With `Δs = 1/(40 n_max)` a band at `n_max` is off by at most `(2π/40)⁴/384 ≈ 1.6·10⁻⁶` of
+/// its amplitude.
+///
+/// The nodes come from the band phasors `e^{jθ_i(s_k)}`, `θ_i(s) = 2π n_i s + φ_i`, advanced
+/// node to node by the rotation `e^{j 2π n_i Δs}` and recomputed every 256 nodes:
+/// `z_k = Σ A_i cos θ_i`, `Δs z'_k = −Δs Σ A_i 2π n_i sin θ_i`.
+///
+/// Reference: de Boor, *A Practical Guide to Splines*, ch. IV (cubic Hermite error bound).
+#[derive(Debug, Clone)]
+pub struct RoadTable {
+    s0: f64,
+    ds: f64,
+    z: Vec<f64>,
+    /// `Δs·z'(s_k)`.
+    dz: Vec<f64>,
+    bound: f64,
+}
+
+impl RoadTable {
+    /// Tabulates `road` over at least `[s_min, s_max]` m (two nodes of margin each side).
+    pub fn new(road: &RandomRoad, s_min: f64, s_max: f64) -> RoadTable {
+        let n_max = road.bands.iter().map(|b| b.0).fold(0.0, f64::max).max(1e-9);
+        let ds = 1.0 / (NODES_PER_WAVELENGTH * n_max);
+        let s0 = s_min - 2.0 * ds;
+        let nodes = (((s_max - s_min) / ds).ceil().max(0.0) as usize) + 5;
+        let (mut z, mut dz) = (vec![0.0; nodes], vec![0.0; nodes]);
+        let nb = road.bands.len();
+        let amp: Vec<f64> = road.bands.iter().map(|b| b.1).collect();
+        // Δs·z' weights: −A_i 2π n_i Δs
+        let slope: Vec<f64> = road.bands.iter().map(|b| -b.1 * TAU * b.0 * ds).collect();
+        let rot: Vec<(f64, f64)> = road
+            .bands
+            .iter()
+            .map(|b| (TAU * b.0 * ds).sin_cos())
+            .collect();
+        let (mut c, mut s) = (vec![0.0; nb], vec![0.0; nb]);
+        for k in 0..nodes {
+            if k % REANCHOR == 0 {
+                let sk = s0 + k as f64 * ds;
+                for (i, b) in road.bands.iter().enumerate() {
+                    (s[i], c[i]) = (TAU * b.0 * sk + b.2).sin_cos();
+                }
+            }
+            let (mut zk, mut dzk) = (0.0, 0.0);
+            for i in 0..nb {
+                zk += amp[i] * c[i];
+                dzk += slope[i] * s[i];
+                let (sr, cr) = rot[i];
+                let (ci, si) = (c[i], s[i]);
+                c[i] = ci * cr - si * sr;
+                s[i] = ci * sr + si * cr;
+            }
+            z[k] = zk;
+            dz[k] = dzk;
+        }
+        let bound = ds.powi(4) / 384.0
+            * road
+                .bands
+                .iter()
+                .map(|b| b.1 * (TAU * b.0).powi(4))
+                .sum::<f64>();
+        RoadTable {
+            s0,
+            ds,
+            z,
+            dz,
+            bound,
+        }
+    }
+
+    /// The interpolated height at distance `s` m, or `None` outside the table.
+    pub fn at(&self, s: f64) -> Option<f64> {
+        let x = (s - self.s0) / self.ds;
+        if !(x >= 0.0) {
+            return None;
+        }
+        let k = x as usize;
+        if k + 1 >= self.z.len() {
+            return None;
+        }
+        let u = x - k as f64;
+        let (u2, u3) = (u * u, u * u * u);
+        Some(
+            (2.0 * u3 - 3.0 * u2 + 1.0) * self.z[k]
+                + (u3 - 2.0 * u2 + u) * self.dz[k]
+                + (3.0 * u2 - 2.0 * u3) * self.z[k + 1]
+                + (u3 - u2) * self.dz[k + 1],
+        )
+    }
+
+    /// The bound on `|z(s) − p(s)|` inside the table, m (see the type's documentation).
+    pub fn error_bound(&self) -> f64 {
+        self.bound
+    }
+
+    /// The node spacing Δs, m.
+    pub fn spacing(&self) -> f64 {
+        self.ds
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The table against the cosine sum on a fine grid of distances (off the nodes too): the
+    /// error stays inside the stated bound, and the bound is small against the road's height.
+    #[test]
+    fn table_matches_the_cosine_sum_within_its_bound() {
+        for class in [0, 2, 7] {
+            let r = RandomRoad::new(class, 20.0, 3);
+            let t = RoadTable::new(&r, -3.0, 120.0);
+            let mut worst = 0.0f64;
+            for i in 0..=200_000 {
+                let s = -3.0 + 123.0 * i as f64 / 200_000.0;
+                let e = (t.at(s).unwrap() - r.at_distance(s)).abs();
+                worst = worst.max(e);
+            }
+            assert!(worst <= t.error_bound(), "{worst} > {}", t.error_bound());
+            let sd = r.variance().sqrt();
+            assert!(
+                t.error_bound() < 1e-5 * sd,
+                "bound {} vs sd {sd}",
+                t.error_bound()
+            );
+            assert!(t.at(-3.0 - 3.0 * t.spacing()).is_none());
+            assert!(t.at(130.0).is_none());
+        }
+    }
+}
