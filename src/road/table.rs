@@ -93,7 +93,8 @@ impl RoadTable {
     /// The interpolated height at distance `s` m, or `None` outside the table.
     pub fn at(&self, s: f64) -> Option<f64> {
         let x = (s - self.s0) / self.ds;
-        if !(x >= 0.0) {
+        // NaN and negative x are outside
+        if x.is_nan() || x < 0.0 {
             return None;
         }
         let k = x as usize;
