@@ -94,8 +94,11 @@ fn ui_frame(c: &mut Criterion) {
             let mut app = app.in_background_gated(Some(held));
             let mut terminal = Terminal::new(TestBackend::new(120, 40)).expect("test terminal");
             let mut right = true;
+            // a filter on the other group skips the closure: no key was pressed then
+            let mut pressed = false;
             g.bench_function(format!("{model}/{name}"), |b| {
                 b.iter(|| {
+                    pressed = true;
                     let code = if right { KeyCode::Right } else { KeyCode::Left };
                     right = !right;
                     handle_key(&mut app, KeyEvent::new(code, KeyModifiers::NONE));
@@ -104,7 +107,10 @@ fn ui_frame(c: &mut Criterion) {
                     black_box(terminal.backend().buffer().area.width)
                 })
             });
-            assert!(app.busy(), "{model} {name}: the solve stayed in flight");
+            assert!(
+                !pressed || app.busy(),
+                "{model} {name}: the solve stayed in flight"
+            );
             drop(gate);
             app.settle();
         }

@@ -456,26 +456,55 @@ impl Experiment {
                 if let (false, Some((a_cl, b_cl))) = (sines.is_empty(), cl.dynamics().linear()) {
                     x0 += stationary_state(a_cl, b_cl, &sines)?;
                 }
-                let mut traj = solver
-                    .solve(&sys, &x0, s.dt, s.t_end)
-                    .map_err(ExperimentError::from)?;
-                // the exact solver is linear: when a force limit is reached, re-solve the
-                // saturated loop with rk45 (and say so)
                 if s.method == Method::Exact {
-                    if let Some(msg) = cl.limit_exceeded(&traj) {
-                        warnings.push(msg);
-                        method_used = Method::Rk45;
-                        traj = method_used
-                            .solver()
-                            .solve(&sys, &x0, s.dt, s.t_end)
-                            .map_err(ExperimentError::from)?;
+                    // the linear loop in modal form, the selected outputs and the commanded
+                    // forces only (issue 11); kept when no force reaches its limit
+                    let (rows_c, rows_d) = cl.output_rows(&sel.c, &sel.d);
+                    let modal = cl
+                        .dynamics()
+                        .linear()
+                        .and_then(|(a, _)| crate::lti::ModalForm::new(a).ok());
+                    let mut out = solve::exact_outputs(
+                        &sys,
+                        modal.as_ref(),
+                        &rows_c,
+                        &rows_d,
+                        &x0,
+                        s.dt,
+                        s.t_end,
+                    )
+                    .map_err(ExperimentError::from)?;
+                    let cmd = out.y.split_off(sel.c.nrows());
+                    match cl.limit_exceeded_in(&out.t, &cmd) {
+                        None => {
+                            warnings.extend(cl.warnings.clone());
+                            let forces = cl.actuator_names.iter().cloned().zip(cmd).collect();
+                            (Solved::Outputs(out), forces, cl.a_closed.clone())
+                        }
+                        Some(msg) => {
+                            // the exact solver is linear: re-solve the saturated loop with
+                            // rk45 (and say so)
+                            warnings.push(msg);
+                            method_used = Method::Rk45;
+                            let traj = method_used
+                                .solver()
+                                .solve(&sys, &x0, s.dt, s.t_end)
+                                .map_err(ExperimentError::from)?;
+                            let forces = cl.forces(&traj);
+                            warnings.extend(cl.warnings.clone());
+                            let traj = cl.plant_trajectory(traj);
+                            (Solved::States(traj), forces, cl.a_closed.clone())
+                        }
                     }
+                } else {
+                    let traj = solver
+                        .solve(&sys, &x0, s.dt, s.t_end)
+                        .map_err(ExperimentError::from)?;
+                    let forces = cl.forces(&traj);
+                    let traj = cl.plant_trajectory(traj);
+                    warnings.extend(cl.warnings.clone());
+                    (Solved::States(traj), forces, cl.a_closed.clone())
                 }
-                let forces = cl.forces(&traj);
-                let traj = cl.plant_trajectory(traj);
-                warnings.extend(cl.warnings.clone());
-                let a = cl.a_closed.clone();
-                (Solved::States(traj), forces, a)
             }
         };
         // the stability limit matters for the fixed-step methods only (an eigenvalue solve

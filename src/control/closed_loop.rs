@@ -64,39 +64,87 @@ impl Dynamics for ClosedDyn<'_> {
         (self.road)(t, w)
     }
     fn deriv(&self, t: f64, x: &DVector<f64>, dx: &mut DVector<f64>) {
-        let mut w = DVector::zeros(self.b_cl.ncols());
-        (self.road)(t, &mut w);
-        if !self.saturating() {
-            dx.gemv(1.0, &self.a_cl, x, 0.0);
-            dx.gemv(1.0, &self.b_cl, &w, 1.0);
-            return;
-        }
-        let (cmd, u) = self.forces_at(x, &w);
-        let mut wu = w.clone();
-        for j in 0..u.len() {
-            wu[self.nr + j] = u[j];
-        }
-        let xp = x.rows(0, self.n);
-        let plant = &self.a * xp + &self.b * &wu;
-        dx.rows_mut(0, self.n).copy_from(&plant);
-        if let Some(p) = &self.pid {
-            let e = p.c.dot(&xp) + p.dr.dot(&w) + p.du * u[p.act];
-            let y = p.c.dot(&xp) + p.dy.dot(&w) + p.du * u[p.act];
-            if let Some(i) = p.integ {
-                // clamping anti-windup: freeze ξ while saturated and e would deepen it
-                let push = p.ui * e;
-                let frozen =
-                    (cmd[p.act] > u[p.act] && push > 0.0) || (cmd[p.act] < u[p.act] && push < 0.0);
-                dx[i] = if frozen { 0.0 } else { e };
+        // per-thread scratch vectors: no allocation per right-hand-side call (issue 11)
+        SCRATCH.with(|cell| {
+            let s = &mut *cell.borrow_mut();
+            s.fit(self.b_cl.ncols(), self.f.nrows());
+            s.w.fill(0.0);
+            (self.road)(t, &mut s.w);
+            if !self.saturating() {
+                dx.gemv(1.0, &self.a_cl, x, 0.0);
+                dx.gemv(1.0, &self.b_cl, &s.w, 1.0);
+                return;
             }
-            if let Some(i) = p.filt {
-                dx[i] = (y - x[i]) / p.tf;
+            // u = clamp(F x + G w); the plant sees w with the actuator entries set to u
+            s.cmd.gemv(1.0, &self.f, x, 0.0);
+            s.cmd.gemv(1.0, &self.g, &s.w, 1.0);
+            s.u.copy_from(&s.cmd);
+            for (j, l) in self.limits.iter().enumerate() {
+                if let Some(l) = l {
+                    s.u[j] = s.u[j].clamp(-l, *l);
+                }
             }
-        }
+            s.wu.copy_from(&s.w);
+            for j in 0..s.u.len() {
+                s.wu[self.nr + j] = s.u[j];
+            }
+            let xp = x.rows(0, self.n);
+            {
+                let mut plant = dx.rows_mut(0, self.n);
+                plant.gemv(1.0, &self.a, &xp, 0.0);
+                plant.gemv(1.0, &self.b, &s.wu, 1.0);
+            }
+            let (w, u, cmd) = (&s.w, &s.u, &s.cmd);
+            if let Some(p) = &self.pid {
+                let e = p.c.dot(&xp) + p.dr.dot(w) + p.du * u[p.act];
+                let y = p.c.dot(&xp) + p.dy.dot(w) + p.du * u[p.act];
+                if let Some(i) = p.integ {
+                    // clamping anti-windup: freeze ξ while saturated and e would deepen it
+                    let push = p.ui * e;
+                    let frozen = (cmd[p.act] > u[p.act] && push > 0.0)
+                        || (cmd[p.act] < u[p.act] && push < 0.0);
+                    dx[i] = if frozen { 0.0 } else { e };
+                }
+                if let Some(i) = p.filt {
+                    dx[i] = (y - x[i]) / p.tf;
+                }
+            }
+        })
     }
     fn linear(&self) -> Option<(&DMatrix<f64>, &DMatrix<f64>)> {
         Some((&self.a_cl, &self.b_cl))
     }
+}
+
+/// The vectors one [`ClosedDyn::deriv`] call works in (per thread; `deriv` is not re-entrant).
+struct Scratch {
+    w: DVector<f64>,
+    wu: DVector<f64>,
+    cmd: DVector<f64>,
+    u: DVector<f64>,
+}
+
+impl Scratch {
+    /// Sizes the vectors for `m` inputs and `na` actuators (a no-op when they fit).
+    fn fit(&mut self, m: usize, na: usize) {
+        if self.w.len() != m {
+            self.w = DVector::zeros(m);
+            self.wu = DVector::zeros(m);
+        }
+        if self.u.len() != na {
+            self.cmd = DVector::zeros(na);
+            self.u = DVector::zeros(na);
+        }
+    }
+}
+
+thread_local! {
+    static SCRATCH: std::cell::RefCell<Scratch> = std::cell::RefCell::new(Scratch {
+        w: DVector::zeros(0),
+        wu: DVector::zeros(0),
+        cmd: DVector::zeros(0),
+        u: DVector::zeros(0),
+    });
 }
 
 /// A closed loop ready to simulate. The augmented state is `[x; ξ; z]` (plant, PID integrator
@@ -171,27 +219,56 @@ impl ClosedLoop<'_> {
         }
     }
 
-    /// When a force limit is set and the *linear* trajectory `traj` (from the exact solver)
-    /// commands more than the limit: a message saying where. The caller re-solves with rk45.
-    pub fn limit_exceeded(&self, traj: &Trajectory) -> Option<String> {
+    /// When a force limit is set and the commanded forces `cmd[j][k]` (actuator j at `t[k]`)
+    /// of a *linear* solve (the exact solver's) exceed it: a message saying where. The caller
+    /// re-solves with rk45.
+    pub fn limit_exceeded_in(&self, t: &[f64], cmd: &[Vec<f64>]) -> Option<String> {
         let d = &self.dynamics;
-        if !d.saturating() {
-            return None;
-        }
-        for k in 0..traj.t.len() {
-            let x = traj.x.column(k).into_owned();
-            let w = traj.w.column(k).into_owned();
-            let (cmd, u) = d.forces_at(&x, &w);
-            if let Some(j) = (0..u.len()).find(|&j| cmd[j] != u[j]) {
-                return Some(format!(
-                    "actuator '{}' reaches its force limit {} N at t = {} s; the exact solver is linear and cannot clamp the force, so this run uses rk45 on the saturated closed loop",
-                    self.actuator_names.get(j).map(String::as_str).unwrap_or("?"),
-                    crate::fmt_num(d.limits[j].unwrap_or(0.0)),
-                    crate::fmt_sig(traj.t[k], 4)
-                ));
-            }
-        }
-        None
+        (0..t.len()).find_map(|k| {
+            d.limits
+                .iter()
+                .zip(cmd)
+                .enumerate()
+                .find_map(|(j, (l, f))| {
+                    let v = *f.get(k)?;
+                    l.filter(|l| v != v.clamp(-l, *l))
+                        .map(|_| self.limit_message(j, t[k]))
+                })
+        })
+    }
+
+    fn limit_message(&self, j: usize, t: f64) -> String {
+        format!(
+            "actuator '{}' reaches its force limit {} N at t = {} s; the exact solver is linear and cannot clamp the force, so this run uses rk45 on the saturated closed loop",
+            self.actuator_names.get(j).map(String::as_str).unwrap_or("?"),
+            crate::fmt_num(self.dynamics.limits.get(j).copied().flatten().unwrap_or(0.0)),
+            crate::fmt_sig(t, 4)
+        )
+    }
+
+    /// The output rows of the *linear* (unclamped) loop for a solve of outputs only: plant
+    /// outputs `y = C x + D w` (`c`, `d` from the plant's state space, `w = [r; u]`) with the
+    /// forces `u = F x_a + G w` fed through, then the forces themselves:
+    ///
+    /// `y = (C Π + D_u F) x_a + (D + D_u G) w`, `u = F x_a + G w`,
+    ///
+    /// `Π` the plant rows of the augmented state `x_a`, `D_u` the actuator columns of `D` (the
+    /// loop's own `w` has its actuator entries 0). Returns `([C_y; F], [D_y; G])`.
+    pub fn output_rows(&self, c: &DMatrix<f64>, d: &DMatrix<f64>) -> (DMatrix<f64>, DMatrix<f64>) {
+        let dy = &self.dynamics;
+        let (p, na, n_aug, m) = (c.nrows(), dy.f.nrows(), dy.a_cl.nrows(), dy.b_cl.ncols());
+        let du = d.columns(dy.nr, na);
+        let mut rows_c = DMatrix::zeros(p + na, n_aug);
+        let mut rows_d = DMatrix::zeros(p + na, m);
+        rows_c.view_mut((0, 0), (p, self.n_plant)).copy_from(c);
+        rows_c
+            .view_mut((0, 0), (p, n_aug))
+            .gemm(1.0, &du, &dy.f, 1.0);
+        rows_c.view_mut((p, 0), (na, n_aug)).copy_from(&dy.f);
+        rows_d.view_mut((0, 0), (p, m)).copy_from(d);
+        rows_d.view_mut((0, 0), (p, m)).gemm(1.0, &du, &dy.g, 1.0);
+        rows_d.view_mut((p, 0), (na, m)).copy_from(&dy.g);
+        (rows_c, rows_d)
     }
 }
 
