@@ -35,8 +35,9 @@ pub mod control;
 pub mod experiment;
 pub mod scenario;
 
-// Lessons, and plain-text views of results.
+// Student progress (event log, credit, stores), lessons, and plain-text views of results.
 pub mod lesson;
+pub mod progress;
 pub mod report;
 
 // Front ends.

@@ -41,7 +41,11 @@ fn main() {
                 &mut stderr.lock(),
             )
         }
-        None => home(args.pack.as_deref(), args.progress.as_deref()),
+        None => home(
+            args.pack.as_deref(),
+            args.progress.as_deref(),
+            args.student.as_deref(),
+        ),
     };
     std::process::exit(code);
 }
@@ -86,7 +90,11 @@ fn lab(catalog: &Catalog, model: &str, set: &[String]) -> i32 {
 }
 
 /// `suspension-lab [--pack DIR]`: the lessons in the terminal.
-fn home(pack: Option<&std::path::Path>, progress: Option<&std::path::Path>) -> i32 {
+fn home(
+    pack: Option<&std::path::Path>,
+    progress: Option<&std::path::Path>,
+    student: Option<&str>,
+) -> i32 {
     use std::io::IsTerminal;
     let pack = match pack {
         Some(dir) => suspension_lab::lesson::Pack::load(dir),
@@ -108,8 +116,10 @@ fn home(pack: Option<&std::path::Path>, progress: Option<&std::path::Path>) -> i
         );
         return 1;
     }
-    let store = suspension_lab::lesson::progress::ProgressStore::locate(progress);
-    match suspension_lab::tui::run_home(pack, store) {
+    let store = suspension_lab::progress::FileStore::locate(progress).map(|s| {
+        std::sync::Arc::new(s) as std::sync::Arc<dyn suspension_lab::progress::ProgressStore>
+    });
+    match suspension_lab::tui::run_home(pack, store, &cli::student_id(student)) {
         Ok(()) => 0,
         Err(e) => {
             eprintln!(

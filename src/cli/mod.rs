@@ -48,6 +48,10 @@ pub struct Cli {
     /// $SUSPENSION_LAB_PROGRESS).
     #[arg(long, global = true, value_name = "FILE")]
     pub progress: Option<PathBuf>,
+    /// Whose progress (default: the login name). Local progress files are formative; the
+    /// classroom server's store is the trusted record.
+    #[arg(long, global = true, value_name = "ID")]
+    pub student: Option<String>,
     #[command(subcommand)]
     pub command: Option<Command>,
 }
@@ -368,6 +372,8 @@ pub struct Globals {
     pub pack: Option<PathBuf>,
     /// `--progress FILE`.
     pub progress: Option<PathBuf>,
+    /// `--student ID`.
+    pub student: Option<String>,
 }
 
 impl Globals {
@@ -375,8 +381,23 @@ impl Globals {
         Globals {
             pack: cli.pack.clone(),
             progress: cli.progress.clone(),
+            student: cli.student.clone(),
         }
     }
+}
+
+impl Globals {
+    /// `--student ID`, else the login name.
+    pub fn student(&self) -> String {
+        student_id(self.student.as_deref())
+    }
+}
+
+/// The student id: `flag` (trimmed, when not empty), else the login name.
+pub fn student_id(flag: Option<&str>) -> String {
+    flag.map(str::trim)
+        .filter(|s| !s.is_empty())
+        .map_or_else(crate::progress::login_name, str::to_string)
 }
 
 /// [`run_command`] with the global options (`--pack`, `--progress`).

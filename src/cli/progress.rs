@@ -1,60 +1,78 @@
 use super::*;
+use crate::progress::{FileStore, Progress, ProgressStore};
 
-fn load_pack(globals: &Globals) -> Result<crate::lesson::Pack, Failure> {
+/// The pack whose record is shown: `--pack DIR` or the built-in one. A pack that does not
+/// load still names its record (its directory, marked).
+fn pack_of(globals: &Globals) -> crate::lesson::Pack {
     match &globals.pack {
-        Some(d) => crate::lesson::Pack::load(d).map_err(|e| {
-            format!(
-                "the pack {} does not load (run `suspension-lab check {}`):\n{e}",
-                d.display(),
-                d.display()
-            )
-            .into()
-        }),
-        None => crate::lesson::Pack::builtin().map_err(|e| {
-            format!("the built-in pack does not load (a bug, please report):\n{e}").into()
-        }),
+        Some(d) => crate::lesson::Pack::load_with_diagnostics(d).0,
+        None => crate::lesson::Pack::builtin_with_diagnostics().0,
     }
 }
 
-/// `progress [--json]` and `progress reset [LESSON]`.
+/// The local progress file of `--progress FILE`, `$SUSPENSION_LAB_PROGRESS` or the data
+/// directory.
+pub(super) fn file_store(globals: &Globals) -> Result<FileStore, Failure> {
+    FileStore::locate(globals.progress.as_deref()).ok_or_else(|| {
+        "no home directory is known; give --progress FILE or set SUSPENSION_LAB_PROGRESS"
+            .to_string()
+            .into()
+    })
+}
+
+/// `progress [--json]` and `progress reset [LESSON]`: the record of `--student` (else the
+/// login name) in the pack. Showing never changes the file; a file that cannot be used is an
+/// error (exit 1), never replaced.
 pub(super) fn run_progress(
     globals: &Globals,
     json: bool,
     action: Option<&ProgressAction>,
     out: &mut dyn Write,
-    err: &mut dyn Write,
+    _err: &mut dyn Write,
 ) -> Result<(), Failure> {
-    use crate::lesson::progress::ProgressStore;
-    let store = ProgressStore::locate(globals.progress.as_deref()).ok_or_else(|| {
-        "no home directory is known; give --progress FILE or set SUSPENSION_LAB_PROGRESS"
-            .to_string()
-    })?;
-    let loaded = store.load()?;
-    if let Some(w) = &loaded.warning {
-        let _ = writeln!(err, "warning: {}", report::sanitize(w));
-    }
-    let mut progress = loaded.progress;
+    let store = file_store(globals)?;
+    let pack = pack_of(globals);
+    let key = pack.progress_key(&globals.student());
+    let mut progress =
+        Progress::load(&store, key.clone()).map_err(|e| Failure::from(e.to_string()))?;
     let w = |out: &mut dyn Write, s: &str| -> Result<(), Failure> {
         out.write_all(s.as_bytes())
             .map_err(|e| format!("cannot write output: {e}").into())
     };
     if let Some(ProgressAction::Reset { lesson }) = action {
         let removed = progress.reset(lesson.as_deref());
-        store.save(&progress)?;
+        progress
+            .flush(&store)
+            .map_err(|e| Failure::from(e.to_string()))?;
         let what = match lesson {
             Some(id) if removed => format!("reset the progress of lesson '{id}'"),
             Some(id) => format!("lesson '{id}' had no progress; nothing to reset"),
             None => "reset all progress".to_string(),
         };
-        return w(out, &format!("{what} ({})\n", store.path.display()));
+        return w(
+            out,
+            &format!(
+                "{what} of {} (the log keeps what came before) ({})\n",
+                key.student,
+                store.describe()
+            ),
+        );
     }
     if json {
-        let v =
-            serde_json::to_value(&progress).map_err(|e| format!("cannot encode progress: {e}"))?;
+        let v = json!({
+            "format_version": crate::progress::PROGRESS_FORMAT_VERSION,
+            "student": key.student,
+            "pack": key.pack,
+            "version": key.version,
+            "variant": progress.variant,
+            "lessons": progress.lessons,
+            "events": progress.events(),
+        });
         return w(out, &format!("{v}\n"));
     }
-    let pack = load_pack(globals)?;
     let mut rows = Vec::new();
+    let revealed =
+        |p: &crate::progress::LessonProgress| p.questions.values().filter(|q| q.revealed).count();
     for l in &pack.lessons {
         let p = progress.lessons.get(&l.id);
         let total = l.questions().count();
@@ -76,6 +94,7 @@ pub(super) fn run_progress(
             l.id.clone(),
             format!("{step}/{steps}"),
             format!("{right}/{total}"),
+            p.map_or(0, revealed).to_string(),
             done.to_string(),
         ]);
     }
@@ -86,6 +105,7 @@ pub(super) fn run_progress(
                 format!("{id} (not in this pack)"),
                 format!("{}", p.step + 1),
                 format!("{right}"),
+                revealed(p).to_string(),
                 if p.completed {
                     "yes".into()
                 } else {
@@ -95,17 +115,18 @@ pub(super) fn run_progress(
         }
     }
     let mut text = format!(
-        "progress of {} ({})\n",
+        "progress of {} in {} ({})\n",
+        key.student,
         if pack.title.is_empty() {
-            &pack.id
+            &key.pack
         } else {
             &pack.title
         },
-        store.path.display()
+        store.describe()
     );
     text.push_str(&report::table(
-        &["lesson", "step", "questions right", "done"],
+        &["lesson", "step", "questions right", "revealed", "done"],
         &rows,
     ));
-    w(out, &text)
+    w(out, &report::sanitize(&text))
 }

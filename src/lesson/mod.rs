@@ -73,6 +73,9 @@ pub const BUILTIN: &[(&str, &str)] = &[
 pub struct Pack {
     pub format_version: i64,
     pub id: String,
+    /// `pack.toml` `version` (the built-in pack: the program's version; else empty): progress
+    /// records carry it.
+    pub version: String,
     pub title: String,
     pub author: String,
     pub description: String,
@@ -97,6 +100,22 @@ impl Pack {
     /// A lesson by id.
     pub fn lesson(&self, id: &str) -> Option<&Lesson> {
         self.lessons.iter().find(|l| l.id == id)
+    }
+
+    /// The key of `student`'s progress record in this pack: its id and version, or, when
+    /// `pack.toml` gave no id (it is broken), the directory's name marked with
+    /// [`crate::progress::BROKEN_PACK_VERSION`].
+    pub fn progress_key(&self, student: &str) -> crate::progress::Key {
+        if self.id.is_empty() {
+            let name = self
+                .dir
+                .as_ref()
+                .and_then(|d| d.canonicalize().ok().or_else(|| Some(d.clone())))
+                .and_then(|d| d.file_name().map(|n| n.to_string_lossy().into_owned()))
+                .unwrap_or_else(|| "pack".into());
+            return crate::progress::Key::new(student, &name, crate::progress::BROKEN_PACK_VERSION);
+        }
+        crate::progress::Key::new(student, &self.id, &self.version)
     }
 }
 

@@ -19,6 +19,7 @@ pub const PACK_FORMAT_VERSION: i64 = 1;
 const PACK_KEYS: &[&str] = &[
     "format_version",
     "id",
+    "version",
     "title",
     "author",
     "description",
@@ -30,6 +31,7 @@ const PACK_KEYS: &[&str] = &[
 struct RawPack {
     format_version: Option<Spanned<i64>>,
     id: Option<Spanned<String>>,
+    version: Option<String>,
     title: Option<String>,
     author: Option<String>,
     description: Option<String>,
@@ -162,6 +164,7 @@ fn empty_pack(catalog: Catalog, dir: Option<PathBuf>) -> Pack {
     Pack {
         format_version: PACK_FORMAT_VERSION,
         id: String::new(),
+        version: String::new(),
         title: String::new(),
         author: String::new(),
         description: String::new(),
@@ -339,6 +342,10 @@ fn load(origin: Origin) -> (Pack, Vec<Diagnostic>) {
             .format_version
             .map_or(PACK_FORMAT_VERSION, |v| v.into_inner()),
         id: raw.id.map(|i| i.into_inner()).unwrap_or_default(),
+        version: raw.version.unwrap_or_else(|| match &origin {
+            Origin::Builtin => env!("CARGO_PKG_VERSION").to_string(),
+            Origin::Dir(_) => String::new(),
+        }),
         title: raw.title.unwrap_or_default(),
         author: raw.author.unwrap_or_default(),
         description: raw.description.unwrap_or_default(),

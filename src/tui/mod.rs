@@ -235,18 +235,26 @@ pub fn run_lab(model: Arc<crate::model::Model>, overrides: &[(String, f64)]) -> 
     run(app).map_err(|e| format!("terminal error: {e}"))
 }
 
-/// `suspension-lab` (no subcommand): the pack home on a pack, with the student's progress.
+/// `suspension-lab` (no subcommand): the pack home on a pack, with the student's progress
+/// (the record of `student` in this pack and version).
 pub fn run_home(
     pack: crate::lesson::Pack,
-    store: Option<crate::lesson::progress::ProgressStore>,
+    store: Option<Arc<dyn crate::progress::ProgressStore>>,
+    student: &str,
 ) -> Result<(), String> {
+    let key = pack.progress_key(student);
     let (progress, warning) = match &store {
-        Some(s) => match s.load() {
-            Ok(l) => (l.progress, l.warning),
-            Err(e) => (Default::default(), Some(e)),
+        Some(s) => match crate::progress::Progress::load(s.as_ref(), key.clone()) {
+            Ok(p) => (p, None),
+            Err(e) => (
+                crate::progress::Progress::new(key),
+                Some(format!(
+                    "{e}; it is left as it is (it will be kept aside when progress is next saved)"
+                )),
+            ),
         },
         None => (
-            Default::default(),
+            crate::progress::Progress::new(key),
             Some("no place to save progress (no home directory); use --progress FILE".into()),
         ),
     };

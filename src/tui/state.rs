@@ -29,7 +29,7 @@ pub struct App {
     pub pack: Option<Arc<Pack>>,
     pub progress: Progress,
     /// Where progress is saved (None: not saved, e.g. in tests).
-    pub store: Option<ProgressStore>,
+    pub store: Option<Arc<dyn ProgressStore>>,
     /// A message for the status line (e.g. progress could not be saved).
     pub notice: Option<String>,
     pub help: bool,
@@ -67,7 +67,7 @@ impl App {
     pub fn home(
         pack: Arc<Pack>,
         progress: Progress,
-        store: Option<ProgressStore>,
+        store: Option<Arc<dyn ProgressStore>>,
         theme: Theme,
     ) -> App {
         App {
@@ -112,8 +112,8 @@ impl App {
 
     pub(crate) fn save(&mut self) {
         if let Some(store) = &self.store {
-            if let Err(e) = store.save(&self.progress) {
-                self.notice = Some(e);
+            if let Err(e) = self.progress.flush(store.as_ref()) {
+                self.notice = Some(format!("progress not saved: {e}"));
             }
         }
     }

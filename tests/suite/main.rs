@@ -35,6 +35,7 @@ mod lesson_check;
 mod lesson_pack;
 mod lesson_progress;
 mod modal_forms;
+mod progress_tui;
 mod scenario_api;
 mod solver_conventions;
 mod solver_limits;

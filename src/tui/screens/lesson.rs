@@ -278,7 +278,14 @@ pub fn update(app: &mut App, msg: Message) {
                 };
                 q.feedback = Some(fb);
                 let qid = q.question.id.clone();
-                app.progress.record_attempt(&id, &qid, grade.is_correct());
+                let g = match grade {
+                    crate::lesson::Grade::Correct => "correct",
+                    crate::lesson::Grade::TooHigh => "too_high",
+                    crate::lesson::Grade::TooLow => "too_low",
+                };
+                let typed = text.trim();
+                app.progress
+                    .record_answer(&id, &qid, typed, grade.is_correct(), g);
                 app.save();
             }
             _ => {}
@@ -355,6 +362,9 @@ pub fn update(app: &mut App, msg: Message) {
                         format!("the answer: {} {}", crate::fmt_sig(a, 4), q.question.unit),
                         false,
                     ));
+                    let qid = q.question.id.clone();
+                    app.progress.record_reveal(&id, &qid);
+                    app.save();
                 }
             }
         }
