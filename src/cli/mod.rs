@@ -6,6 +6,7 @@ mod bench;
 mod bode;
 mod check;
 mod compare;
+mod grades;
 mod lqr;
 mod models;
 mod modes;
@@ -155,6 +156,25 @@ pub enum Command {
         json: bool,
         #[command(subcommand)]
         action: Option<ProgressAction>,
+    },
+    /// The gradebook: many students' progress as one table (student, pack, lesson, question,
+    /// correct, attempts, hints, revealed, first_correct_at, ...).
+    #[command(
+        after_help = "Credit is computed from each log: an answer after a reveal earns nothing (correct_after_reveal).\nWith --pack DIR (or the built-in pack) every question of that pack gets a row for every student.\nExamples:\n  suspension-lab grades submissions/ --csv > grades.csv\n  suspension-lab grades submissions/ --summary"
+    )]
+    Grades {
+        /// Progress files, or directories searched for *.json progress files.
+        #[arg(value_name = "FILE_OR_DIR")]
+        inputs: Vec<PathBuf>,
+        /// Print CSV: a header row, then data.
+        #[arg(long, conflicts_with = "json")]
+        csv: bool,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+        /// The per-question class summary (% right, median attempts, % revealed) instead.
+        #[arg(long)]
+        summary: bool,
     },
     /// LQR gain, Riccati residual and closed-loop eigenvalues.
     #[command(after_help = LQR_HELP)]
@@ -413,6 +433,12 @@ pub fn run_command_with(
         Command::Progress { json, action } => {
             run_progress(globals, *json, action.as_ref(), out, err)
         }
+        Command::Grades {
+            inputs,
+            csv,
+            json,
+            summary,
+        } => grades::run(globals, inputs, (*csv, *json), *summary, out, err),
         _ => dispatch(cmd, catalog, out, err),
     };
     match r {
@@ -499,7 +525,7 @@ fn dispatch(
         Command::Lab { .. } => {
             fail("the lab needs a terminal; run it from `suspension-lab lab MODEL`")
         }
-        Command::Check { .. } | Command::Progress { .. } => {
+        Command::Check { .. } | Command::Progress { .. } | Command::Grades { .. } => {
             fail("internal: handled by run_command_with")
         }
         Command::Lqr { .. } => lqr::run(cmd, catalog, out),

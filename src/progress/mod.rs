@@ -14,6 +14,7 @@
 //! sessions that both open hint 1 used one hint.
 
 mod file;
+pub mod grades;
 mod store;
 mod v1;
 

@@ -28,6 +28,7 @@ mod control_spec;
 mod core_closed_forms;
 mod core_properties;
 mod core_reference;
+mod grades;
 mod hostile_io;
 mod hostile_model;
 mod invalid_models;

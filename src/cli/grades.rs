@@ -1,0 +1,216 @@
+use super::*;
+use crate::progress::grades::{self, Questions, Row};
+use crate::progress::{Event, FileStore, Key};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// The progress files under `p`: itself, or every `*.json` below a directory (sorted).
+fn files_under(p: &Path, out: &mut Vec<PathBuf>, depth: usize) {
+    if p.is_dir() && depth < 8 {
+        let mut entries: Vec<PathBuf> = std::fs::read_dir(p)
+            .map(|rd| rd.filter_map(|e| e.ok()).map(|e| e.path()).collect())
+            .unwrap_or_default();
+        entries.sort();
+        for e in entries {
+            if e.is_dir() {
+                files_under(&e, out, depth + 1);
+            } else if e.extension().is_some_and(|x| x == "json") {
+                out.push(e);
+            }
+        }
+    } else {
+        out.push(p.to_path_buf());
+    }
+}
+
+/// Every record of the files (a version-1 record, which names no student, is the file's
+/// stem), and the files that could not be read.
+pub fn read_records(inputs: &[PathBuf]) -> (Vec<(Key, Vec<Event>)>, Vec<String>) {
+    let mut files = Vec::new();
+    for p in inputs {
+        files_under(p, &mut files, 0);
+    }
+    let mut records = Vec::new();
+    let mut errors = Vec::new();
+    for f in files {
+        match FileStore::new(f.clone()).records() {
+            Ok(rs) => {
+                for (mut k, ev) in rs {
+                    if k.student.is_empty() {
+                        k.student = f
+                            .file_stem()
+                            .map_or_else(String::new, |s| s.to_string_lossy().into_owned());
+                    }
+                    records.push((k, ev));
+                }
+            }
+            Err(e) => errors.push(e.to_string()),
+        }
+    }
+    (records, errors)
+}
+
+/// The questions of the pack of `--pack` (or the built-in one), by pack id.
+fn known(globals: &Globals) -> BTreeMap<String, Questions> {
+    let pack = match &globals.pack {
+        Some(d) => crate::lesson::Pack::load_with_diagnostics(d).0,
+        None => crate::lesson::Pack::builtin_with_diagnostics().0,
+    };
+    let qs: Questions = pack
+        .lessons
+        .iter()
+        .flat_map(|l| l.questions().map(move |q| (l.id.clone(), q.id.clone())))
+        .collect();
+    let mut m = BTreeMap::new();
+    if !pack.id.is_empty() {
+        m.insert(pack.id.clone(), qs);
+    }
+    m
+}
+
+/// A CSV field, quoted when it holds a comma, quote or line break (RFC 4180).
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+fn variant_text(v: &BTreeMap<String, f64>) -> String {
+    v.iter()
+        .map(|(k, x)| format!("{k}={}", num(*x)))
+        .collect::<Vec<_>>()
+        .join(";")
+}
+
+fn yes(b: bool) -> String {
+    if b { "yes" } else { "no" }.to_string()
+}
+
+const ROW_HEADER: [&str; 12] = [
+    "student",
+    "pack",
+    "lesson",
+    "question",
+    "correct",
+    "attempts",
+    "hints",
+    "revealed",
+    "first_correct_at",
+    "version",
+    "correct_after_reveal",
+    "variant",
+];
+
+fn row_cells(r: &Row) -> Vec<String> {
+    vec![
+        r.student.clone(),
+        r.pack.clone(),
+        r.lesson.clone(),
+        r.question.clone(),
+        yes(r.correct),
+        r.attempts.to_string(),
+        r.hints.to_string(),
+        yes(r.revealed),
+        r.first_correct_at.clone().unwrap_or_default(),
+        r.version.clone(),
+        yes(r.correct_after_reveal),
+        variant_text(&r.variant),
+    ]
+}
+
+const SUMMARY_HEADER: [&str; 8] = [
+    "pack",
+    "lesson",
+    "question",
+    "students",
+    "right_pct",
+    "median_attempts",
+    "revealed_pct",
+    "after_reveal_pct",
+];
+
+fn pct(x: f64) -> String {
+    format!("{x:.1}")
+}
+
+/// `grades FILE_OR_DIR... [--csv|--json] [--summary]`: every student's every question, or the
+/// per-question class summary. Files that cannot be read are named on stderr and make the
+/// exit code 1 (the others are still shown).
+pub(super) fn run(
+    globals: &Globals,
+    inputs: &[PathBuf],
+    format: (bool, bool),
+    summary: bool,
+    out: &mut dyn Write,
+    err: &mut dyn Write,
+) -> Result<(), Failure> {
+    let (csv, json) = format;
+    if inputs.is_empty() {
+        return fail("give the progress files or directories to grade, e.g. `suspension-lab grades submissions/`");
+    }
+    let (records, errors) = read_records(inputs);
+    let rows = grades::rows(&records, &known(globals));
+    let (header, cells, value): (Vec<&str>, Vec<Vec<String>>, serde_json::Value) = if summary {
+        let s = grades::summary(&rows);
+        let cells = s
+            .iter()
+            .map(|q| {
+                vec![
+                    q.pack.clone(),
+                    q.lesson.clone(),
+                    q.question.clone(),
+                    q.students.to_string(),
+                    pct(q.right_pct),
+                    q.median_attempts.map_or("–".into(), num),
+                    pct(q.revealed_pct),
+                    pct(q.after_reveal_pct),
+                ]
+            })
+            .collect();
+        (
+            SUMMARY_HEADER.to_vec(),
+            cells,
+            json!({ "summary": s, "errors": errors }),
+        )
+    } else {
+        (
+            ROW_HEADER.to_vec(),
+            rows.iter().map(row_cells).collect(),
+            json!({ "rows": rows, "errors": errors }),
+        )
+    };
+    let text = if json {
+        format!("{value}\n")
+    } else if csv {
+        let mut t = header.join(",");
+        t.push('\n');
+        for r in &cells {
+            t.push_str(&r.iter().map(|c| csv_field(c)).collect::<Vec<_>>().join(","));
+            t.push('\n');
+        }
+        t
+    } else {
+        let students: std::collections::BTreeSet<&str> =
+            rows.iter().map(|r| r.student.as_str()).collect();
+        format!(
+            "{} students, {} rows\n{}",
+            students.len(),
+            rows.len(),
+            report::table(&header, &cells)
+        )
+    };
+    w(out, &text)?;
+    if errors.is_empty() {
+        Ok(())
+    } else {
+        for e in &errors {
+            let _ = writeln!(err, "error: {}", report::sanitize(e));
+        }
+        fail(format!(
+            "{} file(s) could not be read (the table has the others)",
+            errors.len()
+        ))
+    }
+}
