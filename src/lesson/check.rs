@@ -84,7 +84,20 @@ pub fn check_pack(pack: &Pack) -> Vec<Diagnostic> {
     let mut out = Vec::new();
     for lesson in &pack.lessons {
         let file = pack.file_name(lesson);
-        if lesson.questions().next().is_none() {
+        let text = lesson_text(pack, lesson).unwrap_or_default();
+        for (line, word, dname) in near_miss_fences(&text) {
+            out.push(at(
+                &file,
+                line,
+                format!("'```{word}' is not a directive, so students see it as plain code; did you mean '```{dname}'?"),
+                false,
+            ));
+        }
+        // a lesson whose question blocks have errors has questions (its errors say why)
+        let written = text
+            .lines()
+            .any(|l| l.trim_start().starts_with("```question"));
+        if lesson.questions().next().is_none() && !written {
             out.push(at(
                 &file,
                 1,
@@ -144,7 +157,15 @@ pub fn check_pack(pack: &Pack) -> Vec<Diagnostic> {
                         }
                     }
                     DirectiveKind::Question(q) => match q.answer_value() {
-                        Ok(v) if v.is_finite() => {}
+                        Ok(v) if v.is_finite() => {
+                            if let Some(m) = zero_answer_problem(q, v) {
+                                out.push(at(&file, q.answer_line, m, false));
+                            }
+                            if let Some((m, warning)) = unit_problem(q) {
+                                let line = key_line(&text, d.line, "unit").unwrap_or(q.answer_line);
+                                out.push(at(&file, line, m, warning));
+                            }
+                        }
                         Ok(v) => out.push(at(
                             &file,
                             q.answer_line,
@@ -231,4 +252,230 @@ fn run_chart(c: &ChartSpec) -> Vec<(String, bool)> {
         }
     }
     out
+}
+
+/// The line of `key = ...` in the block that starts on `fence` (1-based), if it is there.
+fn key_line(text: &str, fence: usize, key: &str) -> Option<usize> {
+    for (i, l) in text.lines().enumerate().skip(fence) {
+        let t = l.trim_start();
+        if t.starts_with("```") || t.starts_with("~~~") {
+            return None;
+        }
+        if t.strip_prefix(key)
+            .is_some_and(|r| r.trim_start().starts_with('='))
+        {
+            return Some(i + 1);
+        }
+    }
+    None
+}
+
+/// A lesson's text as written (to find what loading drops: fences with near-miss names).
+fn lesson_text(pack: &Pack, lesson: &super::Lesson) -> Option<String> {
+    match &pack.dir {
+        Some(d) => crate::files::read_user_file(&d.join(&lesson.file)).ok(),
+        None => super::BUILTIN
+            .iter()
+            .find(|(f, _)| *f == lesson.file)
+            .map(|(_, t)| t.to_string()),
+    }
+}
+
+/// Code languages a lesson shows as code on purpose (never taken for a misspelt directive).
+const CODE_LANGUAGES: &[&str] = &[
+    "text", "txt", "toml", "rust", "python", "py", "matlab", "octave", "json", "sh", "bash",
+    "console", "c", "cpp", "math", "plain", "markdown", "md", "yaml", "csv", "julia",
+];
+
+/// Fences whose info word is close to a directive's name (` ```mode `, ` ```qestion `): they
+/// are shown to students as plain code. (line, word, directive) for each, 1-based lines.
+pub fn near_miss_fences(text: &str) -> Vec<(usize, String, &'static str)> {
+    let mut out = Vec::new();
+    let mut open: Option<(char, usize)> = None;
+    for (i, line) in text.lines().enumerate() {
+        let t = line.trim_start();
+        let c = match t.chars().next() {
+            Some(c @ ('`' | '~')) => c,
+            _ => continue,
+        };
+        let n = t.len() - t.trim_start_matches(c).len();
+        if n < 3 {
+            continue;
+        }
+        let info = t[n..].trim();
+        match open {
+            Some((oc, on)) => {
+                if oc == c && n >= on && info.is_empty() {
+                    open = None;
+                }
+            }
+            None => {
+                open = Some((c, n));
+                let word = info.split_whitespace().next().unwrap_or("");
+                let lower = word.to_ascii_lowercase();
+                if word.is_empty()
+                    || super::directive::DIRECTIVES.contains(&word)
+                    || CODE_LANGUAGES.contains(&lower.as_str())
+                {
+                    continue;
+                }
+                let close = super::directive::DIRECTIVES
+                    .iter()
+                    .find(|d| **d == lower)
+                    .copied()
+                    .or_else(|| {
+                        // a plural or a stem first ("mode" is "modes", not "bode")
+                        super::directive::DIRECTIVES
+                            .iter()
+                            .find(|d| d.starts_with(&lower) || lower.starts_with(**d))
+                            .copied()
+                    })
+                    .or_else(|| crate::diag::did_you_mean(&lower, super::directive::DIRECTIVES));
+                if let Some(d) = close {
+                    out.push((i + 1, word.to_string(), d));
+                }
+            }
+        }
+    }
+    out
+}
+
+/// The unit an answer is in, when the answer is one function call or one parameter name
+/// (`None`: not known, e.g. `2*pi*mode_freq(1)`). Dimensionless answers are `""`.
+pub fn answer_unit(q: &super::Question) -> Option<String> {
+    use crate::expr::Expr;
+    let spec = &q.context;
+    match &q.answer {
+        Expr::Name(n) => spec
+            .model
+            .param_index(n)
+            .and_then(|i| spec.model.parameters.get(i))
+            .map(|p| p.unit.clone()),
+        Expr::Call(f, args) => match f.as_str() {
+            "mode_freq" | "natural_freq" | "damped_freq" | "bode_peak_freq" => Some("Hz".into()),
+            "damping_ratio" | "overshoot" | "lift_off" => Some(String::new()),
+            "settling_time" | "stability_limit_euler" | "stability_limit_rk4" => Some("s".into()),
+            "peak_force" | "rms_force" | "tyre_load_rms" => Some("N".into()),
+            "bode_peak_db" => Some("dB".into()),
+            "peak" | "rms" | "final" | "static_value" | "at_t_end" | "max_error" => {
+                let [Expr::Name(out)] = args.as_slice() else {
+                    return None;
+                };
+                let params = spec.model.params_with(&spec.set).ok()?;
+                let mut e = crate::experiment::Experiment::new(
+                    spec.model.clone(),
+                    crate::experiment::Kind::Modes,
+                );
+                e.params = params;
+                let (mech, _) = e.system().ok()?;
+                mech.outputs
+                    .iter()
+                    .find(|o| &o.name == out)
+                    .map(|o| o.unit.clone())
+            }
+            _ => None,
+        },
+        _ => None,
+    }
+}
+
+/// A unit written for comparison: no spaces, `·` or `*` between factors.
+fn norm_unit(u: &str) -> String {
+    u.chars()
+        .filter(|c| !c.is_whitespace() && *c != '·' && *c != '*')
+        .collect::<String>()
+        .replace("1/s", "/s")
+}
+
+/// The factor that turns a value in `from` into `to`, where it is exact by definition:
+/// SI prefixes on the first factor, Hz ↔ rad/s (2π), fraction ↔ %.
+fn conversion(from: &str, to: &str) -> Option<(f64, &'static str)> {
+    let (a, b) = (norm_unit(from), norm_unit(to));
+    match (a.as_str(), b.as_str()) {
+        ("Hz", "rad/s") => return Some((2.0 * std::f64::consts::PI, "2*pi*")),
+        ("rad/s", "Hz") => return Some((1.0 / (2.0 * std::f64::consts::PI), "1/(2*pi)*")),
+        ("", "%") => return Some((100.0, "100*")),
+        _ => {}
+    }
+    for (p, f, w) in [
+        ("k", 1e-3, "0.001*"),
+        ("M", 1e-6, "1e-6*"),
+        ("m", 1e3, "1000*"),
+        ("c", 1e2, "100*"),
+        ("µ", 1e6, "1e6*"),
+        ("u", 1e6, "1e6*"),
+    ] {
+        if b.strip_prefix(p) == Some(a.as_str()) && !a.is_empty() {
+            return Some((f, w));
+        }
+    }
+    None
+}
+
+/// Checks that a question's unit is its answer's unit (the unit itself, not its dimension:
+/// rad/s and Hz share one). `None` when they agree or the answer's unit is not known.
+pub fn unit_problem(q: &super::Question) -> Option<(String, bool)> {
+    let is = answer_unit(q)?;
+    let says = q.unit.trim();
+    if norm_unit(&is) == norm_unit(says) {
+        return None;
+    }
+    let shown = |u: &str| {
+        if u.is_empty() {
+            "no unit (a pure number)".to_string()
+        } else {
+            format!("'{u}'")
+        }
+    };
+    if says.is_empty() {
+        return Some((
+            format!(
+                "question '{}': its answer {} is in {}; give `unit = \"{is}\"` so the student knows what to type",
+                q.id,
+                q.answer_text,
+                shown(&is)
+            ),
+            true,
+        ));
+    }
+    let fix = match conversion(&is, says) {
+        Some((_, w)) => format!(
+            "write `unit = \"{is}\"`, or `answer = \"{w}({})\"` for {says} (an exact conversion)",
+            q.answer_text
+        ),
+        None => format!("write `unit = \"{is}\"` or change the answer"),
+    };
+    Some((
+        format!(
+            "question '{}': its unit is '{says}' but its answer {} is in {}: {fix}",
+            q.id,
+            q.answer_text,
+            shown(&is)
+        ),
+        false,
+    ))
+}
+
+/// An answer nothing can match: 0 (or round-off of 0) under a relative tolerance.
+pub fn zero_answer_problem(q: &super::Question, v: f64) -> Option<String> {
+    let super::Tolerance::Relative(t) = q.tolerance else {
+        return None;
+    };
+    if v.abs() > 1e-12 {
+        return None;
+    }
+    let series_fn = matches!(&q.answer, crate::expr::Expr::Call(f, _)
+        if ["peak", "rms", "final", "static_value", "at_t_end", "max_error", "settling_time", "overshoot"].contains(&f.as_str()));
+    let why = if series_fn && q.context.simulation.roads.is_empty() {
+        " (the question has no road: a question does not see the chart beside it; give it `road = [...]`)"
+    } else {
+        ""
+    };
+    Some(format!(
+        "question '{}': the answer {} is {} (zero, or round-off of it) and the tolerance is relative ({} %), so no typed value can match it{why}; give `abs_tolerance = ...` in the answer's unit instead, or ask for another quantity",
+        q.id,
+        q.answer_text,
+        crate::fmt_sig(v, 3),
+        crate::fmt_sig(t * 100.0, 3)
+    ))
 }

@@ -229,7 +229,9 @@ fn load(origin: Origin) -> (Pack, Vec<Diagnostic>) {
             "pack.toml lists no lessons: add `lessons = [\"01-intro.md\", ...]`",
         );
     }
-    // the pack's own models
+    // the pack's own models; those that do not load (file stem, first error's place) are
+    // the root cause of the lessons' "unknown model" errors, reported once
+    let mut broken_models: Vec<(String, String)> = Vec::new();
     if let Origin::Dir(root) = &origin {
         let (mdir, off) = match &raw.models {
             Some(m) => match inside_pack(root, m.get_ref()) {
@@ -255,6 +257,14 @@ fn load(origin: Origin) -> (Pack, Vec<Diagnostic>) {
                 );
             } else {
                 for e in catalog.add_dir(&mdir) {
+                    if let Some(first) = e.0.iter().find(|x| !x.warning) {
+                        let stem = Path::new(&first.file)
+                            .file_stem()
+                            .map(|s| s.to_string_lossy().into_owned())
+                            .unwrap_or_default();
+                        broken_models
+                            .push((stem, format!("{}:{}:{}", first.file, first.line, first.col)));
+                    }
                     d.out.extend(e.0);
                 }
             }
@@ -295,6 +305,10 @@ fn load(origin: Origin) -> (Pack, Vec<Diagnostic>) {
         let lfile = origin.display(name);
         let mut ld: Vec<Diagnostic> = Vec::new();
         let lesson = parse_lesson(&ltext, name, &lfile, &catalog, &mut ld);
+        for diag in &mut ld {
+            explain_percent(diag, &ltext);
+        }
+        root_cause_once(&mut ld, &broken_models);
         d.out.extend(ld);
         if let Some((lesson, id_off)) = lesson {
             if let Some(other) = ids_seen.get(&lesson.id) {
@@ -354,6 +368,59 @@ fn load(origin: Origin) -> (Pack, Vec<Diagnostic>) {
         dir,
     };
     (pack, out)
+}
+
+/// A lesson on a model that does not load: one error that names the model's own error, not
+/// one "unknown model" or "directive has no model" per directive.
+fn root_cause_once(ld: &mut Vec<Diagnostic>, broken: &[(String, String)]) {
+    let Some((i, id, place)) = ld.iter().enumerate().find_map(|(i, x)| {
+        broken.iter().find_map(|(id, place)| {
+            x.message
+                .starts_with(&format!("unknown model '{id}'"))
+                .then(|| (i, id.clone(), place.clone()))
+        })
+    }) else {
+        return;
+    };
+    ld[i].message = format!(
+        "model '{id}' does not load (its error: {place}); this lesson's directives are checked once it does"
+    );
+    let keep = ld[i].clone();
+    ld.retain(|x| {
+        *x == keep
+            || !(x.message.contains("directive has no model")
+                || x.message.starts_with(&format!("unknown model '{id}'")))
+    });
+}
+
+/// `tolerance = "3%"` fails as "invalid type: string \"3%\", expected f64": say how to write
+/// 3 % (a fraction, `tolerance = 0.03`) instead.
+fn explain_percent(diag: &mut Diagnostic, text: &str) {
+    let Some(rest) = diag.message.strip_prefix("invalid type: string \"") else {
+        return;
+    };
+    let Some(value) = rest.strip_suffix("\", expected f64") else {
+        return;
+    };
+    let Some(pct) = value
+        .trim()
+        .strip_suffix('%')
+        .and_then(|n| n.trim().parse::<f64>().ok())
+    else {
+        return;
+    };
+    let key = text
+        .lines()
+        .nth(diag.line.saturating_sub(1))
+        .and_then(|l| l.split('=').next())
+        .map(str::trim)
+        .filter(|k| !k.is_empty())
+        .unwrap_or("tolerance");
+    diag.message = format!(
+        "{key} = \"{value}\": write {} % as a fraction, a number without quotes: {key} = {}",
+        crate::fmt_sig(pct, 6),
+        crate::fmt_sig(pct / 100.0, 6)
+    );
 }
 
 /// The experiment a directive runs, which computed values in the prose near it use.

@@ -160,6 +160,38 @@ pub fn scan<'a>(text: &'a str, directive: &dyn Fn(&str) -> bool) -> Scanned<'a> 
                 .skip(i + 1)
                 .position(|(_, l)| fence_close(l, c, n))
                 .map(|k| k + i + 1);
+            // a directive's body is TOML, which never holds a fence line with an info word:
+            // such a line means the directive was left open (and the fence that closes the
+            // next block would otherwise swallow the prose between them)
+            let inner = ls
+                .iter()
+                .enumerate()
+                .skip(i + 1)
+                .take(close.map_or(ls.len(), |j| j) - (i + 1))
+                .find(|(_, (_, l))| {
+                    fence_open(l).is_some_and(|(_, _, info)| !info.trim().is_empty())
+                        || l.trim() == "+++"
+                })
+                .map(|(k, _)| k)
+                .filter(|_| directive(name));
+            if let Some(k) = inner {
+                let (koff, kline) = ls[k];
+                let line_no = text[..koff].matches('\n').count() + 1;
+                s.errors.push(ScanError {
+                    offset: off,
+                    message: format!(
+                        "this '{}' block is never closed: line {line_no} ('{}') opens another block first; close it with {} on a line of its own",
+                        line.trim(),
+                        kline.trim(),
+                        c.to_string().repeat(n)
+                    ),
+                });
+                // the open block is left out (its TOML would report the prose it swallowed)
+                flush(&mut step, text_start, off);
+                text_start = koff;
+                i = k;
+                continue;
+            }
             let Some(j) = close else {
                 s.errors.push(ScanError {
                     offset: off,

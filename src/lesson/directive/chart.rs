@@ -128,6 +128,33 @@ pub(super) fn chart_spec(
         }
     }
     let inputs = model.input_names();
+    let from = raw.from.as_ref().and_then(|f| {
+        if inputs.contains(f.get_ref()) {
+            return Some(f.get_ref().clone());
+        }
+        // list the road inputs (the usual `from`), then the actuators
+        let acts: Vec<String> = model.actuators.iter().map(|a| a.id.clone()).collect();
+        let close = crate::diag::did_you_mean(
+            f.get_ref(),
+            &road_ids.iter().map(String::as_str).collect::<Vec<_>>(),
+        )
+        .map_or(String::new(), |b| format!(", did you mean '{b}'?"));
+        d.error(
+            at(f.span()),
+            format!(
+                "unknown input '{}' in model '{}'{close} (road inputs: {}{})",
+                f.get_ref(),
+                model.id,
+                road_ids.join(", "),
+                if acts.is_empty() {
+                    String::new()
+                } else {
+                    format!("; actuators: {}", acts.join(", "))
+                }
+            ),
+        );
+        None
+    });
     // a name that must be one of `known` (an error at its span otherwise)
     let mut known_name = |f: &Spanned<String>, what: &str, known: &[String]| {
         if known.contains(f.get_ref()) {
@@ -140,10 +167,6 @@ pub(super) fn chart_spec(
             None
         }
     };
-    let from = raw
-        .from
-        .as_ref()
-        .and_then(|f| known_name(f, "input", &inputs));
     let to = raw
         .to
         .as_ref()
