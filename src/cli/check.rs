@@ -7,6 +7,9 @@ pub fn run_check(dir: &std::path::Path, out: &mut dyn Write, err: &mut dyn Write
     for d in &report.diagnostics {
         text.push_str(&format!("{d}\n"));
     }
+    if let Some(v) = &report.variants {
+        text.push_str(&format!("variants: {v}\n"));
+    }
     text.push_str(&report.summary());
     text.push('\n');
     if let Err(e) = out.write_all(text.as_bytes()) {

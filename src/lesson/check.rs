@@ -14,6 +14,8 @@ pub struct Report {
     pub lessons: usize,
     /// Errors and warnings, in file order.
     pub diagnostics: Vec<Diagnostic>,
+    /// Which variants were checked (when the pack declares variants).
+    pub variants: Option<String>,
 }
 
 impl Report {
@@ -39,11 +41,59 @@ impl Report {
     }
 }
 
-/// Loads and checks a pack directory.
+/// Loads and checks a pack directory, and each of its variants that [`check_variants`]
+/// chooses.
 pub fn check_dir(dir: &Path) -> Report {
     let (pack, mut diagnostics) = Pack::load_with_diagnostics(dir);
     diagnostics.extend(check_pack(&pack));
-    finish(pack.lessons.len(), diagnostics)
+    let (more, how) = check_variants(&pack, &diagnostics);
+    diagnostics.extend(more);
+    let mut r = finish(pack.lessons.len(), diagnostics);
+    r.variants = how;
+    r
+}
+
+/// Checks the pack at each variant `check` validates (every one up to the cap, else the
+/// corners plus a seeded sample): a problem the pack's own values do not have is reported
+/// once, with the first variant that has it and how many do. Returns the problems and which
+/// variants were checked.
+pub fn check_variants(pack: &Pack, base: &[Diagnostic]) -> (Vec<Diagnostic>, Option<String>) {
+    let Some(spec) = &pack.variants else {
+        return (Vec::new(), None);
+    };
+    let (variants, how) = spec.to_check();
+    let mut found: Vec<(Diagnostic, String, usize)> = Vec::new();
+    for v in &variants {
+        let (vp, vd) = pack.with_variant(v);
+        let mut ds: Vec<Diagnostic> = vd.into_iter().filter(|d| !d.warning).collect();
+        ds.extend(check_pack(&vp).into_iter().filter(|d| !d.warning));
+        for d in ds {
+            if base.contains(&d) {
+                continue;
+            }
+            match found.iter_mut().find(|(x, _, _)| *x == d) {
+                Some(f) => f.2 += 1,
+                None => found.push((d, super::variant::describe(v), 1)),
+            }
+        }
+    }
+    let n = variants.len();
+    let out = found
+        .into_iter()
+        .map(|(mut d, first, count)| {
+            d.message = format!(
+                "variant {first}{}: {}",
+                if count > 1 {
+                    format!(" (and {} more of the {n} checked)", count - 1)
+                } else {
+                    String::new()
+                },
+                d.message
+            );
+            d
+        })
+        .collect();
+    (out, Some(how))
 }
 
 /// Loads and checks the built-in pack.
@@ -65,6 +115,7 @@ fn finish(lessons: usize, mut diagnostics: Vec<Diagnostic>) -> Report {
     Report {
         lessons,
         diagnostics,
+        variants: None,
     }
 }
 

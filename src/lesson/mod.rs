@@ -17,6 +17,7 @@ mod inline;
 mod pack;
 pub mod progress;
 pub mod scan;
+pub mod variant;
 
 pub use answer::{answer_value, Grade};
 pub use check::{check_dir, check_pack, Report};
@@ -85,6 +86,8 @@ pub struct Pack {
     pub catalog: Catalog,
     /// Where the pack was loaded from; `None` for the built-in pack.
     pub dir: Option<PathBuf>,
+    /// Per-student variants (`[variants]` in `pack.toml`).
+    pub variants: Option<variant::VariantSpec>,
 }
 
 impl Pack {

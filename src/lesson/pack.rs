@@ -25,6 +25,7 @@ const PACK_KEYS: &[&str] = &[
     "description",
     "models",
     "lessons",
+    "variants",
 ];
 
 #[derive(Debug, Deserialize)]
@@ -38,6 +39,7 @@ struct RawPack {
     models: Option<Spanned<String>>,
     #[serde(default)]
     lessons: Vec<Spanned<String>>,
+    variants: Option<Spanned<super::variant::VariantSpec>>,
 }
 
 /// A pack that does not load: every problem found.
@@ -124,7 +126,7 @@ impl Pack {
 
     /// The built-in pack and every problem found while loading it (warnings included).
     pub fn builtin_with_diagnostics() -> (Pack, Vec<Diagnostic>) {
-        load(Origin::Builtin)
+        load(Origin::Builtin, None)
     }
 
     /// Loads a pack directory for students: lessons and directives with errors are left out,
@@ -148,7 +150,37 @@ impl Pack {
     /// Loads as much of a pack as possible, with every problem found (warnings included).
     /// Lessons or directives with errors are left out of the pack.
     pub fn load_with_diagnostics(dir: &Path) -> (Pack, Vec<Diagnostic>) {
-        load(Origin::Dir(dir))
+        load(Origin::Dir(dir), None)
+    }
+}
+
+impl Pack {
+    /// The variant of `student` (empty when the pack declares none).
+    pub fn variant_for(&self, student: &str) -> super::variant::Variant {
+        self.variants
+            .as_ref()
+            .map(|v| v.for_student(student))
+            .unwrap_or_default()
+    }
+
+    /// The pack as `student` sees it: with their variant applied (the pack itself when it
+    /// declares none), and the variant.
+    pub fn for_student(&self, student: &str) -> (Pack, super::variant::Variant) {
+        let v = self.variant_for(student);
+        if v.is_empty() {
+            return (self.clone(), v);
+        }
+        (self.with_variant(&v).0, v)
+    }
+
+    /// The pack loaded again with the models' parameters of `variant` (see
+    /// [`super::variant`]): answers, slider defaults and the computed values in the prose
+    /// are all the variant's. An empty variant gives the pack as it is.
+    pub fn with_variant(&self, variant: &super::variant::Variant) -> (Pack, Vec<Diagnostic>) {
+        match &self.dir {
+            Some(d) => load(Origin::Dir(d), Some(variant)),
+            None => load(Origin::Builtin, Some(variant)),
+        }
     }
 }
 
@@ -171,10 +203,11 @@ fn empty_pack(catalog: Catalog, dir: Option<PathBuf>) -> Pack {
         lessons: Vec::new(),
         catalog,
         dir,
+        variants: None,
     }
 }
 
-fn load(origin: Origin) -> (Pack, Vec<Diagnostic>) {
+fn load(origin: Origin, variant: Option<&super::variant::Variant>) -> (Pack, Vec<Diagnostic>) {
     let mut out: Vec<Diagnostic> = Vec::new();
     let dir = match &origin {
         Origin::Builtin => None,
@@ -275,6 +308,57 @@ fn load(origin: Origin) -> (Pack, Vec<Diagnostic>) {
             "the built-in pack cannot have a models directory",
         );
     }
+    // per-student variants: validated against the models, then applied before the lessons
+    // are read (so everything computed from the models is the variant's)
+    let variants = raw.variants.as_ref().map(|v| {
+        let off = v.span().start;
+        let spec = v.get_ref().clone();
+        for p in &spec.parameters {
+            let models: Vec<&std::sync::Arc<crate::model::Model>> = catalog
+                .models
+                .iter()
+                .filter(|m| p.model.as_ref().is_none_or(|id| *id == m.id))
+                .filter(|m| m.param_index(&p.name).is_some())
+                .collect();
+            if models.is_empty() {
+                d.error(
+                    off,
+                    format!(
+                        "variants: no model{} has a parameter '{}'",
+                        p.model.as_ref().map_or(String::new(), |m| format!(" '{m}'")),
+                        p.name
+                    ),
+                );
+            }
+            if !(p.step > 0.0 && p.min <= p.max && p.min.is_finite() && p.max.is_finite()) {
+                d.error(
+                    off,
+                    format!(
+                        "variants: '{}' needs min <= max and step > 0 (got min {}, max {}, step {})",
+                        p.name, p.min, p.max, p.step
+                    ),
+                );
+            }
+            for m in models {
+                if let Some(i) = m.param_index(&p.name) {
+                    let par = &m.parameters[i];
+                    if p.min < par.min || p.max > par.max {
+                        d.error(
+                            off,
+                            format!(
+                                "variants: '{}' varies over {} .. {}, outside its bounds {} .. {} in model '{}' (its sliders could not reach the value)",
+                                p.name, p.min, p.max, par.min, par.max, m.id
+                            ),
+                        );
+                    }
+                }
+            }
+        }
+        spec
+    });
+    if let Some(v) = variant {
+        super::variant::VariantSpec::apply(v, &mut catalog);
+    }
     // lessons
     let mut lessons = Vec::new();
     let mut files_seen: HashMap<String, usize> = HashMap::new();
@@ -366,6 +450,7 @@ fn load(origin: Origin) -> (Pack, Vec<Diagnostic>) {
         lessons,
         catalog,
         dir,
+        variants,
     };
     (pack, out)
 }

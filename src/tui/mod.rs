@@ -243,7 +243,8 @@ pub fn run_home(
     student: &str,
 ) -> Result<(), String> {
     let key = pack.progress_key(student);
-    let (progress, warning) = match &store {
+    let (pack, variant) = pack.for_student(student);
+    let (mut progress, warning) = match &store {
         Some(s) => match crate::progress::Progress::load(s.as_ref(), key.clone()) {
             Ok(p) => (p, None),
             Err(e) => (
@@ -258,9 +259,14 @@ pub fn run_home(
             Some("no place to save progress (no home directory); use --progress FILE".into()),
         ),
     };
+    // the gradebook records each student's variant
+    progress.record_variant(variant);
     let mut app =
         App::home(Arc::new(pack), progress, store, theme::Theme::from_env()).in_background();
     app.notice = warning;
+    if !app.progress.pending().is_empty() {
+        app.save();
+    }
     run(app).map_err(|e| format!("terminal error: {e}"))
 }
 

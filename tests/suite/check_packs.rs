@@ -14,6 +14,9 @@ fn check_output(name: &str) -> (String, i32) {
         text.push_str(&d.to_string().replace(&prefix, ""));
         text.push('\n');
     }
+    if let Some(v) = &report.variants {
+        text.push_str(&format!("variants: {v}\n"));
+    }
     text.push_str(&report.summary());
     (text, report.exit_code())
 }
@@ -35,3 +38,7 @@ fixture!(units_that_do_not_match_the_answer, "unit-mismatch");
 fixture!(a_broken_model_is_reported_once, "broken-model");
 fixture!(an_unclosed_fence_at_its_own_line, "unclosed-fence");
 fixture!(errors_at_the_faulty_key, "bad-keys");
+fixture!(
+    a_variant_that_makes_a_question_unanswerable,
+    "variant-unanswerable"
+);

@@ -47,3 +47,4 @@ mod tui_e2e;
 mod tui_restore_e2e;
 mod tui_session;
 mod tui_snapshots;
+mod variants;
