@@ -19,23 +19,27 @@ pub const PACK_FORMAT_VERSION: i64 = 1;
 const PACK_KEYS: &[&str] = &[
     "format_version",
     "id",
+    "version",
     "title",
     "author",
     "description",
     "models",
     "lessons",
+    "variants",
 ];
 
 #[derive(Debug, Deserialize)]
 struct RawPack {
     format_version: Option<Spanned<i64>>,
     id: Option<Spanned<String>>,
+    version: Option<String>,
     title: Option<String>,
     author: Option<String>,
     description: Option<String>,
     models: Option<Spanned<String>>,
     #[serde(default)]
     lessons: Vec<Spanned<String>>,
+    variants: Option<Spanned<super::variant::VariantSpec>>,
 }
 
 /// A pack that does not load: every problem found.
@@ -122,7 +126,7 @@ impl Pack {
 
     /// The built-in pack and every problem found while loading it (warnings included).
     pub fn builtin_with_diagnostics() -> (Pack, Vec<Diagnostic>) {
-        load(Origin::Builtin)
+        load(Origin::Builtin, None)
     }
 
     /// Loads a pack directory for students: lessons and directives with errors are left out,
@@ -146,7 +150,37 @@ impl Pack {
     /// Loads as much of a pack as possible, with every problem found (warnings included).
     /// Lessons or directives with errors are left out of the pack.
     pub fn load_with_diagnostics(dir: &Path) -> (Pack, Vec<Diagnostic>) {
-        load(Origin::Dir(dir))
+        load(Origin::Dir(dir), None)
+    }
+}
+
+impl Pack {
+    /// The variant of `student` (empty when the pack declares none).
+    pub fn variant_for(&self, student: &str) -> super::variant::Variant {
+        self.variants
+            .as_ref()
+            .map(|v| v.for_student(student))
+            .unwrap_or_default()
+    }
+
+    /// The pack as `student` sees it: with their variant applied (the pack itself when it
+    /// declares none), and the variant.
+    pub fn for_student(&self, student: &str) -> (Pack, super::variant::Variant) {
+        let v = self.variant_for(student);
+        if v.is_empty() {
+            return (self.clone(), v);
+        }
+        (self.with_variant(&v).0, v)
+    }
+
+    /// The pack loaded again with the models' parameters of `variant` (see
+    /// [`super::variant`]): answers, slider defaults and the computed values in the prose
+    /// are all the variant's. An empty variant gives the pack as it is.
+    pub fn with_variant(&self, variant: &super::variant::Variant) -> (Pack, Vec<Diagnostic>) {
+        match &self.dir {
+            Some(d) => load(Origin::Dir(d), Some(variant)),
+            None => load(Origin::Builtin, Some(variant)),
+        }
     }
 }
 
@@ -162,16 +196,18 @@ fn empty_pack(catalog: Catalog, dir: Option<PathBuf>) -> Pack {
     Pack {
         format_version: PACK_FORMAT_VERSION,
         id: String::new(),
+        version: String::new(),
         title: String::new(),
         author: String::new(),
         description: String::new(),
         lessons: Vec::new(),
         catalog,
         dir,
+        variants: None,
     }
 }
 
-fn load(origin: Origin) -> (Pack, Vec<Diagnostic>) {
+fn load(origin: Origin, variant: Option<&super::variant::Variant>) -> (Pack, Vec<Diagnostic>) {
     let mut out: Vec<Diagnostic> = Vec::new();
     let dir = match &origin {
         Origin::Builtin => None,
@@ -226,7 +262,9 @@ fn load(origin: Origin) -> (Pack, Vec<Diagnostic>) {
             "pack.toml lists no lessons: add `lessons = [\"01-intro.md\", ...]`",
         );
     }
-    // the pack's own models
+    // the pack's own models; those that do not load (file stem, first error's place) are
+    // the root cause of the lessons' "unknown model" errors, reported once
+    let mut broken_models: Vec<(String, String)> = Vec::new();
     if let Origin::Dir(root) = &origin {
         let (mdir, off) = match &raw.models {
             Some(m) => match inside_pack(root, m.get_ref()) {
@@ -252,6 +290,14 @@ fn load(origin: Origin) -> (Pack, Vec<Diagnostic>) {
                 );
             } else {
                 for e in catalog.add_dir(&mdir) {
+                    if let Some(first) = e.0.iter().find(|x| !x.warning) {
+                        let stem = Path::new(&first.file)
+                            .file_stem()
+                            .map(|s| s.to_string_lossy().into_owned())
+                            .unwrap_or_default();
+                        broken_models
+                            .push((stem, format!("{}:{}:{}", first.file, first.line, first.col)));
+                    }
                     d.out.extend(e.0);
                 }
             }
@@ -261,6 +307,57 @@ fn load(origin: Origin) -> (Pack, Vec<Diagnostic>) {
             m.span().start,
             "the built-in pack cannot have a models directory",
         );
+    }
+    // per-student variants: validated against the models, then applied before the lessons
+    // are read (so everything computed from the models is the variant's)
+    let variants = raw.variants.as_ref().map(|v| {
+        let off = v.span().start;
+        let spec = v.get_ref().clone();
+        for p in &spec.parameters {
+            let models: Vec<&std::sync::Arc<crate::model::Model>> = catalog
+                .models
+                .iter()
+                .filter(|m| p.model.as_ref().is_none_or(|id| *id == m.id))
+                .filter(|m| m.param_index(&p.name).is_some())
+                .collect();
+            if models.is_empty() {
+                d.error(
+                    off,
+                    format!(
+                        "variants: no model{} has a parameter '{}'",
+                        p.model.as_ref().map_or(String::new(), |m| format!(" '{m}'")),
+                        p.name
+                    ),
+                );
+            }
+            if !(p.step > 0.0 && p.min <= p.max && p.min.is_finite() && p.max.is_finite()) {
+                d.error(
+                    off,
+                    format!(
+                        "variants: '{}' needs min <= max and step > 0 (got min {}, max {}, step {})",
+                        p.name, p.min, p.max, p.step
+                    ),
+                );
+            }
+            for m in models {
+                if let Some(i) = m.param_index(&p.name) {
+                    let par = &m.parameters[i];
+                    if p.min < par.min || p.max > par.max {
+                        d.error(
+                            off,
+                            format!(
+                                "variants: '{}' varies over {} .. {}, outside its bounds {} .. {} in model '{}' (its sliders could not reach the value)",
+                                p.name, p.min, p.max, par.min, par.max, m.id
+                            ),
+                        );
+                    }
+                }
+            }
+        }
+        spec
+    });
+    if let Some(v) = variant {
+        super::variant::VariantSpec::apply(v, &mut catalog);
     }
     // lessons
     let mut lessons = Vec::new();
@@ -292,6 +389,10 @@ fn load(origin: Origin) -> (Pack, Vec<Diagnostic>) {
         let lfile = origin.display(name);
         let mut ld: Vec<Diagnostic> = Vec::new();
         let lesson = parse_lesson(&ltext, name, &lfile, &catalog, &mut ld);
+        for diag in &mut ld {
+            explain_percent(diag, &ltext);
+        }
+        root_cause_once(&mut ld, &broken_models);
         d.out.extend(ld);
         if let Some((lesson, id_off)) = lesson {
             if let Some(other) = ids_seen.get(&lesson.id) {
@@ -339,14 +440,72 @@ fn load(origin: Origin) -> (Pack, Vec<Diagnostic>) {
             .format_version
             .map_or(PACK_FORMAT_VERSION, |v| v.into_inner()),
         id: raw.id.map(|i| i.into_inner()).unwrap_or_default(),
+        version: raw.version.unwrap_or_else(|| match &origin {
+            Origin::Builtin => env!("CARGO_PKG_VERSION").to_string(),
+            Origin::Dir(_) => String::new(),
+        }),
         title: raw.title.unwrap_or_default(),
         author: raw.author.unwrap_or_default(),
         description: raw.description.unwrap_or_default(),
         lessons,
         catalog,
         dir,
+        variants,
     };
     (pack, out)
+}
+
+/// A lesson on a model that does not load: one error that names the model's own error, not
+/// one "unknown model" or "directive has no model" per directive.
+fn root_cause_once(ld: &mut Vec<Diagnostic>, broken: &[(String, String)]) {
+    let Some((i, id, place)) = ld.iter().enumerate().find_map(|(i, x)| {
+        broken.iter().find_map(|(id, place)| {
+            x.message
+                .starts_with(&format!("unknown model '{id}'"))
+                .then(|| (i, id.clone(), place.clone()))
+        })
+    }) else {
+        return;
+    };
+    ld[i].message = format!(
+        "model '{id}' does not load (its error: {place}); this lesson's directives are checked once it does"
+    );
+    let keep = ld[i].clone();
+    ld.retain(|x| {
+        *x == keep
+            || !(x.message.contains("directive has no model")
+                || x.message.starts_with(&format!("unknown model '{id}'")))
+    });
+}
+
+/// `tolerance = "3%"` fails as "invalid type: string \"3%\", expected f64": say how to write
+/// 3 % (a fraction, `tolerance = 0.03`) instead.
+fn explain_percent(diag: &mut Diagnostic, text: &str) {
+    let Some(rest) = diag.message.strip_prefix("invalid type: string \"") else {
+        return;
+    };
+    let Some(value) = rest.strip_suffix("\", expected f64") else {
+        return;
+    };
+    let Some(pct) = value
+        .trim()
+        .strip_suffix('%')
+        .and_then(|n| n.trim().parse::<f64>().ok())
+    else {
+        return;
+    };
+    let key = text
+        .lines()
+        .nth(diag.line.saturating_sub(1))
+        .and_then(|l| l.split('=').next())
+        .map(str::trim)
+        .filter(|k| !k.is_empty())
+        .unwrap_or("tolerance");
+    diag.message = format!(
+        "{key} = \"{value}\": write {} % as a fraction, a number without quotes: {key} = {}",
+        crate::fmt_sig(pct, 6),
+        crate::fmt_sig(pct / 100.0, 6)
+    );
 }
 
 /// The experiment a directive runs, which computed values in the prose near it use.
