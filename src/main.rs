@@ -37,8 +37,8 @@ fn main() {
                 cmd,
                 &cli::Globals::of(&args),
                 &catalog,
-                &mut stdout.lock(),
-                &mut stderr.lock(),
+                &mut Quiet(stdout.lock()),
+                &mut Quiet(stderr.lock()),
             )
         }
         None => home(args.pack.as_deref(), args.progress.as_deref()),
@@ -48,7 +48,6 @@ fn main() {
 
 /// `suspension-lab lab MODEL`: the terminal sandbox.
 fn lab(catalog: &Catalog, model: &str, set: &[String]) -> i32 {
-    use std::io::IsTerminal;
     let model = match catalog.resolve(model) {
         Ok(m) => m,
         Err(e) => {
@@ -69,8 +68,8 @@ fn lab(catalog: &Catalog, model: &str, set: &[String]) -> i32 {
             return 1;
         }
     };
-    if !std::io::stdout().is_terminal() {
-        eprintln!("error: the lab needs a terminal (stdout is not one)");
+    if let Err(why) = terminal_check() {
+        eprintln!("error: the lab needs a terminal: {why}");
         return 1;
     }
     match suspension_lab::tui::run_lab(model, &overrides) {
@@ -87,7 +86,6 @@ fn lab(catalog: &Catalog, model: &str, set: &[String]) -> i32 {
 
 /// `suspension-lab [--pack DIR]`: the lessons in the terminal.
 fn home(pack: Option<&std::path::Path>, progress: Option<&std::path::Path>) -> i32 {
-    use std::io::IsTerminal;
     let pack = match pack {
         Some(dir) => suspension_lab::lesson::Pack::load(dir),
         None => suspension_lab::lesson::Pack::builtin(),
@@ -102,10 +100,8 @@ fn home(pack: Option<&std::path::Path>, progress: Option<&std::path::Path>) -> i
             return 1;
         }
     };
-    if !std::io::stdout().is_terminal() {
-        eprintln!(
-            "error: the lessons need a terminal (stdout is not one); see `suspension-lab --help`"
-        );
+    if let Err(why) = terminal_check() {
+        eprintln!("error: the lessons need a terminal: {why}; see `suspension-lab --help`");
         return 1;
     }
     let store = suspension_lab::lesson::progress::ProgressStore::locate(progress);
@@ -119,4 +115,52 @@ fn home(pack: Option<&std::path::Path>, progress: Option<&std::path::Path>) -> i
             1
         }
     }
+}
+
+/// A writer that ends the program quietly (exit 0) when its reader has gone: with
+/// `suspension-lab simulate ... | head` the pipe closes early, which is not an error.
+struct Quiet<W: std::io::Write>(W);
+
+impl<W: std::io::Write> Quiet<W> {
+    fn quiet<T>(r: std::io::Result<T>) -> std::io::Result<T> {
+        if let Err(e) = &r {
+            if e.kind() == std::io::ErrorKind::BrokenPipe {
+                std::process::exit(0);
+            }
+        }
+        r
+    }
+}
+
+impl<W: std::io::Write> std::io::Write for Quiet<W> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        Self::quiet(self.0.write(buf))
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        Self::quiet(self.0.flush())
+    }
+}
+
+/// Whether the lab can take the terminal: stdin and stdout are terminals and this process
+/// is in the terminal's foreground process group (`tcgetpgrp(0) == getpgrp()`). Started in
+/// the background (`suspension-lab &`), reading keys would stop it with SIGTTIN instead.
+fn terminal_check() -> Result<(), &'static str> {
+    use std::io::IsTerminal;
+    if !std::io::stdout().is_terminal() {
+        return Err("stdout is not one");
+    }
+    if !std::io::stdin().is_terminal() {
+        return Err("stdin is not one");
+    }
+    #[cfg(unix)]
+    {
+        // SAFETY: both calls only read the process's and the terminal's process group ids.
+        let (fg, own) = unsafe { (libc::tcgetpgrp(0), libc::getpgrp()) };
+        if fg != own {
+            return Err(
+                "it was started in the background (run it without `&`, or in its own terminal)",
+            );
+        }
+    }
+    Ok(())
 }

@@ -93,9 +93,13 @@ pub fn check_pack(pack: &Pack) -> Vec<Diagnostic> {
             ));
         }
         for step in &lesson.steps {
+            for (line, msg) in super::design::page_problems(step) {
+                out.push(at(&file, line, msg, false));
+            }
             for b in &step.blocks {
                 let Block::Directive(d) = b else { continue };
                 match &d.kind {
+                    DirectiveKind::Question(q) if q.design.is_some() => {}
                     DirectiveKind::Chart(c)
                     | DirectiveKind::Modes(c)
                     | DirectiveKind::Compare(c) => {

@@ -12,6 +12,7 @@
 
 pub mod answer;
 pub mod check;
+pub mod design;
 mod directive;
 mod inline;
 mod pack;
@@ -340,7 +341,24 @@ pub struct Question {
     pub context: ChartSpec,
     /// 1-based line of the `answer` key in the lesson file (for messages).
     pub answer_line: usize,
+    /// What the question hides on its page until it is answered or revealed (`hides`):
+    /// names from [`HIDEABLE`] or a matrix name (`"K"`).
+    pub hides: Vec<String>,
+    /// A design challenge (`design`, `reference`): the answer is the student's gains.
+    pub design: Option<design::Design>,
 }
+
+/// What a question's `hides` may name besides a matrix of its page's `matrix` directives:
+/// the modes tables, the Bode peaks line, the metrics under a time chart, the comparison
+/// table, every matrix, the equations.
+pub const HIDEABLE: &[&str] = &[
+    "modes",
+    "peaks",
+    "metrics",
+    "compare",
+    "matrix",
+    "equations",
+];
 
 #[cfg(test)]
 mod tests {
@@ -452,6 +470,8 @@ mod tests {
             explanation: String::new(),
             context: spec(),
             answer_line: 1,
+            hides: Vec::new(),
+            design: None,
         };
         assert_eq!(q.grade(1.019, 1.0), Grade::Correct);
         assert_eq!(q.grade(1.03, 1.0), Grade::TooHigh);

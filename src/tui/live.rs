@@ -55,6 +55,9 @@ pub struct Live {
     pub pending: Option<u64>,
     /// A solve asked for by the last change and not yet handed to the solver.
     pub(crate) request: Option<Job>,
+    /// What a question of the page hides now (`"modes"`, `"peaks"`, `"metrics"`,
+    /// `"compare"`): set by the lesson screen, consulted by the renderers ([`Live::hides`]).
+    pub hidden: Vec<String>,
 }
 
 /// Takes the parameters and kind of `src` into `dst`, keeping `dst`'s cached road samples
@@ -92,9 +95,15 @@ impl Live {
             id: next_id(),
             pending: None,
             request: None,
+            hidden: Vec::new(),
         };
         live.solve_with(false, false);
         live
+    }
+
+    /// True while a question of the page hides `what` of this experiment (until answered).
+    pub fn hides(&self, what: &str) -> bool {
+        self.hidden.iter().any(|h| h == what)
     }
 
     /// Shows why the experiment cannot be computed, dropping any solve asked for.

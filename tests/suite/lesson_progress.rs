@@ -175,7 +175,7 @@ fn progress_command_shows_resets_and_exports() {
     assert!(
         table
             .lines()
-            .any(|l| l.contains("quarter-car") && l.contains("4/8") && l.contains("1/6")),
+            .any(|l| l.contains("quarter-car") && l.contains("4/9") && l.contains("1/6")),
         "{table}"
     );
     let (_, json) = run(&["progress", "--json"]);

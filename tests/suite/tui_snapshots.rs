@@ -597,8 +597,8 @@ fn every_question_and_experiment_of_a_page_is_reachable() {
         first,
         "w cycles back"
     );
-    // lesson 3, page 6: a modes view and a chart; v shows the second
-    let mut app = home(&open_keys(2, 5));
+    // lesson 6, page 5: two charts; v shows the second
+    let mut app = home(&open_keys(5, 4));
     let screen = frame(&app, 120, 40).backend().to_string();
     assert!(screen.contains("[1/2, v: next]"), "{screen}");
     press(&mut app, "v");

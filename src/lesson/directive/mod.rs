@@ -129,6 +129,9 @@ const QUESTION: &[&str] = &[
     "unit",
     "hints",
     "explanation",
+    "hides",
+    "design",
+    "reference",
 ];
 
 fn allowed_keys(name: &str) -> Vec<&'static str> {
@@ -186,6 +189,9 @@ struct RawDirective {
     #[serde(default)]
     hints: Vec<String>,
     explanation: Option<String>,
+    hides: Option<Vec<Spanned<String>>>,
+    design: Option<Vec<Spanned<String>>>,
+    reference: Option<Ordered<Spanned<f64>>>,
 }
 
 /// What a directive needs from its lesson.

@@ -156,10 +156,35 @@ pub(super) fn slider(
                 return None;
             }
         };
+        // the unit follows the output the controller acts on: kp in N/m on a travel in m
+        let ctl = spec
+            .controllers
+            .iter()
+            .find(|c| super::super::controller_key(c, &name).is_some())
+            .or(spec.controllers.first());
+        let unit = match ctl.map(|c| (c, super::super::controller_key(c, "output"))) {
+            Some((_, Some(out))) => super::super::answer::gain_unit(
+                &name,
+                &super::super::answer::output_unit(&spec.model, out),
+            ),
+            Some((c, None)) if c.starts_with("lqr") || name == "tf" || name == "umax" => {
+                super::super::answer::gain_unit(&name, "")
+            }
+            _ => String::new(),
+        };
+        let label = match name.as_str() {
+            "kp" => "proportional gain",
+            "ki" => "integral gain",
+            "kd" => "derivative gain",
+            "r" => "force weight R",
+            "tf" => "derivative filter",
+            "umax" => "force limit",
+            other => other,
+        };
         (
             SliderTarget::Gain(name.clone()),
-            name.clone(),
-            String::new(),
+            label.to_string(),
+            unit,
             lo,
             hi,
             (hi - lo) / 100.0,

@@ -26,6 +26,8 @@ pub fn update(app: &mut App, msg: Message) {
             if let Some(l) = pack.lessons.get(sel) {
                 let step = app.progress.lessons.get(&l.id).map(|p| p.step).unwrap_or(0);
                 if let Some(v) = LessonView::open(&pack, sel, step) {
+                    // a status line from before (a finished lesson, an old error) is stale now
+                    app.notice = None;
                     app.progress.set_step(&l.id, v.step);
                     app.screens.push(Screen::Lesson(Box::new(v)));
                     app.save();

@@ -179,7 +179,7 @@ impl LessonView {
                 }
             }
         }
-        Some(LessonView {
+        let mut view = LessonView {
             lesson,
             step,
             scroll: 0,
@@ -191,13 +191,214 @@ impl LessonView {
             text_folded: false,
             waiting_questions,
             waiting_lives,
-        })
+        };
+        view.snap_to_question();
+        view.sync_hidden();
+        Some(view)
+    }
+}
+
+impl QuestionState {
+    /// The values this question is evaluated at on this page: the sliders of `live` (the
+    /// page's experiment on screen) on the question's model, except what the question states.
+    pub fn values(&self, live: Option<&Live>) -> crate::lesson::answer::Values {
+        let Some(live) = live else {
+            return crate::lesson::answer::Values::none();
+        };
+        let sliders: Vec<_> = live
+            .sliders
+            .iter()
+            .map(|s| (s.target.clone(), s.value))
+            .collect();
+        self.question
+            .values_on_screen(&live.experiment.model.id, &sliders)
+    }
+
+    /// True while this question hides `what` (a [`crate::lesson::HIDEABLE`] name or a matrix
+    /// name): until it is answered right or revealed.
+    pub fn hides(&self, what: &str) -> bool {
+        !self.revealed && self.question.hides.iter().any(|h| h == what)
+    }
+}
+
+impl LessonView {
+    /// True while a question of the page (on screen or waiting) hides `what`.
+    pub fn hides(&self, what: &str) -> bool {
+        self.question
+            .iter()
+            .chain(&self.waiting_questions)
+            .any(|q| q.hides(what))
+    }
+
+    /// The page's text with what its questions hide replaced by a placeholder: matrices by
+    /// name (`K`) or all of them (`matrix`), the equations (`equations`).
+    pub fn shown_text(&self) -> Vec<TextBlock> {
+        let placeholder = |what: &str| {
+            TextBlock::Markdown(format!(
+                "*[{what} hidden until you answer the question: a to answer, x to reveal]*\n"
+            ))
+        };
+        self.text
+            .iter()
+            .map(|b| match b {
+                TextBlock::Matrix(Ok(mats)) => TextBlock::Matrix(Ok(mats
+                    .iter()
+                    .map(|m| {
+                        let name = m
+                            .first()
+                            .and_then(|h| h.split_whitespace().next())
+                            .unwrap_or("");
+                        if self.hides("matrix") || self.hides(name) {
+                            vec![format!(
+                                "{name}: hidden until you answer the question (a: answer, x: reveal)"
+                            )]
+                        } else {
+                            m.clone()
+                        }
+                    })
+                    .collect())),
+                TextBlock::Equations { .. } if self.hides("equations") => {
+                    placeholder("the equations are")
+                }
+                _ => b.clone(),
+            })
+            .collect()
+    }
+
+    /// Tells every live experiment of the page what the questions hide now (its renderers
+    /// consult [`Live::hides`]).
+    fn sync_hidden(&mut self) {
+        let hidden: Vec<String> = crate::lesson::HIDEABLE
+            .iter()
+            .filter(|w| self.hides(w))
+            .map(|w| w.to_string())
+            .collect();
+        for (_, l) in self.live.iter_mut().chain(self.waiting_lives.iter_mut()) {
+            l.hidden = hidden.clone();
+        }
+    }
+
+    /// Moves the sliders of the experiment on screen to the values the question on screen
+    /// states itself (its `set` and its controller's gains), and re-runs it when one moved.
+    fn snap_to_question(&mut self) {
+        let (Some(q), Some((_, live))) = (&self.question, &mut self.live) else {
+            return;
+        };
+        if live.experiment.model.id != q.question.context.model.id {
+            return;
+        }
+        let own = q.question.own_values();
+        let mut moved = false;
+        for s in &mut live.sliders {
+            let want = match &s.target {
+                crate::lesson::SliderTarget::Param(p) => {
+                    own.params.iter().rev().find(|(k, _)| k == p).map(|x| x.1)
+                }
+                crate::lesson::SliderTarget::Gain(g) => {
+                    own.gains.iter().rev().find(|(k, _)| k == g).map(|x| x.1)
+                }
+                crate::lesson::SliderTarget::Dt => None,
+            };
+            if let Some(v) = want {
+                let v = v.clamp(s.min, s.max);
+                if v != s.value {
+                    s.value = v;
+                    moved = true;
+                }
+            }
+        }
+        if moved {
+            live.solve();
+        }
+    }
+}
+
+/// Grades `text` typed for question `q` at the page's `values`: the feedback (text, right)
+/// and the grade, or only feedback when it cannot be graded.
+fn grade_typed(
+    q: &QuestionState,
+    text: &str,
+    values: &crate::lesson::answer::Values,
+) -> ((String, bool), Option<crate::lesson::Grade>) {
+    let Some(v) = crate::lesson::answer::parse_input(text) else {
+        return (
+            (
+                format!("'{}' is not a number; type e.g. 1.2", text.trim()),
+                false,
+            ),
+            None,
+        );
+    };
+    let answer = match q.question.answer_at(values) {
+        Ok(a) => a,
+        Err(e) => {
+            return (
+                (format!("this question cannot be graded: {e}"), false),
+                None,
+            )
+        }
+    };
+    let grade = q.question.grade(v, answer);
+    let unit = unit_or_dimensionless(&q.question.unit);
+    let tol = match q.question.tolerance {
+        crate::lesson::Tolerance::Relative(t) => {
+            format!("within {} %", crate::fmt_sig(t * 100.0, 3))
+        }
+        crate::lesson::Tolerance::Absolute(t) => {
+            format!("within {} {}", crate::fmt_sig(t, 3), q.question.unit)
+        }
+    };
+    let at = at_values(q, values);
+    let fb = match grade {
+        crate::lesson::Grade::Correct => (
+            format!("✓ right: {} {unit} ({tol}){at}", crate::fmt_sig(answer, 4)),
+            true,
+        ),
+        crate::lesson::Grade::TooHigh | crate::lesson::Grade::TooLow => (
+            format!(
+                "✗ {} is too {} ({tol} counts){at}; h for a hint, x to see the answer",
+                crate::fmt_num(v),
+                if grade == crate::lesson::Grade::TooHigh {
+                    "high"
+                } else {
+                    "low"
+                }
+            ),
+            false,
+        ),
+    };
+    (fb, Some(grade))
+}
+
+/// " at c = 2000 N s/m" (the values a question was evaluated at), or nothing.
+fn at_values(q: &QuestionState, values: &crate::lesson::answer::Values) -> String {
+    let d = q.question.describe_values(values);
+    if d.is_empty() {
+        String::new()
+    } else {
+        format!(" at {d}")
+    }
+}
+
+/// A question's unit, or "(dimensionless)" when it has none.
+pub fn unit_or_dimensionless(unit: &str) -> &str {
+    if unit.is_empty() {
+        "(dimensionless)"
+    } else {
+        unit
     }
 }
 
 /// The messages of a lesson page: turn pages, scroll, answer, hints; the rest go to the
-/// page's live experiment.
+/// page's live experiment. Afterwards the page's experiments learn what is hidden now.
 pub fn update(app: &mut App, msg: Message) {
+    update_page(app, msg);
+    if let Some(Screen::Lesson(view)) = app.screens.last_mut() {
+        view.sync_hidden();
+    }
+}
+
+fn update_page(app: &mut App, msg: Message) {
     let Some(Screen::Lesson(view)) = app.screens.last_mut() else {
         return;
     };
@@ -225,58 +426,14 @@ pub fn update(app: &mut App, msg: Message) {
             Message::Back => q.input = None,
             Message::EditCommit => {
                 let text = q.input.clone().unwrap_or_default();
-                let Ok(v) = text.trim().parse::<f64>() else {
-                    q.feedback = Some((
-                        format!("'{}' is not a number; type e.g. 1.2", text.trim()),
-                        false,
-                    ));
-                    return;
-                };
-                let answer = match &q.answer {
-                    Ok(a) => *a,
-                    Err(e) => {
-                        q.feedback = Some((format!("this question cannot be graded: {e}"), false));
-                        return;
-                    }
-                };
-                let grade = q.question.grade(v, answer);
-                q.input = None;
-                let tol = match q.question.tolerance {
-                    crate::lesson::Tolerance::Relative(t) => {
-                        format!("within {} %", crate::fmt_sig(t * 100.0, 3))
-                    }
-                    crate::lesson::Tolerance::Absolute(t) => {
-                        format!("within {} {}", crate::fmt_sig(t, 3), q.question.unit)
-                    }
-                };
-                let fb = match grade {
-                    crate::lesson::Grade::Correct => {
-                        q.revealed = true;
-                        (
-                            format!(
-                                "✓ right: {} {} ({tol})",
-                                crate::fmt_sig(answer, 4),
-                                q.question.unit
-                            ),
-                            true,
-                        )
-                    }
-                    crate::lesson::Grade::TooHigh => (
-                        format!(
-                            "✗ {} is too high ({tol} counts); h for a hint, x to see the answer",
-                            crate::fmt_num(v)
-                        ),
-                        false,
-                    ),
-                    crate::lesson::Grade::TooLow => (
-                        format!(
-                            "✗ {} is too low ({tol} counts); h for a hint, x to see the answer",
-                            crate::fmt_num(v)
-                        ),
-                        false,
-                    ),
-                };
+                let values = q.values(view.live.as_ref().map(|l| &l.1));
+                let (fb, grade) = grade_typed(q, &text, &values);
                 q.feedback = Some(fb);
+                let Some(grade) = grade else { return };
+                q.input = None;
+                if grade.is_correct() {
+                    q.revealed = true;
+                }
                 let qid = q.question.id.clone();
                 app.progress.record_attempt(&id, &qid, grade.is_correct());
                 app.save();
@@ -318,6 +475,7 @@ pub fn update(app: &mut App, msg: Message) {
                 view.question = Some(view.waiting_questions.remove(0));
                 let (i, n) = view.question_pos;
                 view.question_pos = (i % n.max(1) + 1, n);
+                view.snap_to_question();
             }
         }
         Message::NextLive => {
@@ -333,8 +491,41 @@ pub fn update(app: &mut App, msg: Message) {
         Message::ScrollDown => view.scroll = view.scroll.saturating_add(3),
         Message::ScrollUp => view.scroll = view.scroll.saturating_sub(3),
         Message::Answer => {
-            if let Some(q) = &mut view.question {
-                q.input = Some(String::new());
+            let values = view
+                .question
+                .as_ref()
+                .map(|q| q.values(view.live.as_ref().map(|l| &l.1)));
+            if let (Some(q), Some(values)) = (&mut view.question, values) {
+                if let Some(design) = &q.question.design {
+                    // a design challenge: the answer is the design on the sliders
+                    let verdict = crate::lesson::design::judge(&q.question, design, &values);
+                    let at = q.question.describe_values(&values);
+                    q.feedback = Some(if verdict.passed() {
+                        (
+                            format!(
+                                "✓ your design meets the specification at {at}: {}",
+                                verdict.summary()
+                            ),
+                            true,
+                        )
+                    } else {
+                        (
+                            format!(
+                                "✗ at {at}: {}; move the sliders and press a again",
+                                verdict.summary()
+                            ),
+                            false,
+                        )
+                    });
+                    if verdict.passed() {
+                        q.revealed = true;
+                    }
+                    let qid = q.question.id.clone();
+                    crate::lesson::design::record(&mut app.progress, &id, &qid, &verdict, &at);
+                    app.save();
+                } else {
+                    q.input = Some(String::new());
+                }
             }
         }
         Message::Hint => {
@@ -348,11 +539,26 @@ pub fn update(app: &mut App, msg: Message) {
             }
         }
         Message::Reveal => {
-            if let Some(q) = &mut view.question {
+            let values = view
+                .question
+                .as_ref()
+                .map(|q| q.values(view.live.as_ref().map(|l| &l.1)));
+            if let (Some(q), Some(values)) = (&mut view.question, values) {
                 q.revealed = true;
-                if let Ok(a) = q.answer {
+                if let Some(design) = &q.question.design {
+                    let r = crate::lesson::design::reference_values(design);
                     q.feedback = Some((
-                        format!("the answer: {} {}", crate::fmt_sig(a, 4), q.question.unit),
+                        format!("a design that meets it: {}", q.question.describe_values(&r)),
+                        false,
+                    ));
+                } else if let Ok(a) = q.question.answer_at(&values) {
+                    q.feedback = Some((
+                        format!(
+                            "the answer: {} {}{}",
+                            crate::fmt_sig(a, 4),
+                            unit_or_dimensionless(&q.question.unit),
+                            at_values(q, &values)
+                        ),
                         false,
                     ));
                 }

@@ -49,20 +49,23 @@ pub(super) fn lesson_view(app: &App, v: &LessonView, header: Rect, body: Rect, b
             Layout::vertical([Constraint::Length(text_h), Constraint::Fill(1)]).areas(body);
         (a, b)
     };
-    Paragraph::new(crate::tui::screens::lesson::text_lines(&v.text, theme))
-        .wrap(Wrap { trim: false })
-        .scroll((v.scroll, 0))
-        .block(Block::default().borders(Borders::ALL).title(Span::styled(
-            if v.text_folded {
-                " text folded: z unfolds "
-            } else if side && body.width < 120 {
-                " j/k scroll, z fold "
-            } else {
-                " j/k scroll "
-            },
-            theme.dim(),
-        )))
-        .render(text_area, buf);
+    Paragraph::new(crate::tui::screens::lesson::text_lines(
+        &v.shown_text(),
+        theme,
+    ))
+    .wrap(Wrap { trim: false })
+    .scroll((v.scroll, 0))
+    .block(Block::default().borders(Borders::ALL).title(Span::styled(
+        if v.text_folded {
+            " text folded: z unfolds "
+        } else if side && body.width < 120 {
+            " j/k scroll, z fold "
+        } else {
+            " j/k scroll "
+        },
+        theme.dim(),
+    )))
+    .render(text_area, buf);
     if !side {
         return;
     }
@@ -112,7 +115,7 @@ fn question_lines(q: &QuestionState, theme: &Theme) -> Vec<Line<'static>> {
         q.question.prompt.clone(),
         theme.title(),
     ))];
-    let unit = &q.question.unit;
+    let unit = crate::tui::screens::lesson::unit_or_dimensionless(&q.question.unit);
     match &q.input {
         Some(t) => lines.push(Line::from(vec![
             Span::raw("answer: "),
@@ -120,7 +123,15 @@ fn question_lines(q: &QuestionState, theme: &Theme) -> Vec<Line<'static>> {
             Span::raw(format!(" {unit}   (Enter to check, Esc to cancel)")),
         ])),
         None => lines.push(Line::from(Span::styled(
-            format!("a: type your answer in {unit}   h: hint   x: show the answer"),
+            if q.question.design.is_some() {
+                "a: judge the design on the sliders   h: hint   x: show a design that meets it"
+                    .to_string()
+            } else if q.question.unit.is_empty() {
+                "a: type your answer (a dimensionless number)   h: hint   x: show the answer"
+                    .to_string()
+            } else {
+                format!("a: type your answer in {unit}   h: hint   x: show the answer")
+            },
             theme.dim(),
         ))),
     }

@@ -164,6 +164,14 @@ pub fn live_panel(
                 .map(|w| Line::from(Span::styled(format!("⚠ {w}"), theme.warning())))
                 .collect();
             let inner = match &live.comparison {
+                Some(_) if live.hides("compare") => with_messages(
+                    vec![Line::from(Span::styled(
+                        "comparison: hidden until you answer the question (a: answer, x: reveal)",
+                        theme.dim(),
+                    ))],
+                    inner,
+                    buf,
+                ),
                 Some(c) => comparison_table(c, theme, inner, buf),
                 None => inner,
             };
@@ -197,7 +205,9 @@ pub fn live_panel(
                     }
                 })
                 .collect();
-            let info = if peaks.is_empty() {
+            let info = if live.hides("peaks") {
+                "peaks: hidden until you answer the question (a: answer, x: reveal)".to_string()
+            } else if peaks.is_empty() {
                 "no resonance peak".to_string()
             } else {
                 format!("peaks: {}", peaks.join(", "))
@@ -232,6 +242,14 @@ pub fn live_panel(
                     buf,
                 );
             }
+        }
+        Ok(Outcome::Modes(_)) if live.hides("modes") => {
+            Paragraph::new(Line::from(Span::styled(
+                "The modes table is hidden until you answer the question (a: answer, x: reveal).",
+                theme.dim(),
+            )))
+            .wrap(Wrap { trim: true })
+            .render(inner, buf);
         }
         Ok(Outcome::Modes(m)) => {
             modes::render(m, &live.geometry, live.mode, frame, theme, inner, buf);
