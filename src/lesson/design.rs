@@ -202,16 +202,28 @@ pub fn reference_values(design: &Design) -> Values {
     }
 }
 
-/// The one place a passed (or failed) design is recorded in a student's progress: an attempt,
-/// right when the design meets the specification. The event log's "design passed" event with
-/// the values it was judged at replaces this when it lands (`values` is that record).
+/// The values a design was judged at, by name (parameters, then gains), as the progress
+/// record keeps them.
+pub fn judged_at(values: &Values) -> std::collections::BTreeMap<String, f64> {
+    values
+        .params
+        .iter()
+        .chain(&values.gains)
+        .map(|(k, v)| (k.clone(), *v))
+        .collect()
+}
+
+/// The one place a judged design is recorded in a student's progress: an attempt, right when
+/// the design meets the specification. When the event log lands, a pass becomes
+/// `progress.record_design_passed(lesson, question, judged_at(values))`.
 pub fn record(
     progress: &mut super::progress::Progress,
     lesson: &str,
     question: &str,
     verdict: &Verdict,
-    _values: &str,
+    values: &Values,
 ) {
+    let _at = judged_at(values);
     progress.record_attempt(lesson, question, verdict.passed());
 }
 

@@ -521,7 +521,7 @@ fn update_page(app: &mut App, msg: Message) {
                         q.revealed = true;
                     }
                     let qid = q.question.id.clone();
-                    crate::lesson::design::record(&mut app.progress, &id, &qid, &verdict, &at);
+                    crate::lesson::design::record(&mut app.progress, &id, &qid, &verdict, &values);
                     app.save();
                 } else {
                     q.input = Some(String::new());
