@@ -34,6 +34,7 @@ mod invalid_models;
 mod lesson_check;
 mod lesson_pack;
 mod lesson_progress;
+mod modal_closed_loop;
 mod modal_forms;
 mod scenario_api;
 mod solver_conventions;
