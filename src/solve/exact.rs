@@ -113,6 +113,11 @@ impl Jumps {
         Jumps { times, next: 0 }
     }
 
+    /// The jump times, sorted.
+    pub(super) fn times(&self) -> &[f64] {
+        &self.times
+    }
+
     pub(super) fn contains(&self, t: f64) -> bool {
         self.times.contains(&t)
     }

@@ -257,9 +257,9 @@ pub const MAX_SAMPLES: usize = 2_000_000;
 /// The most steps (accepted plus rejected) one rk45 solve takes beyond one per sample before
 /// it gives up with [`SolveError::StepBudget`]: a run of `N` samples may take `N - 1 +
 /// RK45_STEP_BUDGET` steps. Counted in steps, not seconds, so the answer does not depend on the
-/// machine's load. rk45 lands on every sample, so the ordinary runs take one step per sample
-/// (a 5 s full-car run on a bump or a class-H road at 1 kHz: 5000 steps and ≤ 10 more); only a
-/// stiff system (`--set mu=1e-5`) or an input far faster than the samples reach the budget.
+/// machine's load. rk45 samples by dense output, so the ordinary runs take fewer steps than
+/// samples; only a stiff system (`--set mu=1e-5`) or an input far faster than the samples
+/// reach the budget.
 pub const RK45_STEP_BUDGET: usize = 200_000;
 
 /// Sample count `⌊t_end / dt + 10⁻⁹⌋ + 1`, after checking `dt` and `t_end`.
