@@ -12,6 +12,12 @@ use crate::solve::{self, LinearSystem, Method, WithJumps};
 use nalgebra::{Complex, DMatrix, DVector};
 use std::sync::Arc;
 
+mod error;
+mod rerun;
+
+pub use error::{ExperimentError, InputError, NumericsError, UnstableCause};
+pub use rerun::slider_rerun;
+
 /// What an experiment computes.
 #[derive(Debug, Clone)]
 pub enum Kind {
@@ -112,110 +118,6 @@ pub enum Outcome {
     Series(Series),
     Bode(FrequencyResponse),
     Modes(Modes),
-}
-
-/// Why an experiment could not run; messages are for students.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[non_exhaustive]
-pub enum ExperimentError {
-    /// The model cannot be assembled at these parameters.
-    #[error(transparent)]
-    Mechanics(#[from] crate::mechanics::MechanicsError),
-    /// The state space cannot be built or analysed.
-    #[error(transparent)]
-    Lti(#[from] crate::lti::LtiError),
-    /// The time integration failed.
-    #[error(transparent)]
-    Solve(#[from] solve::SolveError),
-    /// What was asked for is not valid (a name, a number, a road, a controller).
-    #[error(transparent)]
-    Input(#[from] InputError),
-    /// A numerical step has no answer at these values.
-    #[error(transparent)]
-    Numerics(#[from] NumericsError),
-    /// A controlled loop cannot run; `label` names the controller in a comparison.
-    #[error("{}{cause}", .label.as_ref().map(|l| format!("{l}: ")).unwrap_or_default())]
-    Unstable {
-        label: Option<String>,
-        #[source]
-        cause: UnstableCause,
-    },
-}
-
-impl ExperimentError {
-    /// This error with `label` (a controller's) in front, when it is about a controlled loop.
-    pub fn labelled(self, label: &str) -> ExperimentError {
-        match self {
-            ExperimentError::Unstable { cause, .. } => ExperimentError::Unstable {
-                label: Some(label.to_string()),
-                cause,
-            },
-            other => other,
-        }
-    }
-}
-
-/// What is wrong with the experiment asked for.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[non_exhaustive]
-pub enum InputError {
-    /// A name the model does not have (`kind`: "parameter", "output", …); `message` says
-    /// which names there are.
-    #[error("{message}")]
-    Unknown {
-        kind: &'static str,
-        name: String,
-        message: String,
-    },
-    /// A value that must be finite (`what`: "parameter 'c'", "initial body", …).
-    #[error("{what} must be finite")]
-    NotFinite { what: String },
-    #[error("dt must be > 0, got {0}")]
-    BadStep(f64),
-    #[error("t_end must be > 0, got {0}")]
-    BadEnd(f64),
-    /// Too many samples, or a bad dt/t_end pair, as the solver counts them.
-    #[error(transparent)]
-    Samples(solve::SolveError),
-    #[error("frequency range must satisfy 0 < f_min < f_max, got {0} .. {1}")]
-    BadFrequencyRange(f64, f64),
-    #[error("points must be 2..100000, got {0}")]
-    BadPoints(usize),
-    #[error("the model has no inputs or outputs")]
-    NoInputsOrOutputs,
-    #[error(transparent)]
-    Road(#[from] crate::road::RoadError),
-    /// The controller's text or names are wrong (or its outputs for a comparison).
-    #[error(transparent)]
-    Controller(control::ControlError),
-}
-
-/// A numerical result that does not exist at these values.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[non_exhaustive]
-pub enum NumericsError {
-    #[error("the state-space matrices are not finite")]
-    NotFinite,
-    /// A random road's sinusoid at `freq_hz` meets an undamped mode.
-    #[error("a mode at {} Hz is undamped: a random road has no stationary state", crate::fmt_sig(*.freq_hz, 4))]
-    NoStationaryState { freq_hz: f64 },
-    #[error("the stationary state of the random road is not finite (an undamped mode)")]
-    StationaryNotFinite,
-    /// A broken invariant of the program, not of the student's input.
-    #[error("internal: {0}")]
-    Internal(&'static str),
-}
-
-/// Why a controlled loop cannot run.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[non_exhaustive]
-pub enum UnstableCause {
-    /// The closed loop is unstable or LQR has no solution.
-    #[error(transparent)]
-    Loop(control::ControlError),
-    /// The numerical solution of the loop diverged at `t` s.
-    #[error("the {} solution diverged at t = {} s; use a smaller dt or lower the gains", .method.name(), crate::fmt_sig(*.t, 4))]
-    Diverged { method: Method, t: f64 },
 }
 
 /// One experiment: model + parameter values + kind. Keeps a cache of the sampled road so that
@@ -666,48 +568,6 @@ fn unknown_name(kind: &'static str, name: &str, known: &[String], model: &str) -
         name: name.to_string(),
         message: unknown(kind, name, known, model),
     }
-}
-
-/// The work of one slider move, timed by `bench` and the criterion benchmark: re-assemble with
-/// one parameter changed, an exact step response over 5 s at 1 kHz, a 400-point Bode plot and
-/// the modes. Returns a checksum so the work cannot be optimised away.
-pub fn slider_rerun(model: &Arc<Model>, param: usize, value: f64) -> Result<f64, ExperimentError> {
-    let mut params = model.defaults();
-    if let Some(p) = params.get_mut(param) {
-        *p = value;
-    }
-    let mech = mechanics::assemble(model, &params).map_err(ExperimentError::from)?;
-    let ss = StateSpace::from_mechanics(&mech).map_err(ExperimentError::from)?;
-    let height = 0.05;
-    let road = |t: f64, w: &mut DVector<f64>| {
-        w.fill(0.0);
-        if t >= 0.0 {
-            w[0] = height;
-        }
-    };
-    let sys = LinearSystem {
-        a: &ss.a,
-        b: &ss.b,
-        input: &road,
-    };
-    // one eigendecomposition for the time response and the Bode plot
-    let modal = crate::lti::ModalForm::new(&ss.a).map_err(ExperimentError::from)?;
-    let (c0, d0) = (ss.c.rows(0, 1).into_owned(), ss.d.rows(0, 1).into_owned());
-    let out = solve::exact_outputs(
-        &sys,
-        Some(&modal),
-        &c0,
-        &d0,
-        &DVector::zeros(ss.n_states()),
-        1e-3,
-        5.0,
-    )
-    .map_err(ExperimentError::from)?;
-    let y: Vec<f64> = out.y.into_iter().flatten().collect();
-    let fr = analysis::bode_with(&ss, &modal, (0, 0), (0.1, 100.0, 400))
-        .map_err(ExperimentError::from)?;
-    let modes = analysis::modes(&mech, &ss).map_err(ExperimentError::from)?;
-    Ok(y.iter().sum::<f64>() + fr.magnitude_db.iter().sum::<f64>() + modes.undamped[0].freq_hz)
 }
 
 /// "exact, rk45, rk4, euler": the methods, for messages (from [`Method::ALL`]).
