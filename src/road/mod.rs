@@ -480,28 +480,53 @@ impl RoadSet {
             .collect();
     }
 
-    /// Writes the road displacements at time `t` into `out` (one per input).
+    /// Writes the road displacements at time `t` into `out` (one per input). A profile that
+    /// reaches several inputs with the same delay and track (a sine or a step on every wheel,
+    /// a random road on both wheels of an axle's track) is evaluated once.
     pub fn eval(&self, t: f64, out: &mut [f64]) {
+        // (profile, delay, input whose track profile it uses or usize::MAX, value), this call
+        let mut seen: [(usize, f64, usize, f64); 8] = [(usize::MAX, 0.0, 0, 0.0); 8];
+        let mut n_seen = 0;
         for (i, r) in self.routes.iter().enumerate() {
-            out[i] = r
-                .iter()
-                .map(|(p, d)| {
-                    let prof = self.track_profiles[*p][i]
-                        .as_ref()
-                        .unwrap_or(&self.profiles[*p]);
-                    if let (Some(k), Profile::Random(road)) = (self.table_of[*p][i], prof) {
-                        if let Some(z) = self
-                            .tables
-                            .get(k)
-                            .and_then(|tb| tb.at(road.speed * (t - d)))
-                        {
-                            return z;
+            let mut sum = 0.0;
+            for &(p, d) in r {
+                let own = if self.track_profiles[p][i].is_some() {
+                    i
+                } else {
+                    usize::MAX
+                };
+                let hit = seen[..n_seen]
+                    .iter()
+                    .find(|s| s.0 == p && s.1 == d && s.2 == own && own == usize::MAX);
+                let v = match hit {
+                    Some(s) => s.3,
+                    None => {
+                        let v = self.value_of(p, i, t - d);
+                        if n_seen < seen.len() {
+                            seen[n_seen] = (p, d, own, v);
+                            n_seen += 1;
                         }
+                        v
                     }
-                    prof.value(t - d)
-                })
-                .sum();
+                };
+                sum += v;
+            }
+            out[i] = sum;
         }
+    }
+
+    /// Profile `p` as input `i` sees it at (delayed) time `t`: its track's table when tabulated,
+    /// else the profile itself.
+    fn value_of(&self, p: usize, i: usize, t: f64) -> f64 {
+        let prof = self.track_profiles[p][i]
+            .as_ref()
+            .unwrap_or(&self.profiles[p]);
+        if let (Some(k), Profile::Random(road)) = (self.table_of[p][i], prof) {
+            if let Some(z) = self.tables.get(k).and_then(|tb| tb.at(road.speed * t)) {
+                return z;
+            }
+        }
+        prof.value(t)
     }
 
     /// The largest displacement any profile reaches, m.

@@ -129,7 +129,13 @@ impl Dynamics for LinearSystem<'_> {
             }
             (self.input)(t, &mut w);
             dx.gemv(1.0, self.a, x, 0.0);
-            dx.gemv(1.0, self.b, &w, 1.0);
+            // B w column by column (as gemv does), skipping the inputs that are 0 (the
+            // actuators of an open loop, the roads not driven): the same sums, less work
+            for (j, &wj) in w.iter().enumerate() {
+                if wj != 0.0 {
+                    dx.axpy(wj, &self.b.column(j), 1.0);
+                }
+            }
         })
     }
     fn linear(&self) -> Option<(&DMatrix<f64>, &DMatrix<f64>)> {
