@@ -37,6 +37,7 @@ mod lesson_check;
 mod lesson_pack;
 mod lesson_progress;
 mod lesson_screen;
+mod modal_closed_loop;
 mod modal_forms;
 mod progress_tui;
 mod scenario_api;
