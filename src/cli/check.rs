@@ -18,3 +18,62 @@ pub fn run_check(dir: &std::path::Path, out: &mut dyn Write, err: &mut dyn Write
     }
     report.exit_code()
 }
+
+/// `check DIR --answers`: every question with its computed answer, tolerance and unit, at the
+/// pack's own values and at each variant `check` validates; then the check itself (exit 1 on
+/// errors).
+pub fn run_answers(dir: &std::path::Path, out: &mut dyn Write, err: &mut dyn Write) -> i32 {
+    use crate::lesson::{Pack, Tolerance};
+    let (pack, _) = Pack::load_with_diagnostics(dir);
+    let mut runs: Vec<(String, Pack)> = vec![("(pack values)".to_string(), pack.clone())];
+    if let Some(spec) = &pack.variants {
+        for v in spec.to_check().0 {
+            runs.push((
+                crate::lesson::variant::describe(&v),
+                pack.with_variant(&v).0,
+            ));
+        }
+    }
+    let mut rows = Vec::new();
+    for (variant, p) in &runs {
+        for l in &p.lessons {
+            for q in l.questions() {
+                let answer = match q.answer_value() {
+                    Ok(v) => crate::fmt_sig(v, 6),
+                    Err(e) => format!("does not evaluate: {e}"),
+                };
+                let tol = match q.tolerance {
+                    Tolerance::Relative(t) => format!("{} %", crate::fmt_sig(t * 100.0, 3)),
+                    Tolerance::Absolute(t) => format!("± {} {}", crate::fmt_sig(t, 3), q.unit),
+                };
+                rows.push(vec![
+                    variant.clone(),
+                    l.id.clone(),
+                    q.id.clone(),
+                    answer,
+                    tol,
+                    q.unit.clone(),
+                    q.answer_text.clone(),
+                ]);
+            }
+        }
+    }
+    let mut text = report::table(
+        &[
+            "variant",
+            "lesson",
+            "question",
+            "answer",
+            "tolerance",
+            "unit",
+            "expression",
+        ],
+        &rows,
+    );
+    text.push('\n');
+    if let Err(e) = out.write_all(report::sanitize(&text).as_bytes()) {
+        let _ = writeln!(err, "error: cannot write output: {e}");
+        return 1;
+    }
+    run_check(dir, out, err)
+}

@@ -10,6 +10,7 @@ mod grades;
 mod lqr;
 mod models;
 mod modes;
+mod pack;
 mod progress;
 mod show;
 mod simulate;
@@ -145,6 +146,10 @@ pub enum Command {
     Check {
         /// The pack directory (holding pack.toml).
         dir: PathBuf,
+        /// List every question with its computed answer, tolerance and unit (for each
+        /// variant checked), to read them all before class.
+        #[arg(long)]
+        answers: bool,
     },
     /// A student's progress: lesson, step, questions right, done (--json for instructors).
     #[command(
@@ -175,6 +180,14 @@ pub enum Command {
         /// The per-question class summary (% right, median attempts, % revealed) instead.
         #[arg(long)]
         summary: bool,
+    },
+    /// Instructor packs: `pack new DIR` scaffolds one that passes check.
+    #[command(
+        after_help = "Example: suspension-lab pack new my-course && suspension-lab --pack my-course"
+    )]
+    Pack {
+        #[command(subcommand)]
+        action: PackAction,
     },
     /// LQR gain, Riccati residual and closed-loop eigenvalues.
     #[command(after_help = LQR_HELP)]
@@ -224,6 +237,17 @@ pub enum Command {
         runs: usize,
         #[arg(long)]
         json: bool,
+    },
+}
+
+/// What `pack` does.
+#[derive(Subcommand, Debug)]
+pub enum PackAction {
+    /// Scaffold a pack (pack.toml, one lesson with a chart and a question, a model) in a new
+    /// or empty directory; it passes `check`.
+    New {
+        /// The directory to create.
+        dir: PathBuf,
     },
 }
 
@@ -429,10 +453,14 @@ pub fn run_command_with(
     err: &mut dyn Write,
 ) -> i32 {
     let r = match cmd {
-        Command::Check { dir } => return run_check(dir, out, err),
+        Command::Check { dir, answers } if *answers => return check::run_answers(dir, out, err),
+        Command::Check { dir, .. } => return run_check(dir, out, err),
         Command::Progress { json, action } => {
             run_progress(globals, *json, action.as_ref(), out, err)
         }
+        Command::Pack {
+            action: PackAction::New { dir },
+        } => pack::run_new(dir, out, err),
         Command::Grades {
             inputs,
             csv,
@@ -525,9 +553,10 @@ fn dispatch(
         Command::Lab { .. } => {
             fail("the lab needs a terminal; run it from `suspension-lab lab MODEL`")
         }
-        Command::Check { .. } | Command::Progress { .. } | Command::Grades { .. } => {
-            fail("internal: handled by run_command_with")
-        }
+        Command::Check { .. }
+        | Command::Progress { .. }
+        | Command::Grades { .. }
+        | Command::Pack { .. } => fail("internal: handled by run_command_with"),
         Command::Lqr { .. } => lqr::run(cmd, catalog, out),
         Command::Compare { .. } => compare::run(cmd, catalog, out, err),
         Command::Bench { .. } => bench::run(cmd, catalog, out),

@@ -42,3 +42,42 @@ fixture!(
     a_variant_that_makes_a_question_unanswerable,
     "variant-unanswerable"
 );
+
+/// `check --answers`: every question with its answer, tolerance and unit, for the pack's
+/// values and each variant checked (here all 15), then the check.
+#[test]
+fn check_answers_lists_every_question_for_each_variant() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/packs/variant-unanswerable");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_suspension-lab"))
+        .arg("check")
+        .arg(&dir)
+        .arg("--answers")
+        .output()
+        .expect("runs");
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(1), "the check still fails: {out}");
+    let rows: Vec<&str> = out.lines().filter(|l| l.contains(" settle ")).collect();
+    assert_eq!(rows.len(), (1 + 15) * 2, "{out}");
+    assert!(rows[0].starts_with("(pack values)"), "{out}");
+    assert!(out
+        .lines()
+        .any(|l| l.starts_with("c=2000, ms=350") && l.contains("mode_freq(1)")));
+    assert!(out.contains("does not evaluate: settling_time()"), "{out}");
+    assert!(
+        out.trim_end().ends_with("1 lesson, 1 error, 0 warnings"),
+        "{out}"
+    );
+}
+
+#[test]
+fn check_answers_of_the_example_pack() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/pack");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_suspension-lab"))
+        .arg("check")
+        .arg(&dir)
+        .arg("--answers")
+        .output()
+        .expect("runs");
+    assert_eq!(o.status.code(), Some(0));
+    insta::assert_snapshot!("example_pack_answers", String::from_utf8_lossy(&o.stdout));
+}

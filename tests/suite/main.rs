@@ -37,6 +37,7 @@ mod lesson_check;
 mod lesson_pack;
 mod lesson_progress;
 mod modal_forms;
+mod pack_new;
 mod progress_tui;
 mod scenario_api;
 mod solver_conventions;
