@@ -88,6 +88,20 @@ pub struct Pack {
     pub dir: Option<PathBuf>,
     /// Per-student variants (`[variants]` in `pack.toml`).
     pub variants: Option<variant::VariantSpec>,
+    /// What is wrong with `pack.toml` when it is broken (the pack then holds the lessons
+    /// found in its directory).
+    pub manifest_error: Option<String>,
+    /// Lessons listed that do not load, with their first error (the pack home lists them).
+    pub unloaded: Vec<Unloaded>,
+}
+
+/// A lesson that does not load.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Unloaded {
+    /// As listed in `pack.toml`.
+    pub file: String,
+    /// Its first error, `line L:C: message` (or why its file cannot be read).
+    pub error: String,
 }
 
 impl Pack {

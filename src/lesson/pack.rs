@@ -204,10 +204,78 @@ fn empty_pack(catalog: Catalog, dir: Option<PathBuf>) -> Pack {
         catalog,
         dir,
         variants: None,
+        manifest_error: None,
+        unloaded: Vec::new(),
     }
 }
 
+/// Loads a pack. A directory whose `pack.toml` is broken (or lists no lesson that loads)
+/// opens with the lessons found in the directory (`NN-*.md`, sorted) and its `models/`, so a
+/// typo in the manifest does not lock a class out; the pack's errors stay in the
+/// diagnostics and `manifest_error` says what is wrong. Its id is then empty (progress is
+/// recorded under the directory's name, see [`Pack::progress_key`]).
 fn load(origin: Origin, variant: Option<&super::variant::Variant>) -> (Pack, Vec<Diagnostic>) {
+    let (pack, mut diags) = load_manifest(&origin, variant, None);
+    let Origin::Dir(root) = &origin else {
+        return (pack, diags);
+    };
+    let manifest = origin.display("pack.toml");
+    let broken: Vec<&Diagnostic> = diags
+        .iter()
+        .filter(|d| !d.warning && d.file == manifest)
+        .collect();
+    let Some(first) = broken.first().map(|d| d.to_string()) else {
+        return (pack, diags);
+    };
+    let mut pack = pack;
+    pack.manifest_error = Some(first.clone());
+    if !pack.lessons.is_empty() {
+        return (pack, diags);
+    }
+    let Some(text) = fallback_manifest(root) else {
+        return (pack, diags);
+    };
+    let (mut p2, d2) = load_manifest(&origin, variant, Some(text));
+    if p2.lessons.is_empty() && p2.catalog.models.len() <= pack.catalog.models.len() {
+        return (pack, diags);
+    }
+    p2.id = String::new();
+    p2.title = root
+        .file_name()
+        .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+    p2.manifest_error = Some(first);
+    diags.retain(|d| d.file == manifest);
+    diags.extend(d2.into_iter().filter(|d| d.file != manifest));
+    (p2, diags)
+}
+
+/// A stand-in manifest for a directory whose `pack.toml` is broken: its Markdown lessons
+/// (README.md aside), sorted, and `models/` when there is one.
+fn fallback_manifest(root: &Path) -> Option<String> {
+    let mut names: Vec<String> = std::fs::read_dir(root)
+        .ok()?
+        .filter_map(|e| e.ok())
+        .filter_map(|e| e.file_name().into_string().ok())
+        .filter(|n| n.ends_with(".md") && !n.eq_ignore_ascii_case("README.md"))
+        .collect();
+    names.sort();
+    let lessons: Vec<String> = names.iter().map(|n| format!("{n:?}")).collect();
+    let models = if root.join("models").is_dir() {
+        "models = \"models\"\n"
+    } else {
+        ""
+    };
+    Some(format!(
+        "format_version = {PACK_FORMAT_VERSION}\nid = \"\"\n{models}lessons = [{}]\n",
+        lessons.join(", ")
+    ))
+}
+
+fn load_manifest(
+    origin: &Origin,
+    variant: Option<&super::variant::Variant>,
+    manifest_text: Option<String>,
+) -> (Pack, Vec<Diagnostic>) {
     let mut out: Vec<Diagnostic> = Vec::new();
     let dir = match &origin {
         Origin::Builtin => None,
@@ -221,7 +289,7 @@ fn load(origin: Origin, variant: Option<&super::variant::Variant>) -> (Pack, Vec
         }
     };
     let manifest = origin.display("pack.toml");
-    let text = match origin.read("pack.toml") {
+    let text = match manifest_text.map_or_else(|| origin.read("pack.toml"), Ok) {
         Ok(t) => t,
         Err(e) => {
             out.push(Diagnostic {
@@ -361,6 +429,7 @@ fn load(origin: Origin, variant: Option<&super::variant::Variant>) -> (Pack, Vec
     }
     // lessons
     let mut lessons = Vec::new();
+    let mut unloaded: Vec<super::Unloaded> = Vec::new();
     let mut files_seen: HashMap<String, usize> = HashMap::new();
     let mut ids_seen: HashMap<String, String> = HashMap::new();
     for f in &raw.lessons {
@@ -379,10 +448,12 @@ fn load(origin: Origin, variant: Option<&super::variant::Variant>) -> (Pack, Vec
         let ltext = match origin.read(name) {
             Ok(t) => t,
             Err(e) => {
-                d.error(
-                    off,
-                    format!("lesson '{name}' is listed but its file is missing: {e}"),
-                );
+                let msg = format!("lesson '{name}' is listed but its file is missing: {e}");
+                unloaded.push(super::Unloaded {
+                    file: name.clone(),
+                    error: msg.clone(),
+                });
+                d.error(off, msg);
                 continue;
             }
         };
@@ -393,7 +464,17 @@ fn load(origin: Origin, variant: Option<&super::variant::Variant>) -> (Pack, Vec
             explain_percent(diag, &ltext);
         }
         root_cause_once(&mut ld, &broken_models);
+        let first_error = ld
+            .iter()
+            .find(|x| !x.warning)
+            .map(|x| format!("line {}:{}: {}", x.line, x.col, x.message));
         d.out.extend(ld);
+        if lesson.is_none() {
+            unloaded.push(super::Unloaded {
+                file: name.clone(),
+                error: first_error.unwrap_or_else(|| "it does not load".into()),
+            });
+        }
         if let Some((lesson, id_off)) = lesson {
             if let Some(other) = ids_seen.get(&lesson.id) {
                 let (line, col) = Source {
@@ -451,6 +532,8 @@ fn load(origin: Origin, variant: Option<&super::variant::Variant>) -> (Pack, Vec
         catalog,
         dir,
         variants,
+        manifest_error: None,
+        unloaded,
     };
     (pack, out)
 }

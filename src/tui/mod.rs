@@ -243,6 +243,12 @@ pub fn run_home(
     student: &str,
 ) -> Result<(), String> {
     let key = pack.progress_key(student);
+    let broken = pack.manifest_error.as_ref().map(|e| {
+        format!(
+            "pack.toml is broken ({}): showing the lessons found in the directory; progress is recorded under its name",
+            crate::report::sanitize(e)
+        )
+    });
     let (pack, variant) = pack.for_student(student);
     let (mut progress, warning) = match &store {
         Some(s) => match crate::progress::Progress::load(s.as_ref(), key.clone()) {
@@ -263,7 +269,10 @@ pub fn run_home(
     progress.record_variant(variant);
     let mut app =
         App::home(Arc::new(pack), progress, store, theme::Theme::from_env()).in_background();
-    app.notice = warning;
+    app.notice = match (broken, warning) {
+        (Some(b), Some(w)) => Some(format!("{b}; {w}")),
+        (b, w) => b.or(w),
+    };
     if !app.progress.pending().is_empty() {
         app.save();
     }

@@ -22,6 +22,7 @@
 //! `MODULE::test_name`). The binary the tests run is `env!("CARGO_BIN_EXE_suspension-lab")`,
 //! built by cargo for the same run.
 
+mod broken_pack;
 mod check_packs;
 mod cli_snapshots;
 mod control;

@@ -62,6 +62,13 @@ pub(super) fn home_view(app: &App, home: &Home, header: Rect, body: Rect, buf: &
         };
         lines.push(Line::from(Span::styled(text, style)));
     }
+    // lessons that do not load, with their error (not selectable)
+    for u in &pack.unloaded {
+        lines.push(Line::from(Span::styled(
+            crate::report::sanitize(&format!(" ✗  {}: {}", u.file, u.error)).to_string(),
+            theme.dim(),
+        )));
+    }
     lines.push(Line::default());
     lines.push(Line::from(Span::styled(
         " Sandbox: one model, every parameter a slider",
@@ -81,7 +88,7 @@ pub(super) fn home_view(app: &App, home: &Home, header: Rect, body: Rect, buf: &
     let sel_line = if home.selected < pack.lessons.len() {
         home.selected
     } else {
-        home.selected + 2
+        home.selected + 2 + pack.unloaded.len()
     };
     let inner_h = body.height.saturating_sub(2) as usize;
     let scroll = sel_line.saturating_sub(inner_h.saturating_sub(1)) as u16;
