@@ -12,8 +12,10 @@
 
 pub mod answer;
 pub mod check;
+mod diagnose;
 mod directive;
 mod inline;
+mod open;
 mod pack;
 pub mod progress;
 pub mod scan;

@@ -60,19 +60,19 @@ impl fmt::Display for LoadError {
 
 impl std::error::Error for LoadError {}
 
-fn has_errors(d: &[Diagnostic]) -> bool {
+pub(super) fn has_errors(d: &[Diagnostic]) -> bool {
     d.iter().any(|d| !d.warning)
 }
 
 /// Where the files of a pack come from.
-enum Origin<'a> {
+pub(super) enum Origin<'a> {
     Builtin,
     Dir(&'a Path),
 }
 
 impl Origin<'_> {
     /// The name used in messages.
-    fn display(&self, file: &str) -> String {
+    pub(super) fn display(&self, file: &str) -> String {
         match self {
             Origin::Builtin => format!("lessons/{file}"),
             Origin::Dir(d) => d.join(file).display().to_string(),
@@ -94,7 +94,7 @@ impl Origin<'_> {
 /// Resolves `rel` (a path written in `pack.toml`) under the pack directory `root`, refusing a
 /// path that leaves the pack: absolute, with `..`, or (after following symlinks) outside
 /// `root`. A pack is content from someone else; it may name only its own files.
-fn inside_pack(root: &Path, rel: &str) -> Result<PathBuf, String> {
+pub(super) fn inside_pack(root: &Path, rel: &str) -> Result<PathBuf, String> {
     use std::path::Component;
     let p = Path::new(rel);
     if p.is_absolute()
@@ -117,81 +117,6 @@ fn inside_pack(root: &Path, rel: &str) -> Result<PathBuf, String> {
     Ok(full)
 }
 
-impl Pack {
-    /// The default pack compiled into the binary. Like [`Pack::load`], it fails only when no
-    /// lesson loads (a bug in the build: a test checks the built-in pack).
-    pub fn builtin() -> Result<Pack, LoadError> {
-        usable(Pack::builtin_with_diagnostics())
-    }
-
-    /// The built-in pack and every problem found while loading it (warnings included).
-    pub fn builtin_with_diagnostics() -> (Pack, Vec<Diagnostic>) {
-        load(Origin::Builtin, None)
-    }
-
-    /// Loads a pack directory for students: lessons and directives with errors are left out,
-    /// so one broken chart does not lock a class out. It fails (with every problem) only when
-    /// no lesson loads, e.g. a missing or unparsable `pack.toml`. Use
-    /// [`Pack::load_with_diagnostics`] to show the problems, and `check` to find them all.
-    pub fn load(dir: &Path) -> Result<Pack, LoadError> {
-        usable(Pack::load_with_diagnostics(dir))
-    }
-
-    /// Like [`Pack::load`], but any error fails (for instructors' tools and tests).
-    pub fn load_strict(dir: &Path) -> Result<Pack, LoadError> {
-        let (p, d) = Pack::load_with_diagnostics(dir);
-        if has_errors(&d) {
-            Err(LoadError(d))
-        } else {
-            Ok(p)
-        }
-    }
-
-    /// Loads as much of a pack as possible, with every problem found (warnings included).
-    /// Lessons or directives with errors are left out of the pack.
-    pub fn load_with_diagnostics(dir: &Path) -> (Pack, Vec<Diagnostic>) {
-        load(Origin::Dir(dir), None)
-    }
-}
-
-impl Pack {
-    /// The variant of `student` (empty when the pack declares none).
-    pub fn variant_for(&self, student: &str) -> super::variant::Variant {
-        self.variants
-            .as_ref()
-            .map(|v| v.for_student(student))
-            .unwrap_or_default()
-    }
-
-    /// The pack as `student` sees it: with their variant applied (the pack itself when it
-    /// declares none), and the variant.
-    pub fn for_student(&self, student: &str) -> (Pack, super::variant::Variant) {
-        let v = self.variant_for(student);
-        if v.is_empty() {
-            return (self.clone(), v);
-        }
-        (self.with_variant(&v).0, v)
-    }
-
-    /// The pack loaded again with the models' parameters of `variant` (see
-    /// [`super::variant`]): answers, slider defaults and the computed values in the prose
-    /// are all the variant's. An empty variant gives the pack as it is.
-    pub fn with_variant(&self, variant: &super::variant::Variant) -> (Pack, Vec<Diagnostic>) {
-        match &self.dir {
-            Some(d) => load(Origin::Dir(d), Some(variant)),
-            None => load(Origin::Builtin, Some(variant)),
-        }
-    }
-}
-
-fn usable((p, d): (Pack, Vec<Diagnostic>)) -> Result<Pack, LoadError> {
-    if p.lessons.is_empty() {
-        Err(LoadError(d))
-    } else {
-        Ok(p)
-    }
-}
-
 fn empty_pack(catalog: Catalog, dir: Option<PathBuf>) -> Pack {
     Pack {
         format_version: PACK_FORMAT_VERSION,
@@ -209,69 +134,7 @@ fn empty_pack(catalog: Catalog, dir: Option<PathBuf>) -> Pack {
     }
 }
 
-/// Loads a pack. A directory whose `pack.toml` is broken (or lists no lesson that loads)
-/// opens with the lessons found in the directory (`NN-*.md`, sorted) and its `models/`, so a
-/// typo in the manifest does not lock a class out; the pack's errors stay in the
-/// diagnostics and `manifest_error` says what is wrong. Its id is then empty (progress is
-/// recorded under the directory's name, see [`Pack::progress_key`]).
-fn load(origin: Origin, variant: Option<&super::variant::Variant>) -> (Pack, Vec<Diagnostic>) {
-    let (pack, mut diags) = load_manifest(&origin, variant, None);
-    let Origin::Dir(root) = &origin else {
-        return (pack, diags);
-    };
-    let manifest = origin.display("pack.toml");
-    let broken: Vec<&Diagnostic> = diags
-        .iter()
-        .filter(|d| !d.warning && d.file == manifest)
-        .collect();
-    let Some(first) = broken.first().map(|d| d.to_string()) else {
-        return (pack, diags);
-    };
-    let mut pack = pack;
-    pack.manifest_error = Some(first.clone());
-    if !pack.lessons.is_empty() {
-        return (pack, diags);
-    }
-    let Some(text) = fallback_manifest(root) else {
-        return (pack, diags);
-    };
-    let (mut p2, d2) = load_manifest(&origin, variant, Some(text));
-    if p2.lessons.is_empty() && p2.catalog.models.len() <= pack.catalog.models.len() {
-        return (pack, diags);
-    }
-    p2.id = String::new();
-    p2.title = root
-        .file_name()
-        .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
-    p2.manifest_error = Some(first);
-    diags.retain(|d| d.file == manifest);
-    diags.extend(d2.into_iter().filter(|d| d.file != manifest));
-    (p2, diags)
-}
-
-/// A stand-in manifest for a directory whose `pack.toml` is broken: its Markdown lessons
-/// (README.md aside), sorted, and `models/` when there is one.
-fn fallback_manifest(root: &Path) -> Option<String> {
-    let mut names: Vec<String> = std::fs::read_dir(root)
-        .ok()?
-        .filter_map(|e| e.ok())
-        .filter_map(|e| e.file_name().into_string().ok())
-        .filter(|n| n.ends_with(".md") && !n.eq_ignore_ascii_case("README.md"))
-        .collect();
-    names.sort();
-    let lessons: Vec<String> = names.iter().map(|n| format!("{n:?}")).collect();
-    let models = if root.join("models").is_dir() {
-        "models = \"models\"\n"
-    } else {
-        ""
-    };
-    Some(format!(
-        "format_version = {PACK_FORMAT_VERSION}\nid = \"\"\n{models}lessons = [{}]\n",
-        lessons.join(", ")
-    ))
-}
-
-fn load_manifest(
+pub(super) fn load_manifest(
     origin: &Origin,
     variant: Option<&super::variant::Variant>,
     manifest_text: Option<String>,
@@ -379,50 +242,10 @@ fn load_manifest(
     // per-student variants: validated against the models, then applied before the lessons
     // are read (so everything computed from the models is the variant's)
     let variants = raw.variants.as_ref().map(|v| {
-        let off = v.span().start;
-        let spec = v.get_ref().clone();
-        for p in &spec.parameters {
-            let models: Vec<&std::sync::Arc<crate::model::Model>> = catalog
-                .models
-                .iter()
-                .filter(|m| p.model.as_ref().is_none_or(|id| *id == m.id))
-                .filter(|m| m.param_index(&p.name).is_some())
-                .collect();
-            if models.is_empty() {
-                d.error(
-                    off,
-                    format!(
-                        "variants: no model{} has a parameter '{}'",
-                        p.model.as_ref().map_or(String::new(), |m| format!(" '{m}'")),
-                        p.name
-                    ),
-                );
-            }
-            if !(p.step > 0.0 && p.min <= p.max && p.min.is_finite() && p.max.is_finite()) {
-                d.error(
-                    off,
-                    format!(
-                        "variants: '{}' needs min <= max and step > 0 (got min {}, max {}, step {})",
-                        p.name, p.min, p.max, p.step
-                    ),
-                );
-            }
-            for m in models {
-                if let Some(i) = m.param_index(&p.name) {
-                    let par = &m.parameters[i];
-                    if p.min < par.min || p.max > par.max {
-                        d.error(
-                            off,
-                            format!(
-                                "variants: '{}' varies over {} .. {}, outside its bounds {} .. {} in model '{}' (its sliders could not reach the value)",
-                                p.name, p.min, p.max, par.min, par.max, m.id
-                            ),
-                        );
-                    }
-                }
-            }
+        for problem in v.get_ref().problems(&catalog) {
+            d.error(v.span().start, problem);
         }
-        spec
+        v.get_ref().clone()
     });
     if let Some(v) = variant {
         super::variant::VariantSpec::apply(v, &mut catalog);
@@ -461,9 +284,9 @@ fn load_manifest(
         let mut ld: Vec<Diagnostic> = Vec::new();
         let lesson = parse_lesson(&ltext, name, &lfile, &catalog, &mut ld);
         for diag in &mut ld {
-            explain_percent(diag, &ltext);
+            super::diagnose::explain_percent(diag, &ltext);
         }
-        root_cause_once(&mut ld, &broken_models);
+        super::diagnose::root_cause_once(&mut ld, &broken_models);
         let first_error = ld
             .iter()
             .find(|x| !x.warning)
@@ -536,59 +359,6 @@ fn load_manifest(
         unloaded,
     };
     (pack, out)
-}
-
-/// A lesson on a model that does not load: one error that names the model's own error, not
-/// one "unknown model" or "directive has no model" per directive.
-fn root_cause_once(ld: &mut Vec<Diagnostic>, broken: &[(String, String)]) {
-    let Some((i, id, place)) = ld.iter().enumerate().find_map(|(i, x)| {
-        broken.iter().find_map(|(id, place)| {
-            x.message
-                .starts_with(&format!("unknown model '{id}'"))
-                .then(|| (i, id.clone(), place.clone()))
-        })
-    }) else {
-        return;
-    };
-    ld[i].message = format!(
-        "model '{id}' does not load (its error: {place}); this lesson's directives are checked once it does"
-    );
-    let keep = ld[i].clone();
-    ld.retain(|x| {
-        *x == keep
-            || !(x.message.contains("directive has no model")
-                || x.message.starts_with(&format!("unknown model '{id}'")))
-    });
-}
-
-/// `tolerance = "3%"` fails as "invalid type: string \"3%\", expected f64": say how to write
-/// 3 % (a fraction, `tolerance = 0.03`) instead.
-fn explain_percent(diag: &mut Diagnostic, text: &str) {
-    let Some(rest) = diag.message.strip_prefix("invalid type: string \"") else {
-        return;
-    };
-    let Some(value) = rest.strip_suffix("\", expected f64") else {
-        return;
-    };
-    let Some(pct) = value
-        .trim()
-        .strip_suffix('%')
-        .and_then(|n| n.trim().parse::<f64>().ok())
-    else {
-        return;
-    };
-    let key = text
-        .lines()
-        .nth(diag.line.saturating_sub(1))
-        .and_then(|l| l.split('=').next())
-        .map(str::trim)
-        .filter(|k| !k.is_empty())
-        .unwrap_or("tolerance");
-    diag.message = format!(
-        "{key} = \"{value}\": write {} % as a fraction, a number without quotes: {key} = {}",
-        crate::fmt_sig(pct, 6),
-        crate::fmt_sig(pct / 100.0, 6)
-    );
 }
 
 /// The experiment a directive runs, which computed values in the prose near it use.

@@ -194,6 +194,46 @@ impl VariantSpec {
         )
     }
 
+    /// What is wrong with the declaration, for `catalog`'s models: a parameter no model has,
+    /// an empty range or step, a range outside the parameter's bounds.
+    pub fn problems(&self, catalog: &Catalog) -> Vec<String> {
+        let mut out = Vec::new();
+        for p in &self.parameters {
+            let models: Vec<&Arc<crate::model::Model>> = catalog
+                .models
+                .iter()
+                .filter(|m| p.model.as_ref().is_none_or(|id| *id == m.id))
+                .filter(|m| m.param_index(&p.name).is_some())
+                .collect();
+            if models.is_empty() {
+                out.push(format!(
+                    "variants: no model{} has a parameter '{}'",
+                    p.model
+                        .as_ref()
+                        .map_or(String::new(), |m| format!(" '{m}'")),
+                    p.name
+                ));
+            }
+            if !(p.step > 0.0 && p.min <= p.max && p.min.is_finite() && p.max.is_finite()) {
+                out.push(format!(
+                    "variants: '{}' needs min <= max and step > 0 (got min {}, max {}, step {})",
+                    p.name, p.min, p.max, p.step
+                ));
+            }
+            for m in models {
+                if let Some(par) = m.param_index(&p.name).and_then(|i| m.parameters.get(i)) {
+                    if p.min < par.min || p.max > par.max {
+                        out.push(format!(
+                            "variants: '{}' varies over {} .. {}, outside its bounds {} .. {} in model '{}' (its sliders could not reach the value)",
+                            p.name, p.min, p.max, par.min, par.max, m.id
+                        ));
+                    }
+                }
+            }
+        }
+        out
+    }
+
     /// Replaces the varied parameters' values in the models of `catalog` (a parameter keyed
     /// `model.name` only in that model; `name` in every model that has it).
     pub fn apply(variant: &Variant, catalog: &mut Catalog) {

@@ -13,17 +13,21 @@
 //! and is marked `correct_after_reveal`. Hints count by the highest hint index shown, so two
 //! sessions that both open hint 1 used one hint.
 
+mod credit;
 mod file;
 pub mod grades;
 mod store;
+mod time;
 mod v1;
 
+pub use credit::{derive, merge, LessonProgress, QuestionProgress, Summary};
 pub use file::{default_path, FileStore, BACKUPS};
 pub use store::{MemoryStore, ProgressStore, StoreError};
+pub use time::{now_rfc3339, now_rfc3339_ms, rfc3339, rfc3339_ms};
 pub use v1::V1_PACK;
 
 use serde::{Deserialize, Serialize};
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::BTreeMap;
 
 /// The `format_version` of progress files written by this build (1: the lesson table of
 /// earlier builds, read and migrated).
@@ -130,153 +134,6 @@ impl EventKind {
             EventKind::Variant { .. } => None,
         }
     }
-}
-
-/// One lesson, as computed from the log.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-pub struct LessonProgress {
-    /// The page the student was last on (0-based; clamp it to the lesson's pages to show).
-    pub step: usize,
-    pub completed: bool,
-    /// By question id.
-    pub questions: BTreeMap<String, QuestionProgress>,
-}
-
-/// One question, as computed from the log.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-pub struct QuestionProgress {
-    pub attempts: u32,
-    /// The values typed, in order.
-    pub values: Vec<String>,
-    /// Credit: answered right (or the design passed) before any reveal.
-    pub correct: bool,
-    /// Answered right only after the answer was revealed (no credit).
-    pub correct_after_reveal: bool,
-    /// The highest hint shown.
-    pub hints_used: u32,
-    pub revealed: bool,
-    pub revealed_at: Option<String>,
-    /// When it was first answered right (with or without credit).
-    pub first_correct_at: Option<String>,
-    /// The values a design challenge last passed at.
-    #[serde(skip_serializing_if = "Option::is_none", default)]
-    pub design: Option<BTreeMap<String, f64>>,
-}
-
-/// What a log adds up to.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-pub struct Summary {
-    pub lessons: BTreeMap<String, LessonProgress>,
-    /// The last variant recorded (empty: the pack's own values).
-    pub variant: BTreeMap<String, f64>,
-}
-
-/// Computes the lessons and credit from a log (sorted by [`merge`] order first).
-pub fn derive(events: &[Event]) -> Summary {
-    let mut sorted: Vec<&Event> = events.iter().collect();
-    sorted.sort_by(|a, b| order(a, b));
-    let mut s = Summary::default();
-    for e in sorted {
-        apply(&mut s, e);
-    }
-    s
-}
-
-fn order(a: &Event, b: &Event) -> std::cmp::Ordering {
-    (&a.at, &a.session, a.seq).cmp(&(&b.at, &b.session, b.seq))
-}
-
-fn apply(s: &mut Summary, e: &Event) {
-    fn question<'a>(s: &'a mut Summary, l: &str, q: &str) -> &'a mut QuestionProgress {
-        s.lessons
-            .entry(l.to_string())
-            .or_default()
-            .questions
-            .entry(q.to_string())
-            .or_default()
-    }
-    match &e.kind {
-        EventKind::Opened { lesson, page } => {
-            s.lessons.entry(lesson.clone()).or_default().step = *page;
-        }
-        EventKind::Answered {
-            lesson,
-            question: qid,
-            value,
-            correct,
-            ..
-        } => {
-            let p = question(s, lesson, qid);
-            p.attempts += 1;
-            p.values.push(value.clone());
-            if *correct {
-                right(p, &e.at);
-            }
-        }
-        EventKind::Hint {
-            lesson,
-            question: qid,
-            index,
-        } => {
-            let p = question(s, lesson, qid);
-            p.hints_used = p.hints_used.max(*index);
-        }
-        EventKind::Revealed {
-            lesson,
-            question: qid,
-        } => {
-            let p = question(s, lesson, qid);
-            if !p.revealed {
-                p.revealed = true;
-                p.revealed_at = Some(e.at.clone());
-            }
-        }
-        EventKind::DesignPassed {
-            lesson,
-            question: qid,
-            values,
-        } => {
-            let p = question(s, lesson, qid);
-            p.design = Some(values.clone());
-            right(p, &e.at);
-        }
-        EventKind::Completed { lesson } => {
-            s.lessons.entry(lesson.clone()).or_default().completed = true;
-        }
-        EventKind::Variant { values } => s.variant = values.clone(),
-        EventKind::Reset { lesson: Some(l) } => {
-            s.lessons.remove(l);
-        }
-        EventKind::Reset { lesson: None } => s.lessons.clear(),
-    }
-}
-
-/// A right answer at `at`: credit unless the answer was revealed before.
-fn right(p: &mut QuestionProgress, at: &str) {
-    if p.first_correct_at.is_none() {
-        p.first_correct_at = Some(at.to_string());
-    }
-    if p.revealed {
-        if !p.correct {
-            p.correct_after_reveal = true;
-        }
-    } else {
-        p.correct = true;
-    }
-}
-
-/// The union of two logs by `(session, seq)`, sorted by time (then session, seq). Merging is
-/// commutative and idempotent, so concurrent writers can each merge and agree.
-pub fn merge(a: &[Event], b: &[Event]) -> Vec<Event> {
-    let mut seen = BTreeSet::new();
-    let mut out: Vec<Event> = Vec::with_capacity(a.len() + b.len());
-    for e in a.iter().chain(b) {
-        if seen.insert((e.session.clone(), e.seq)) {
-            out.push(e.clone());
-        }
-    }
-    out.sort_by(order);
-    out
 }
 
 /// One student's progress in one pack during one session: the log so far, the events not yet
@@ -497,157 +354,10 @@ pub fn login_name() -> String {
         .unwrap_or_else(|| "student".to_string())
 }
 
-/// The current time, UTC, as `YYYY-MM-DDTHH:MM:SSZ`.
-pub fn now_rfc3339() -> String {
-    let secs = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_secs());
-    rfc3339(secs)
-}
-
-/// The current time, UTC, as `YYYY-MM-DDTHH:MM:SS.mmmZ`.
-pub fn now_rfc3339_ms() -> String {
-    let d = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .unwrap_or_default();
-    rfc3339_ms(d.as_secs(), d.subsec_millis())
-}
-
-/// Unix seconds and milliseconds as `YYYY-MM-DDTHH:MM:SS.mmmZ`.
-pub fn rfc3339_ms(secs: u64, millis: u32) -> String {
-    let s = rfc3339(secs);
-    format!("{}.{:03}Z", &s[..s.len() - 1], millis.min(999))
-}
-
-/// Unix seconds as `YYYY-MM-DDTHH:MM:SSZ` (proleptic Gregorian calendar, days-from-civil
-/// inverted as in H. Hinnant's `civil_from_days`).
-pub fn rfc3339(secs: u64) -> String {
-    let days = (secs / 86_400) as i64;
-    let rem = secs % 86_400;
-    let z = days + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z - era * 146_097;
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let d = doy - (153 * mp + 2) / 5 + 1;
-    let m = if mp < 10 { mp + 3 } else { mp - 9 };
-    let y = yoe + era * 400 + i64::from(m <= 2);
-    format!(
-        "{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}Z",
-        rem / 3600,
-        rem % 3600 / 60,
-        rem % 60
-    )
-}
-
 #[cfg(test)]
 mod tests {
+    use super::credit::tests::{answered, ev};
     use super::*;
-
-    #[test]
-    fn formats_dates() {
-        assert_eq!(rfc3339(0), "1970-01-01T00:00:00Z");
-        // 2000-03-01 00:00:00 UTC = 951868800 (leap-year boundary)
-        assert_eq!(rfc3339(951_868_800), "2000-03-01T00:00:00Z");
-        assert_eq!(rfc3339(1_700_000_000), "2023-11-14T22:13:20Z");
-        assert_eq!(rfc3339_ms(1_700_000_000, 7), "2023-11-14T22:13:20.007Z");
-    }
-
-    fn ev(at: &str, session: &str, seq: u64, kind: EventKind) -> Event {
-        Event {
-            at: at.into(),
-            session: session.into(),
-            seq,
-            kind,
-        }
-    }
-
-    fn answered(correct: bool) -> EventKind {
-        EventKind::Answered {
-            lesson: "l".into(),
-            question: "q".into(),
-            value: "1.2".into(),
-            correct,
-            grade: if correct { "correct" } else { "too_low" }.into(),
-        }
-    }
-
-    fn revealed() -> EventKind {
-        EventKind::Revealed {
-            lesson: "l".into(),
-            question: "q".into(),
-        }
-    }
-
-    #[test]
-    fn an_answer_after_a_reveal_earns_nothing_and_is_marked() {
-        let log = [
-            ev("2026-01-01T10:00:00.000Z", "a", 0, answered(false)),
-            ev("2026-01-01T10:00:01.000Z", "a", 1, revealed()),
-            ev("2026-01-01T10:00:02.000Z", "a", 2, answered(true)),
-        ];
-        let s = derive(&log);
-        let q = &s.lessons["l"].questions["q"];
-        assert!(!q.correct);
-        assert!(q.correct_after_reveal);
-        assert!(q.revealed);
-        assert_eq!(q.attempts, 2);
-        assert_eq!(q.values, ["1.2", "1.2"]);
-        assert_eq!(q.revealed_at.as_deref(), Some("2026-01-01T10:00:01.000Z"));
-        assert_eq!(
-            q.first_correct_at.as_deref(),
-            Some("2026-01-01T10:00:02.000Z")
-        );
-    }
-
-    #[test]
-    fn a_right_answer_before_the_reveal_keeps_its_credit() {
-        let log = [
-            ev("2026-01-01T10:00:00.000Z", "a", 0, answered(true)),
-            ev("2026-01-01T10:00:01.000Z", "a", 1, revealed()),
-        ];
-        let q = &derive(&log).lessons["l"].questions["q"];
-        assert!(q.correct && !q.correct_after_reveal && q.revealed);
-    }
-
-    #[test]
-    fn merging_is_by_event_and_credit_follows_time() {
-        // session b revealed at :01; session a answered right at :02: no credit
-        let a = [ev("2026-01-01T10:00:02.000Z", "a", 0, answered(true))];
-        let b = [ev("2026-01-01T10:00:01.000Z", "b", 0, revealed())];
-        let m1 = merge(&a, &b);
-        let m2 = merge(&b, &merge(&a, &b));
-        assert_eq!(m1, m2, "commutative and idempotent");
-        assert_eq!(m1.len(), 2);
-        let q = &derive(&m1).lessons["l"].questions["q"];
-        assert!(!q.correct && q.correct_after_reveal);
-    }
-
-    #[test]
-    fn hints_count_by_index_and_reset_clears() {
-        let h = |i| EventKind::Hint {
-            lesson: "l".into(),
-            question: "q".into(),
-            index: i,
-        };
-        let log = [
-            ev("2026-01-01T10:00:00.000Z", "a", 0, h(1)),
-            ev("2026-01-01T10:00:00.500Z", "b", 0, h(1)),
-            ev("2026-01-01T10:00:01.000Z", "a", 1, h(2)),
-        ];
-        assert_eq!(derive(&log).lessons["l"].questions["q"].hints_used, 2);
-        let mut log = log.to_vec();
-        log.push(ev(
-            "2026-01-01T10:00:03.000Z",
-            "a",
-            2,
-            EventKind::Reset {
-                lesson: Some("l".into()),
-            },
-        ));
-        assert!(derive(&log).lessons.is_empty());
-    }
 
     #[test]
     fn progress_records_and_flushes_into_a_store() {

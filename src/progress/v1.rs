@@ -78,27 +78,16 @@ pub fn migrate(text: &str, base_at: &str) -> Result<Vec<Event>, String> {
                     },
                 );
             }
-            let wrong = q.attempts.saturating_sub(u32::from(q.correct));
-            for _ in 0..wrong {
+            // the wrong attempts, then the right one (a correct question has one at least)
+            let n = q.attempts.max(u32::from(q.correct));
+            for k in 0..n {
                 push(
                     &at,
                     EventKind::Answered {
                         lesson: lid.clone(),
                         question: qid.clone(),
                         value: String::new(),
-                        correct: false,
-                        grade: "v1".into(),
-                    },
-                );
-            }
-            if q.correct {
-                push(
-                    &at,
-                    EventKind::Answered {
-                        lesson: lid.clone(),
-                        question: qid.clone(),
-                        value: String::new(),
-                        correct: true,
+                        correct: q.correct && k + 1 == n,
                         grade: "v1".into(),
                     },
                 );
