@@ -22,6 +22,7 @@
 //! `MODULE::test_name`). The binary the tests run is `env!("CARGO_BIN_EXE_suspension-lab")`,
 //! built by cargo for the same run.
 
+mod broken_pack;
 mod check_packs;
 mod cli_snapshots;
 mod control;
@@ -39,6 +40,7 @@ mod lesson_progress;
 mod lesson_screen;
 mod modal_closed_loop;
 mod modal_forms;
+mod pack_new;
 mod progress_tui;
 mod scenario_api;
 mod solver_conventions;
