@@ -206,6 +206,77 @@ impl Question {
     }
 }
 
+impl Question {
+    /// Grades `text` as typed by a student at `values` (see [`Values`]): the feedback line
+    /// (text, right) and the grade, or only feedback when it is not a number or the answer
+    /// cannot be computed. The feedback names the values used and the tolerance.
+    pub fn grade_typed(&self, text: &str, values: &Values) -> ((String, bool), Option<Grade>) {
+        let Some(v) = parse_input(text) else {
+            return (
+                (
+                    format!("'{}' is not a number; type e.g. 1.2", text.trim()),
+                    false,
+                ),
+                None,
+            );
+        };
+        let answer = match self.answer_at(values) {
+            Ok(a) => a,
+            Err(e) => {
+                return (
+                    (format!("this question cannot be graded: {e}"), false),
+                    None,
+                )
+            }
+        };
+        let grade = self.grade(v, answer);
+        let unit = unit_or_dimensionless(&self.unit);
+        let tol = match self.tolerance {
+            Tolerance::Relative(t) => format!("within {} %", crate::fmt_sig(t * 100.0, 3)),
+            Tolerance::Absolute(t) => format!("within {} {}", crate::fmt_sig(t, 3), self.unit),
+        };
+        let at = self.at_values(values);
+        let fb = match grade {
+            Grade::Correct => (
+                format!("✓ right: {} {unit} ({tol}){at}", crate::fmt_sig(answer, 4)),
+                true,
+            ),
+            Grade::TooHigh | Grade::TooLow => (
+                format!(
+                    "✗ {} is too {} ({tol} counts){at}; h for a hint, x to see the answer",
+                    crate::fmt_num(v),
+                    if grade == Grade::TooHigh {
+                        "high"
+                    } else {
+                        "low"
+                    }
+                ),
+                false,
+            ),
+        };
+        (fb, Some(grade))
+    }
+
+    /// " at c = 2000 N s/m" (the values an answer was evaluated at), or nothing.
+    pub fn at_values(&self, values: &Values) -> String {
+        let d = self.describe_values(values);
+        if d.is_empty() {
+            String::new()
+        } else {
+            format!(" at {d}")
+        }
+    }
+}
+
+/// A question's unit, or "(dimensionless)" when it has none.
+pub fn unit_or_dimensionless(unit: &str) -> &str {
+    if unit.is_empty() {
+        "(dimensionless)"
+    } else {
+        unit
+    }
+}
+
 fn spaced(unit: &str) -> String {
     if unit.is_empty() {
         String::new()

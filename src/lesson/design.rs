@@ -202,6 +202,29 @@ pub fn reference_values(design: &Design) -> Values {
     }
 }
 
+/// The feedback line (text, passed) on a judged design: the values it was judged at, then the
+/// failing requirements with their values and misses (or every requirement when all pass).
+pub fn feedback(q: &Question, verdict: &Verdict, values: &Values) -> (String, bool) {
+    let at = q.describe_values(values);
+    if verdict.passed() {
+        (
+            format!(
+                "✓ your design meets the specification at {at}: {}",
+                verdict.summary()
+            ),
+            true,
+        )
+    } else {
+        (
+            format!(
+                "✗ at {at}: {}; move the sliders and press a again",
+                verdict.summary()
+            ),
+            false,
+        )
+    }
+}
+
 /// The values a design was judged at, by name (parameters, then gains), as the progress
 /// record keeps them.
 pub fn judged_at(values: &Values) -> std::collections::BTreeMap<String, f64> {

@@ -313,80 +313,9 @@ impl LessonView {
     }
 }
 
-/// Grades `text` typed for question `q` at the page's `values`: the feedback (text, right)
-/// and the grade, or only feedback when it cannot be graded.
-fn grade_typed(
-    q: &QuestionState,
-    text: &str,
-    values: &crate::lesson::answer::Values,
-) -> ((String, bool), Option<crate::lesson::Grade>) {
-    let Some(v) = crate::lesson::answer::parse_input(text) else {
-        return (
-            (
-                format!("'{}' is not a number; type e.g. 1.2", text.trim()),
-                false,
-            ),
-            None,
-        );
-    };
-    let answer = match q.question.answer_at(values) {
-        Ok(a) => a,
-        Err(e) => {
-            return (
-                (format!("this question cannot be graded: {e}"), false),
-                None,
-            )
-        }
-    };
-    let grade = q.question.grade(v, answer);
-    let unit = unit_or_dimensionless(&q.question.unit);
-    let tol = match q.question.tolerance {
-        crate::lesson::Tolerance::Relative(t) => {
-            format!("within {} %", crate::fmt_sig(t * 100.0, 3))
-        }
-        crate::lesson::Tolerance::Absolute(t) => {
-            format!("within {} {}", crate::fmt_sig(t, 3), q.question.unit)
-        }
-    };
-    let at = at_values(q, values);
-    let fb = match grade {
-        crate::lesson::Grade::Correct => (
-            format!("✓ right: {} {unit} ({tol}){at}", crate::fmt_sig(answer, 4)),
-            true,
-        ),
-        crate::lesson::Grade::TooHigh | crate::lesson::Grade::TooLow => (
-            format!(
-                "✗ {} is too {} ({tol} counts){at}; h for a hint, x to see the answer",
-                crate::fmt_num(v),
-                if grade == crate::lesson::Grade::TooHigh {
-                    "high"
-                } else {
-                    "low"
-                }
-            ),
-            false,
-        ),
-    };
-    (fb, Some(grade))
-}
-
-/// " at c = 2000 N s/m" (the values a question was evaluated at), or nothing.
-fn at_values(q: &QuestionState, values: &crate::lesson::answer::Values) -> String {
-    let d = q.question.describe_values(values);
-    if d.is_empty() {
-        String::new()
-    } else {
-        format!(" at {d}")
-    }
-}
-
 /// A question's unit, or "(dimensionless)" when it has none.
 pub fn unit_or_dimensionless(unit: &str) -> &str {
-    if unit.is_empty() {
-        "(dimensionless)"
-    } else {
-        unit
-    }
+    crate::lesson::answer::unit_or_dimensionless(unit)
 }
 
 /// The messages of a lesson page: turn pages, scroll, answer, hints; the rest go to the
@@ -427,7 +356,7 @@ fn update_page(app: &mut App, msg: Message) {
             Message::EditCommit => {
                 let text = q.input.clone().unwrap_or_default();
                 let values = q.values(view.live.as_ref().map(|l| &l.1));
-                let (fb, grade) = grade_typed(q, &text, &values);
+                let (fb, grade) = q.question.grade_typed(&text, &values);
                 q.feedback = Some(fb);
                 let Some(grade) = grade else { return };
                 q.input = None;
@@ -499,24 +428,11 @@ fn update_page(app: &mut App, msg: Message) {
                 if let Some(design) = &q.question.design {
                     // a design challenge: the answer is the design on the sliders
                     let verdict = crate::lesson::design::judge(&q.question, design, &values);
-                    let at = q.question.describe_values(&values);
-                    q.feedback = Some(if verdict.passed() {
-                        (
-                            format!(
-                                "✓ your design meets the specification at {at}: {}",
-                                verdict.summary()
-                            ),
-                            true,
-                        )
-                    } else {
-                        (
-                            format!(
-                                "✗ at {at}: {}; move the sliders and press a again",
-                                verdict.summary()
-                            ),
-                            false,
-                        )
-                    });
+                    q.feedback = Some(crate::lesson::design::feedback(
+                        &q.question,
+                        &verdict,
+                        &values,
+                    ));
                     if verdict.passed() {
                         q.revealed = true;
                     }
@@ -557,7 +473,7 @@ fn update_page(app: &mut App, msg: Message) {
                             "the answer: {} {}{}",
                             crate::fmt_sig(a, 4),
                             unit_or_dimensionless(&q.question.unit),
-                            at_values(q, &values)
+                            q.question.at_values(&values)
                         ),
                         false,
                     ));
