@@ -22,12 +22,14 @@
 //! `MODULE::test_name`). The binary the tests run is `env!("CARGO_BIN_EXE_suspension-lab")`,
 //! built by cargo for the same run.
 
+mod check_packs;
 mod cli_snapshots;
 mod control;
 mod control_spec;
 mod core_closed_forms;
 mod core_properties;
 mod core_reference;
+mod grades;
 mod hostile_io;
 mod hostile_model;
 mod invalid_models;
@@ -36,6 +38,7 @@ mod lesson_pack;
 mod lesson_progress;
 mod lesson_screen;
 mod modal_forms;
+mod progress_tui;
 mod scenario_api;
 mod solver_conventions;
 mod solver_limits;
@@ -46,3 +49,4 @@ mod tui_e2e;
 mod tui_restore_e2e;
 mod tui_session;
 mod tui_snapshots;
+mod variants;

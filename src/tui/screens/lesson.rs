@@ -364,7 +364,14 @@ fn update_page(app: &mut App, msg: Message) {
                     q.revealed = true;
                 }
                 let qid = q.question.id.clone();
-                app.progress.record_attempt(&id, &qid, grade.is_correct());
+                let g = match grade {
+                    crate::lesson::Grade::Correct => "correct",
+                    crate::lesson::Grade::TooHigh => "too_high",
+                    crate::lesson::Grade::TooLow => "too_low",
+                };
+                let typed = text.trim();
+                app.progress
+                    .record_answer(&id, &qid, typed, grade.is_correct(), g);
                 app.save();
             }
             _ => {}
@@ -477,6 +484,9 @@ fn update_page(app: &mut App, msg: Message) {
                         ),
                         false,
                     ));
+                    let qid = q.question.id.clone();
+                    app.progress.record_reveal(&id, &qid);
+                    app.save();
                 }
             }
         }
