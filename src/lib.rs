@@ -40,6 +40,7 @@ pub mod lesson;
 pub mod report;
 
 // Front ends.
+pub mod classroom;
 pub mod cli;
 pub mod tui;
 

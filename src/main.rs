@@ -30,6 +30,14 @@ fn main() {
     }
     let code = match &args.command {
         Some(Command::Lab { model, set }) => lab(&catalog, model, set),
+        // the server's threads log to stderr: it must not stay locked by this thread
+        Some(cmd @ Command::Serve(_)) => cli::run_command_with(
+            cmd,
+            &cli::Globals::of(&args),
+            &catalog,
+            &mut std::io::stdout(),
+            &mut std::io::stderr(),
+        ),
         Some(cmd) => {
             let stdout = std::io::stdout();
             let stderr = std::io::stderr();

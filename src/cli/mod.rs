@@ -10,6 +10,7 @@ mod lqr;
 mod models;
 mod modes;
 mod progress;
+mod serve;
 mod show;
 mod simulate;
 
@@ -152,6 +153,9 @@ pub enum Command {
         #[command(subcommand)]
         action: Option<ProgressAction>,
     },
+    /// The SSH classroom: each student of a roster gets their own lab over SSH.
+    #[command(after_help = serve::HELP)]
+    Serve(serve::ServeArgs),
     /// LQR gain, Riccati residual and closed-loop eigenvalues.
     #[command(after_help = LQR_HELP)]
     Lqr {
@@ -392,6 +396,7 @@ pub fn run_command_with(
         Command::Progress { json, action } => {
             run_progress(globals, *json, action.as_ref(), out, err)
         }
+        Command::Serve(args) => serve::run(args, globals, out),
         _ => dispatch(cmd, catalog, out, err),
     };
     match r {
@@ -478,7 +483,7 @@ fn dispatch(
         Command::Lab { .. } => {
             fail("the lab needs a terminal; run it from `suspension-lab lab MODEL`")
         }
-        Command::Check { .. } | Command::Progress { .. } => {
+        Command::Check { .. } | Command::Progress { .. } | Command::Serve(_) => {
             fail("internal: handled by run_command_with")
         }
         Command::Lqr { .. } => lqr::run(cmd, catalog, out),

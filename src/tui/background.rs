@@ -316,6 +316,23 @@ fn work(shared: &Shared, tx: &Sender<Done>, gate: Option<&Receiver<()>>) {
 pub enum Solver {
     Inline(Runner),
     Background(Worker),
+    /// Somewhere outside the app runs the jobs (the classroom's worker pool, shared by every
+    /// session): jobs go to `submit`, results come back on `done`.
+    Shared {
+        submit: Box<dyn Fn(Job) + Send>,
+        done: Receiver<Done>,
+    },
+}
+
+impl Solver {
+    /// Where results arrive (none when solving inline).
+    fn results(&self) -> Option<&Receiver<Done>> {
+        match self {
+            Solver::Inline(_) => None,
+            Solver::Background(w) => Some(&w.done),
+            Solver::Shared { done, .. } => Some(done),
+        }
+    }
 }
 
 impl Default for Solver {
@@ -329,6 +346,7 @@ impl std::fmt::Debug for Solver {
         f.write_str(match self {
             Solver::Inline(_) => "Solver::Inline",
             Solver::Background(_) => "Solver::Background",
+            Solver::Shared { .. } => "Solver::Shared",
         })
     }
 }
@@ -366,6 +384,12 @@ impl App {
         self
     }
 
+    /// From now on, solves go to `solver` (the classroom's shared pool).
+    pub fn with_solver(mut self, solver: Solver) -> App {
+        self.solver = solver;
+        self
+    }
+
     /// Hands every asked-for solve to the solver (inline: runs and applies it now).
     pub(crate) fn dispatch(&mut self) {
         let App {
@@ -381,6 +405,7 @@ impl App {
                     live.apply(done);
                 }
                 Solver::Background(w) => w.submit(job),
+                Solver::Shared { submit, .. } => submit(job),
             }
         }
     }
@@ -397,9 +422,9 @@ impl App {
     pub fn poll_background(&mut self) -> bool {
         let mut results = Vec::new();
         let mut lost = false;
-        if let Solver::Background(w) = &self.solver {
+        if let Some(done) = self.solver.results() {
             loop {
-                match w.done.try_recv() {
+                match done.try_recv() {
                     Ok(d) => results.push(d),
                     Err(mpsc::TryRecvError::Empty) => break,
                     Err(mpsc::TryRecvError::Disconnected) => {
@@ -449,9 +474,9 @@ impl App {
     /// Blocks until no solve is in flight, applying each result (tests and benchmarks).
     pub fn settle(&mut self) {
         while self.busy() {
-            let next = match &self.solver {
-                Solver::Background(w) => w.done.recv(),
-                Solver::Inline(_) => return,
+            let next = match self.solver.results() {
+                Some(done) => done.recv(),
+                None => return,
             };
             match next {
                 Ok(d) => {

@@ -1,0 +1,245 @@
+//! The SSH classroom (`suspension-lab serve`): one server, and `ssh -p 2222 HOST` gives each
+//! student of the roster their own lab with their own progress, and no shell.
+//!
+//! - [`roster`]: who may log in (OpenSSH public keys; the key decides who someone is);
+//! - [`hostkey`]: the server's key, created on first start (0600) and kept;
+//! - [`ssh`]: the russh handler: public-key authentication only, one lab per session channel
+//!   (PTY size, window changes, TERM, NO_COLOR / COLORTERM), `exec progress`, nothing else;
+//! - [`session`]: one thread per lab, between a bounded input queue and a bounded frame queue;
+//! - [`pool`]: the solver threads every session shares;
+//! - [`store`]: progress and presence on SQLite (default) or PostgreSQL ([`postgres`]).
+//!
+//! The async runtime only moves bytes; everything that blocks (a solve, a database commit,
+//! drawing a frame) runs on the session threads or the pool.
+
+pub mod hostkey;
+pub mod log;
+pub mod pool;
+pub mod postgres;
+pub mod roster;
+pub mod session;
+pub mod ssh;
+pub mod store;
+
+use std::collections::HashMap;
+use std::net::SocketAddr;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex, PoisonError};
+use std::time::Duration;
+
+use crate::lesson::Pack;
+
+use self::log::Log;
+use self::pool::Pool;
+use self::roster::Roster;
+use self::store::ClassStore;
+
+/// `serve`'s options.
+#[derive(Debug, Clone)]
+pub struct Options {
+    pub listen: SocketAddr,
+    pub roster: Option<PathBuf>,
+    pub data: Option<PathBuf>,
+    pub database: Option<String>,
+    pub pack: Option<PathBuf>,
+    pub max_sessions: usize,
+    pub max_per_student: usize,
+    pub idle_timeout: Duration,
+    pub host_key: Option<PathBuf>,
+    /// Solver threads (default: the machine's cores).
+    pub workers: Option<usize>,
+    /// Read a PROXY protocol (v1) header first on every connection (behind HAProxy).
+    pub proxy_protocol: bool,
+    /// Test hook: a session that receives exactly these bytes panics (to test that a panic
+    /// ends that session only).
+    pub panic_on: Option<Vec<u8>>,
+}
+
+/// The limits that keep a class from slowing itself down.
+#[derive(Debug, Clone)]
+pub struct Limits {
+    pub max_sessions: usize,
+    pub max_per_student: usize,
+    pub idle_timeout: Duration,
+}
+
+/// One live session, as the server tracks it.
+#[derive(Debug)]
+pub struct Live {
+    pub student: String,
+}
+
+/// What every connection shares.
+pub struct Class {
+    pub roster: Roster,
+    pub pack: Arc<Pack>,
+    pub store: Arc<dyn ClassStore>,
+    pub pool: Pool,
+    pub log: Log,
+    /// This server in the presence table: `ADDR:PORT/PID`.
+    pub server_id: String,
+    pub limits: Limits,
+    pub sessions: Mutex<HashMap<u64, Live>>,
+    pub stopping: AtomicBool,
+    next_id: AtomicU64,
+    panic_on: Option<Vec<u8>>,
+}
+
+impl Class {
+    pub fn sessions(&self) -> std::sync::MutexGuard<'_, HashMap<u64, Live>> {
+        self.sessions.lock().unwrap_or_else(PoisonError::into_inner)
+    }
+
+    pub fn next_id(&self) -> u64 {
+        self.next_id.fetch_add(1, Ordering::Relaxed)
+    }
+
+    /// The test hook of [`Options::panic_on`].
+    #[allow(clippy::panic)]
+    fn test_hook(&self, bytes: &[u8]) {
+        if self.panic_on.as_deref() == Some(bytes) {
+            panic!("the test hook --panic-on fired");
+        }
+    }
+}
+
+/// The platform data directory of the classroom: `$XDG_DATA_HOME/suspension-lab/classroom`
+/// (or `~/.local/share/...`).
+pub fn default_data_dir() -> Option<PathBuf> {
+    crate::lesson::progress::default_path().and_then(|p| p.parent().map(|d| d.join("classroom")))
+}
+
+/// Opens the store of `--database URL`, else SQLite `DATA/class.db`.
+pub fn open_store(
+    database: Option<&str>,
+    data: &Path,
+    rt: &tokio::runtime::Handle,
+) -> Result<Arc<dyn ClassStore>, String> {
+    match database {
+        Some(url) if url.starts_with("postgres://") || url.starts_with("postgresql://") => {
+            Ok(Arc::new(postgres::Postgres::connect(url, rt.clone())?))
+        }
+        Some(url) => {
+            let path = url.strip_prefix("sqlite://").unwrap_or(url);
+            Ok(Arc::new(store::Sqlite::open(Path::new(path))?))
+        }
+        None => {
+            std::fs::create_dir_all(data)
+                .map_err(|e| format!("cannot create {}: {e}", data.display()))?;
+            Ok(Arc::new(store::Sqlite::open(&data.join("class.db"))?))
+        }
+    }
+}
+
+/// The runtime the server (and a PostgreSQL store) runs on: two threads move the bytes.
+pub fn runtime() -> Result<tokio::runtime::Runtime, String> {
+    tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .thread_name("ssh")
+        .enable_all()
+        .build()
+        .map_err(|e| format!("cannot start the async runtime: {e}"))
+}
+
+fn data_dir(data: Option<&Path>) -> Result<PathBuf, String> {
+    data.map(Path::to_path_buf)
+        .or_else(default_data_dir)
+        .ok_or_else(|| "no data directory is known (no home directory): give --data DIR".into())
+}
+
+/// `serve`: runs until SIGTERM / SIGINT.
+pub fn serve(opts: Options) -> Result<(), String> {
+    let data = data_dir(opts.data.as_deref())?;
+    std::fs::create_dir_all(&data).map_err(|e| format!("cannot create {}: {e}", data.display()))?;
+    let roster_path = opts
+        .roster
+        .clone()
+        .unwrap_or_else(|| data.join("roster.toml"));
+    let roster = Roster::load(&roster_path)?;
+    let pack = match &opts.pack {
+        Some(d) => Pack::load(d).map_err(|e| {
+            format!(
+                "the pack {} does not load (run `suspension-lab check {}`):\n{e}",
+                d.display(),
+                d.display()
+            )
+        })?,
+        None => Pack::builtin().map_err(|e| format!("the built-in pack does not load: {e}"))?,
+    };
+    let key_path = opts
+        .host_key
+        .clone()
+        .unwrap_or_else(|| data.join("host_key"));
+    let key = hostkey::load_or_create(&key_path)?;
+    let rt = runtime()?;
+    let store = open_store(opts.database.as_deref(), &data, rt.handle())?;
+    let log = Log::open(&data.join("serve.log"))?;
+    let workers = opts.workers.unwrap_or_else(|| {
+        std::thread::available_parallelism().map_or(2, std::num::NonZeroUsize::get)
+    });
+    let pool = Pool::start(workers).map_err(|e| format!("cannot start the solver threads: {e}"))?;
+    let class = Arc::new(Class {
+        roster,
+        pack: Arc::new(pack),
+        store,
+        pool,
+        log,
+        server_id: format!("{}/{}", opts.listen, std::process::id()),
+        limits: Limits {
+            max_sessions: opts.max_sessions,
+            max_per_student: opts.max_per_student,
+            idle_timeout: opts.idle_timeout,
+        },
+        sessions: Mutex::new(HashMap::new()),
+        stopping: AtomicBool::new(false),
+        next_id: AtomicU64::new(1),
+        panic_on: opts.panic_on.clone(),
+    });
+    let _ = class.store.absent_server(&class.server_id);
+    let result = rt.block_on(ssh::run(Arc::clone(&class), key, &opts));
+    let _ = class.store.absent_server(&class.server_id);
+    // the runtime's threads may still hold connections the clients have not closed
+    rt.shutdown_timeout(Duration::from_secs(1));
+    result
+}
+
+/// `serve --status`: who is connected, on which lesson and page, and how far.
+pub fn status(data: Option<&Path>, database: Option<&str>) -> Result<String, String> {
+    let data = data_dir(data)?;
+    let rt = runtime()?;
+    let store = open_store(database, &data, rt.handle())?;
+    let rows = store.presence()?;
+    Ok(status_text(&rows))
+}
+
+/// The status table.
+pub fn status_text(rows: &[store::Presence]) -> String {
+    use std::fmt::Write as _;
+    let mut s = String::new();
+    if rows.is_empty() {
+        s.push_str("nobody is connected\n");
+        return s;
+    }
+    let _ = writeln!(
+        s,
+        "{:<12} {:<20} {:<22} {:<24} {:>7} {:>9}  since",
+        "student", "name", "from", "lesson", "page", "correct"
+    );
+    for p in rows {
+        let page = p.page.map_or("-".into(), |(a, b)| format!("{a}/{b}"));
+        let _ = writeln!(
+            s,
+            "{:<12} {:<20} {:<22} {:<24} {:>7} {:>9}  {}",
+            crate::report::sanitize(&p.student),
+            crate::report::sanitize(&p.name),
+            crate::report::sanitize(&p.addr),
+            crate::report::sanitize(p.lesson.as_deref().unwrap_or("(home)")),
+            page,
+            format!("{}/{}", p.correct, p.questions),
+            p.connected_at
+        );
+    }
+    let _ = writeln!(s, "{} session(s)", rows.len());
+    s
+}
