@@ -107,7 +107,7 @@ impl Class {
 /// The platform data directory of the classroom: `$XDG_DATA_HOME/suspension-lab/classroom`
 /// (or `~/.local/share/...`).
 pub fn default_data_dir() -> Option<PathBuf> {
-    crate::lesson::progress::default_path().and_then(|p| p.parent().map(|d| d.join("classroom")))
+    crate::progress::default_path().and_then(|p| p.parent().map(|d| d.join("classroom")))
 }
 
 /// Opens the store of `--database URL`, else SQLite `DATA/class.db`.
@@ -117,17 +117,21 @@ pub fn open_store(
     rt: &tokio::runtime::Handle,
 ) -> Result<Arc<dyn ClassStore>, String> {
     match database {
-        Some(url) if url.starts_with("postgres://") || url.starts_with("postgresql://") => {
-            Ok(Arc::new(postgres::Postgres::connect(url, rt.clone())?))
-        }
+        Some(url) if url.starts_with("postgres://") || url.starts_with("postgresql://") => Ok(
+            Arc::new(postgres::Postgres::connect(url, rt.clone()).map_err(|e| e.to_string())?),
+        ),
         Some(url) => {
             let path = url.strip_prefix("sqlite://").unwrap_or(url);
-            Ok(Arc::new(store::Sqlite::open(Path::new(path))?))
+            Ok(Arc::new(
+                store::Sqlite::open(Path::new(path)).map_err(|e| e.to_string())?,
+            ))
         }
         None => {
             std::fs::create_dir_all(data)
                 .map_err(|e| format!("cannot create {}: {e}", data.display()))?;
-            Ok(Arc::new(store::Sqlite::open(&data.join("class.db"))?))
+            Ok(Arc::new(
+                store::Sqlite::open(&data.join("class.db")).map_err(|e| e.to_string())?,
+            ))
         }
     }
 }
@@ -207,10 +211,38 @@ pub fn serve(opts: Options) -> Result<(), String> {
 /// `serve --status`: who is connected, on which lesson and page, and how far.
 pub fn status(data: Option<&Path>, database: Option<&str>) -> Result<String, String> {
     let data = data_dir(data)?;
+    if database.is_none() && !data.join("class.db").exists() {
+        return Err(format!(
+            "{} holds no class database (class.db); is it `serve --data`?",
+            data.display()
+        ));
+    }
     let rt = runtime()?;
     let store = open_store(database, &data, rt.handle())?;
-    let rows = store.presence()?;
+    let rows = store.presence().map_err(|e| e.to_string())?;
     Ok(status_text(&rows))
+}
+
+/// Every record of the class's database (`grades --data DIR` / `--database URL`).
+pub fn records(
+    data: Option<&Path>,
+    database: Option<&str>,
+) -> Result<Vec<(crate::progress::Key, Vec<crate::progress::Event>)>, String> {
+    let data = data_dir(data)?;
+    if database.is_none() && !data.join("class.db").exists() {
+        return Err(format!(
+            "{} holds no class database (class.db); is it `serve --data`?",
+            data.display()
+        ));
+    }
+    let rt = runtime()?;
+    let store = open_store(database, &data, rt.handle())?;
+    let mut out = Vec::new();
+    for key in store.keys().map_err(|e| e.to_string())? {
+        let events = store.load(&key).map_err(|e| e.to_string())?;
+        out.push((key, events));
+    }
+    Ok(out)
 }
 
 /// The status table.

@@ -1,9 +1,9 @@
 //! The store on PostgreSQL (`--database postgres://...`), so that several `serve`s behind one
 //! TCP load balancer share one class. It uses the async client (tokio-postgres) on the
-//! server's runtime; the blocking [`ClassStore`] calls come from session threads (never from
-//! a runtime thread) and wait with `Handle::block_on`, so no runtime thread ever blocks on
-//! the database. A commit reads the stored row `FOR UPDATE` in the same transaction, so two
-//! servers committing for one student serialise on that row and both changes count.
+//! server's runtime; the blocking store calls come from session threads (never from a
+//! runtime thread) and wait with `Handle::block_on`, so no runtime thread ever blocks on the
+//! database. Events are rows keyed by (student, pack, version, session, seq), inserted with
+//! `ON CONFLICT DO NOTHING`: two servers appending for one student both count.
 //!
 //! One connection, reopened when it breaks (a database restart costs the calls made while it
 //! is down an error, shown to the student as "progress NOT saved", and nothing else).
@@ -11,17 +11,20 @@
 use tokio::runtime::Handle;
 use tokio_postgres::{Client, NoTls};
 
-use crate::lesson::progress::Progress;
+use crate::progress::{Event, Key, ProgressStore, StoreError};
 
-use super::store::{decode, encode, merge, ClassStore, Presence};
+use super::store::{decode, encode, ClassStore, Presence};
 
 const SCHEMA: &str = "
-CREATE TABLE IF NOT EXISTS progress (
+CREATE TABLE IF NOT EXISTS events (
     student TEXT NOT NULL,
     pack TEXT NOT NULL,
+    version TEXT NOT NULL,
+    session TEXT NOT NULL,
+    seq BIGINT NOT NULL,
+    at TEXT NOT NULL,
     doc TEXT NOT NULL,
-    updated_at TEXT NOT NULL,
-    PRIMARY KEY (student, pack)
+    PRIMARY KEY (student, pack, version, session, seq)
 );
 CREATE TABLE IF NOT EXISTS presence (
     server TEXT NOT NULL,
@@ -35,22 +38,42 @@ CREATE TABLE IF NOT EXISTS presence (
 /// The PostgreSQL store.
 pub struct Postgres {
     url: String,
+    /// The URL without its password, for messages.
+    shown: String,
     rt: Handle,
     client: tokio::sync::Mutex<Option<Client>>,
 }
 
-fn pg(e: tokio_postgres::Error) -> String {
+fn pg(e: tokio_postgres::Error) -> StoreError {
     // the error's source carries the server's message
-    match std::error::Error::source(&e) {
+    StoreError::Backend(match std::error::Error::source(&e) {
         Some(s) => format!("database error: {e}: {s}"),
         None => format!("database error: {e}"),
+    })
+}
+
+/// `postgres://user:secret@host/db` → `postgres://user@host/db`.
+fn without_password(url: &str) -> String {
+    match (url.find("://"), url.rfind('@')) {
+        (Some(s), Some(at)) if at > s => {
+            let creds = &url[s + 3..at];
+            let user = creds.split(':').next().unwrap_or("");
+            format!("{}{}{}", &url[..s + 3], user, &url[at..])
+        }
+        _ => url.to_string(),
     }
 }
 
-async fn open(url: &str) -> Result<Client, String> {
+impl std::fmt::Debug for Postgres {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Postgres({})", self.shown)
+    }
+}
+
+async fn open(url: &str) -> Result<Client, StoreError> {
     let (client, conn) = tokio_postgres::connect(url, NoTls)
         .await
-        .map_err(|e| format!("cannot connect to the database: {}", pg(e)))?;
+        .map_err(|e| StoreError::Backend(format!("cannot connect to the database: {}", pg(e))))?;
     tokio::spawn(async move {
         // Err: the connection broke; the next call reconnects
         let _ = conn.await;
@@ -61,10 +84,11 @@ async fn open(url: &str) -> Result<Client, String> {
 
 impl Postgres {
     /// Connects (on `rt`) and creates the tables when missing. Call from outside the runtime.
-    pub fn connect(url: &str, rt: Handle) -> Result<Postgres, String> {
+    pub fn connect(url: &str, rt: Handle) -> Result<Postgres, StoreError> {
         let client = block(&rt, open(url))?;
         Ok(Postgres {
             url: url.to_string(),
+            shown: without_password(url),
             rt,
             client: tokio::sync::Mutex::new(Some(client)),
         })
@@ -73,8 +97,8 @@ impl Postgres {
     /// Runs `f` with a live connection (reconnecting once when the connection is gone).
     fn with<T>(
         &self,
-        f: impl for<'c> AsyncFnOnce(&'c mut Client) -> Result<T, String>,
-    ) -> Result<T, String> {
+        f: impl for<'c> AsyncFnOnce(&'c mut Client) -> Result<T, StoreError>,
+    ) -> Result<T, StoreError> {
         block(&self.rt, async {
             let mut guard = self.client.lock().await;
             let alive = guard.as_ref().is_some_and(|c| !c.is_closed());
@@ -83,7 +107,7 @@ impl Postgres {
             }
             match guard.as_mut() {
                 Some(c) => f(c).await,
-                None => Err("no database connection".into()),
+                None => Err(StoreError::Backend("no database connection".into())),
             }
         })
     }
@@ -93,94 +117,93 @@ impl Postgres {
 /// bug), it refuses instead of panicking.
 fn block<T>(
     rt: &Handle,
-    fut: impl std::future::Future<Output = Result<T, String>>,
-) -> Result<T, String> {
+    fut: impl std::future::Future<Output = Result<T, StoreError>>,
+) -> Result<T, StoreError> {
     if Handle::try_current().is_ok() {
-        return Err("internal error: a blocking database call on an async thread".into());
+        return Err(StoreError::Backend(
+            "internal error: a blocking database call on an async thread".into(),
+        ));
     }
     rt.block_on(fut)
 }
 
-impl ClassStore for Postgres {
-    fn load(&self, student: &str, pack: &str) -> Result<Progress, String> {
-        let (student, pack) = (student.to_string(), pack.to_string());
-        self.with(async move |c: &mut Client| {
-            let row = c
-                .query_opt(
-                    "SELECT doc FROM progress WHERE student = $1 AND pack = $2",
-                    &[&student, &pack],
-                )
-                .await
-                .map_err(pg)?;
-            match row {
-                Some(r) => decode(&r.try_get::<_, String>(0).map_err(pg)?),
-                None => Ok(Progress::default()),
-            }
-        })
-    }
-
-    fn commit(
-        &self,
-        student: &str,
-        pack: &str,
-        before: &Progress,
-        after: &Progress,
-    ) -> Result<Progress, String> {
-        let (student, pack) = (student.to_string(), pack.to_string());
+impl ProgressStore for Postgres {
+    fn append(&self, key: &Key, events: &[Event]) -> Result<(), StoreError> {
+        let key = key.clone();
+        let mut rows = Vec::with_capacity(events.len());
+        for e in events {
+            rows.push((e.session.clone(), e.seq as i64, e.at.clone(), encode(e)?));
+        }
         self.with(async move |c: &mut Client| {
             let tx = c.transaction().await.map_err(pg)?;
-            let now = crate::lesson::progress::now_rfc3339();
-            let empty = encode(&Progress::default())?;
-            tx.execute(
-                "INSERT INTO progress (student, pack, doc, updated_at) VALUES ($1, $2, $3, $4)
-                 ON CONFLICT (student, pack) DO NOTHING",
-                &[&student, &pack, &empty, &now],
-            )
-            .await
-            .map_err(pg)?;
-            let row = tx
-                .query_one(
-                    "SELECT doc FROM progress WHERE student = $1 AND pack = $2 FOR UPDATE",
-                    &[&student, &pack],
+            let st = tx
+                .prepare(
+                    "INSERT INTO events (student, pack, version, session, seq, at, doc)
+                     VALUES ($1, $2, $3, $4, $5, $6, $7) ON CONFLICT DO NOTHING",
                 )
                 .await
                 .map_err(pg)?;
-            let stored = decode(&row.try_get::<_, String>(0).map_err(pg)?)?;
-            let merged = merge(&stored, before, after);
-            tx.execute(
-                "UPDATE progress SET doc = $3, updated_at = $4 WHERE student = $1 AND pack = $2",
-                &[&student, &pack, &encode(&merged)?, &now],
-            )
-            .await
-            .map_err(pg)?;
-            tx.commit().await.map_err(pg)?;
-            Ok(merged)
+            for (session, seq, at, doc) in &rows {
+                tx.execute(
+                    &st,
+                    &[&key.student, &key.pack, &key.version, session, seq, at, doc],
+                )
+                .await
+                .map_err(pg)?;
+            }
+            tx.commit().await.map_err(pg)
         })
     }
 
-    fn all(&self) -> Result<Vec<(String, String, Progress)>, String> {
+    fn load(&self, key: &Key) -> Result<Vec<Event>, StoreError> {
+        let key = key.clone();
+        let what = format!("{key} in {}", self.shown);
         self.with(async move |c: &mut Client| {
             let rows = c
                 .query(
-                    "SELECT student, pack, doc FROM progress ORDER BY student, pack",
-                    &[],
+                    "SELECT doc FROM events WHERE student = $1 AND pack = $2 AND version = $3
+                     ORDER BY at, session, seq",
+                    &[&key.student, &key.pack, &key.version],
                 )
                 .await
                 .map_err(pg)?;
-            let mut out = Vec::new();
+            let mut out = Vec::with_capacity(rows.len());
             for r in rows {
-                out.push((
-                    r.try_get(0).map_err(pg)?,
-                    r.try_get(1).map_err(pg)?,
-                    decode(&r.try_get::<_, String>(2).map_err(pg)?)?,
-                ));
+                out.push(decode(&what, &r.try_get::<_, String>(0).map_err(pg)?)?);
             }
             Ok(out)
         })
     }
 
-    fn present(&self, p: &Presence) -> Result<(), String> {
-        let doc = serde_json::to_string(p).map_err(|e| e.to_string())?;
+    fn keys(&self) -> Result<Vec<Key>, StoreError> {
+        self.with(async move |c: &mut Client| {
+            let rows = c
+                .query(
+                    "SELECT DISTINCT student, pack, version FROM events ORDER BY 1, 2, 3",
+                    &[],
+                )
+                .await
+                .map_err(pg)?;
+            let mut out = Vec::with_capacity(rows.len());
+            for r in rows {
+                out.push(Key {
+                    student: r.try_get(0).map_err(pg)?,
+                    pack: r.try_get(1).map_err(pg)?,
+                    version: r.try_get(2).map_err(pg)?,
+                });
+            }
+            Ok(out)
+        })
+    }
+
+    fn describe(&self) -> String {
+        format!("the class database {}", self.shown)
+    }
+}
+
+impl ClassStore for Postgres {
+    fn present(&self, p: &Presence) -> Result<(), StoreError> {
+        let doc = serde_json::to_string(p).map_err(|e| StoreError::Backend(e.to_string()))?;
         let (server, session, student) = (p.server.clone(), p.session as i64, p.student.clone());
         self.with(async move |c: &mut Client| {
             c.execute(
@@ -194,7 +217,7 @@ impl ClassStore for Postgres {
         })
     }
 
-    fn absent(&self, server: &str, session: u64) -> Result<(), String> {
+    fn absent(&self, server: &str, session: u64) -> Result<(), StoreError> {
         let (server, session) = (server.to_string(), session as i64);
         self.with(async move |c: &mut Client| {
             c.execute(
@@ -207,7 +230,7 @@ impl ClassStore for Postgres {
         })
     }
 
-    fn absent_server(&self, server: &str) -> Result<(), String> {
+    fn absent_server(&self, server: &str) -> Result<(), StoreError> {
         let server = server.to_string();
         self.with(async move |c: &mut Client| {
             c.execute("DELETE FROM presence WHERE server = $1", &[&server])
@@ -217,7 +240,7 @@ impl ClassStore for Postgres {
         })
     }
 
-    fn presence(&self) -> Result<Vec<Presence>, String> {
+    fn presence(&self) -> Result<Vec<Presence>, StoreError> {
         self.with(async move |c: &mut Client| {
             let rows = c
                 .query(
@@ -229,10 +252,10 @@ impl ClassStore for Postgres {
             let mut out = Vec::new();
             for r in rows {
                 let d: String = r.try_get(0).map_err(pg)?;
-                out.push(
-                    serde_json::from_str(&d)
-                        .map_err(|e| format!("a presence row does not parse: {e}"))?,
-                );
+                out.push(serde_json::from_str(&d).map_err(|e| StoreError::Corrupt {
+                    what: "a presence row".into(),
+                    detail: e.to_string(),
+                })?);
             }
             Ok(out)
         })

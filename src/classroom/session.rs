@@ -4,9 +4,9 @@
 //! waits on the network, and the SSH tasks never wait on a solve or the database.
 //!
 //! The loop: wait for input or the session's next deadline; feed everything that arrived;
-//! tick; commit what changed in the progress (the store returns once the database has
-//! committed); only then draw. So a frame that shows an answer marked, a hint or a new page is
-//! drawn after that change is saved.
+//! tick; draw. The app saves each change through the class's store inside `update` (the
+//! store returns once the database has committed), so a frame that shows an answer marked, a
+//! hint or a new page is drawn after that change is saved.
 
 use std::collections::VecDeque;
 use std::io::{self, Write};
@@ -14,8 +14,8 @@ use std::sync::mpsc::{Receiver, RecvTimeoutError};
 use std::sync::{Arc, Mutex, PoisonError};
 use std::time::{Duration, Instant};
 
-use crate::lesson::progress::Progress;
 use crate::lesson::Pack;
+use crate::progress::{Progress, ProgressStore};
 use crate::tui::app::{App, Screen};
 use crate::tui::session::Session;
 use crate::tui::theme::Theme;
@@ -256,17 +256,15 @@ fn lab(
     out: &Arc<Outbox>,
 ) -> Result<End, String> {
     let pack = Arc::clone(&class.pack);
-    let pack_id = pack.id.clone();
-    let mut saved = class
-        .store
-        .load(&spec.student, &pack_id)
+    let store: Arc<dyn ProgressStore> = class.store.clone();
+    let progress = Progress::load(store.as_ref(), pack.progress_key(&spec.student))
         .map_err(|e| format!("cannot load the progress of {}: {e}", spec.student))?;
     let theme = Theme::detect(
         spec.no_color.as_deref(),
         spec.colorterm.as_deref(),
         spec.term.as_deref(),
     );
-    let app = App::home(Arc::clone(&pack), saved.clone(), None, theme)
+    let app = App::home(Arc::clone(&pack), progress, Some(store), theme)
         .with_solver(class.pool.solver(spec.id));
     let sink = FrameSink {
         out: Arc::clone(out),
@@ -277,7 +275,7 @@ fn lab(
     let (cols, rows) = (spec.cols.max(1), spec.rows.max(1));
     let mut session = Session::new(app, sink, cols, rows, now).map_err(|e| e.to_string())?;
     session.enter().map_err(|e| e.to_string())?;
-    let connected_at = crate::lesson::progress::now_rfc3339();
+    let connected_at = crate::progress::now_rfc3339();
     let mut presence = Presence {
         server: class.server_id.clone(),
         session: spec.id,
@@ -291,7 +289,7 @@ fn lab(
         connected_at: connected_at.clone(),
         seen_at: connected_at,
     };
-    (presence.correct, presence.questions) = credit(&pack, &saved);
+    (presence.correct, presence.questions) = credit(&pack, &session.app().progress);
     let _ = class.store.present(&presence);
     let idle = class.limits.idle_timeout;
     let mut last_key = Instant::now();
@@ -331,28 +329,14 @@ fn lab(
             }
         }
         session.tick(Instant::now());
-        // commit before the frame that shows the change
-        if session.app().progress != saved {
-            let after = session.app().progress.clone();
-            match class.store.commit(&spec.student, &pack_id, &saved, &after) {
-                Ok(merged) => {
-                    session.app_mut().progress = merged.clone();
-                    saved = merged;
-                }
-                Err(e) => {
-                    session.app_mut().notice = Some(format!("progress NOT saved: {e}"));
-                    // try again with the next change
-                }
-            }
-        }
         let (lesson, page) = place(session.app(), &pack);
-        let (correct, questions) = credit(&pack, &saved);
+        let (correct, questions) = credit(&pack, &session.app().progress);
         if lesson != presence.lesson || page != presence.page || correct != presence.correct {
             presence.lesson = lesson;
             presence.page = page;
             presence.correct = correct;
             presence.questions = questions;
-            presence.seen_at = crate::lesson::progress::now_rfc3339();
+            presence.seen_at = crate::progress::now_rfc3339();
             let _ = class.store.present(&presence);
         }
         if let Some(end) = stop {

@@ -383,14 +383,16 @@ impl Conn {
             let _ = write.data_bytes(&b"\x1b[?1049h\x1b[?25l"[..]).await;
             loop {
                 let c = Arc::clone(&class);
-                let text = tokio::task::spawn_blocking(move || c.store.presence())
-                    .await
-                    .map_err(|e| e.to_string())
-                    .and_then(|r| r)
-                    .map_or_else(
-                        |e| format!("cannot read the status: {e}\n"),
-                        |rows| super::status_text(&rows),
-                    );
+                let text = tokio::task::spawn_blocking(move || {
+                    c.store.presence().map_err(|e| e.to_string())
+                })
+                .await
+                .map_err(|e| e.to_string())
+                .and_then(|r| r)
+                .map_or_else(
+                    |e| format!("cannot read the status: {e}\n"),
+                    |rows| super::status_text(&rows),
+                );
                 let screen = format!("\x1b[H\x1b[2J{}\nq quits; refreshed every 2 s\n", text)
                     .replace('\n', "\r\n");
                 if write.data_bytes(screen.into_bytes()).await.is_err() {
@@ -643,10 +645,7 @@ impl Handler for Conn {
             let id = person.id.clone();
             let answer = match (command.as_str(), person.role) {
                 ("progress", _) => {
-                    let job = tokio::task::spawn_blocking(move || {
-                        let p = c.store.load(&id, &c.pack.id)?;
-                        serde_json::to_string(&p).map_err(|e| e.to_string())
-                    });
+                    let job = tokio::task::spawn_blocking(move || progress_json(&c, &id));
                     match job.await {
                         Ok(Ok(json)) => Ok(json),
                         Ok(Err(e)) => Err(format!("cannot read your progress: {e}")),
@@ -654,7 +653,9 @@ impl Handler for Conn {
                     }
                 }
                 ("status", Role::Instructor) => {
-                    let job = tokio::task::spawn_blocking(move || c.store.presence());
+                    let job = tokio::task::spawn_blocking(move || {
+                        c.store.presence().map_err(|e| e.to_string())
+                    });
                     match job.await {
                         Ok(Ok(rows)) => Ok(super::status_text(&rows).trim_end().to_string()),
                         Ok(Err(e)) => Err(format!("cannot read the status: {e}")),
@@ -725,4 +726,21 @@ async fn send(tx: SyncSender<Input>, mut input: Input) {
             }
         }
     }
+}
+
+/// A student's progress as `suspension-lab progress --json` prints it.
+fn progress_json(class: &Class, student: &str) -> Result<String, String> {
+    let key = class.pack.progress_key(student);
+    let p = crate::progress::Progress::load(class.store.as_ref(), key.clone())
+        .map_err(|e| e.to_string())?;
+    let v = serde_json::json!({
+        "format_version": crate::progress::PROGRESS_FORMAT_VERSION,
+        "student": key.student,
+        "pack": key.pack,
+        "version": key.version,
+        "variant": p.variant,
+        "lessons": p.lessons,
+        "events": p.events(),
+    });
+    Ok(v.to_string())
 }

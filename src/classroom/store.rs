@@ -1,25 +1,27 @@
-//! Where the class's progress lives: one interface ([`ClassStore`]), on SQLite (the default,
-//! a file in `--data`) or PostgreSQL (`--database postgres://...`, shared by several servers).
+//! Where the class's progress lives: the progress log's one store interface
+//! ([`ProgressStore`]: append events, load a record, list the records) on SQLite (the
+//! default, a file in `--data`) or PostgreSQL (`--database postgres://...`, shared by several
+//! servers), plus the presence table of the instructor's status ([`ClassStore`]).
 //!
-//! A session never writes its whole progress over the stored one: it commits what it changed
-//! since its last commit ([`merge`]: attempts and hints added, correct and completed kept once
-//! set, the earliest first-correct time, the step it moved to), inside one transaction that
-//! reads the stored row first. Two sessions of one student (on one server or two) therefore
-//! both count, in any order. Every call blocks until the database has committed: the store is
-//! called from session threads (never from the async SSH tasks), and the screen that follows a
-//! change is drawn only after its commit returned.
+//! A record is stored as its events, one row each, keyed by (student, pack, version, session,
+//! seq): appending inserts and ignores rows already there, so two sessions of one student (on
+//! one server or two) both count, in any order, and appending twice is harmless — the merge
+//! by events of `progress::merge`, done by the database. Every call blocks until the database
+//! has committed (SQLite `synchronous = FULL`): the store is called from session threads
+//! (never from the async SSH tasks), and the app draws the frame that follows a change only
+//! after its save returned.
 //!
 //! The presence table says who is connected where (the instructor's `serve --status`): one
-//! row a session, written when it opens, when its lesson or page changes, and removed when it
-//! ends.
+//! row a session, written when it opens and when its lesson, page or credit changes, and
+//! removed when it ends.
 
 use std::path::Path;
 use std::sync::{Mutex, PoisonError};
 
-use rusqlite::{params, Connection, OptionalExtension, TransactionBehavior};
+use rusqlite::{params, Connection};
 use serde::{Deserialize, Serialize};
 
-use crate::lesson::progress::{LessonProgress, Progress, QuestionProgress};
+use crate::progress::{Event, Key, ProgressStore, StoreError};
 
 /// One connected session, as `serve --status` shows it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -42,88 +44,50 @@ pub struct Presence {
     pub seen_at: String,
 }
 
-/// The class's progress and presence. Every method blocks until the database answered.
-pub trait ClassStore: Send + Sync {
-    /// A student's progress in a pack (empty when they have none).
-    fn load(&self, student: &str, pack: &str) -> Result<Progress, String>;
-    /// Commits what one session changed (`after` against `before`, what it last loaded or
-    /// committed) onto the stored progress, atomically; returns the merged progress.
-    fn commit(
-        &self,
-        student: &str,
-        pack: &str,
-        before: &Progress,
-        after: &Progress,
-    ) -> Result<Progress, String>;
-    /// Every student's progress: (student, pack, progress), sorted by student then pack.
-    fn all(&self) -> Result<Vec<(String, String, Progress)>, String>;
+/// The class's progress (the progress store) and presence. Every method blocks until the
+/// database answered.
+pub trait ClassStore: ProgressStore {
     /// Writes (inserts or replaces) a session's presence row.
-    fn present(&self, p: &Presence) -> Result<(), String>;
+    fn present(&self, p: &Presence) -> Result<(), StoreError>;
     /// Removes a session's presence row.
-    fn absent(&self, server: &str, session: u64) -> Result<(), String>;
+    fn absent(&self, server: &str, session: u64) -> Result<(), StoreError>;
     /// Removes every row of a server (it starts, or stops).
-    fn absent_server(&self, server: &str) -> Result<(), String>;
+    fn absent_server(&self, server: &str) -> Result<(), StoreError>;
     /// Who is connected, sorted by student.
-    fn presence(&self) -> Result<Vec<Presence>, String>;
+    fn presence(&self) -> Result<Vec<Presence>, StoreError>;
 }
 
-/// Applies one session's change (`after` against `before`) to `stored`: counts are added,
-/// flags kept once set, the earliest first-correct time kept, the step set where it moved.
-pub fn merge(stored: &Progress, before: &Progress, after: &Progress) -> Progress {
-    let mut out = stored.clone();
-    let empty_lesson = LessonProgress::default();
-    let empty_question = QuestionProgress::default();
-    for (lid, a) in &after.lessons {
-        let b = before.lessons.get(lid).unwrap_or(&empty_lesson);
-        if a == b {
-            continue;
-        }
-        let o = out.lesson_mut(lid);
-        if a.step != b.step {
-            o.step = a.step;
-        }
-        o.completed |= a.completed && !b.completed;
-        for (qid, qa) in &a.questions {
-            let qb = b.questions.get(qid).unwrap_or(&empty_question);
-            if qa == qb {
-                continue;
-            }
-            let q = o.questions.entry(qid.clone()).or_default();
-            q.attempts += qa.attempts.saturating_sub(qb.attempts);
-            q.hints_used += qa.hints_used.saturating_sub(qb.hints_used);
-            q.correct |= qa.correct;
-            q.answered_at = match (&q.answered_at, &qa.answered_at) {
-                // RFC 3339 UTC strings of one format compare as times
-                (Some(x), Some(y)) => Some(x.min(y).clone()),
-                (x, y) => x.clone().or_else(|| y.clone()),
-            };
-        }
-    }
-    out
+/// An event as stored (its JSON).
+pub fn encode(e: &Event) -> Result<String, StoreError> {
+    serde_json::to_string(e)
+        .map_err(|x| StoreError::Backend(format!("cannot encode an event: {x}")))
 }
 
-/// Parses a stored progress document.
-pub fn decode(json: &str) -> Result<Progress, String> {
-    serde_json::from_str(json).map_err(|e| format!("a stored progress record does not parse: {e}"))
-}
-
-pub fn encode(p: &Progress) -> Result<String, String> {
-    serde_json::to_string(p).map_err(|e| format!("cannot encode progress: {e}"))
+/// A stored event.
+pub fn decode(what: &str, json: &str) -> Result<Event, StoreError> {
+    serde_json::from_str(json).map_err(|x| StoreError::Corrupt {
+        what: what.to_string(),
+        detail: format!("an event does not parse ({x})"),
+    })
 }
 
 /// The SQLite store: one file, WAL mode, `synchronous = FULL` (a commit is on disk when it
 /// returns), one connection behind a mutex (SQLite serialises writers anyway).
 pub struct Sqlite {
     conn: Mutex<Connection>,
+    path: String,
 }
 
 const SQLITE_SCHEMA: &str = "
-CREATE TABLE IF NOT EXISTS progress (
+CREATE TABLE IF NOT EXISTS events (
     student TEXT NOT NULL,
     pack TEXT NOT NULL,
+    version TEXT NOT NULL,
+    session TEXT NOT NULL,
+    seq INTEGER NOT NULL,
+    at TEXT NOT NULL,
     doc TEXT NOT NULL,
-    updated_at TEXT NOT NULL,
-    PRIMARY KEY (student, pack)
+    PRIMARY KEY (student, pack, version, session, seq)
 );
 CREATE TABLE IF NOT EXISTS presence (
     server TEXT NOT NULL,
@@ -134,15 +98,16 @@ CREATE TABLE IF NOT EXISTS presence (
 );
 ";
 
-fn sql(e: rusqlite::Error) -> String {
-    format!("database error: {e}")
+fn sql(e: rusqlite::Error) -> StoreError {
+    StoreError::Backend(format!("database error: {e}"))
 }
 
 impl Sqlite {
     /// Opens (creating) the database at `path`.
-    pub fn open(path: &Path) -> Result<Sqlite, String> {
-        let conn = Connection::open(path)
-            .map_err(|e| format!("cannot open the database {}: {e}", path.display()))?;
+    pub fn open(path: &Path) -> Result<Sqlite, StoreError> {
+        let conn = Connection::open(path).map_err(|e| {
+            StoreError::Backend(format!("cannot open the database {}: {e}", path.display()))
+        })?;
         conn.busy_timeout(std::time::Duration::from_secs(10))
             .map_err(sql)?;
         conn.pragma_update(None, "journal_mode", "WAL")
@@ -152,6 +117,7 @@ impl Sqlite {
         conn.execute_batch(SQLITE_SCHEMA).map_err(sql)?;
         Ok(Sqlite {
             conn: Mutex::new(conn),
+            path: path.display().to_string(),
         })
     }
 
@@ -160,81 +126,85 @@ impl Sqlite {
     }
 }
 
-impl ClassStore for Sqlite {
-    fn load(&self, student: &str, pack: &str) -> Result<Progress, String> {
-        let conn = self.conn();
-        let doc: Option<String> = conn
-            .query_row(
-                "SELECT doc FROM progress WHERE student = ?1 AND pack = ?2",
-                params![student, pack],
-                |r| r.get(0),
-            )
-            .optional()
-            .map_err(sql)?;
-        doc.map_or_else(|| Ok(Progress::default()), |d| decode(&d))
+impl std::fmt::Debug for Sqlite {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Sqlite({})", self.path)
     }
+}
 
-    fn commit(
-        &self,
-        student: &str,
-        pack: &str,
-        before: &Progress,
-        after: &Progress,
-    ) -> Result<Progress, String> {
+impl ProgressStore for Sqlite {
+    fn append(&self, key: &Key, events: &[Event]) -> Result<(), StoreError> {
         let mut conn = self.conn();
-        let tx = conn
-            .transaction_with_behavior(TransactionBehavior::Immediate)
-            .map_err(sql)?;
-        let doc: Option<String> = tx
-            .query_row(
-                "SELECT doc FROM progress WHERE student = ?1 AND pack = ?2",
-                params![student, pack],
-                |r| r.get(0),
-            )
-            .optional()
-            .map_err(sql)?;
-        let stored = doc.map_or_else(|| Ok(Progress::default()), |d| decode(&d))?;
-        let merged = merge(&stored, before, after);
-        tx.execute(
-            "INSERT INTO progress (student, pack, doc, updated_at) VALUES (?1, ?2, ?3, ?4)
-             ON CONFLICT (student, pack) DO UPDATE SET doc = excluded.doc,
-             updated_at = excluded.updated_at",
-            params![
-                student,
-                pack,
-                encode(&merged)?,
-                crate::lesson::progress::now_rfc3339()
-            ],
-        )
-        .map_err(sql)?;
-        tx.commit().map_err(sql)?;
-        Ok(merged)
+        let tx = conn.transaction().map_err(sql)?;
+        {
+            let mut st = tx
+                .prepare_cached(
+                    "INSERT OR IGNORE INTO events (student, pack, version, session, seq, at, doc)
+                     VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)",
+                )
+                .map_err(sql)?;
+            for e in events {
+                st.execute(params![
+                    key.student,
+                    key.pack,
+                    key.version,
+                    e.session,
+                    e.seq as i64,
+                    e.at,
+                    encode(e)?
+                ])
+                .map_err(sql)?;
+            }
+        }
+        tx.commit().map_err(sql)
     }
 
-    fn all(&self) -> Result<Vec<(String, String, Progress)>, String> {
+    fn load(&self, key: &Key) -> Result<Vec<Event>, StoreError> {
         let conn = self.conn();
         let mut st = conn
-            .prepare("SELECT student, pack, doc FROM progress ORDER BY student, pack")
+            .prepare_cached(
+                "SELECT doc FROM events WHERE student = ?1 AND pack = ?2 AND version = ?3
+                 ORDER BY at, session, seq",
+            )
             .map_err(sql)?;
         let rows = st
-            .query_map([], |r| {
-                Ok((
-                    r.get::<_, String>(0)?,
-                    r.get::<_, String>(1)?,
-                    r.get::<_, String>(2)?,
-                ))
+            .query_map(params![key.student, key.pack, key.version], |r| {
+                r.get::<_, String>(0)
             })
             .map_err(sql)?;
+        let what = format!("{} in {}", key, self.path);
         let mut out = Vec::new();
         for row in rows {
-            let (s, p, d) = row.map_err(sql)?;
-            out.push((s, p, decode(&d)?));
+            out.push(decode(&what, &row.map_err(sql)?)?);
         }
         Ok(out)
     }
 
-    fn present(&self, p: &Presence) -> Result<(), String> {
-        let doc = serde_json::to_string(p).map_err(|e| e.to_string())?;
+    fn keys(&self) -> Result<Vec<Key>, StoreError> {
+        let conn = self.conn();
+        let mut st = conn
+            .prepare("SELECT DISTINCT student, pack, version FROM events ORDER BY 1, 2, 3")
+            .map_err(sql)?;
+        let rows = st
+            .query_map([], |r| {
+                Ok(Key {
+                    student: r.get(0)?,
+                    pack: r.get(1)?,
+                    version: r.get(2)?,
+                })
+            })
+            .map_err(sql)?;
+        rows.map(|r| r.map_err(sql)).collect()
+    }
+
+    fn describe(&self) -> String {
+        format!("the class database {}", self.path)
+    }
+}
+
+impl ClassStore for Sqlite {
+    fn present(&self, p: &Presence) -> Result<(), StoreError> {
+        let doc = serde_json::to_string(p).map_err(|e| StoreError::Backend(e.to_string()))?;
         self.conn()
             .execute(
                 "INSERT OR REPLACE INTO presence (server, session, student, doc)
@@ -245,7 +215,7 @@ impl ClassStore for Sqlite {
         Ok(())
     }
 
-    fn absent(&self, server: &str, session: u64) -> Result<(), String> {
+    fn absent(&self, server: &str, session: u64) -> Result<(), StoreError> {
         self.conn()
             .execute(
                 "DELETE FROM presence WHERE server = ?1 AND session = ?2",
@@ -255,14 +225,14 @@ impl ClassStore for Sqlite {
         Ok(())
     }
 
-    fn absent_server(&self, server: &str) -> Result<(), String> {
+    fn absent_server(&self, server: &str) -> Result<(), StoreError> {
         self.conn()
             .execute("DELETE FROM presence WHERE server = ?1", params![server])
             .map_err(sql)?;
         Ok(())
     }
 
-    fn presence(&self) -> Result<Vec<Presence>, String> {
+    fn presence(&self) -> Result<Vec<Presence>, StoreError> {
         let conn = self.conn();
         let mut st = conn
             .prepare("SELECT doc FROM presence ORDER BY student, server, session")
@@ -271,10 +241,10 @@ impl ClassStore for Sqlite {
         let mut out = Vec::new();
         for row in rows {
             let d = row.map_err(sql)?;
-            out.push(
-                serde_json::from_str(&d)
-                    .map_err(|e| format!("a presence row does not parse: {e}"))?,
-            );
+            out.push(serde_json::from_str(&d).map_err(|e| StoreError::Corrupt {
+                what: "a presence row".into(),
+                detail: e.to_string(),
+            })?);
         }
         Ok(out)
     }
@@ -283,45 +253,29 @@ impl ClassStore for Sqlite {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::progress::Progress;
 
-    fn attempt(p: &mut Progress, q: &str, correct: bool) {
-        p.record_attempt("l1", q, correct);
-    }
-
-    /// Two sessions start from the same stored progress; each makes one attempt; both count.
+    /// Two sessions of one student append to one record; both count, and appending the same
+    /// events twice changes nothing.
     #[test]
-    fn merge_adds_what_each_session_did() {
-        let start = Progress::default();
-        let mut a = start.clone();
-        attempt(&mut a, "q1", false);
-        let mut b = start.clone();
-        attempt(&mut b, "q1", true);
-        b.set_step("l1", 3);
-        let after_a = merge(&start, &start, &a);
-        let after_b = merge(&after_a, &start, &b);
-        let q = &after_b.lessons["l1"].questions["q1"];
-        assert_eq!(q.attempts, 2);
-        assert!(q.correct);
-        assert_eq!(after_b.lessons["l1"].step, 3);
-        // a session that changed nothing leaves the stored progress alone
-        assert_eq!(merge(&after_b, &a, &a), after_b);
-    }
-
-    #[test]
-    fn sqlite_commits_and_merges() {
+    fn sqlite_merges_sessions_by_event() {
         let dir = std::env::temp_dir().join(format!("sl-store-unit-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).expect("temp dir");
         let db = Sqlite::open(&dir.join("class.db")).expect("open");
-        let empty = Progress::default();
-        let mut one = empty.clone();
-        attempt(&mut one, "q1", false);
-        db.commit("s1", "pack", &empty, &one).expect("commit");
-        db.commit("s1", "pack", &empty, &one).expect("commit");
-        let got = db.load("s1", "pack").expect("load");
-        assert_eq!(got.lessons["l1"].questions["q1"].attempts, 2);
-        assert_eq!(db.load("s2", "pack").expect("load"), empty);
-        assert_eq!(db.all().expect("all").len(), 1);
+        let key = Key::new("s1", "pack", "1");
+        let mut a = Progress::new(key.clone());
+        let mut b = Progress::new(key.clone());
+        a.record_attempt("l1", "q1", false);
+        b.record_attempt("l1", "q1", true);
+        a.flush(&db).expect("flush a");
+        b.flush(&db).expect("flush b");
+        db.append(&key, b.events()).expect("again");
+        let got = Progress::load(&db, key.clone()).expect("load");
+        let q = &got.lessons["l1"].questions["q1"];
+        assert_eq!(q.attempts, 2);
+        assert!(q.correct);
+        assert_eq!(db.keys().expect("keys"), vec![key]);
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

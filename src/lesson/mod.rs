@@ -12,11 +12,13 @@
 
 pub mod answer;
 pub mod check;
+pub mod design;
 mod directive;
 mod inline;
 mod pack;
 pub mod progress;
 pub mod scan;
+pub mod variant;
 
 pub use answer::{answer_value, Grade};
 pub use check::{check_dir, check_pack, Report};
@@ -73,6 +75,9 @@ pub const BUILTIN: &[(&str, &str)] = &[
 pub struct Pack {
     pub format_version: i64,
     pub id: String,
+    /// `pack.toml` `version` (the built-in pack: the program's version; else empty): progress
+    /// records carry it.
+    pub version: String,
     pub title: String,
     pub author: String,
     pub description: String,
@@ -82,6 +87,8 @@ pub struct Pack {
     pub catalog: Catalog,
     /// Where the pack was loaded from; `None` for the built-in pack.
     pub dir: Option<PathBuf>,
+    /// Per-student variants (`[variants]` in `pack.toml`).
+    pub variants: Option<variant::VariantSpec>,
 }
 
 impl Pack {
@@ -97,6 +104,22 @@ impl Pack {
     /// A lesson by id.
     pub fn lesson(&self, id: &str) -> Option<&Lesson> {
         self.lessons.iter().find(|l| l.id == id)
+    }
+
+    /// The key of `student`'s progress record in this pack: its id and version, or, when
+    /// `pack.toml` gave no id (it is broken), the directory's name marked with
+    /// [`crate::progress::BROKEN_PACK_VERSION`].
+    pub fn progress_key(&self, student: &str) -> crate::progress::Key {
+        if self.id.is_empty() {
+            let name = self
+                .dir
+                .as_ref()
+                .and_then(|d| d.canonicalize().ok().or_else(|| Some(d.clone())))
+                .and_then(|d| d.file_name().map(|n| n.to_string_lossy().into_owned()))
+                .unwrap_or_else(|| "pack".into());
+            return crate::progress::Key::new(student, &name, crate::progress::BROKEN_PACK_VERSION);
+        }
+        crate::progress::Key::new(student, &self.id, &self.version)
     }
 }
 
@@ -340,7 +363,24 @@ pub struct Question {
     pub context: ChartSpec,
     /// 1-based line of the `answer` key in the lesson file (for messages).
     pub answer_line: usize,
+    /// What the question hides on its page until it is answered or revealed (`hides`):
+    /// names from [`HIDEABLE`] or a matrix name (`"K"`).
+    pub hides: Vec<String>,
+    /// A design challenge (`design`, `reference`): the answer is the student's gains.
+    pub design: Option<design::Design>,
 }
+
+/// What a question's `hides` may name besides a matrix of its page's `matrix` directives:
+/// the modes tables, the Bode peaks line, the metrics under a time chart, the comparison
+/// table, every matrix, the equations.
+pub const HIDEABLE: &[&str] = &[
+    "modes",
+    "peaks",
+    "metrics",
+    "compare",
+    "matrix",
+    "equations",
+];
 
 #[cfg(test)]
 mod tests {
@@ -452,6 +492,8 @@ mod tests {
             explanation: String::new(),
             context: spec(),
             answer_line: 1,
+            hides: Vec::new(),
+            design: None,
         };
         assert_eq!(q.grade(1.019, 1.0), Grade::Correct);
         assert_eq!(q.grade(1.03, 1.0), Grade::TooHigh);
