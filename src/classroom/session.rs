@@ -104,6 +104,17 @@ impl Outbox {
         self.wake.notify_one();
     }
 
+    /// Queues the last words of a session (after its screen was given back), whatever the
+    /// queue holds.
+    fn push_last(&self, bytes: Vec<u8>) {
+        {
+            let mut s = self.lock();
+            s.bytes += bytes.len();
+            s.frames.push_back(bytes);
+        }
+        self.wake.notify_one();
+    }
+
     /// Whether frames were dropped since the last call.
     pub fn take_dropped(&self) -> bool {
         self.lock().dropped
@@ -358,6 +369,10 @@ fn lab(
         session.draw().map_err(|e| e.to_string())?;
     };
     let _ = session.leave();
+    if out.take_dropped() {
+        // the frame that gave the screen back was dropped with the stale ones
+        out.push_last(crate::tui::session::LEAVE.to_vec());
+    }
     let note = match end {
         End::Idle => Some(format!(
             "Closed after {} without a key; your progress is saved.",
@@ -367,7 +382,7 @@ fn lab(
         _ => None,
     };
     if let Some(n) = note {
-        out.push_repaint(format!("{n}\r\n").into_bytes());
+        out.push_last(format!("{n}\r\n").into_bytes());
     }
     Ok(end)
 }

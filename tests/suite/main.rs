@@ -23,6 +23,7 @@
 //! built by cargo for the same run.
 
 mod check_packs;
+mod classroom;
 mod cli_snapshots;
 mod control;
 mod control_spec;
