@@ -113,17 +113,12 @@ impl Postgres {
     }
 }
 
-/// Waits for `fut` on the runtime from a thread outside it. Called on a runtime thread (a
-/// bug), it refuses instead of panicking.
+/// Waits for `fut` on the runtime from a thread outside it (a session thread, a
+/// `spawn_blocking` task, the command line); never called from an async task.
 fn block<T>(
     rt: &Handle,
     fut: impl std::future::Future<Output = Result<T, StoreError>>,
 ) -> Result<T, StoreError> {
-    if Handle::try_current().is_ok() {
-        return Err(StoreError::Backend(
-            "internal error: a blocking database call on an async thread".into(),
-        ));
-    }
     rt.block_on(fut)
 }
 

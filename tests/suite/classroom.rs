@@ -422,7 +422,9 @@ fn classroom_lab_two_students_resize_and_kill() {
     // Bob still works, and opening Ada's lab again resumes on her page
     b.send(&["Enter"]);
     b.wait_for("The simplest suspension", 30);
-    a.send(&[&c.lab_line(server.port, "ada", "ada2.pid"), "Enter"]);
+    // the killed client left the tty raw: LF ends a line there
+    a.send(&["stty sane", "C-j"]);
+    a.send(&[&c.lab_line(server.port, "ada", "ada2.pid"), "C-j"]);
     a.wait_for("One mass, one spring", 60);
     a.send(&["Enter"]);
     a.wait_for("Frequency and damping", 30);

@@ -24,6 +24,7 @@
 
 mod check_packs;
 mod classroom;
+mod classroom_postgres;
 mod cli_snapshots;
 mod control;
 mod control_spec;
