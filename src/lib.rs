@@ -41,6 +41,7 @@ pub mod progress;
 pub mod report;
 
 // Front ends.
+pub mod classroom;
 pub mod cli;
 pub mod tui;
 

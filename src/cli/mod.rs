@@ -12,6 +12,7 @@ mod models;
 mod modes;
 mod pack;
 mod progress;
+mod serve;
 mod show;
 mod simulate;
 
@@ -162,6 +163,9 @@ pub enum Command {
         #[command(subcommand)]
         action: Option<ProgressAction>,
     },
+    /// The SSH classroom: each student of a roster gets their own lab over SSH.
+    #[command(after_help = serve::HELP)]
+    Serve(serve::ServeArgs),
     /// The gradebook: many students' progress as one table (student, pack, lesson, question,
     /// correct, attempts, hints, revealed, first_correct_at, ...).
     #[command(
@@ -180,6 +184,12 @@ pub enum Command {
         /// The per-question class summary (% right, median attempts, % revealed) instead.
         #[arg(long)]
         summary: bool,
+        /// The classroom server's data directory: grade its SQLite database.
+        #[arg(long, value_name = "DIR", conflicts_with = "database")]
+        data: Option<PathBuf>,
+        /// The classroom server's database (postgres://... or a SQLite file).
+        #[arg(long, value_name = "URL")]
+        database: Option<String>,
     },
     /// Instructor packs: `pack new DIR` scaffolds one that passes check.
     #[command(
@@ -461,12 +471,18 @@ pub fn run_command_with(
         Command::Pack {
             action: PackAction::New { dir },
         } => pack::run_new(dir, out, err),
+        Command::Serve(args) => serve::run(args, globals, out),
         Command::Grades {
             inputs,
             csv,
             json,
             summary,
-        } => grades::run(globals, inputs, (*csv, *json), *summary, out, err),
+            data,
+            database,
+        } => {
+            let class = (data.as_deref(), database.as_deref());
+            grades::run(globals, inputs, class, (*csv, *json), *summary, out, err)
+        }
         _ => dispatch(cmd, catalog, out, err),
     };
     match r {
@@ -556,7 +572,8 @@ fn dispatch(
         Command::Check { .. }
         | Command::Progress { .. }
         | Command::Grades { .. }
-        | Command::Pack { .. } => fail("internal: handled by run_command_with"),
+        | Command::Pack { .. }
+        | Command::Serve(_) => fail("internal: handled by run_command_with"),
         Command::Lqr { .. } => lqr::run(cmd, catalog, out),
         Command::Compare { .. } => compare::run(cmd, catalog, out, err),
         Command::Bench { .. } => bench::run(cmd, catalog, out),
