@@ -238,7 +238,12 @@ impl Experiment {
             )
             .map_err(InputError::Road)?;
             // random roads: one table per track over the run (issue 11), with a step of margin
-            set.tabulate(-s.dt, s.t_end + s.dt);
+            // (kept from the previous set when only the wheel positions changed)
+            set.tabulate(
+                -s.dt,
+                s.t_end + s.dt,
+                self.road_cache.as_ref().map(|c| &c.set),
+            );
             let mut samples = DMatrix::zeros(ss.n_road, count);
             let mut buf = vec![0.0; ss.n_road];
             for k in 0..count {

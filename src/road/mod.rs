@@ -378,7 +378,7 @@ pub struct RoadSet {
     track_profiles: Vec<Vec<Option<Profile>>>,
     /// The random roads tabulated by [`RoadSet::tabulate`], and for each (profile, input) the
     /// table it reads (the rear wheels read their track's table shifted by their delay).
-    tables: Vec<RoadTable>,
+    tables: Vec<(RandomRoad, std::sync::Arc<RoadTable>)>,
     table_of: Vec<Vec<Option<usize>>>,
 }
 
@@ -448,9 +448,10 @@ impl RoadSet {
     /// distances the inputs reach for `t ∈ [t_min, t_max]` (each input at `speed·(t − delay)`):
     /// one table per track, which the rear wheels read shifted. [`RoadSet::eval`] then reads
     /// the tables (within [`RoadTable::error_bound`] of the cosine sums) and falls back to the
-    /// sums outside them.
-    pub fn tabulate(&mut self, t_min: f64, t_max: f64) {
-        self.tables.clear();
+    /// sums outside them. A table of `previous` for the same road (class, speed, seed) that
+    /// covers the distances is shared instead of rebuilt; new tables reach 2 m further back and
+    /// 0.5 m further on, so that a change of wheelbase or axle position keeps them.
+    pub fn tabulate(&mut self, t_min: f64, t_max: f64, previous: Option<&RoadSet>) {
         let mut roads: Vec<(RandomRoad, f64, f64)> = Vec::new();
         for (i, routes) in self.routes.iter().enumerate() {
             for &(pi, d) in routes {
@@ -474,9 +475,19 @@ impl RoadSet {
                 self.table_of[pi][i] = Some(slot);
             }
         }
+        let old: &[(RandomRoad, std::sync::Arc<RoadTable>)] =
+            previous.map_or(&[], |p| p.tables.as_slice());
         self.tables = roads
-            .iter()
-            .map(|(r, lo, hi)| RoadTable::new(r, *lo, *hi))
+            .into_iter()
+            .map(|(r, lo, hi)| {
+                let kept = old
+                    .iter()
+                    .find(|(q, tb)| *q == r && tb.covers(lo, hi))
+                    .map(|(_, tb)| tb.clone());
+                let table = kept
+                    .unwrap_or_else(|| std::sync::Arc::new(RoadTable::new(&r, lo - 2.0, hi + 0.5)));
+                (r, table)
+            })
             .collect();
     }
 
@@ -522,7 +533,7 @@ impl RoadSet {
             .as_ref()
             .unwrap_or(&self.profiles[p]);
         if let (Some(k), Profile::Random(road)) = (self.table_of[p][i], prof) {
-            if let Some(z) = self.tables.get(k).and_then(|tb| tb.at(road.speed * t)) {
+            if let Some(z) = self.tables.get(k).and_then(|tb| tb.1.at(road.speed * t)) {
                 return z;
             }
         }
@@ -623,6 +634,34 @@ mod tests {
         assert!((out[0] - 0.1).abs() < 1e-12 && out[1] == 0.0);
         set.eval(0.3, &mut out);
         assert!((out[1] - 0.1).abs() < 1e-12 && out[0] == 0.0);
+    }
+
+    /// The tabulated set reads the cosine sums within the table's bound, front and delayed
+    /// rear alike; moving the axles by 20 cm keeps the same table (shared, not rebuilt).
+    #[test]
+    fn tabulated_roads_match_the_sums_and_survive_a_wheelbase_change() {
+        let spec = RoadSpec::parse("random:class=C,speed=20,seed=1").unwrap();
+        let names: Vec<String> = vec!["front".into(), "rear".into()];
+        let plain = RoadSet::new(
+            std::slice::from_ref(&spec),
+            &names,
+            &[1.3, -1.2],
+            &[0.0, 0.0],
+        )
+        .unwrap();
+        let mut set = plain.clone();
+        set.tabulate(-1e-3, 3.0, None);
+        let bound = set.tables[0].1.error_bound();
+        let (mut a, mut b) = ([0.0; 2], [0.0; 2]);
+        for k in 0..=3000 {
+            let t = k as f64 * 1e-3 + 3.7e-4;
+            plain.eval(t, &mut a);
+            set.eval(t, &mut b);
+            assert!((a[0] - b[0]).abs() <= bound && (a[1] - b[1]).abs() <= bound);
+        }
+        let mut moved = RoadSet::new(&[spec], &names, &[1.4, -1.3], &[0.0, 0.0]).unwrap();
+        moved.tabulate(-1e-3, 3.0, Some(&set));
+        assert!(std::sync::Arc::ptr_eq(&moved.tables[0].1, &set.tables[0].1));
     }
 
     #[test]

@@ -116,6 +116,11 @@ impl RoadTable {
         self.bound
     }
 
+    /// True when the table holds `[s_min, s_max]` (with the interpolant's two nodes).
+    pub fn covers(&self, s_min: f64, s_max: f64) -> bool {
+        s_min >= self.s0 + self.ds && s_max <= self.s0 + (self.z.len() as f64 - 2.0) * self.ds
+    }
+
     /// The node spacing Δs, m.
     pub fn spacing(&self) -> f64 {
         self.ds
