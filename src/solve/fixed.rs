@@ -72,7 +72,7 @@ fn march(
 
 /// Largest stable fixed step of `method` for eigenvalues `eigs`, s. `None` when no step is
 /// stable or for methods without a limit (exact, rk45). Eigenvalues are first cleaned by
-/// [`crate::analysis::clean_eigenvalue`] (`|Re λ| ≤ 1e-9·|λ|` is 0: an undamped mode).
+/// [`crate::lti::clean_eigenvalue`] (`|Re λ| ≤ 1e-9·|λ|` is 0: an undamped mode).
 ///
 /// Euler: `|1 + hλ| ≤ 1` ⇔ `h ≤ −2 Re λ / |λ|²`, so no step is stable when Re λ ≥ 0 (an
 /// undamped or unstable mode). RK4: the first `h` with `|R(hλ)| = 1`,
@@ -82,7 +82,7 @@ fn march(
 pub fn stability_limit(method: Method, eigs: &[Complex<f64>]) -> Option<f64> {
     let mut limit = f64::INFINITY;
     for l in eigs {
-        let l = &crate::analysis::clean_eigenvalue(*l);
+        let l = &crate::lti::clean_eigenvalue(*l);
         if l.norm() < 1e-12 {
             continue;
         }

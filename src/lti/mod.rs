@@ -1,0 +1,154 @@
+//! Linear time-invariant state space `x' = A x + B w`, `y = C x + D w`, with named states,
+//! inputs and outputs; exact discretisation; eigenvalues; frequency response.
+//!
+//! Built from [`Mechanics`] with the state `x = [q, q' − M⁻¹C_r r]`, which keeps the road
+//! velocity `r'` out of the equations:
+//! `A = [[0, I], [−M⁻¹K, −M⁻¹C]]`, `B = [[M⁻¹C_r, 0], [M⁻¹(K_r − C M⁻¹C_r), M⁻¹B_u]]`,
+//! with inputs `w = [r; u]` (roads first, then actuators).
+
+use crate::mechanics::Mechanics;
+use nalgebra::{Complex, DMatrix};
+
+/// A state-space model with names.
+#[derive(Debug, Clone)]
+pub struct StateSpace {
+    pub a: DMatrix<f64>,
+    pub b: DMatrix<f64>,
+    pub c: DMatrix<f64>,
+    pub d: DMatrix<f64>,
+    pub states: Vec<String>,
+    pub inputs: Vec<String>,
+    pub outputs: Vec<String>,
+    pub output_units: Vec<String>,
+    /// The first `n_road` inputs are road displacements, the rest actuator forces.
+    pub n_road: usize,
+}
+
+/// Errors from building or analysing a state space.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum LtiError {
+    #[error("the mass matrix is not positive definite")]
+    MassNotPositive,
+    #[error("output '{0}' depends on the road velocity (an acceleration next to a damped tyre); it is not finite for a road step")]
+    RoadVelocityOutput(String),
+    #[error("the system matrix has a non-finite entry (NaN or infinity)")]
+    NotFinite,
+    #[error("the eigenvalue iteration did not converge")]
+    NoConvergence,
+}
+
+impl StateSpace {
+    /// Builds the state space of the assembled mechanics (all outputs of the model).
+    pub fn from_mechanics(mech: &Mechanics) -> Result<StateSpace, LtiError> {
+        let n = mech.dofs.len();
+        let (nr, na) = (mech.roads.len(), mech.actuators.len());
+        let chol = mech.m.clone().cholesky().ok_or(LtiError::MassNotPositive)?;
+        let minv = chol.inverse();
+        let minv_k = &minv * &mech.k;
+        let minv_c = &minv * &mech.c;
+        let minv_cr = &minv * &mech.cr;
+        let road_b = &minv * (&mech.kr - &mech.c * &minv_cr);
+        let minv_bu = &minv * &mech.bu;
+        let mut a = DMatrix::zeros(2 * n, 2 * n);
+        a.view_mut((0, n), (n, n)).fill_with_identity();
+        a.view_mut((n, 0), (n, n)).copy_from(&(-&minv_k));
+        a.view_mut((n, n), (n, n)).copy_from(&(-&minv_c));
+        let mut b = DMatrix::zeros(2 * n, nr + na);
+        b.view_mut((0, 0), (n, nr)).copy_from(&minv_cr);
+        b.view_mut((n, 0), (n, nr)).copy_from(&road_b);
+        b.view_mut((n, nr), (n, na)).copy_from(&minv_bu);
+        let p = mech.outputs.len();
+        let mut c = DMatrix::zeros(p, 2 * n);
+        let mut d = DMatrix::zeros(p, nr + na);
+        for (i, o) in mech.outputs.iter().enumerate() {
+            // q'' = −M⁻¹K x1 − M⁻¹C x2 + M⁻¹(K_r − C M⁻¹C_r) r + M⁻¹B_u u + M⁻¹C_r r'
+            let aq = -(minv_k.transpose() * &o.a);
+            let av = -(minv_c.transpose() * &o.a);
+            let cq = &o.q + aq;
+            let cv = &o.v + av;
+            c.view_mut((i, 0), (1, n)).copy_from(&cq.transpose());
+            c.view_mut((i, n), (1, n)).copy_from(&cv.transpose());
+            let dr = minv_cr.transpose() * &o.v + road_b.transpose() * &o.a + &o.r;
+            let du = minv_bu.transpose() * &o.a + &o.u;
+            d.view_mut((i, 0), (1, nr)).copy_from(&dr.transpose());
+            d.view_mut((i, nr), (1, na)).copy_from(&du.transpose());
+            let rdot = minv_cr.transpose() * &o.a + &o.rdot;
+            if rdot.amax() > 1e-12 * (1.0 + o.a.amax()) {
+                return Err(LtiError::RoadVelocityOutput(o.name.clone()));
+            }
+        }
+        let mut states = mech.dofs.clone();
+        states.extend(mech.dofs.iter().map(|d| format!("{d}_velocity")));
+        let mut inputs = mech.roads.clone();
+        inputs.extend(mech.actuators.iter().cloned());
+        Ok(StateSpace {
+            a,
+            b,
+            c,
+            d,
+            states,
+            inputs,
+            outputs: mech.outputs.iter().map(|o| o.name.clone()).collect(),
+            output_units: mech.outputs.iter().map(|o| o.unit.clone()).collect(),
+            n_road: nr,
+        })
+    }
+
+    pub fn n_states(&self) -> usize {
+        self.a.nrows()
+    }
+
+    pub fn input_index(&self, name: &str) -> Option<usize> {
+        self.inputs.iter().position(|s| s == name)
+    }
+
+    pub fn output_index(&self, name: &str) -> Option<usize> {
+        self.outputs.iter().position(|s| s == name)
+    }
+
+    /// True when every entry of A, B, C, D is finite.
+    pub fn is_finite(&self) -> bool {
+        [&self.a, &self.b, &self.c, &self.d]
+            .iter()
+            .all(|m| m.iter().all(|x| x.is_finite()))
+    }
+
+    /// Eigenvalues of A (real Schur form), or an error for NaN entries / no convergence.
+    pub fn eigenvalues(&self) -> Result<Vec<Complex<f64>>, LtiError> {
+        eigenvalues(&self.a)
+    }
+
+    /// Keeps only the named outputs, in the given order.
+    pub fn select_outputs(&self, names: &[String]) -> Option<StateSpace> {
+        let idx: Option<Vec<usize>> = names.iter().map(|n| self.output_index(n)).collect();
+        let idx = idx?;
+        let mut s = self.clone();
+        s.c = self.c.select_rows(idx.iter());
+        s.d = self.d.select_rows(idx.iter());
+        s.outputs = idx.iter().map(|&i| self.outputs[i].clone()).collect();
+        s.output_units = idx.iter().map(|&i| self.output_units[i].clone()).collect();
+        Some(s)
+    }
+}
+
+/// Eigenvalues of a real square matrix via `Schur::try_new` (never loops on NaN).
+pub fn eigenvalues(a: &DMatrix<f64>) -> Result<Vec<Complex<f64>>, LtiError> {
+    if !a.iter().all(|x| x.is_finite()) {
+        return Err(LtiError::NotFinite);
+    }
+    if a.nrows() == 0 {
+        return Ok(vec![]);
+    }
+    let schur = nalgebra::Schur::try_new(a.clone(), 1e-14 * (1.0 + a.amax()), 10_000)
+        .ok_or(LtiError::NoConvergence)?;
+    Ok(schur.complex_eigenvalues().iter().copied().collect())
+}
+
+mod eigen;
+mod frequency;
+mod modal;
+
+pub use eigen::{clean_eigenvalue, damping_ratio, is_undamped, EIG_TOL};
+pub use frequency::{FrequencyEvaluator, HessenbergEvaluator, ModalEvaluator};
+pub use modal::{ModalForm, MODAL_CONDITION_LIMIT};

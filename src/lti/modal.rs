@@ -1,0 +1,263 @@
+//! The modal form of A (eigenvectors by inverse iteration) and its trust test.
+
+use super::*;
+use nalgebra::{Complex, DMatrix};
+
+/// Largest condition number `κ₁(V) = ‖V‖₁‖V⁻¹‖₁` of the eigenvector matrix for which the modal
+/// form is used. Round-off in a modal sum grows like `κ·ε` (ε = 2.2e-16); measured against the
+/// Hessenberg/LU evaluator on the built-in models and the quarter car swept through critical
+/// damping, the disagreement stays below `2e-12·max(κ, 500)` of the response's peak, so up to
+/// κ = 1e4 the two agree to ~2e-8 of the peak and at κ ≤ 500 (every built-in model at its
+/// defaults) to 1e-9. Above it (A nearly defective, e.g. a mode at critical damping) the
+/// callers fall back to the Hessenberg evaluator and to the matrix-exponential recursion.
+pub const MODAL_CONDITION_LIMIT: f64 = 1e4;
+
+/// The modal form of A: `A V = V Λ`, `W = V⁻¹`, so `x = V z`, `z' = Λ z + W B w`.
+///
+/// Method: eigenvalues from the real Schur form; each eigenvector by inverse iteration on
+/// `(A − λI) v_{k+1} = v_k` with a complex LU (three iterations from a seeded start vector;
+/// vectors of a repeated eigenvalue are orthogonalised against the earlier ones of its
+/// cluster, so a semisimple multiple eigenvalue gets a basis of its eigenspace); `W` by a
+/// complex LU inverse of V. Columns have unit 2-norm; a conjugate pair's columns are exact
+/// conjugates and a real eigenvalue's column is real, so `V`'s columns in the order of
+/// [`ModalForm::eigenvalues`] are: each real mode, and each pair as `(v, v̄)`.
+///
+/// Requirements: A finite. Whether the basis is trustworthy is [`ModalForm::trusted`]
+/// (`κ₁(V) ≤` [`MODAL_CONDITION_LIMIT`]); a defective A gives a huge or infinite κ.
+///
+/// Reference: Golub & Van Loan, *Matrix Computations*, 4th ed., 7.6.1 (inverse iteration),
+/// 7.2.2 (the condition of the eigenvector basis).
+#[derive(Debug, Clone)]
+pub struct ModalForm {
+    /// All eigenvalues: real ones, then each pair as `(λ, λ̄)` with Im λ > 0, adjacent.
+    pub eigenvalues: Vec<Complex<f64>>,
+    /// Right eigenvectors, one column per eigenvalue.
+    pub v: DMatrix<Complex<f64>>,
+    /// `V⁻¹` (rows are the left eigenvectors), or empty when V is singular.
+    pub w: DMatrix<Complex<f64>>,
+    /// `κ₁(V)`; `+∞` when V is singular.
+    pub condition: f64,
+}
+
+impl ModalForm {
+    /// The modal form of `a` (see the type's documentation).
+    pub fn new(a: &DMatrix<f64>) -> Result<ModalForm, LtiError> {
+        let eigs = eigenvalues(a)?;
+        let n = a.nrows();
+        let untrusted = |eigenvalues: Vec<Complex<f64>>| ModalForm {
+            eigenvalues,
+            v: DMatrix::zeros(n, 0),
+            w: DMatrix::zeros(0, n),
+            condition: f64::INFINITY,
+        };
+        // split into real eigenvalues and pairs (Im λ > 0; the conjugate is implied)
+        let mut real = Vec::new();
+        let mut upper = Vec::new();
+        for l in &eigs {
+            if l.im.abs() <= 1e-14 * l.norm() || l.im == 0.0 {
+                real.push(Complex::new(l.re, 0.0));
+            } else if l.im > 0.0 {
+                upper.push(*l);
+            }
+        }
+        let mut ordered = Vec::with_capacity(n);
+        ordered.extend(real.iter().copied());
+        for l in &upper {
+            ordered.push(*l);
+            ordered.push(l.conj());
+        }
+        if ordered.len() != n {
+            return Ok(untrusted(eigs));
+        }
+        let scale = 1.0 + a.amax();
+        let ac = a.map(|x| Complex::new(x, 0.0));
+        let mut v = DMatrix::<Complex<f64>>::zeros(n, n);
+        let mut rng = 0x0005_DEEC_E66D_u64;
+        let mut col = 0;
+        let mut done: Vec<(Complex<f64>, usize)> = Vec::new();
+        while col < n {
+            let l = ordered[col];
+            let mut m = ac.clone();
+            for i in 0..n {
+                m[(i, i)] -= l;
+            }
+            let lu = ComplexLu::new(m, 1e-15 * scale);
+            let mut x: Vec<Complex<f64>> = (0..n)
+                .map(|_| {
+                    rng = rng
+                        .wrapping_mul(6364136223846793005)
+                        .wrapping_add(1442695040888963407);
+                    Complex::new(
+                        ((rng >> 11) as f64 / (1u64 << 53) as f64) - 0.5,
+                        ((rng >> 13) as f64 / (1u64 << 51) as f64) - 0.5,
+                    )
+                })
+                .collect();
+            let cluster: Vec<usize> = done
+                .iter()
+                .filter(|(m, _)| (m - l).norm() <= 1e-8 * l.norm().max(1e-300))
+                .map(|&(_, c)| c)
+                .collect();
+            for _ in 0..3 {
+                lu.solve(&mut x);
+                for &c in &cluster {
+                    let p: Complex<f64> = (0..n).map(|i| v[(i, c)].conj() * x[i]).sum();
+                    for (i, xi) in x.iter_mut().enumerate() {
+                        *xi -= p * v[(i, c)];
+                    }
+                }
+                let nrm = x.iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt();
+                if !(nrm > 0.0 && nrm.is_finite()) {
+                    return Ok(untrusted(ordered));
+                }
+                x.iter_mut().for_each(|z| *z /= nrm);
+            }
+            // phase: largest component real and positive (a real mode's vector is then real)
+            let imax = (0..n)
+                .max_by(|&i, &j| x[i].norm().total_cmp(&x[j].norm()))
+                .unwrap_or(0);
+            let ph = x[imax].conj() / x[imax].norm();
+            x.iter_mut().for_each(|z| *z *= ph);
+            // an eigenvector has a round-off residual; a vector orthogonalised out of a
+            // defective eigenvalue's one-dimensional eigenspace does not
+            let res = (0..n)
+                .map(|i| {
+                    let ax: Complex<f64> = (0..n).map(|j| ac[(i, j)] * x[j]).sum();
+                    (ax - l * x[i]).norm()
+                })
+                .fold(0.0, f64::max);
+            if res.is_nan() || res > 1e-10 * scale {
+                return Ok(untrusted(ordered));
+            }
+            let is_real = l.im == 0.0;
+            for i in 0..n {
+                v[(i, col)] = if is_real {
+                    Complex::new(x[i].re, 0.0)
+                } else {
+                    x[i]
+                };
+            }
+            done.push((l, col));
+            if !is_real {
+                for i in 0..n {
+                    v[(i, col + 1)] = x[i].conj();
+                }
+                done.push((l.conj(), col + 1));
+                col += 2;
+            } else {
+                col += 1;
+            }
+        }
+        let norm1 = |m: &DMatrix<Complex<f64>>| {
+            (0..m.ncols())
+                .map(|j| m.column(j).iter().map(|z| z.norm()).sum::<f64>())
+                .fold(0.0, f64::max)
+        };
+        let Some(w) = v.clone().lu().try_inverse() else {
+            return Ok(ModalForm {
+                eigenvalues: ordered,
+                v,
+                w: DMatrix::zeros(0, n),
+                condition: f64::INFINITY,
+            });
+        };
+        let condition = norm1(&v) * norm1(&w);
+        // two-sided Rayleigh quotients `λ = w A v / (w v)` (second-order accurate; the Schur
+        // eigenvalues of a badly scaled A lose digits on its slow modes)
+        let av = &ac * &v;
+        let mut k = 0;
+        while k < n {
+            let num: Complex<f64> = (0..n).map(|i| w[(k, i)] * av[(i, k)]).sum();
+            let den: Complex<f64> = (0..n).map(|i| w[(k, i)] * v[(i, k)]).sum();
+            let l = num / den;
+            if ordered[k].im == 0.0 {
+                ordered[k] = Complex::new(l.re, 0.0);
+                k += 1;
+            } else {
+                ordered[k] = l;
+                ordered[k + 1] = l.conj();
+                k += 2;
+            }
+        }
+        Ok(ModalForm {
+            eigenvalues: ordered,
+            v,
+            w,
+            condition: if condition.is_finite() {
+                condition
+            } else {
+                f64::INFINITY
+            },
+        })
+    }
+
+    /// True when the eigenvector basis is well enough conditioned for modal sums
+    /// (`κ₁(V) ≤` [`MODAL_CONDITION_LIMIT`]).
+    pub fn trusted(&self) -> bool {
+        self.condition <= MODAL_CONDITION_LIMIT
+    }
+
+    /// Number of real eigenvalues (they come first in [`ModalForm::eigenvalues`]).
+    pub fn n_real(&self) -> usize {
+        self.eigenvalues.iter().take_while(|l| l.im == 0.0).count()
+    }
+}
+
+/// A complex LU with partial pivoting, for inverse iteration: a zero pivot (an exact
+/// eigenvalue) is replaced by `tiny`, so `solve` always returns a (huge) finite vector.
+struct ComplexLu {
+    m: Vec<Complex<f64>>,
+    perm: Vec<usize>,
+    n: usize,
+}
+
+impl ComplexLu {
+    fn new(a: DMatrix<Complex<f64>>, tiny: f64) -> ComplexLu {
+        let n = a.nrows();
+        let mut m: Vec<Complex<f64>> = (0..n * n).map(|k| a[(k / n, k % n)]).collect();
+        let mut perm: Vec<usize> = (0..n).collect();
+        for k in 0..n {
+            let p = (k..n)
+                .max_by(|&i, &j| m[i * n + k].norm().total_cmp(&m[j * n + k].norm()))
+                .unwrap_or(k);
+            if p != k {
+                for j in 0..n {
+                    m.swap(k * n + j, p * n + j);
+                }
+                perm.swap(k, p);
+            }
+            if m[k * n + k].norm() < tiny {
+                m[k * n + k] = Complex::new(tiny, 0.0);
+            }
+            let piv = m[k * n + k];
+            for i in k + 1..n {
+                let f = m[i * n + k] / piv;
+                m[i * n + k] = f;
+                for j in k + 1..n {
+                    let v = m[k * n + j];
+                    m[i * n + j] -= f * v;
+                }
+            }
+        }
+        ComplexLu { m, perm, n }
+    }
+
+    fn solve(&self, x: &mut [Complex<f64>]) {
+        let n = self.n;
+        let b: Vec<Complex<f64>> = self.perm.iter().map(|&p| x[p]).collect();
+        x.copy_from_slice(&b);
+        for i in 0..n {
+            for j in 0..i {
+                let v = self.m[i * n + j] * x[j];
+                x[i] -= v;
+            }
+        }
+        for i in (0..n).rev() {
+            for j in i + 1..n {
+                let v = self.m[i * n + j] * x[j];
+                x[i] -= v;
+            }
+            x[i] /= self.m[i * n + i];
+        }
+    }
+}
