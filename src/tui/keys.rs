@@ -455,6 +455,27 @@ pub static KEYMAP: &[Binding] = &[
         None,
         Message::ZoomOut,
     ),
+    b(
+        Sliders,
+        &[ch('P')],
+        "P U",
+        "pin the curves (up to 6) / drop the pins",
+        Some("pin"),
+        Message::Pin,
+    ),
+    b(Sliders, &[ch('U')], "U", "", None, Message::Unpin),
+    b(
+        Sliders,
+        &[ch('.')],
+        ", . < > /",
+        "cursor along t or f: step, ten steps, hide",
+        Some("cursor"),
+        Message::Cursor(0.02),
+    ),
+    b(Sliders, &[ch(',')], ",", "", None, Message::Cursor(-0.02)),
+    b(Sliders, &[ch('>')], ">", "", None, Message::Cursor(0.2)),
+    b(Sliders, &[ch('<')], "<", "", None, Message::Cursor(-0.2)),
+    b(Sliders, &[ch('/')], "/", "", None, Message::CursorOff),
     // modes
     b(
         Modes,
@@ -623,7 +644,11 @@ pub fn help_sections(app: &App) -> Vec<(&'static str, Vec<(String, String)>)> {
         .map(|c| {
             let mut entries: Vec<(String, String)> = Vec::new();
             let mut choices: Vec<&str> = Vec::new();
-            for bnd in KEYMAP.iter().filter(|b| b.context == c) {
+            // a binding without help text is documented with its pair's entry
+            for bnd in KEYMAP
+                .iter()
+                .filter(|b| b.context == c && !b.help.is_empty())
+            {
                 if let Some(Message::Choose(_)) = bnd.message {
                     if choices.is_empty() {
                         entries.push((String::new(), String::new()));

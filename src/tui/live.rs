@@ -55,7 +55,15 @@ pub struct Live {
     pub pending: Option<u64>,
     /// A solve asked for by the last change and not yet handed to the solver.
     pub(crate) request: Option<Job>,
+    /// Curves pinned with `P` (at most [`MAX_PINS`]): the slider values as a legend label and
+    /// the result at them.
+    pub pins: Vec<(String, Outcome)>,
+    /// The reading cursor (`,` `.`), as a fraction 0..=1 of the chart's x range; None: hidden.
+    pub cursor: Option<f64>,
 }
+
+/// How many curves can be pinned.
+pub const MAX_PINS: usize = 6;
 
 /// Takes the parameters and kind of `src` into `dst`, keeping `dst`'s cached road samples
 /// when the model is the same (a slider move changes parameters, never the road).
@@ -92,6 +100,8 @@ impl Live {
             id: next_id(),
             pending: None,
             request: None,
+            pins: Vec::new(),
+            cursor: None,
         };
         live.solve_with(false, false);
         live
@@ -278,10 +288,104 @@ impl Live {
     /// The number of output pages (time response) or outputs (Bode) the `o` key cycles through.
     pub fn page_count(&self) -> usize {
         match &self.result {
-            Ok(Outcome::Series(s)) => output_pages(s).len().max(1),
+            Ok(Outcome::Series(s)) => self.pages(s).len().max(1),
             _ => 1,
         }
     }
+
+    /// The legend label of each run (the first experiment, then the overlays); one entry when
+    /// nothing is overlaid.
+    pub fn run_labels(&self) -> Vec<String> {
+        let mut v = vec![self.label.clone()];
+        v.extend(self.overlays.iter().map(|o| o.0.clone()));
+        v
+    }
+
+    /// The output pages of this panel's series: with overlaid runs (methods, controllers), one
+    /// output at a time with every run; otherwise by unit ([`output_pages`]).
+    pub fn pages(&self, s: &Series) -> Vec<Vec<usize>> {
+        if self.overlays.is_empty() {
+            output_pages(s)
+        } else {
+            overlay_pages(s, &self.run_labels())
+        }
+    }
+
+    /// Pins the current result with the slider values as its label (the oldest pin goes when
+    /// there are [`MAX_PINS`]); false when there is nothing to pin.
+    pub fn pin(&mut self) -> bool {
+        let Ok(outcome) = &self.result else {
+            return false;
+        };
+        if matches!(outcome, Outcome::Modes(_)) {
+            return false;
+        }
+        let label = self.values_label();
+        if self.pins.iter().any(|p| p.0 == label) {
+            return false;
+        }
+        if self.pins.len() >= MAX_PINS {
+            self.pins.remove(0);
+        }
+        self.pins.push((label, outcome.clone()));
+        true
+    }
+
+    /// "c=1000 k=16812": the sliders' values (with more than three sliders, only the focused
+    /// one and those moved from their reset values).
+    pub fn values_label(&self) -> String {
+        let all = self.sliders.len() <= 3;
+        let parts: Vec<String> = self
+            .sliders
+            .iter()
+            .zip(&self.defaults)
+            .enumerate()
+            .filter(|(i, (s, d))| all || *i == self.focus || s.value != **d)
+            .map(|(_, x)| x)
+            .map(|(s, _)| {
+                use super::sliders::SliderExt;
+                format!("{}={}", s.name(), crate::fmt_sig(s.value, 4))
+            })
+            .collect();
+        if parts.is_empty() {
+            "defaults".into()
+        } else {
+            parts.join(" ")
+        }
+    }
+
+    /// Moves the cursor by `by` of the x range (placing it in the middle first).
+    pub fn move_cursor(&mut self, by: f64) {
+        let c = self.cursor.map_or(0.5, |c| c + by);
+        self.cursor = Some(c.clamp(0.0, 1.0));
+    }
+}
+
+/// The outputs of merged runs (named `output (run)`, see the solver's merge) grouped by output:
+/// each page is one output of every run, in run order. Outputs whose name carries no run
+/// label keep a page of their own.
+pub fn overlay_pages(s: &Series, labels: &[String]) -> Vec<Vec<usize>> {
+    let base = |name: &str| -> String {
+        for l in labels {
+            if let Some(b) = name.strip_suffix(&format!(" ({l})")) {
+                return b.to_string();
+            }
+        }
+        name.to_string()
+    };
+    let mut order: Vec<String> = Vec::new();
+    let mut pages: Vec<Vec<usize>> = Vec::new();
+    for (i, (name, _, _)) in s.outputs.iter().enumerate() {
+        let b = base(name);
+        match order.iter().position(|o| *o == b) {
+            Some(k) => pages[k].push(i),
+            None => {
+                order.push(b);
+                pages.push(vec![i]);
+            }
+        }
+    }
+    pages
 }
 
 /// The outputs of a time response grouped for one chart each: same unit, at most four.

@@ -30,6 +30,14 @@ pub enum Message {
     ZoomOut,
     NextMode,
     PrevMode,
+    /// Pin the current curves (with the slider values in the legend).
+    Pin,
+    /// Drop every pinned curve.
+    Unpin,
+    /// Move the reading cursor by this fraction of the chart's x range.
+    Cursor(f64),
+    /// Hide the reading cursor.
+    CursorOff,
     /// An animation tick (~20 per second while something moves).
     Tick,
     /// Pack home: open the selected lesson (at the step the student left) or sandbox.

@@ -117,6 +117,16 @@ impl Theme {
         }
     }
 
+    /// Pinned curves: one style, told apart by the tags at their ends.
+    pub fn pinned(&self) -> Style {
+        match self.level {
+            ColorLevel::Mono => Style::new(),
+            ColorLevel::Basic => Style::new().fg(Color::Gray),
+            ColorLevel::Indexed => Style::new().fg(Color::Indexed(250)),
+            ColorLevel::TrueColor => Style::new().fg(Color::Rgb(190, 190, 190)),
+        }
+    }
+
     /// The previous curve after a slider move: faint.
     pub fn ghost(&self) -> Style {
         match self.level {

@@ -136,6 +136,12 @@ pub fn update_live(live: &mut Live, msg: Message) {
         Message::NextOutputs => {
             live.page = (live.page + 1) % live.page_count();
         }
+        Message::Pin => {
+            live.pin();
+        }
+        Message::Unpin => live.pins.clear(),
+        Message::Cursor(by) => live.move_cursor(by),
+        Message::CursorOff => live.cursor = None,
         Message::ZoomIn => live.zoom = (live.zoom + 1).min(ZOOMS.len() - 1),
         Message::ZoomOut => live.zoom = live.zoom.saturating_sub(1),
         Message::NextMode | Message::PrevMode => {

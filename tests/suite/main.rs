@@ -41,6 +41,7 @@ mod solver_limits;
 mod tmux;
 mod tui_background;
 mod tui_e2e;
+mod tui_lesson_screen;
 mod tui_restore_e2e;
 mod tui_session;
 mod tui_snapshots;

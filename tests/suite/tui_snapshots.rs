@@ -728,7 +728,7 @@ fn bode_frequency_labels_sit_at_their_frequencies() {
     };
     for w in 30..=140u16 {
         for part in [chart::BodePart::Magnitude, chart::BodePart::Phase] {
-            let plot = chart::bode_plot(&fr, None, part, w as usize);
+            let plot = chart::bode_plot(&fr, None, part, w as usize, &[]);
             let area = ratatui::layout::Rect::new(0, 0, w, 14);
             let mut buf = ratatui::buffer::Buffer::empty(area);
             chart::render(&plot, &Theme::default(), area, &mut buf);
@@ -763,7 +763,7 @@ fn time_and_y_axis_labels_sit_at_their_values() {
         panic!("no series");
     };
     for (w, h) in [(60u16, 12u16), (80, 20), (100, 31), (120, 40)] {
-        let plot = chart::series_plot(s, None, &[0], 1.0, w as usize);
+        let plot = chart::series_plot(s, None, &[0], 1.0, w as usize, &[]);
         let area = ratatui::layout::Rect::new(0, 0, w, h);
         let mut buf = ratatui::buffer::Buffer::empty(area);
         chart::render(&plot, &Theme::default(), area, &mut buf);

@@ -307,8 +307,10 @@ impl Lab {
         );
         self.live.experiment.params = old.params;
         if !keep_ghost {
+            // a new experiment: the ghost and the pins were of another one
             self.live.result = Err(String::new());
             self.live.ghost = None;
+            self.live.pins.clear();
         }
         self.live.solve_with(keep_ghost, true);
     }

@@ -30,81 +30,233 @@ pub(super) fn lesson_view(app: &App, v: &LessonView, header: Rect, body: Rect, b
     ]))
     .render(header, buf);
     let side = v.live.is_some() || v.question.is_some();
+    let lines = crate::tui::screens::lesson::text_lines(&v.text, theme);
+    let live = v.live.as_ref().map(|x| &x.1);
+    // beside the experiment only when there is one: a page with a question alone stacks the
+    // question (its rows only) under the full-width text
+    let wide = body.width >= 120 && live.is_some();
+    // beside the experiment (>= 120 columns) the text gets half the width
     let (text_area, right) = if !side {
         (body, Rect::default())
-    } else if body.width >= 120 {
+    } else if wide {
         let [a, b] =
-            Layout::horizontal([Constraint::Percentage(42), Constraint::Fill(1)]).areas(body);
+            Layout::horizontal([Constraint::Percentage(50), Constraint::Fill(1)]).areas(body);
         (a, b)
     } else {
-        // stacked (80x24): the experiment gets the room; the text scrolls (j/k)
-        let text_h = if v.text_folded {
-            3
-        } else if v.live.is_some() {
-            (body.height * 30 / 100).clamp(5, 14)
-        } else {
-            body.height * 35 / 100
-        };
-        let [a, b] =
-            Layout::vertical([Constraint::Length(text_h), Constraint::Fill(1)]).areas(body);
-        (a, b)
+        (body, body)
     };
-    Paragraph::new(crate::tui::screens::lesson::text_lines(&v.text, theme))
-        .wrap(Wrap { trim: false })
-        .scroll((v.scroll, 0))
-        .block(Block::default().borders(Borders::ALL).title(Span::styled(
-            if v.text_folded {
-                " text folded: z unfolds "
-            } else if side && body.width < 120 {
-                " j/k scroll, z fold "
-            } else {
-                " j/k scroll "
-            },
-            theme.dim(),
-        )))
-        .render(text_area, buf);
+    let q_want = v
+        .question
+        .as_ref()
+        .map_or(0, |q| question_height(Some(q), right.width));
+    let stacked = side && !wide;
+    let rooms = if !stacked {
+        Rooms::beside(live, v.question.is_some(), q_want, right)
+    } else {
+        // stacked, the question is the last panel: no bottom border
+        let prompt = v.question.as_ref().map_or(0, |q| {
+            wrapped_rows(
+                &question_lines(q, &Theme::mono())[..1],
+                (right.width as usize).saturating_sub(2),
+            ) as u16
+                + 1
+        });
+        Rooms::stacked(
+            live,
+            v.text_folded,
+            (prompt, q_want.saturating_sub(1)),
+            body,
+        )
+    };
+    let text_area = if wide || !side { text_area } else { rooms.text };
+    let title = if v.text_folded {
+        " text folded: z unfolds ".to_string()
+    } else if side && !wide {
+        " j/k scroll, z fold ".to_string()
+    } else {
+        " j/k scroll ".to_string()
+    };
+    text_panel(&lines, v.scroll, &title, theme, text_area, buf);
     if !side {
         return;
     }
-    let q_height = match &v.question {
-        // beside a chart a question takes a quarter until it is answered, then half (the
-        // explanation is worth reading)
-        Some(q) if v.live.is_some() && body.width < 120 => {
-            let share = if q.feedback.is_some() { 2 } else { 4 };
-            question_height(Some(q), right.width).min((right.height / share).max(4))
-        }
-        Some(q) => question_height(Some(q), right.width).min(right.height / 2),
-        None => 0,
-    };
-    let [live_area, q_area] =
-        Layout::vertical([Constraint::Fill(1), Constraint::Length(q_height)]).areas(right);
     if let Some((title, live)) = &v.live {
-        let want = if live.sliders.is_empty() {
-            0
-        } else {
-            slider::wanted_height(live, live_area.width).min((live_area.height / 3).max(3))
-        };
-        let [chart_area, panel] =
-            Layout::vertical([Constraint::Fill(1), Constraint::Length(want)]).areas(live_area);
         let title = if v.live_pos.1 > 1 {
             format!("{title} [{}/{}, v: next]", v.live_pos.0, v.live_pos.1)
         } else {
             title.clone()
         };
-        live_panel(live, theme, &title, app.frame, chart_area, buf);
-        if want > 0 {
-            slider::render(live, theme, "Sliders", panel, buf);
+        live_panel(live, theme, &title, app.frame, rooms.chart, buf);
+        if rooms.sliders.height > 0 {
+            slider::render(live, theme, "Sliders", rooms.sliders, buf);
         }
     }
     if let Some(q) = &v.question {
-        question_panel(
-            q,
-            v.question_pos,
-            theme,
-            if v.live.is_some() { q_area } else { right },
-            buf,
-        );
+        question_panel(q, v.question_pos, theme, rooms.question, !stacked, buf);
     }
+}
+
+/// The areas of a lesson page's experiment: chart (with its metrics), sliders, question, and
+/// the text when stacked.
+#[derive(Debug, Clone, Copy, Default)]
+struct Rooms {
+    text: Rect,
+    chart: Rect,
+    sliders: Rect,
+    question: Rect,
+}
+
+impl Rooms {
+    /// Stacked (below 120 columns): the room goes first to the focused slider, then to the
+    /// chart (at least [`CHART_LEAST`] rows of plot) and its metrics, then to the question's
+    /// prompt, two lines of text (`z` folds it to its title), the rest of the question; what
+    /// is left goes to every slider, then the text, then the chart.
+    /// `q` is the question's (least, wanted) height: its prompt, and all of it.
+    fn stacked(live: Option<&Live>, folded: bool, q: (u16, u16), body: Rect) -> Rooms {
+        let (q_least, q_want) = q;
+        let h = body.height;
+        let w = body.width;
+        let (s_least, s_want, c_least) = match live {
+            Some(l) => (
+                slider::least_height(l, w),
+                slider::wanted_height(l, w),
+                chart_least_height(l, w),
+            ),
+            None => (0, 0, 0),
+        };
+        let text_least: u16 = if folded { 2 } else { 4 };
+        let text_want = if folded {
+            2
+        } else if live.is_some() {
+            (h * 30 / 100).clamp(5, 14)
+        } else {
+            h * 35 / 100
+        };
+        let mut left = h;
+        let mut take = |want: u16| {
+            let t = want.min(left);
+            left -= t;
+            t
+        };
+        let mut sliders = take(s_least);
+        let mut chart = take(c_least);
+        // a question shows its prompt (its title says the unit), then how to answer (the
+        // status bar says that too) and the feedback
+        let q_cap = if live.is_some() { 6 } else { h };
+        let mut question = take(q_least.min(q_want).min(q_cap));
+        let mut text = take(text_least);
+        question += take(q_want.min(q_cap).saturating_sub(question));
+        sliders += take(s_want.saturating_sub(sliders));
+        text += take(text_want.saturating_sub(text));
+        let rest = take(u16::MAX);
+        if live.is_some() {
+            chart += rest;
+        } else {
+            text += rest;
+        }
+        let [t, c, s, q] = Layout::vertical([
+            Constraint::Length(text),
+            Constraint::Length(chart),
+            Constraint::Length(sliders),
+            Constraint::Length(question),
+        ])
+        .areas(body);
+        Rooms {
+            text: t,
+            chart: c,
+            sliders: s,
+            question: q,
+        }
+    }
+
+    /// Beside the text (>= 120 columns): the question takes its rows (at most half), the
+    /// sliders theirs while the chart keeps [`CHART_LEAST`] rows, the chart the rest.
+    fn beside(live: Option<&Live>, has_question: bool, q_want: u16, right: Rect) -> Rooms {
+        let h = right.height;
+        let w = right.width;
+        let Some(l) = live else {
+            return Rooms {
+                question: if has_question { right } else { Rect::default() },
+                ..Rooms::default()
+            };
+        };
+        let q = q_want.min(h / 2);
+        let rest = h - q;
+        let s_least = slider::least_height(l, w);
+        let c_least = chart_least_height(l, w);
+        let sliders = slider::wanted_height(l, w)
+            .min(rest.saturating_sub(c_least))
+            .max(s_least.min(rest));
+        let [c, s, qa] = Layout::vertical([
+            Constraint::Fill(1),
+            Constraint::Length(sliders),
+            Constraint::Length(q),
+        ])
+        .areas(right);
+        Rooms {
+            chart: c,
+            sliders: s,
+            question: qa,
+            ..Rooms::default()
+        }
+    }
+}
+
+/// The rows `lines` take when word-wrapped at `width` (greedy, as the paragraph wraps).
+pub(super) fn wrapped_rows(lines: &[Line], width: usize) -> usize {
+    let width = width.max(1);
+    lines
+        .iter()
+        .map(|l| {
+            let text: String = l.spans.iter().map(|s| s.content.as_ref()).collect();
+            let mut rows = 1;
+            let mut col = 0usize;
+            for word in text.split_inclusive(' ') {
+                let n = word.chars().count();
+                let visible = word.trim_end().chars().count();
+                if col > 0 && col + visible > width {
+                    rows += 1;
+                    col = 0;
+                }
+                if n > width {
+                    rows += (col + n - 1) / width;
+                    col = (col + n) % width;
+                } else {
+                    col += n;
+                }
+            }
+            rows
+        })
+        .sum()
+}
+
+/// The page's text, scrolled; a "more below" marker on the bottom border while the text
+/// goes on past the panel.
+fn text_panel(
+    lines: &[Line<'static>],
+    scroll: u16,
+    title: &str,
+    theme: &Theme,
+    area: Rect,
+    buf: &mut Buffer,
+) {
+    let inner_w = area.width.saturating_sub(2).max(1);
+    let para = Paragraph::new(lines.to_vec()).wrap(Wrap { trim: false });
+    let total = wrapped_rows(lines, inner_w as usize) as u16;
+    let shown = area.height.saturating_sub(2);
+    let mut block = Block::default()
+        .borders(Borders::ALL)
+        .title(Span::styled(title.to_string(), theme.dim()));
+    if total > scroll.saturating_add(shown) && area.height > 2 {
+        let below = total - scroll - shown;
+        block = block.title_bottom(Line::from(Span::styled(
+            format!(" ↓ {below} more lines (j) "),
+            theme.accent(),
+        )));
+    } else if scroll > 0 && area.height > 2 {
+        block = block.title_bottom(Line::from(Span::styled(" ↑ k: back up ", theme.dim())));
+    }
+    para.scroll((scroll, 0)).block(block).render(area, buf);
 }
 
 fn question_lines(q: &QuestionState, theme: &Theme) -> Vec<Line<'static>> {
@@ -146,8 +298,7 @@ fn question_height(q: Option<&QuestionState>, width: u16) -> u16 {
     let Some(q) = q else { return 0 };
     let w = width.saturating_sub(2).max(1) as usize;
     let lines = question_lines(q, &Theme::mono());
-    let n: usize = lines.iter().map(|l| l.width().div_ceil(w).max(1)).sum();
-    n as u16 + 2
+    wrapped_rows(&lines, w) as u16 + 2
 }
 
 fn question_panel(
@@ -155,18 +306,27 @@ fn question_panel(
     pos: (usize, usize),
     theme: &Theme,
     area: Rect,
+    bottom: bool,
     buf: &mut Buffer,
 ) {
-    let title = if pos.1 > 1 {
+    let mut title = if pos.1 > 1 {
         format!(" Question {}/{} (w: next) ", pos.0, pos.1)
     } else {
         " Question ".to_string()
+    };
+    if !q.question.unit.is_empty() {
+        title.push_str(&format!("· answer in {} ", q.question.unit));
+    }
+    let borders = if bottom {
+        Borders::ALL
+    } else {
+        Borders::TOP | Borders::LEFT | Borders::RIGHT
     };
     Paragraph::new(question_lines(q, theme))
         .wrap(Wrap { trim: true })
         .block(
             Block::default()
-                .borders(Borders::ALL)
+                .borders(borders)
                 .title(Span::styled(title, theme.title())),
         )
         .render(area, buf);

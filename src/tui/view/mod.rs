@@ -15,11 +15,11 @@ use ratatui::widgets::{Block, Borders, Paragraph, Widget, Wrap};
 use ratatui::Frame;
 
 use crate::experiment::Outcome;
-use crate::tui::app::{output_pages, App, Live, Screen, ZOOMS};
+use crate::tui::app::{App, Live, Screen, ZOOMS};
 use crate::tui::keys;
 use crate::tui::theme::Theme;
 use crate::tui::widgets::chart::{self, BodePart};
-use crate::tui::widgets::{help, modes, slider};
+use crate::tui::widgets::{help, metrics, modes, slider};
 
 /// Draws the app into a frame.
 pub fn view(app: &App, frame: &mut Frame) {
@@ -79,11 +79,162 @@ pub fn split(live: &Live, body: Rect) -> (Rect, Rect) {
         let [a, b] = Layout::horizontal([Constraint::Fill(1), Constraint::Length(46)]).areas(body);
         (a, b)
     } else {
-        let want =
-            slider::wanted_height(live, body.width).min((body.height / 2).saturating_sub(2).max(5));
+        // the focused slider, then the chart's rows and metrics, then every slider
+        let want = slider::wanted_height(live, body.width)
+            .min(
+                body.height
+                    .saturating_sub(chart_least_height(live, body.width)),
+            )
+            .max(slider::least_height(live, body.width));
         let [a, b] = Layout::vertical([Constraint::Fill(1), Constraint::Length(want)]).areas(body);
         (a, b)
     }
+}
+
+/// Rows of plot a chart keeps before its metrics, the sliders' extra rows or the text get any
+/// (legend, curves, axis and its labels).
+pub const CHART_LEAST: u16 = 8;
+
+/// The least height of a live panel: borders, [`CHART_LEAST`] rows of chart and the lines
+/// under it (metrics, Bode peaks, the comparison table, the cursor's reading).
+pub fn chart_least_height(live: &Live, width: u16) -> u16 {
+    // a comparison table's further rows come from the chart's extra room
+    let under = under_chart_lines(live, &Theme::mono(), width.saturating_sub(2)).len() as u16;
+    2 + CHART_LEAST + under.min(4)
+}
+
+/// The lines under a live panel's chart: the metrics of every drawn output (time response),
+/// the peaks (Bode), the comparison table with % change against passive (`compare`), and the
+/// cursor's reading of every curve.
+pub fn under_chart_lines(live: &Live, theme: &Theme, width: u16) -> Vec<Line<'static>> {
+    let mut lines = Vec::new();
+    match &live.result {
+        Ok(Outcome::Series(s)) => {
+            let page = current_page(live, s);
+            match &live.comparison {
+                Some(c) => lines.extend(comparison_lines(c, theme)),
+                None => lines.extend(metrics::series_lines(s, &page, theme, width)),
+            }
+            if let Some(c) = live.cursor {
+                lines.push(cursor_line(live, s, &page, c, theme, width));
+            }
+        }
+        Ok(Outcome::Bode(fr)) => {
+            lines.push(Line::from(Span::styled(
+                metrics::bode_text(fr),
+                theme.dim(),
+            )));
+            if let Some(c) = live.cursor {
+                lines.push(bode_cursor_line(live, fr, c, theme));
+            }
+        }
+        _ => {}
+    }
+    lines
+}
+
+/// The outputs drawn on the current page of a series.
+fn current_page(live: &Live, s: &crate::experiment::Series) -> Vec<usize> {
+    let pages = live.pages(s);
+    pages
+        .get(live.page % pages.len().max(1))
+        .cloned()
+        .unwrap_or_default()
+}
+
+/// The time at the cursor (a fraction of the zoomed window).
+fn cursor_time(live: &Live, s: &crate::experiment::Series, c: f64) -> f64 {
+    let z = ZOOMS.get(live.zoom).copied().unwrap_or(1.0);
+    s.t.last().copied().unwrap_or(0.0) * z * c
+}
+
+/// Linear interpolation of `y(t)` at `at`.
+fn value_at(t: &[f64], y: &[f64], at: f64) -> Option<f64> {
+    let n = t.len().min(y.len());
+    if n == 0 {
+        return None;
+    }
+    let k = t[..n].partition_point(|v| *v < at);
+    if k == 0 {
+        return Some(y[0]);
+    }
+    if k >= n {
+        return Some(y[n - 1]);
+    }
+    let (t0, t1) = (t[k - 1], t[k]);
+    let u = if t1 > t0 { (at - t0) / (t1 - t0) } else { 0.0 };
+    Some(y[k - 1] + u * (y[k] - y[k - 1]))
+}
+
+/// "t = 1.23 s │ body 12.3 mm │ wheel … │ 1: body …": every drawn and pinned curve at the cursor.
+fn cursor_line(
+    live: &Live,
+    s: &crate::experiment::Series,
+    page: &[usize],
+    c: f64,
+    theme: &Theme,
+    _width: u16,
+) -> Line<'static> {
+    let at = cursor_time(live, s, c);
+    let mut parts = vec![format!("┊ t = {} s", crate::fmt_sig(at, 3))];
+    for &i in page {
+        let Some((name, unit, y)) = s.outputs.get(i) else {
+            continue;
+        };
+        if let Some(v) = value_at(&s.t, y, at) {
+            let sc = metrics::scale(unit, y.iter().fold(0.0f64, |m, v| m.max(v.abs())));
+            parts.push(format!("{name} {} {}", metrics::show(v, &sc), sc.unit));
+        }
+        for (k, (_, p)) in live.pins.iter().enumerate() {
+            if let Outcome::Series(p) = p {
+                if let Some(v) = p.output(name).and_then(|py| value_at(&p.t, py, at)) {
+                    let sc = metrics::scale(unit, y.iter().fold(0.0f64, |m, v| m.max(v.abs())));
+                    parts.push(format!(
+                        "{}:{} {}",
+                        chart::pin_tag(k),
+                        metrics::show(v, &sc),
+                        sc.unit
+                    ));
+                }
+            }
+        }
+    }
+    Line::from(Span::styled(parts.join(" │ "), theme.accent()))
+}
+
+/// The frequency at the cursor (log axis) and the magnitude and phase of every curve there.
+fn bode_cursor_line(
+    live: &Live,
+    fr: &crate::analysis::FrequencyResponse,
+    c: f64,
+    theme: &Theme,
+) -> Line<'static> {
+    let fmin = fr.f_hz.first().copied().unwrap_or(0.1).max(1e-6);
+    let fmax = fr.f_hz.last().copied().unwrap_or(100.0).max(fmin * 10.0);
+    let (d0, d1) = (fmin.log10().floor(), fmax.log10().ceil());
+    let f = 10f64.powf(d0 + c * (d1 - d0));
+    let lf: Vec<f64> = fr.f_hz.iter().map(|v| v.max(1e-300).log10()).collect();
+    let at = f.log10();
+    let mut parts = vec![format!("┊ f = {} Hz", crate::fmt_sig(f, 3))];
+    if let (Some(m), Some(p)) = (
+        value_at(&lf, &fr.magnitude_db, at),
+        value_at(&lf, &fr.phase_deg, at),
+    ) {
+        parts.push(format!(
+            "{} dB {}°",
+            crate::fmt_sig(m, 3),
+            crate::fmt_sig(p, 3)
+        ));
+    }
+    for (k, (_, p)) in live.pins.iter().enumerate() {
+        if let Outcome::Bode(p) = p {
+            let lp: Vec<f64> = p.f_hz.iter().map(|v| v.max(1e-300).log10()).collect();
+            if let Some(m) = value_at(&lp, &p.magnitude_db, at) {
+                parts.push(format!("{}:{} dB", chart::pin_tag(k), crate::fmt_sig(m, 3)));
+            }
+        }
+    }
+    Line::from(Span::styled(parts.join(" │ "), theme.accent()))
 }
 
 /// The chart panel of a live experiment: its result, or why there is none.
@@ -100,10 +251,25 @@ pub fn live_panel(
     }
     let mut title_spans = vec![Span::styled(format!(" {title} "), theme.title())];
     if let Ok(Outcome::Series(s)) = &live.result {
-        let pages = output_pages(s).len();
-        if pages > 1 {
+        let pages = live.pages(s);
+        if pages.len() > 1 {
+            let what = if live.overlays.is_empty() {
+                "outputs".to_string()
+            } else {
+                // one output of every run a page: name it
+                pages
+                    .get(live.page % pages.len())
+                    .and_then(|p| p.first())
+                    .and_then(|&i| s.outputs.get(i))
+                    .map(|o| o.0.split(" (").next().unwrap_or_default().to_string())
+                    .unwrap_or_default()
+            };
             title_spans.push(Span::styled(
-                format!("outputs {}/{pages} (o) ", live.page % pages + 1),
+                format!(
+                    "{what} {}/{} (o) ",
+                    live.page % pages.len() + 1,
+                    pages.len()
+                ),
                 theme.dim(),
             ));
         }
@@ -128,6 +294,14 @@ pub fn live_panel(
     if inner.width == 0 || inner.height == 0 {
         return;
     }
+    // the metrics (and the cursor's reading) under the chart, once the chart has its rows
+    let under = under_chart_lines(live, theme, inner.width);
+    let under_h = (under.len() as u16).min(inner.height.saturating_sub(CHART_LEAST));
+    let [inner, under_area] =
+        Layout::vertical([Constraint::Fill(1), Constraint::Length(under_h)]).areas(inner);
+    if under_h > 0 {
+        Paragraph::new(under).render(under_area, buf);
+    }
     match &live.result {
         // a new experiment whose first solve has not arrived yet: nothing to show
         Err(msg) if msg.is_empty() && live.pending.is_some() => {}
@@ -149,11 +323,7 @@ pub fn live_panel(
                 .render(inner, buf);
         }
         Ok(Outcome::Series(s)) => {
-            let pages = output_pages(s);
-            let page = pages
-                .get(live.page % pages.len().max(1))
-                .cloned()
-                .unwrap_or_default();
+            let page = current_page(live, s);
             let ghost = match &live.ghost {
                 Some(Outcome::Series(g)) => Some(g),
                 _ => None,
@@ -163,16 +333,20 @@ pub fn live_panel(
                 .iter()
                 .map(|w| Line::from(Span::styled(format!("⚠ {w}"), theme.warning())))
                 .collect();
-            let inner = match &live.comparison {
-                Some(c) => comparison_table(c, theme, inner, buf),
-                None => inner,
-            };
             let chart_area = with_messages(warn, inner, buf);
-            if live.comparison.is_some() && chart_area.height < 6 {
-                return;
-            }
             let z = ZOOMS.get(live.zoom).copied().unwrap_or(1.0);
-            let plot = chart::series_plot(s, ghost, &page, z, chart_area.width as usize);
+            let pins: Vec<(String, &crate::experiment::Series)> = live
+                .pins
+                .iter()
+                .filter_map(|(l, o)| match o {
+                    Outcome::Series(p) => Some((l.clone(), p)),
+                    _ => None,
+                })
+                .collect();
+            let mut plot = chart::series_plot(s, ghost, &page, z, chart_area.width as usize, &pins);
+            plot.cursor = live
+                .cursor
+                .map(|c| plot.x_bounds[0] + c * (plot.x_bounds[1] - plot.x_bounds[0]));
             chart::render(&plot, theme, chart_area, buf);
         }
         Ok(Outcome::Bode(fr)) => {
@@ -180,57 +354,31 @@ pub fn live_panel(
                 Some(Outcome::Bode(g)) => Some(g),
                 _ => None,
             };
-            let peaks: Vec<String> = fr
-                .peaks
+            let pins: Vec<(String, &crate::analysis::FrequencyResponse)> = live
+                .pins
                 .iter()
-                .take(3)
-                .map(|p| {
-                    if p.unbounded {
-                        // an undamped mode: |G| is infinite there, no dB value to show
-                        format!("{} Hz unbounded", crate::fmt_sig(p.f_hz, 3))
-                    } else {
-                        format!(
-                            "{} Hz {} dB",
-                            crate::fmt_sig(p.f_hz, 3),
-                            crate::fmt_sig(p.magnitude_db, 3)
-                        )
-                    }
+                .filter_map(|(l, o)| match o {
+                    Outcome::Bode(p) => Some((l.clone(), p)),
+                    _ => None,
                 })
                 .collect();
-            let info = if peaks.is_empty() {
-                "no resonance peak".to_string()
-            } else {
-                format!("peaks: {}", peaks.join(", "))
-            };
-            let chart_area = with_messages(
-                vec![Line::from(Span::styled(info, theme.dim()))],
-                inner,
-                buf,
-            );
+            let chart_area = inner;
             let cols = chart_area.width as usize;
+            let part = |p: BodePart| {
+                let mut plot = chart::bode_plot(fr, ghost, p, cols, &pins);
+                plot.cursor = live
+                    .cursor
+                    .map(|c| plot.x_bounds[0] + c * (plot.x_bounds[1] - plot.x_bounds[0]));
+                plot
+            };
             if chart_area.height >= 16 {
                 let [top, bottom] =
                     Layout::vertical([Constraint::Percentage(60), Constraint::Percentage(40)])
                         .areas(chart_area);
-                chart::render(
-                    &chart::bode_plot(fr, ghost, BodePart::Magnitude, cols),
-                    theme,
-                    top,
-                    buf,
-                );
-                chart::render(
-                    &chart::bode_plot(fr, ghost, BodePart::Phase, cols),
-                    theme,
-                    bottom,
-                    buf,
-                );
+                chart::render(&part(BodePart::Magnitude), theme, top, buf);
+                chart::render(&part(BodePart::Phase), theme, bottom, buf);
             } else {
-                chart::render(
-                    &chart::bode_plot(fr, ghost, BodePart::Magnitude, cols),
-                    theme,
-                    chart_area,
-                    buf,
-                );
+                chart::render(&part(BodePart::Magnitude), theme, chart_area, buf);
             }
         }
         Ok(Outcome::Modes(m)) => {
@@ -239,49 +387,42 @@ pub fn live_panel(
     }
 }
 
-/// Draws message lines at the top of `area` (at most half of it) and returns the rest.
-/// The metrics table of a `compare` directive at the top of `area`; returns the rest.
-fn comparison_table(
+/// The metrics table of a `compare` directive: a row per metric, a column per run, each
+/// controller's value with its % change against passive; lengths in mm.
+fn comparison_lines(
     c: &Result<Vec<crate::scenario::compare::RunMetrics>, String>,
     theme: &Theme,
-    area: Rect,
-    buf: &mut Buffer,
-) -> Rect {
+) -> Vec<Line<'static>> {
     let rows = match c {
         Err(e) => {
-            return with_messages(
-                vec![Line::from(Span::styled(
-                    format!("comparison: {e}"),
-                    theme.error(),
-                ))],
-                area,
-                buf,
-            )
+            return vec![Line::from(Span::styled(
+                format!("comparison: {e}"),
+                theme.error(),
+            ))]
         }
         Ok(r) => r,
     };
     type Get = fn(&crate::scenario::compare::RunMetrics) -> Option<f64>;
-    // the tyre load's % of the static load and the force RMS share their rows: at 80x24 the
-    // table has 11 lines
-    let metrics: [(&str, Get); 10] = [
-        ("accel peak|y| m/s²", |r| Some(r.body_accel_peak)),
-        ("accel RMS m/s²", |r| Some(r.body_accel_rms)),
-        ("body peak|y| m", |r| Some(r.body_peak)),
-        ("settling 2% s", |r| r.body_settling_time),
-        ("travel peak|y| m", |r| Some(r.travel_peak)),
-        ("travel RMS m", |r| Some(r.travel_rms)),
-        ("tyre defl peak|y| m", |r| Some(r.tire_deflection_peak)),
-        ("tyre load RMS N (%)", |r| r.tire_load_rms),
-        ("tyre lift-off % t", |r| r.lift_off_pct),
-        ("force peak|y|/RMS N", |r| Some(r.force_peak)),
+    // (name, value, scale to the unit in the name)
+    let metrics: [(&str, Get, f64); 10] = [
+        ("accel pk|y| m/s²", |r| Some(r.body_accel_peak), 1.0),
+        ("accel RMS m/s²", |r| Some(r.body_accel_rms), 1.0),
+        ("body pk|y| mm", |r| Some(r.body_peak), 1e3),
+        ("settling 2% s", |r| r.body_settling_time, 1.0),
+        ("travel pk|y| mm", |r| Some(r.travel_peak), 1e3),
+        ("travel RMS mm", |r| Some(r.travel_rms), 1e3),
+        ("tyre defl pk mm", |r| Some(r.tire_deflection_peak), 1e3),
+        ("tyre load RMS N", |r| r.tire_load_rms, 1.0),
+        ("tyre lift-off %t", |r| r.lift_off_pct, 1.0),
+        ("force pk|y| N", |r| Some(r.force_peak), 1.0),
     ];
-    let cell = |s: String| format!(" {s:>10}");
+    let cell = |s: String| format!(" {s:>12}");
     let mut lines = vec![Line::from(Span::styled(
         format!(
-            "{:<20}{}",
-            "metric",
+            "{:<16}{}",
+            "vs passive",
             rows.iter()
-                .map(|r| cell(r.label.chars().take(10).collect()))
+                .map(|r| cell(r.label.chars().take(12).collect()))
                 .collect::<String>()
         ),
         theme.title(),
@@ -289,31 +430,36 @@ fn comparison_table(
     // settling counts from the first input event: say which when it is not t = 0
     let t0 = rows.first().map_or(0.0, |r| r.settling_from);
     let settle_name = if t0 > 0.0 {
-        format!("settle s from {}", crate::fmt_sig(t0, 3))
+        format!("settle s ≥{}", crate::fmt_sig(t0, 3))
     } else {
         "settling 2% s".to_string()
     };
-    for (name, get) in metrics {
+    let passive = rows.first();
+    for (name, get, k) in metrics {
         let name = if name.starts_with("settling") {
             settle_name.as_str()
         } else {
             name
         };
-        let mut text = format!("{name:<20}");
-        for r in rows {
-            text.push_str(&cell(match get(r) {
-                Some(v) if name.starts_with("tyre load") => match r.tire_load_rms_pct {
-                    Some(p) => format!("{} ({}%)", crate::fmt_sig(v, 3), crate::fmt_sig(p, 2)),
-                    None => crate::fmt_sig(v, 4),
-                },
-                Some(v) if name.starts_with("force") => {
-                    format!(
-                        "{}/{}",
-                        crate::fmt_sig(v, 3),
-                        crate::fmt_sig(r.force_rms, 3)
-                    )
+        let mut text = format!("{name:<16}");
+        for (j, r) in rows.iter().enumerate() {
+            let v = get(r);
+            let base = passive.and_then(get);
+            text.push_str(&cell(match v {
+                Some(v) => {
+                    let shown = crate::fmt_sig(v * k, 3);
+                    match base {
+                        Some(b) if j > 0 && b.abs() > 1e-12 => {
+                            let pct = (v - b) / b.abs() * 100.0;
+                            format!(
+                                "{shown} {}{}%",
+                                if pct >= 0.0 { "+" } else { "" },
+                                crate::fmt_sig(pct, 2)
+                            )
+                        }
+                        _ => shown,
+                    }
                 }
-                Some(v) => crate::fmt_sig(v, 4),
                 None if r.body_settling == "not_settled" && name.starts_with("settl") => {
                     "unsettled".into()
                 }
@@ -322,13 +468,10 @@ fn comparison_table(
         }
         lines.push(Line::from(text));
     }
-    // the table is what a compare page is about: it gets the room first
-    let h = (lines.len() as u16).min(area.height);
-    let [top, rest] = Layout::vertical([Constraint::Length(h), Constraint::Fill(1)]).areas(area);
-    Paragraph::new(lines).render(top, buf);
-    rest
+    lines
 }
 
+/// Draws message lines at the top of `area` (at most half of it) and returns the rest.
 fn with_messages(lines: Vec<Line>, area: Rect, buf: &mut Buffer) -> Rect {
     if lines.is_empty() || area.height < 2 {
         return area;

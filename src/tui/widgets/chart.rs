@@ -34,6 +34,24 @@ pub struct Plot {
     pub curves: Vec<Curve>,
     /// Previous curves, drawn faintly under the current ones.
     pub ghosts: Vec<Vec<(f64, f64)>>,
+    /// Pinned curves (`P`), each with its tag ("1".."6") drawn at the curves' right ends and in
+    /// the legend with its label (the slider values it was pinned at).
+    pub pins: Vec<PinnedCurves>,
+    /// The reading cursor, in x units: a vertical line.
+    pub cursor: Option<f64>,
+}
+
+/// The curves of one pin.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PinnedCurves {
+    pub tag: String,
+    pub label: String,
+    pub curves: Vec<Vec<(f64, f64)>>,
+}
+
+/// The tag of pin `k`: its number, readable without colour.
+pub fn pin_tag(k: usize) -> String {
+    format!("{}", k + 1)
 }
 
 /// Keeps at most about `2 * columns` points of `(x, y)` within `[x0, x1]`: the minimum and the
@@ -119,6 +137,7 @@ pub fn series_plot(
     outputs: &[usize],
     window: f64,
     columns: usize,
+    pins: &[(String, &Series)],
 ) -> Plot {
     let t_end = s.t.last().copied().unwrap_or(1.0).max(1e-9);
     let t1 = (t_end * window).max(1e-9);
@@ -140,6 +159,21 @@ pub fn series_plot(
             .collect(),
         None => Vec::new(),
     };
+    let pins: Vec<PinnedCurves> = pins
+        .iter()
+        .enumerate()
+        .map(|(k, (label, p))| PinnedCurves {
+            tag: pin_tag(k),
+            label: label.clone(),
+            curves: curves
+                .iter()
+                .filter_map(|c| {
+                    p.output(&c.name)
+                        .map(|y| downsample(&p.t, y, 0.0, t1, columns))
+                })
+                .collect(),
+        })
+        .collect();
     let unit = outputs
         .first()
         .and_then(|&i| s.outputs.get(i))
@@ -149,19 +183,34 @@ pub fn series_plot(
         curves
             .iter()
             .map(|c| c.points.as_slice())
-            .chain(ghosts.iter().map(|g| g.as_slice())),
+            .chain(ghosts.iter().map(|g| g.as_slice()))
+            .chain(
+                pins.iter()
+                    .flat_map(|p| p.curves.iter().map(|c| c.as_slice())),
+            ),
     );
+    // ticks in engineering units (mm, µm), the data stays in SI
+    let sc = super::metrics::scale(&unit, yb[0].abs().max(yb[1].abs()));
     Plot {
         x_title: "t [s]".into(),
-        y_title: format!("[{unit}]"),
+        y_title: format!("[{}]", sc.unit),
         x_bounds: [0.0, t1],
         y_bounds: yb,
         x_labels: three_labels([0.0, t1]),
         x_label_at: Vec::new(),
-        y_labels: three_labels(yb),
+        y_labels: yb_labels(yb, &sc),
         curves,
         ghosts,
+        pins,
+        cursor: None,
     }
+}
+
+fn yb_labels(b: [f64; 2], sc: &super::metrics::Scale) -> Vec<String> {
+    [b[0], (b[0] + b[1]) / 2.0, b[1]]
+        .iter()
+        .map(|v| label(v * sc.factor))
+        .collect()
 }
 
 /// Which half of a Bode plot.
@@ -177,6 +226,7 @@ pub fn bode_plot(
     ghost: Option<&FrequencyResponse>,
     part: BodePart,
     columns: usize,
+    pins: &[(String, &FrequencyResponse)],
 ) -> Plot {
     let lx = |f: &[f64]| -> Vec<f64> {
         f.iter()
@@ -202,8 +252,22 @@ pub fn bode_plot(
     let ghosts: Vec<Vec<(f64, f64)>> = ghost
         .map(|g| vec![downsample(&lx(&g.f_hz), &pick(g), d0, d1, columns)])
         .unwrap_or_default();
+    let pins: Vec<PinnedCurves> = pins
+        .iter()
+        .enumerate()
+        .map(|(k, (label, p))| PinnedCurves {
+            tag: pin_tag(k),
+            label: label.clone(),
+            curves: vec![downsample(&lx(&p.f_hz), &pick(p), d0, d1, columns)],
+        })
+        .collect();
     let yb = y_bounds(
-        std::iter::once(curve.points.as_slice()).chain(ghosts.iter().map(|g| g.as_slice())),
+        std::iter::once(curve.points.as_slice())
+            .chain(ghosts.iter().map(|g| g.as_slice()))
+            .chain(
+                pins.iter()
+                    .flat_map(|p| p.curves.iter().map(|c| c.as_slice())),
+            ),
     );
     let decades = (d1 - d0) as i32;
     let x_label_at: Vec<f64> = (0..=decades.clamp(1, 12)).map(|k| d0 + k as f64).collect();
@@ -224,6 +288,8 @@ pub fn bode_plot(
         y_labels: three_labels(yb),
         curves: vec![curve],
         ghosts,
+        pins,
+        cursor: None,
     }
 }
 
@@ -232,7 +298,8 @@ pub fn render(plot: &Plot, theme: &Theme, area: Rect, buf: &mut Buffer) {
     if area.width == 0 || area.height == 0 {
         return;
     }
-    // the legend: one line above the chart, so it never hides a curve
+    // the legend: one line above the chart, so it never hides a curve; the pins' labels on a
+    // second line when there are pins and room
     let area = if area.height >= 4 && !plot.curves.is_empty() {
         let mut spans: Vec<Span> = Vec::new();
         for (i, c) in plot.curves.iter().enumerate() {
@@ -242,13 +309,35 @@ pub fn render(plot: &Plot, theme: &Theme, area: Rect, buf: &mut Buffer) {
             ));
             spans.push(Span::raw(c.name.clone()));
         }
+        let mut pin_spans: Vec<Span> = vec![Span::styled(" pinned:", theme.dim())];
+        for p in &plot.pins {
+            pin_spans.push(Span::styled(format!(" {}:", p.tag), theme.accent()));
+            pin_spans.push(Span::styled(p.label.clone(), theme.pinned()));
+        }
+        let two = !plot.pins.is_empty() && area.height >= 10;
+        if !two && !plot.pins.is_empty() {
+            spans.extend(pin_spans.clone());
+        }
         if !plot.ghosts.is_empty() {
             spans.push(Span::styled("  ━━ before the last change", theme.ghost()));
         }
         Line::from(spans).render(Rect { height: 1, ..area }, buf);
+        let rows = if two {
+            Line::from(pin_spans).render(
+                Rect {
+                    y: area.y + 1,
+                    height: 1,
+                    ..area
+                },
+                buf,
+            );
+            2
+        } else {
+            1
+        };
         Rect {
-            y: area.y + 1,
-            height: area.height - 1,
+            y: area.y + rows,
+            height: area.height - rows,
             ..area
         }
     } else {
@@ -265,6 +354,17 @@ pub fn render(plot: &Plot, theme: &Theme, area: Rect, buf: &mut Buffer) {
                 .data(g)
         })
         .collect();
+    for p in &plot.pins {
+        for c in &p.curves {
+            datasets.push(
+                Dataset::default()
+                    .marker(ratatui::symbols::Marker::Braille)
+                    .graph_type(GraphType::Line)
+                    .style(theme.pinned())
+                    .data(c),
+            );
+        }
+    }
     for (i, c) in plot.curves.iter().enumerate() {
         datasets.push(
             Dataset::default()
@@ -311,6 +411,49 @@ pub fn render(plot: &Plot, theme: &Theme, area: Rect, buf: &mut Buffer) {
     chart.render(area, buf);
     if placed {
         place_x_labels(plot, area, full, buf);
+    }
+    overlay_marks(plot, theme, area, buf);
+}
+
+/// The pins' tags at the right ends of their curves and the cursor's vertical line, over the
+/// chart's data area.
+fn overlay_marks(plot: &Plot, theme: &Theme, area: Rect, buf: &mut Buffer) {
+    let first = plot
+        .x_labels
+        .first()
+        .map(|s| s.chars().count())
+        .unwrap_or(0) as u16;
+    let Some((_, axis_row, x0, w)) = x_axis_layout(plot, first, area) else {
+        return;
+    };
+    let top = area.y;
+    if axis_row <= top {
+        return;
+    }
+    let rows = axis_row - top;
+    let row_of = |y: f64| -> u16 {
+        let b = plot.y_bounds;
+        let u = ((y - b[0]) / (b[1] - b[0])).clamp(0.0, 1.0);
+        top + ((1.0 - u) * (rows - 1) as f64).round() as u16
+    };
+    if let Some(c) = plot.cursor {
+        let col = data_column(c, plot.x_bounds, x0, w);
+        for y in top..axis_row {
+            if let Some(cell) = buf.cell_mut((col, y)) {
+                if cell.symbol() == " " {
+                    cell.set_symbol("┊");
+                    cell.set_style(theme.accent());
+                }
+            }
+        }
+    }
+    for p in &plot.pins {
+        for c in &p.curves {
+            if let Some(&(x, y)) = c.last() {
+                let col = data_column(x, plot.x_bounds, x0, w);
+                buf.set_string(col, row_of(y), &p.tag, theme.accent());
+            }
+        }
     }
 }
 

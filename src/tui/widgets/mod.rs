@@ -4,5 +4,6 @@
 pub mod chart;
 pub mod help;
 pub mod matrix;
+pub mod metrics;
 pub mod modes;
 pub mod slider;

@@ -105,38 +105,90 @@ fn slider_lines(
     }
 }
 
-/// Draws the slider panel of a live experiment.
+/// Rows a slider takes at an inner width: one when wide, two (label, then bar) when narrow.
+fn rows_per_slider(inner_width: usize) -> usize {
+    if inner_width >= 70 {
+        1
+    } else {
+        2
+    }
+}
+
+/// Rows of the message line under the sliders (a typed value's hint or an error), counted the
+/// same way by [`render`] and [`wanted_height`]: none when there is no message.
+fn message_rows(live: &Live, inner_width: usize) -> usize {
+    match &live.message {
+        Some((text, _)) => text
+            .chars()
+            .count()
+            .div_ceil(inner_width.max(1))
+            .clamp(1, 3),
+        None => 0,
+    }
+}
+
+/// The first slider shown when `visible` of `count` fit: the focused one is always in view,
+/// as low as it can be without leaving the list.
+pub fn first_visible(focus: usize, visible: usize, count: usize) -> usize {
+    let visible = visible.max(1);
+    if count <= visible {
+        0
+    } else if focus >= visible {
+        (focus + 1 - visible).min(count - visible)
+    } else {
+        0
+    }
+}
+
+/// Draws the slider panel of a live experiment. When not every slider fits, the list scrolls
+/// so that the focused slider is in view, and the title says which ones are shown; the message
+/// line gives way to the focused slider when there is room for only one of them.
 pub fn render(live: &Live, theme: &Theme, title: &str, area: Rect, buf: &mut Buffer) {
     if area.width == 0 || area.height == 0 {
         return;
     }
+    let inner_w = area.width.saturating_sub(2) as usize;
+    let per = rows_per_slider(inner_w);
+    let rows_all = area.height.saturating_sub(2) as usize;
+    let n = live.sliders.len();
+    let msg = message_rows(live, inner_w).min(rows_all.saturating_sub(per));
+    let rows = rows_all.saturating_sub(msg);
+    let visible = (rows / per).max(1).min(n.max(1));
+    let first = first_visible(live.focus, visible, n);
+    let mut title_spans = vec![Span::styled(format!(" {title} "), theme.title())];
+    if n > visible {
+        let last = (first + visible).min(n);
+        let shown = if last > first + 1 {
+            format!("{}-{last}", first + 1)
+        } else {
+            format!("{last}")
+        };
+        let more = match (first > 0, last < n) {
+            (true, true) => " ↑↓",
+            (true, false) => " ↑",
+            (false, true) => " ↓",
+            (false, false) => "",
+        };
+        title_spans.push(Span::styled(format!("{shown} of {n}{more} "), theme.dim()));
+    }
     let block = Block::default()
         .borders(Borders::ALL)
-        .title(Span::styled(format!(" {title} "), theme.title()));
+        .title(Line::from(title_spans));
     let inner = block.inner(area);
     block.render(area, buf);
     if inner.width == 0 || inner.height == 0 {
         return;
     }
     let width = inner.width as usize;
-    let per = if width >= 70 { 1 } else { 2 };
-    let message_lines = if width >= 70 { 1 } else { 2 };
-    let rows = (inner.height as usize).saturating_sub(message_lines);
-    let visible = (rows / per).max(1);
-    let first = if live.focus >= visible {
-        live.focus + 1 - visible
-    } else {
-        0
-    };
     let mut lines: Vec<Line> = Vec::new();
     for (i, s) in live.sliders.iter().enumerate().skip(first).take(visible) {
         let focused = i == live.focus;
         let edit = if focused { live.edit.as_deref() } else { None };
         lines.extend(slider_lines(s, width, focused, edit, theme));
     }
-    lines.truncate(rows);
+    lines.truncate(rows.max(1));
     let body = Rect {
-        height: (rows as u16).min(inner.height),
+        height: (lines.len() as u16).min(inner.height),
         ..inner
     };
     Paragraph::new(lines).render(body, buf);
@@ -163,15 +215,40 @@ pub fn render(live: &Live, theme: &Theme, title: &str, area: Rect, buf: &mut Buf
     }
 }
 
-/// The height the panel wants: borders, sliders and a message.
+/// The height the panel wants: borders, every slider and the message (as [`render`] draws
+/// them).
 pub fn wanted_height(live: &Live, width: u16) -> u16 {
     let inner = width.saturating_sub(2) as usize;
-    let per = if inner >= 70 { 1 } else { 2 };
-    // a row for a typed value or a message only when there is one
-    let extra = if live.edit.is_some() || live.message.is_some() {
-        per
-    } else {
+    let per = rows_per_slider(inner);
+    (2 + live.sliders.len() * per + message_rows(live, inner)) as u16
+}
+
+/// The least height that shows the focused slider (borders and its rows); 0 without sliders.
+pub fn least_height(live: &Live, width: u16) -> u16 {
+    if live.sliders.is_empty() {
         0
-    };
-    (2 + live.sliders.len() * per + extra) as u16
+    } else {
+        2 + rows_per_slider(width.saturating_sub(2) as usize) as u16
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_focused_slider_is_always_in_the_window() {
+        for count in 0..9 {
+            for visible in 1..5 {
+                for focus in 0..count {
+                    let first = first_visible(focus, visible, count);
+                    assert!(
+                        first <= focus && focus < first + visible,
+                        "{count} {visible} {focus}"
+                    );
+                    assert!(first + visible.min(count) <= count);
+                }
+            }
+        }
+    }
 }

@@ -1,0 +1,189 @@
+//! What a student can see on a lesson page (issue 12): every slider of every page of the
+//! default pack is drawn at 80x24, 100x30 and 120x40 (focusing each one in turn: a list that
+//! scrolls keeps the focused slider in view); every time chart shows its metrics; pinned
+//! curves carry their slider values; a compare page shows one output of every controller with
+//! the % change against passive; the reading cursor reads every curve.
+
+use ratatui::backend::TestBackend;
+use ratatui::Terminal;
+use std::sync::Arc;
+use suspension_lab::experiment::Outcome;
+use suspension_lab::lesson::progress::Progress;
+use suspension_lab::lesson::Pack;
+use suspension_lab::tui::app::{App, Screen, SliderExt};
+use suspension_lab::tui::theme::Theme;
+use suspension_lab::tui::{handle_key, keys, view};
+
+fn press(app: &mut App, keys_: &str) {
+    for k in keys::parse_keys(keys_).expect("valid key string") {
+        handle_key(app, k);
+    }
+}
+
+fn screen_text(app: &App, w: u16, h: u16) -> String {
+    let mut t = Terminal::new(TestBackend::new(w, h)).expect("test terminal");
+    t.draw(|f| view::view(app, f)).expect("draw");
+    let buf = t.backend().buffer().clone();
+    let mut out = String::new();
+    for y in 0..h {
+        for x in 0..w {
+            out.push_str(buf[(x, y)].symbol());
+        }
+        out.push('\n');
+    }
+    out
+}
+
+fn home() -> App {
+    let pack = Pack::builtin().expect("built-in pack loads");
+    App::home(Arc::new(pack), Progress::default(), None, Theme::mono())
+}
+
+/// The live experiment on screen: (title, slider names, focus).
+fn live_of(app: &App) -> Option<(Vec<String>, usize)> {
+    let live = app.live()?;
+    Some((
+        live.sliders.iter().map(|s| s.name().to_string()).collect(),
+        live.focus,
+    ))
+}
+
+fn lives_on_page(app: &App) -> usize {
+    match app.screen() {
+        Some(Screen::Lesson(v)) => v.live_pos.1,
+        _ => 0,
+    }
+}
+
+#[test]
+fn every_slider_of_every_page_is_visible_when_focused() {
+    let pack = Pack::builtin().expect("pack");
+    let mut checked = 0;
+    for (li, l) in pack.lessons.iter().enumerate() {
+        let mut app = home();
+        press(&mut app, &format!("{}<Enter>", "<Down>".repeat(li)));
+        for si in 0..l.steps.len() {
+            for live_no in 0..lives_on_page(&app).max(1) {
+                let Some((names, _)) = live_of(&app) else {
+                    continue;
+                };
+                for (k, name) in names.iter().enumerate() {
+                    let focus = live_of(&app).map_or(0, |x| x.1);
+                    assert_eq!(focus, k, "lesson {} page {}", li + 1, si + 1);
+                    for (w, h) in [(80, 24), (100, 30), (120, 40)] {
+                        let text = screen_text(&app, w, h);
+                        assert!(
+                            text.contains(&format!("▶ {name}")),
+                            "lesson {} page {} experiment {} at {w}x{h}: slider {name} \
+                             ({}/{}) not drawn:\n{text}",
+                            li + 1,
+                            si + 1,
+                            live_no + 1,
+                            k + 1,
+                            names.len()
+                        );
+                        checked += 1;
+                    }
+                    press(&mut app, "<Down>");
+                }
+                press(&mut app, "v");
+            }
+            press(&mut app, "n");
+        }
+    }
+    assert!(checked > 100, "only {checked} sliders checked");
+}
+
+/// Every time chart of the pack shows the metrics of its drawn outputs at 80x24 and 120x40,
+/// and the Bode charts their peaks.
+#[test]
+fn every_chart_shows_its_numbers() {
+    let pack = Pack::builtin().expect("pack");
+    let mut series = 0;
+    for (li, l) in pack.lessons.iter().enumerate() {
+        let mut app = home();
+        press(&mut app, &format!("{}<Enter>", "<Down>".repeat(li)));
+        for si in 0..l.steps.len() {
+            for _ in 0..lives_on_page(&app).max(1) {
+                let (is_series, is_bode, compare) = match app.live() {
+                    Some(live) => (
+                        matches!(live.result, Ok(Outcome::Series(_))),
+                        matches!(live.result, Ok(Outcome::Bode(_))),
+                        live.compare,
+                    ),
+                    None => (false, false, false),
+                };
+                for (w, h) in [(80, 24), (120, 40)] {
+                    let text = screen_text(&app, w, h);
+                    let at = format!("lesson {} page {} at {w}x{h}:\n{text}", li + 1, si + 1);
+                    if is_series && compare {
+                        assert!(text.contains("vs passive"), "{at}");
+                    } else if is_series {
+                        assert!(text.contains("pk"), "{at}");
+                        series += 1;
+                    }
+                    if is_bode {
+                        assert!(text.contains("peak"), "{at}");
+                    }
+                }
+                press(&mut app, "v");
+            }
+            press(&mut app, "n");
+        }
+    }
+    assert!(series > 10);
+}
+
+/// The sandbox's step response: `P` pins the curve with its slider values, and the pinned
+/// curve is drawn with its tag after the slider moves; `U` drops it.
+#[test]
+fn pinned_curves_keep_their_slider_values() {
+    let model = suspension_lab::catalog::Catalog::builtin()
+        .expect("models")
+        .get("quarter-car")
+        .expect("quarter car");
+    let mut app = App::lab(model, &[], Theme::mono()).expect("lab");
+    // the damping slider (the third parameter of the quarter car)
+    let c = app
+        .live()
+        .and_then(|l| l.sliders.iter().position(|s| s.name() == "c"))
+        .expect("a c slider");
+    press(&mut app, &"<Down>".repeat(c));
+    press(&mut app, "P<S-Right>P<S-Right>");
+    let live = app.live().expect("live");
+    assert_eq!(live.pins.len(), 2);
+    assert!(live.pins[0].0.contains("c=1000"), "{}", live.pins[0].0);
+    assert!(live.pins[1].0.contains("c=2000"), "{}", live.pins[1].0);
+    let text = screen_text(&app, 120, 40);
+    assert!(text.contains("1:") && text.contains("c=1000"), "{text}");
+    assert!(text.contains("2:") && text.contains("c=2000"), "{text}");
+    insta::assert_snapshot!("pinned_two_dampers_120x40", text);
+    insta::assert_snapshot!("pinned_two_dampers_80x24", screen_text(&app, 80, 24));
+    press(&mut app, "U");
+    assert!(app.live().expect("live").pins.is_empty());
+}
+
+/// The reading cursor: `.` places it and moves it; the line under the chart reads every
+/// drawn curve at its time.
+#[test]
+fn the_cursor_reads_every_curve() {
+    let model = suspension_lab::catalog::Catalog::builtin()
+        .expect("models")
+        .get("quarter-car")
+        .expect("quarter car");
+    let mut app = App::lab(model, &[], Theme::mono()).expect("lab");
+    press(&mut app, ".");
+    let live = app.live().expect("live");
+    // the first press puts it in the middle of the window
+    assert_eq!(live.cursor, Some(0.5));
+    let text = screen_text(&app, 120, 40);
+    assert!(text.contains("┊ t = "), "{text}");
+    insta::assert_snapshot!("cursor_step_120x40", text);
+    insta::assert_snapshot!("cursor_step_80x24", screen_text(&app, 80, 24));
+    press(&mut app, "5.");
+    let text = screen_text(&app, 120, 40);
+    assert!(text.contains("┊ f = "), "{text}");
+    insta::assert_snapshot!("cursor_bode_120x40", text);
+    press(&mut app, "/");
+    assert_eq!(app.live().expect("live").cursor, None);
+}
