@@ -29,6 +29,57 @@ fn dominant(m: &Modes, i: usize) -> String {
         .unwrap_or_default()
 }
 
+/// What a mode looks like: for a car with four corners (DOFs `fr_…`, `fl_…`, `rr_…`, `rl_…`)
+/// whose mode moves the wheels most, the wheels' pattern: the largest projection of
+/// (fr, fl, rr, rl) on the orthogonal patterns in phase (1, 1, 1, 1), pitch (1, 1, −1, −1),
+/// roll (1, −1, 1, −1) and warp (1, −1, −1, 1); otherwise the DOF it moves most.
+fn pattern(m: &Modes, i: usize) -> String {
+    let most = dominant(m, i);
+    let Some(u) = m.undamped.get(i) else {
+        return most;
+    };
+    let corner = |c: &str| {
+        m.dofs
+            .iter()
+            .position(|d| d.starts_with(&format!("{c}_")))
+            .and_then(|k| u.scaled.get(k).copied())
+    };
+    let (Some(fr), Some(fl), Some(rr), Some(rl)) =
+        (corner("fr"), corner("fl"), corner("rr"), corner("rl"))
+    else {
+        return most;
+    };
+    if !["fr", "fl", "rr", "rl"].iter().any(|c| most.starts_with(c)) {
+        return most;
+    }
+    let v = [fr, fl, rr, rl];
+    let names = [
+        ("hop in phase", [1.0, 1.0, 1.0, 1.0]),
+        ("hop pitch", [1.0, 1.0, -1.0, -1.0]),
+        ("hop roll", [1.0, -1.0, 1.0, -1.0]),
+        ("hop warp", [1.0, -1.0, -1.0, 1.0]),
+    ];
+    let dot = |p: &[f64; 4]| v.iter().zip(p).map(|(a, b)| a * b).sum::<f64>().abs();
+    names
+        .iter()
+        .max_by(|a, b| dot(&a.1).total_cmp(&dot(&b.1)))
+        .map_or(most, |n| n.0.to_string())
+}
+
+/// The selected mode's shape (largest |component| = 1), DOF by DOF.
+fn shape_text(m: &Modes, i: usize) -> String {
+    let Some(u) = m.undamped.get(i) else {
+        return String::new();
+    };
+    let parts: Vec<String> = m
+        .dofs
+        .iter()
+        .zip(u.scaled.iter())
+        .map(|(d, v)| format!("{d} {:+.2}", if v.abs() < 5e-3 { 0.0 } else { *v }))
+        .collect();
+    format!("shape: {}", parts.join("  "))
+}
+
 /// `text` cut or padded to `w` columns (the table's labels are one column a character).
 fn cell(text: &str, w: usize) -> String {
     let t: String = text.chars().take(w).collect();
@@ -60,11 +111,7 @@ fn sections(m: &Modes, selected: usize) -> Vec<Section> {
             .enumerate()
             .map(|(i, u)| {
                 let mark = if i == selected { "▶" } else { " " };
-                vec![
-                    format!("{mark}{}", i + 1),
-                    fmt(u.freq_hz, 4),
-                    dominant(m, i),
-                ]
+                vec![format!("{mark}{}", i + 1), fmt(u.freq_hz, 4), pattern(m, i)]
             })
             .collect(),
         focus: (selected < m.undamped.len()).then_some(selected),
@@ -225,19 +272,12 @@ pub fn side_view(
     let (lo, hi) = geo.body.map(|b| (b.2, b.3)).unwrap_or((0.0, 0.0));
     let half = ((hi - lo) / 2.0).max(0.6);
     let mid = (hi + lo) / 2.0;
-    let (mut x0, mut x1) = (mid - half - 0.5, mid + half + 0.5);
+    let (x0, x1) = (mid - half - 0.5, mid + half + 0.5);
     // keep the picture's proportions: a terminal cell is about twice as tall as it is wide
-    let (y0, mut y1) = (-0.2f64, 2.8f64);
-    let inner_w = area.width.saturating_sub(2).max(1) as f64;
-    let inner_h = area.height.saturating_sub(2).max(1) as f64;
-    let want = 2.0 * inner_h / inner_w; // (y span) / (x span) for equal scales
-    if (y1 - y0) / (x1 - x0) < want {
-        y1 = y0 + (x1 - x0) * want;
-    } else {
-        let grow = ((y1 - y0) / want - (x1 - x0)) / 2.0;
-        x0 -= grow;
-        x1 += grow;
-    }
+    // the picture fills its pane (heights are exaggerated in a wide pane, as in a plot)
+    let (x0, x1) = (x0, x1);
+    let (y0, y1) = (-0.2f64, 2.8f64);
+    let label_w = (x1 - x0) / area.width.saturating_sub(2).max(1) as f64;
     let body_at = |x: f64| -> f64 {
         match geo.body {
             Some((h, p, ..)) => val(h) + p.map(|p| val(p) * x).unwrap_or(0.0),
@@ -272,10 +312,22 @@ pub fn side_view(
     let (bl, br) = (mid - half - 0.1, mid + half + 0.1);
     let zl = 1.7 + body_at(bl) * k;
     let zr = 1.7 + body_at(br) * k;
+    // the node: the point of the body that does not move, z + x·θ = 0
+    let node = match geo.body {
+        Some((h, Some(p), ..)) if val(p).abs() > 1e-9 => {
+            Some(-val(h) / val(p)).filter(|x| (bl..=br).contains(x))
+        }
+        _ => None,
+    };
     let title = format!(
-        " mode {}: {} Hz ",
+        " mode {}: {} Hz{} ",
         selected + 1,
-        crate::fmt_sig(mode.freq_hz, 3)
+        crate::fmt_sig(mode.freq_hz, 3),
+        node.map_or(String::new(), |x| format!(
+            ", node × {} m {} the CG",
+            crate::fmt_sig(x.abs(), 2),
+            if x >= 0.0 { "ahead of" } else { "behind" }
+        ))
     );
     let canvas = Canvas::default()
         .block(
@@ -294,6 +346,12 @@ pub fn side_view(
                 y2: 0.0,
                 color: ground,
             });
+            // x is forward: the rear on the left, the front on the right
+            ctx.print(x0 + label_w, 2.6, Span::raw("rear"));
+            ctx.print(x1 - 6.0 * label_w, 2.6, Span::raw("front"));
+            if let Some(xn) = node {
+                ctx.print(xn - label_w / 2.0, 1.7 + 0.25, Span::raw("×"));
+            }
             // body: a box, tilted by pitch
             let h = 0.5;
             ctx.draw(&CLine {
@@ -372,7 +430,21 @@ pub fn render(
         .areas(area)
     };
     table(m, selected, theme, left, buf);
-    side_view(m, geo, selected, frame, theme, right, buf);
+    // the shape's numbers under the animation
+    let shape = Line::from(Span::styled(shape_text(m, selected), theme.dim()));
+    let shape_rows = if right.height >= 8 {
+        (shape.width().div_ceil(right.width.max(1) as usize) as u16).min(3)
+    } else {
+        0
+    };
+    let [view_area, shape_area] =
+        Layout::vertical([Constraint::Fill(1), Constraint::Length(shape_rows)]).areas(right);
+    side_view(m, geo, selected, frame, theme, view_area, buf);
+    if shape_rows > 0 {
+        Paragraph::new(shape)
+            .wrap(ratatui::widgets::Wrap { trim: true })
+            .render(shape_area, buf);
+    }
     if left.height > rows + 1 {
         let hint = Line::from(Span::styled("m / M: next / previous mode", theme.dim()));
         let y = left.y + left.height.saturating_sub(1);
