@@ -312,6 +312,7 @@ pub fn side_view(
     let (bl, br) = (mid - half - 0.1, mid + half + 0.1);
     let zl = 1.7 + body_at(bl) * k;
     let zr = 1.7 + body_at(br) * k;
+    let pitches = matches!(geo.body, Some((_, Some(_), ..)));
     // the node: the point of the body that does not move, z + x·θ = 0
     let node = match geo.body {
         Some((h, Some(p), ..)) if val(p).abs() > 1e-9 => {
@@ -346,9 +347,11 @@ pub fn side_view(
                 y2: 0.0,
                 color: ground,
             });
-            // x is forward: the rear on the left, the front on the right
-            ctx.print(x0 + label_w, 2.6, Span::raw("rear"));
-            ctx.print(x1 - 6.0 * label_w, 2.6, Span::raw("front"));
+            // x is forward: the rear on the left, the front on the right (a body that pitches)
+            if pitches {
+                ctx.print(x0 + label_w, 2.6, Span::raw("rear"));
+                ctx.print(x1 - 6.0 * label_w, 2.6, Span::raw("front"));
+            }
             if let Some(xn) = node {
                 ctx.print(xn - label_w / 2.0, 1.7 + 0.25, Span::raw("×"));
             }
