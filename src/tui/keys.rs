@@ -459,7 +459,7 @@ pub static KEYMAP: &[Binding] = &[
         Sliders,
         &[ch('P')],
         "P U",
-        "pin the curves (up to 6) / drop the pins",
+        "pin (≤ 6) / unpin curves",
         Some("pin"),
         Message::Pin,
     ),
@@ -468,7 +468,7 @@ pub static KEYMAP: &[Binding] = &[
         Sliders,
         &[ch('.')],
         ", . < > /",
-        "cursor along t or f: step, ten steps, hide",
+        "cursor: step, ×10, hide",
         Some("cursor"),
         Message::Cursor(0.02),
     ),
@@ -476,6 +476,14 @@ pub static KEYMAP: &[Binding] = &[
     b(Sliders, &[ch('>')], ">", "", None, Message::Cursor(0.2)),
     b(Sliders, &[ch('<')], "<", "", None, Message::Cursor(-0.2)),
     b(Sliders, &[ch('/')], "/", "", None, Message::CursorOff),
+    b(
+        Sliders,
+        &[ch('l')],
+        "l",
+        "poles, locus (PID, LQR)",
+        None,
+        Message::TogglePoles,
+    ),
     // modes
     b(
         Modes,

@@ -60,6 +60,10 @@ pub struct Live {
     pub pins: Vec<(String, Outcome)>,
     /// The reading cursor (`,` `.`), as a fraction 0..=1 of the chart's x range; None: hidden.
     pub cursor: Option<f64>,
+    /// The pole plane is shown instead of the chart (`l`, experiments with controllers).
+    pub show_poles: bool,
+    /// The poles and root locus at the current values, computed while `show_poles`.
+    pub poles: Option<super::poles::Poles>,
 }
 
 /// How many curves can be pinned.
@@ -102,6 +106,8 @@ impl Live {
             request: None,
             pins: Vec::new(),
             cursor: None,
+            show_poles: false,
+            poles: None,
         };
         live.solve_with(false, false);
         live
@@ -225,7 +231,18 @@ impl Live {
         if done.clamp_page {
             self.page = self.page.min(self.page_count().saturating_sub(1));
         }
+        self.refresh_poles();
         true
+    }
+
+    /// Recomputes the poles and the root locus at the current values while the pole plane is
+    /// shown (after a solve, a focus change, `l`).
+    pub fn refresh_poles(&mut self) {
+        self.poles = if self.show_poles {
+            super::poles::of(self)
+        } else {
+            None
+        };
     }
 
     /// The live experiment of a lesson directive.

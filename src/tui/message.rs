@@ -38,6 +38,8 @@ pub enum Message {
     Cursor(f64),
     /// Hide the reading cursor.
     CursorOff,
+    /// Show the poles in the complex plane instead of the chart, or back.
+    TogglePoles,
     /// An animation tick (~20 per second while something moves).
     Tick,
     /// Pack home: open the selected lesson (at the step the student left) or sandbox.

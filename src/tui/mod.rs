@@ -21,6 +21,7 @@ pub mod keys;
 pub mod live;
 pub mod markdown;
 pub mod message;
+pub mod poles;
 mod restore;
 pub mod screens;
 pub mod session;

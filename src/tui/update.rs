@@ -92,8 +92,22 @@ pub fn update_live(live: &mut Live, msg: Message) {
     }
     let n = live.sliders.len();
     match msg {
-        Message::FocusNext if n > 0 => live.focus = (live.focus + 1) % n,
-        Message::FocusPrev if n > 0 => live.focus = (live.focus + n - 1) % n,
+        Message::FocusNext if n > 0 => {
+            live.focus = (live.focus + 1) % n;
+            live.refresh_poles();
+        }
+        Message::FocusPrev if n > 0 => {
+            live.focus = (live.focus + n - 1) % n;
+            live.refresh_poles();
+        }
+        Message::TogglePoles => {
+            live.show_poles = !live.show_poles;
+            live.refresh_poles();
+            if live.show_poles && live.poles.is_none() {
+                live.show_poles = false;
+                live.message = Some(("poles: this experiment has no controller".into(), false));
+            }
+        }
         Message::Step(k) => live.change(|s| {
             let v = s.value + k * s.step;
             s.set(v)

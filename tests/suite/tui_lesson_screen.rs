@@ -187,3 +187,43 @@ fn the_cursor_reads_every_curve() {
     press(&mut app, "/");
     assert_eq!(app.live().expect("live").cursor, None);
 }
+
+/// The pole plane of the sandbox's PID (`7`, `l`): the passive poles and the closed loop's,
+/// live with the gain slider; focusing the gain draws its root locus.
+#[test]
+fn poles_move_with_the_gain() {
+    let model = suspension_lab::catalog::Catalog::builtin()
+        .expect("models")
+        .get("quarter-car")
+        .expect("quarter car");
+    let mut app = App::lab(model, &[], Theme::mono()).expect("lab");
+    press(&mut app, "7l");
+    let live = app.live().expect("live");
+    let p = live.poles.clone().expect("poles of a PID experiment");
+    assert_eq!(p.sets.len(), 2, "passive and pid");
+    // the passive quarter car has 4 states, the PID adds its filter state (kd ≠ 0)
+    assert_eq!(p.sets[0].poles.len(), 4);
+    assert!(p.sets[1].poles.iter().all(|l| l.re < 0.0));
+    let kd = live
+        .sliders
+        .iter()
+        .position(|s| s.name() == "kd")
+        .expect("a kd slider");
+    let before = p.sets[1].poles.clone();
+    press(&mut app, &format!("{}<S-Right>", "<Down>".repeat(kd)));
+    let live = app.live().expect("live");
+    let p = live.poles.clone().expect("poles");
+    assert_ne!(
+        p.sets[1].poles, before,
+        "the closed-loop poles move with kd"
+    );
+    let (g, _, locus) = p.locus.expect("a root locus of the focused gain");
+    assert_eq!(g, "kd");
+    assert!(locus.len() > 100);
+    let text = screen_text(&app, 120, 40);
+    assert!(text.contains("root locus kd"), "{text}");
+    insta::assert_snapshot!("poles_pid_kd_120x40", text);
+    insta::assert_snapshot!("poles_pid_kd_80x24", screen_text(&app, 80, 24));
+    press(&mut app, "l");
+    assert!(app.live().expect("live").poles.is_none());
+}

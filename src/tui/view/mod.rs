@@ -19,7 +19,7 @@ use crate::tui::app::{App, Live, Screen, ZOOMS};
 use crate::tui::keys;
 use crate::tui::theme::Theme;
 use crate::tui::widgets::chart::{self, BodePart};
-use crate::tui::widgets::{help, metrics, modes, slider};
+use crate::tui::widgets::{help, metrics, modes, poles, slider};
 
 /// Draws the app into a frame.
 pub fn view(app: &App, frame: &mut Frame) {
@@ -301,6 +301,10 @@ pub fn live_panel(
         Layout::vertical([Constraint::Fill(1), Constraint::Length(under_h)]).areas(inner);
     if under_h > 0 {
         Paragraph::new(under).render(under_area, buf);
+    }
+    if let (true, Some(p)) = (live.show_poles, &live.poles) {
+        poles::render(p, theme, inner, buf);
+        return;
     }
     match &live.result {
         // a new experiment whose first solve has not arrived yet: nothing to show

@@ -6,4 +6,5 @@ pub mod help;
 pub mod matrix;
 pub mod metrics;
 pub mod modes;
+pub mod poles;
 pub mod slider;
