@@ -276,18 +276,11 @@ fn csi_key(params: &[u8], fin: u8, len: usize) -> Step {
     }
     let first = nums.first().copied().flatten();
     let mods = modifiers(nums.get(1).copied().flatten());
+    if let Some(code) = cursor_key(fin) {
+        return Step::Key(key(code, mods), len);
+    }
     let code = match fin {
-        b'A' => KeyCode::Up,
-        b'B' => KeyCode::Down,
-        b'C' => KeyCode::Right,
-        b'D' => KeyCode::Left,
-        b'H' => KeyCode::Home,
-        b'F' => KeyCode::End,
         b'Z' => return Step::Key(key(KeyCode::BackTab, mods | KeyModifiers::SHIFT), len),
-        b'P' => KeyCode::F(1),
-        b'Q' => KeyCode::F(2),
-        b'R' => KeyCode::F(3),
-        b'S' => KeyCode::F(4),
         b'~' => match first {
             Some(1 | 7) => KeyCode::Home,
             Some(2) => KeyCode::Insert,
@@ -313,6 +306,24 @@ fn csi_key(params: &[u8], fin: u8, len: usize) -> Step {
         _ => return Step::Skip(len),
     };
     Step::Key(key(code, mods), len)
+}
+
+/// The cursor and function keys that CSI and SS3 sequences share by their final byte
+/// (`ESC [ A` / `ESC O A` is Up, ..., `P`-`S` are F1-F4).
+fn cursor_key(fin: u8) -> Option<KeyCode> {
+    Some(match fin {
+        b'A' => KeyCode::Up,
+        b'B' => KeyCode::Down,
+        b'C' => KeyCode::Right,
+        b'D' => KeyCode::Left,
+        b'H' => KeyCode::Home,
+        b'F' => KeyCode::End,
+        b'P' => KeyCode::F(1),
+        b'Q' => KeyCode::F(2),
+        b'R' => KeyCode::F(3),
+        b'S' => KeyCode::F(4),
+        _ => return None,
+    })
 }
 
 /// A key given by its code point (`CSI u`, modifyOtherKeys).
@@ -354,17 +365,10 @@ fn ss3(buf: &[u8], last: bool) -> Step {
         .ok()
         .and_then(|s| s.parse::<u16>().ok());
     let mods = modifiers(digits);
+    if let Some(code) = cursor_key(fin) {
+        return Step::Key(key(code, mods), i + 1);
+    }
     let code = match fin {
-        b'A' => KeyCode::Up,
-        b'B' => KeyCode::Down,
-        b'C' => KeyCode::Right,
-        b'D' => KeyCode::Left,
-        b'H' => KeyCode::Home,
-        b'F' => KeyCode::End,
-        b'P' => KeyCode::F(1),
-        b'Q' => KeyCode::F(2),
-        b'R' => KeyCode::F(3),
-        b'S' => KeyCode::F(4),
         b'M' => KeyCode::Enter,
         0x40..=0x7e => return Step::Skip(i + 1),
         _ => return Step::Skip(i),

@@ -17,6 +17,7 @@
 pub mod app;
 pub mod background;
 pub mod input;
+pub mod keymap;
 pub mod keys;
 pub mod live;
 pub mod markdown;

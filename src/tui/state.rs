@@ -48,19 +48,14 @@ impl App {
         overrides: &[(String, f64)],
         theme: Theme,
     ) -> Result<App, String> {
-        Ok(App {
-            screens: vec![Screen::Lab(Box::new(Lab::new(model, overrides)?))],
-            pack: None,
-            progress: Progress::default(),
-            store: None,
-            notice: None,
-            help: false,
-            quit: false,
+        let lab = Lab::new(model, overrides)?;
+        Ok(App::with(
+            Screen::Lab(Box::new(lab)),
+            None,
+            Progress::default(),
+            None,
             theme,
-            frame: 0,
-            solver: Solver::default(),
-        }
-        .dispatched())
+        ))
     }
 
     /// The pack home of a lesson pack.
@@ -70,9 +65,26 @@ impl App {
         store: Option<ProgressStore>,
         theme: Theme,
     ) -> App {
-        App {
-            screens: vec![Screen::Home(Home::default())],
-            pack: Some(pack),
+        App::with(
+            Screen::Home(Home::default()),
+            Some(pack),
+            progress,
+            store,
+            theme,
+        )
+    }
+
+    /// An app showing `first`, with its first solves handed to the (inline) solver.
+    fn with(
+        first: Screen,
+        pack: Option<Arc<Pack>>,
+        progress: Progress,
+        store: Option<ProgressStore>,
+        theme: Theme,
+    ) -> App {
+        let mut app = App {
+            screens: vec![first],
+            pack,
             progress,
             store,
             notice: None,
@@ -81,13 +93,9 @@ impl App {
             theme,
             frame: 0,
             solver: Solver::default(),
-        }
-        .dispatched()
-    }
-
-    fn dispatched(mut self) -> App {
-        self.dispatch();
-        self
+        };
+        app.dispatch();
+        app
     }
 
     pub fn screen(&self) -> Option<&Screen> {

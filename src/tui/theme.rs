@@ -117,6 +117,15 @@ impl Theme {
         }
     }
 
+    /// A colour for canvas drawings (side view, pole plane): `c`, or the terminal's own
+    /// colour in monochrome.
+    pub fn canvas(&self, c: ratatui::style::Color) -> ratatui::style::Color {
+        match self.level {
+            ColorLevel::Mono => ratatui::style::Color::Reset,
+            _ => c,
+        }
+    }
+
     /// Pinned curves: one style, told apart by the tags at their ends.
     pub fn pinned(&self) -> Style {
         match self.level {

@@ -154,18 +154,18 @@ impl Rooms {
         } else {
             text += rest;
         }
-        let [t, c, s, q] = Layout::vertical([
-            Constraint::Length(text),
-            Constraint::Length(chart),
-            Constraint::Length(sliders),
-            Constraint::Length(question),
-        ])
-        .areas(body);
+        Rooms::column(body, [text, chart, sliders, question])
+    }
+
+    /// Text, chart, sliders and question one under the other in `area`, `rows` high each.
+    fn column(area: Rect, rows: [u16; 4]) -> Rooms {
+        let [text, chart, sliders, question] =
+            Layout::vertical(rows.map(Constraint::Length)).areas(area);
         Rooms {
-            text: t,
-            chart: c,
-            sliders: s,
-            question: q,
+            text,
+            chart,
+            sliders,
+            question,
         }
     }
 
@@ -187,18 +187,7 @@ impl Rooms {
         let sliders = slider::wanted_height(l, w)
             .min(rest.saturating_sub(c_least))
             .max(s_least.min(rest));
-        let [c, s, qa] = Layout::vertical([
-            Constraint::Fill(1),
-            Constraint::Length(sliders),
-            Constraint::Length(q),
-        ])
-        .areas(right);
-        Rooms {
-            chart: c,
-            sliders: s,
-            question: qa,
-            ..Rooms::default()
-        }
+        Rooms::column(right, [0, rest - sliders, sliders, q])
     }
 }
 

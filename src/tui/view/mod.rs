@@ -11,7 +11,7 @@ use sandbox::lab_view;
 use ratatui::buffer::Buffer;
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::text::{Line, Span};
-use ratatui::widgets::{Block, Borders, Paragraph, Widget, Wrap};
+use ratatui::widgets::{Paragraph, Widget, Wrap};
 use ratatui::Frame;
 
 use crate::experiment::Outcome;
@@ -286,14 +286,9 @@ pub fn live_panel(
         // the chart on screen is of the previous values; the new solve is on its way
         title_spans.push(Span::styled("solving… ", theme.accent()));
     }
-    let block = Block::default()
-        .borders(Borders::ALL)
-        .title(Line::from(title_spans));
-    let inner = block.inner(area);
-    block.render(area, buf);
-    if inner.width == 0 || inner.height == 0 {
+    let Some(inner) = crate::tui::widgets::framed(Line::from(title_spans), area, buf) else {
         return;
-    }
+    };
     // the metrics (and the cursor's reading) under the chart, once the chart has its rows
     let under = under_chart_lines(live, theme, inner.width);
     let under_h = (under.len() as u16).min(inner.height.saturating_sub(CHART_LEAST));

@@ -49,6 +49,21 @@ pub struct PinnedCurves {
     pub curves: Vec<Vec<(f64, f64)>>,
 }
 
+/// The pins' curves, tagged by their order.
+fn pinned<T>(
+    pins: &[(String, &T)],
+    curves: impl Fn(&T) -> Vec<Vec<(f64, f64)>>,
+) -> Vec<PinnedCurves> {
+    pins.iter()
+        .enumerate()
+        .map(|(k, (label, p))| PinnedCurves {
+            tag: pin_tag(k),
+            label: label.clone(),
+            curves: curves(p),
+        })
+        .collect()
+}
+
 /// The tag of pin `k`: its number, readable without colour.
 pub fn pin_tag(k: usize) -> String {
     format!("{}", k + 1)
@@ -159,21 +174,15 @@ pub fn series_plot(
             .collect(),
         None => Vec::new(),
     };
-    let pins: Vec<PinnedCurves> = pins
-        .iter()
-        .enumerate()
-        .map(|(k, (label, p))| PinnedCurves {
-            tag: pin_tag(k),
-            label: label.clone(),
-            curves: curves
-                .iter()
-                .filter_map(|c| {
-                    p.output(&c.name)
-                        .map(|y| downsample(&p.t, y, 0.0, t1, columns))
-                })
-                .collect(),
-        })
-        .collect();
+    let pins = pinned(pins, |p| {
+        curves
+            .iter()
+            .filter_map(|c| {
+                p.output(&c.name)
+                    .map(|y| downsample(&p.t, y, 0.0, t1, columns))
+            })
+            .collect()
+    });
     let unit = outputs
         .first()
         .and_then(|&i| s.outputs.get(i))
@@ -252,15 +261,9 @@ pub fn bode_plot(
     let ghosts: Vec<Vec<(f64, f64)>> = ghost
         .map(|g| vec![downsample(&lx(&g.f_hz), &pick(g), d0, d1, columns)])
         .unwrap_or_default();
-    let pins: Vec<PinnedCurves> = pins
-        .iter()
-        .enumerate()
-        .map(|(k, (label, p))| PinnedCurves {
-            tag: pin_tag(k),
-            label: label.clone(),
-            curves: vec![downsample(&lx(&p.f_hz), &pick(p), d0, d1, columns)],
-        })
-        .collect();
+    let pins = pinned(pins, |p| {
+        vec![downsample(&lx(&p.f_hz), &pick(p), d0, d1, columns)]
+    });
     let yb = y_bounds(
         std::iter::once(curve.points.as_slice())
             .chain(ghosts.iter().map(|g| g.as_slice()))
@@ -418,12 +421,7 @@ pub fn render(plot: &Plot, theme: &Theme, area: Rect, buf: &mut Buffer) {
 /// The pins' tags at the right ends of their curves and the cursor's vertical line, over the
 /// chart's data area.
 fn overlay_marks(plot: &Plot, theme: &Theme, area: Rect, buf: &mut Buffer) {
-    let first = plot
-        .x_labels
-        .first()
-        .map(|s| s.chars().count())
-        .unwrap_or(0) as u16;
-    let Some((_, axis_row, x0, w)) = x_axis_layout(plot, first, area) else {
+    let Some((_, axis_row, x0, w)) = x_axis_layout(plot, area) else {
         return;
     };
     let top = area.y;
@@ -462,10 +460,15 @@ fn overlay_marks(plot: &Plot, theme: &Theme, area: Rect, buf: &mut Buffer) {
 /// axis the one above; the y axis sits right of the widest y label (or of the first x label
 /// minus one column, at most a third of the width) and the data start one column further.
 /// `None` when the area is too small for x labels.
-fn x_axis_layout(plot: &Plot, first_label_width: u16, area: Rect) -> Option<(u16, u16, u16, u16)> {
+fn x_axis_layout(plot: &Plot, area: Rect) -> Option<(u16, u16, u16, u16)> {
     if area.height < 3 || area.width == 0 {
         return None;
     }
+    let first_label_width = plot
+        .x_labels
+        .first()
+        .map(|s| s.chars().count())
+        .unwrap_or(0) as u16;
     let label_row = area.bottom() - 1;
     let axis_row = label_row - 1;
     let y_w = plot
@@ -499,12 +502,7 @@ pub fn data_column(v: f64, bounds: [f64; 2], x0: u16, w: u16) -> u16 {
 /// before the right margin was taken), with a tick `┴` on the axis; a label that would touch
 /// the previous one is left out.
 fn place_x_labels(plot: &Plot, area: Rect, full: Rect, buf: &mut Buffer) {
-    let first = plot
-        .x_labels
-        .first()
-        .map(|s| s.chars().count())
-        .unwrap_or(0) as u16;
-    let Some((label_row, axis_row, x0, w)) = x_axis_layout(plot, first, area) else {
+    let Some((label_row, axis_row, x0, w)) = x_axis_layout(plot, area) else {
         return;
     };
     let mut free_from = full.left();

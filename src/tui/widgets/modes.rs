@@ -292,18 +292,9 @@ pub fn side_view(
         peak = peak.max(val(d).abs());
     }
     let k = if peak > 1e-12 { 0.45 / peak * s } else { 0.0 };
-    let body_color = match theme.level {
-        crate::tui::theme::ColorLevel::Mono => Color::Reset,
-        _ => Color::Cyan,
-    };
-    let wheel_color = match theme.level {
-        crate::tui::theme::ColorLevel::Mono => Color::Reset,
-        _ => Color::Yellow,
-    };
-    let ground = match theme.level {
-        crate::tui::theme::ColorLevel::Mono => Color::Reset,
-        _ => Color::DarkGray,
-    };
+    let body_color = theme.canvas(Color::Cyan);
+    let wheel_color = theme.canvas(Color::Yellow);
+    let ground = theme.canvas(Color::DarkGray);
     let wheels: Vec<(f64, f64)> = geo
         .wheels
         .iter()
@@ -340,13 +331,7 @@ pub fn side_view(
         .y_bounds([y0, y1])
         .marker(ratatui::symbols::Marker::Braille)
         .paint(move |ctx| {
-            ctx.draw(&CLine {
-                x1: x0,
-                y1: 0.0,
-                x2: x1,
-                y2: 0.0,
-                color: ground,
-            });
+            ctx.draw(&CLine::new(x0, 0.0, x1, 0.0, ground));
             // x is forward: the rear on the left, the front on the right (a body that pitches)
             if pitches {
                 ctx.print(x0 + label_w, 2.6, Span::raw("rear"));
@@ -357,34 +342,10 @@ pub fn side_view(
             }
             // body: a box, tilted by pitch
             let h = 0.5;
-            ctx.draw(&CLine {
-                x1: bl,
-                y1: zl,
-                x2: br,
-                y2: zr,
-                color: body_color,
-            });
-            ctx.draw(&CLine {
-                x1: bl,
-                y1: zl + h,
-                x2: br,
-                y2: zr + h,
-                color: body_color,
-            });
-            ctx.draw(&CLine {
-                x1: bl,
-                y1: zl,
-                x2: bl,
-                y2: zl + h,
-                color: body_color,
-            });
-            ctx.draw(&CLine {
-                x1: br,
-                y1: zr,
-                x2: br,
-                y2: zr + h,
-                color: body_color,
-            });
+            ctx.draw(&CLine::new(bl, zl, br, zr, body_color));
+            ctx.draw(&CLine::new(bl, zl + h, br, zr + h, body_color));
+            ctx.draw(&CLine::new(bl, zl, bl, zl + h, body_color));
+            ctx.draw(&CLine::new(br, zr, br, zr + h, body_color));
             for &(x, z) in &wheels {
                 ctx.draw(&Circle {
                     x,
@@ -393,13 +354,7 @@ pub fn side_view(
                     color: wheel_color,
                 });
                 let zb = zl + (zr - zl) * if br > bl { (x - bl) / (br - bl) } else { 0.5 };
-                ctx.draw(&CLine {
-                    x1: x,
-                    y1: z + 0.3,
-                    x2: x,
-                    y2: zb,
-                    color: wheel_color,
-                });
+                ctx.draw(&CLine::new(x, z + 0.3, x, zb, wheel_color));
             }
         });
     canvas.render(area, buf);

@@ -102,10 +102,7 @@ pub fn render(p: &Poles, theme: &Theme, area: Rect, buf: &mut Buffer) {
     let y = (im * 1.15).max(1.0);
     let cell_x = (x1 - x0) / plane.width.max(1) as f64;
     let cell_y = 2.0 * y / plane.height.max(1) as f64;
-    let ghost = match theme.level {
-        crate::tui::theme::ColorLevel::Mono => Color::Reset,
-        _ => Color::DarkGray,
-    };
+    let ghost = theme.canvas(Color::DarkGray);
     let locus: Vec<(f64, f64)> = p
         .locus
         .iter()
@@ -118,32 +115,14 @@ pub fn render(p: &Poles, theme: &Theme, area: Rect, buf: &mut Buffer) {
         .marker(ratatui::symbols::Marker::Braille)
         .paint(move |ctx| {
             // axes
-            ctx.draw(&CLine {
-                x1: x0,
-                y1: 0.0,
-                x2: x1,
-                y2: 0.0,
-                color: ghost,
-            });
-            ctx.draw(&CLine {
-                x1: 0.0,
-                y1: -y,
-                x2: 0.0,
-                y2: y,
-                color: ghost,
-            });
+            ctx.draw(&CLine::new(x0, 0.0, x1, 0.0, ghost));
+            ctx.draw(&CLine::new(0.0, -y, 0.0, y, ghost));
             // constant-ζ rays, to the edge of the plane
             for z in ZETAS {
                 let (dx, dy) = (-z, (1.0 - z * z).sqrt());
                 let t = (x0 / dx).abs().min(y / dy);
                 for sign in [1.0, -1.0] {
-                    ctx.draw(&CLine {
-                        x1: 0.0,
-                        y1: 0.0,
-                        x2: dx * t,
-                        y2: sign * dy * t,
-                        color: ghost,
-                    });
+                    ctx.draw(&CLine::new(0.0, 0.0, dx * t, sign * dy * t, ghost));
                 }
                 ctx.print(
                     (dx * t).max(x0 + cell_x),

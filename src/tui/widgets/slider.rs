@@ -5,7 +5,7 @@ use ratatui::buffer::Buffer;
 use ratatui::layout::Rect;
 use ratatui::style::Style;
 use ratatui::text::{Line, Span};
-use ratatui::widgets::{Block, Borders, Paragraph, Widget, Wrap};
+use ratatui::widgets::{Paragraph, Widget, Wrap};
 
 use crate::tui::live::Live;
 use crate::tui::sliders::{Slider, SliderExt};
@@ -171,14 +171,9 @@ pub fn render(live: &Live, theme: &Theme, title: &str, area: Rect, buf: &mut Buf
         };
         title_spans.push(Span::styled(format!("{shown} of {n}{more} "), theme.dim()));
     }
-    let block = Block::default()
-        .borders(Borders::ALL)
-        .title(Line::from(title_spans));
-    let inner = block.inner(area);
-    block.render(area, buf);
-    if inner.width == 0 || inner.height == 0 {
+    let Some(inner) = super::framed(Line::from(title_spans), area, buf) else {
         return;
-    }
+    };
     let width = inner.width as usize;
     let mut lines: Vec<Line> = Vec::new();
     for (i, s) in live.sliders.iter().enumerate().skip(first).take(visible) {
