@@ -235,6 +235,15 @@ pub static KEYMAP: &[Binding] = &[
     ),
     b(
         Lesson,
+        &[ch('}')],
+        "{ }",
+        "equations and matrices sideways",
+        None,
+        Message::ScrollRight,
+    ),
+    b(Lesson, &[ch('{')], "{", "", None, Message::ScrollLeft),
+    b(
+        Lesson,
         &[ch('z')],
         "z",
         "fold the text away so the chart gets the room (again: unfold)",

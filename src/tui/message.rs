@@ -48,6 +48,9 @@ pub enum Message {
     PrevStep,
     ScrollDown,
     ScrollUp,
+    /// Scroll the page's equations and matrices sideways.
+    ScrollRight,
+    ScrollLeft,
     /// Folds the lesson text away (or back) so the experiment gets the room.
     FoldText,
     /// The next question of the page.

@@ -227,3 +227,25 @@ fn poles_move_with_the_gain() {
     press(&mut app, "l");
     assert!(app.live().expect("live").poles.is_none());
 }
+
+/// Equations and matrices never wrap: at 80x24 lesson 1 page 3's equations are cut with an
+/// arrow and `}` scrolls them sideways (the prose still wraps).
+#[test]
+fn equations_scroll_sideways_instead_of_wrapping() {
+    let mut app = home();
+    press(&mut app, "<Enter>nn");
+    let text = screen_text(&app, 80, 24);
+    assert!(text.contains("Equations of motion (quarter-car)"), "{text}");
+    assert!(text.contains("→│"), "a cut line ends in an arrow:\n{text}");
+    assert!(text.contains("{ } sideways"), "{text}");
+    press(&mut app, "}");
+    let text = screen_text(&app, 80, 24);
+    assert!(text.contains("│s of motion (quarter-car)"), "{text}");
+    insta::assert_snapshot!("equations_sideways_80x24", text);
+    press(&mut app, "{");
+    let text = screen_text(&app, 80, 24);
+    assert!(
+        text.contains("│Equations of motion (quarter-car)"),
+        "{text}"
+    );
+}

@@ -46,8 +46,19 @@ pub enum TextBlock {
 
 /// The lines of a page's text.
 pub fn text_lines(text: &[TextBlock], theme: &Theme) -> Vec<Line<'static>> {
-    let mut out = Vec::new();
+    text_segments(text, theme)
+        .into_iter()
+        .flat_map(|(_, lines)| lines)
+        .collect()
+}
+
+/// The lines of a page's text in runs: (keep each line whole, lines). Equations and matrices
+/// are kept whole (they scroll sideways instead of wrapping); the rest wraps.
+pub fn text_segments(text: &[TextBlock], theme: &Theme) -> Vec<(bool, Vec<Line<'static>>)> {
+    let mut segs: Vec<(bool, Vec<Line<'static>>)> = Vec::new();
     for b in text {
+        let whole = matches!(b, TextBlock::Equations { .. } | TextBlock::Matrix(_));
+        let mut out = Vec::new();
         match b {
             TextBlock::Markdown(md) => out.extend(crate::tui::markdown::render(md, theme)),
             TextBlock::OtherLive { number, title } => out.push(Line::from(Span::styled(
@@ -73,8 +84,12 @@ pub fn text_lines(text: &[TextBlock], theme: &Theme) -> Vec<Line<'static>> {
             }
             TextBlock::Matrix(m) => out.extend(matrix::lines(m, theme)),
         }
+        match segs.last_mut() {
+            Some((w, lines)) if *w == whole => lines.extend(out),
+            _ => segs.push((whole, out)),
+        }
     }
-    out
+    segs
 }
 
 /// One lesson, one step (page) at a time.
@@ -83,6 +98,8 @@ pub struct LessonView {
     pub lesson: usize,
     pub step: usize,
     pub scroll: u16,
+    /// Columns the equations and matrices are scrolled sideways (`{` `}`).
+    pub hscroll: u16,
     /// The text of the step (Markdown, equations, matrices), drawn at view time.
     pub text: Vec<TextBlock>,
     /// The step's live chart or modes directive: (title, live).
@@ -183,6 +200,7 @@ impl LessonView {
             lesson,
             step,
             scroll: 0,
+            hscroll: 0,
             text,
             question_pos: (1, waiting_questions.len() + usize::from(question.is_some())),
             live_pos: (1, waiting_lives.len() + usize::from(live.is_some())),
@@ -332,6 +350,8 @@ pub fn update(app: &mut App, msg: Message) {
         }
         Message::ScrollDown => view.scroll = view.scroll.saturating_add(3),
         Message::ScrollUp => view.scroll = view.scroll.saturating_sub(3),
+        Message::ScrollRight => view.hscroll = view.hscroll.saturating_add(8).min(400),
+        Message::ScrollLeft => view.hscroll = view.hscroll.saturating_sub(8),
         Message::Answer => {
             if let Some(q) = &mut view.question {
                 q.input = Some(String::new());

@@ -30,7 +30,7 @@ pub(super) fn lesson_view(app: &App, v: &LessonView, header: Rect, body: Rect, b
     ]))
     .render(header, buf);
     let side = v.live.is_some() || v.question.is_some();
-    let lines = crate::tui::screens::lesson::text_lines(&v.text, theme);
+    let segments = crate::tui::screens::lesson::text_segments(&v.text, theme);
     let live = v.live.as_ref().map(|x| &x.1);
     // beside the experiment only when there is one: a page with a question alone stacks the
     // question (its rows only) under the full-width text
@@ -76,7 +76,14 @@ pub(super) fn lesson_view(app: &App, v: &LessonView, header: Rect, body: Rect, b
     } else {
         " j/k scroll ".to_string()
     };
-    text_panel(&lines, v.scroll, &title, theme, text_area, buf);
+    text_panel(
+        &segments,
+        (v.scroll, v.hscroll),
+        &title,
+        theme,
+        text_area,
+        buf,
+    );
     if !side {
         return;
     }
@@ -219,33 +226,93 @@ pub(super) fn wrapped_rows(lines: &[Line], width: usize) -> usize {
         .sum()
 }
 
-/// The page's text, scrolled; a "more below" marker on the bottom border while the text
-/// goes on past the panel.
+/// The page's text, scrolled: prose wraps; equations and matrices stay whole and scroll
+/// sideways by `scroll.1` columns, with `→` where a line goes on past the panel. A
+/// "more below" marker on the bottom border while the text goes on past the panel.
 fn text_panel(
-    lines: &[Line<'static>],
-    scroll: u16,
+    segments: &[(bool, Vec<Line<'static>>)],
+    scroll: (u16, u16),
     title: &str,
     theme: &Theme,
     area: Rect,
     buf: &mut Buffer,
 ) {
     let inner_w = area.width.saturating_sub(2).max(1);
-    let para = Paragraph::new(lines.to_vec()).wrap(Wrap { trim: false });
-    let total = wrapped_rows(lines, inner_w as usize) as u16;
+    let rows_of = |(whole, lines): &(bool, Vec<Line<'static>>)| -> u16 {
+        if *whole {
+            lines.len() as u16
+        } else {
+            wrapped_rows(lines, inner_w as usize) as u16
+        }
+    };
+    let total: u16 = segments.iter().map(rows_of).sum();
+    let cut = segments.iter().any(|(whole, lines)| {
+        *whole
+            && lines
+                .iter()
+                .any(|l| l.width() > (inner_w + scroll.1) as usize)
+    });
     let shown = area.height.saturating_sub(2);
     let mut block = Block::default()
         .borders(Borders::ALL)
         .title(Span::styled(title.to_string(), theme.dim()));
-    if total > scroll.saturating_add(shown) && area.height > 2 {
-        let below = total - scroll - shown;
+    if total > scroll.0.saturating_add(shown) && area.height > 2 {
+        let below = total - scroll.0 - shown;
         block = block.title_bottom(Line::from(Span::styled(
             format!(" ↓ {below} more lines (j) "),
             theme.accent(),
         )));
-    } else if scroll > 0 && area.height > 2 {
+    } else if scroll.0 > 0 && area.height > 2 {
         block = block.title_bottom(Line::from(Span::styled(" ↑ k: back up ", theme.dim())));
     }
-    para.scroll((scroll, 0)).block(block).render(area, buf);
+    if cut || scroll.1 > 0 {
+        block = block
+            .title_bottom(Line::from(Span::styled(" { } sideways ", theme.dim())).right_aligned());
+    }
+    let inner = block.inner(area);
+    block.render(area, buf);
+    let mut skip = scroll.0;
+    let mut y = inner.y;
+    for seg in segments {
+        let rows = rows_of(seg);
+        if skip >= rows {
+            skip -= rows;
+            continue;
+        }
+        let h = (rows - skip).min(inner.bottom().saturating_sub(y));
+        if h == 0 {
+            break;
+        }
+        let r = Rect {
+            y,
+            height: h,
+            ..inner
+        };
+        let (whole, lines) = seg;
+        if *whole {
+            Paragraph::new(lines.clone())
+                .scroll((skip, scroll.1))
+                .render(r, buf);
+            // a line that goes on past the panel ends in an arrow
+            for (k, l) in lines
+                .iter()
+                .skip(skip as usize)
+                .take(h as usize)
+                .enumerate()
+            {
+                if l.width() > (inner_w + scroll.1) as usize {
+                    buf.set_string(inner.right() - 1, y + k as u16, "→", theme.accent());
+                }
+            }
+        } else {
+            Paragraph::new(lines.clone())
+                .wrap(Wrap { trim: false })
+                .scroll((skip, 0))
+                .render(r, buf);
+        }
+        skip = 0;
+        y += h;
+    }
 }
 
 fn question_lines(q: &QuestionState, theme: &Theme) -> Vec<Line<'static>> {
