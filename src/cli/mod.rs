@@ -6,9 +6,11 @@ mod bench;
 mod bode;
 mod check;
 mod compare;
+mod grades;
 mod lqr;
 mod models;
 mod modes;
+mod pack;
 mod progress;
 mod show;
 mod simulate;
@@ -48,6 +50,10 @@ pub struct Cli {
     /// $SUSPENSION_LAB_PROGRESS).
     #[arg(long, global = true, value_name = "FILE")]
     pub progress: Option<PathBuf>,
+    /// Whose progress (default: the login name). Local progress files are formative; the
+    /// classroom server's store is the trusted record.
+    #[arg(long, global = true, value_name = "ID")]
+    pub student: Option<String>,
     #[command(subcommand)]
     pub command: Option<Command>,
 }
@@ -140,6 +146,10 @@ pub enum Command {
     Check {
         /// The pack directory (holding pack.toml).
         dir: PathBuf,
+        /// List every question with its computed answer, tolerance and unit (for each
+        /// variant checked), to read them all before class.
+        #[arg(long)]
+        answers: bool,
     },
     /// A student's progress: lesson, step, questions right, done (--json for instructors).
     #[command(
@@ -151,6 +161,33 @@ pub enum Command {
         json: bool,
         #[command(subcommand)]
         action: Option<ProgressAction>,
+    },
+    /// The gradebook: many students' progress as one table (student, pack, lesson, question,
+    /// correct, attempts, hints, revealed, first_correct_at, ...).
+    #[command(
+        after_help = "Credit is computed from each log: an answer after a reveal earns nothing (correct_after_reveal).\nWith --pack DIR (or the built-in pack) every question of that pack gets a row for every student.\nExamples:\n  suspension-lab grades submissions/ --csv > grades.csv\n  suspension-lab grades submissions/ --summary"
+    )]
+    Grades {
+        /// Progress files, or directories searched for *.json progress files.
+        #[arg(value_name = "FILE_OR_DIR")]
+        inputs: Vec<PathBuf>,
+        /// Print CSV: a header row, then data.
+        #[arg(long, conflicts_with = "json")]
+        csv: bool,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+        /// The per-question class summary (% right, median attempts, % revealed) instead.
+        #[arg(long)]
+        summary: bool,
+    },
+    /// Instructor packs: `pack new DIR` scaffolds one that passes check.
+    #[command(
+        after_help = "Example: suspension-lab pack new my-course && suspension-lab --pack my-course"
+    )]
+    Pack {
+        #[command(subcommand)]
+        action: PackAction,
     },
     /// LQR gain, Riccati residual and closed-loop eigenvalues.
     #[command(after_help = LQR_HELP)]
@@ -200,6 +237,17 @@ pub enum Command {
         runs: usize,
         #[arg(long)]
         json: bool,
+    },
+}
+
+/// What `pack` does.
+#[derive(Subcommand, Debug)]
+pub enum PackAction {
+    /// Scaffold a pack (pack.toml, one lesson with a chart and a question, a model) in a new
+    /// or empty directory; it passes `check`.
+    New {
+        /// The directory to create.
+        dir: PathBuf,
     },
 }
 
@@ -368,6 +416,8 @@ pub struct Globals {
     pub pack: Option<PathBuf>,
     /// `--progress FILE`.
     pub progress: Option<PathBuf>,
+    /// `--student ID`.
+    pub student: Option<String>,
 }
 
 impl Globals {
@@ -375,8 +425,23 @@ impl Globals {
         Globals {
             pack: cli.pack.clone(),
             progress: cli.progress.clone(),
+            student: cli.student.clone(),
         }
     }
+}
+
+impl Globals {
+    /// `--student ID`, else the login name.
+    pub fn student(&self) -> String {
+        student_id(self.student.as_deref())
+    }
+}
+
+/// The student id: `flag` (trimmed, when not empty), else the login name.
+pub fn student_id(flag: Option<&str>) -> String {
+    flag.map(str::trim)
+        .filter(|s| !s.is_empty())
+        .map_or_else(crate::progress::login_name, str::to_string)
 }
 
 /// [`run_command`] with the global options (`--pack`, `--progress`).
@@ -388,10 +453,20 @@ pub fn run_command_with(
     err: &mut dyn Write,
 ) -> i32 {
     let r = match cmd {
-        Command::Check { dir } => return run_check(dir, out, err),
+        Command::Check { dir, answers } if *answers => return check::run_answers(dir, out, err),
+        Command::Check { dir, .. } => return run_check(dir, out, err),
         Command::Progress { json, action } => {
             run_progress(globals, *json, action.as_ref(), out, err)
         }
+        Command::Pack {
+            action: PackAction::New { dir },
+        } => pack::run_new(dir, out, err),
+        Command::Grades {
+            inputs,
+            csv,
+            json,
+            summary,
+        } => grades::run(globals, inputs, (*csv, *json), *summary, out, err),
         _ => dispatch(cmd, catalog, out, err),
     };
     match r {
@@ -478,9 +553,10 @@ fn dispatch(
         Command::Lab { .. } => {
             fail("the lab needs a terminal; run it from `suspension-lab lab MODEL`")
         }
-        Command::Check { .. } | Command::Progress { .. } => {
-            fail("internal: handled by run_command_with")
-        }
+        Command::Check { .. }
+        | Command::Progress { .. }
+        | Command::Grades { .. }
+        | Command::Pack { .. } => fail("internal: handled by run_command_with"),
         Command::Lqr { .. } => lqr::run(cmd, catalog, out),
         Command::Compare { .. } => compare::run(cmd, catalog, out, err),
         Command::Bench { .. } => bench::run(cmd, catalog, out),

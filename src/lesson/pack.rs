@@ -19,23 +19,27 @@ pub const PACK_FORMAT_VERSION: i64 = 1;
 const PACK_KEYS: &[&str] = &[
     "format_version",
     "id",
+    "version",
     "title",
     "author",
     "description",
     "models",
     "lessons",
+    "variants",
 ];
 
 #[derive(Debug, Deserialize)]
 struct RawPack {
     format_version: Option<Spanned<i64>>,
     id: Option<Spanned<String>>,
+    version: Option<String>,
     title: Option<String>,
     author: Option<String>,
     description: Option<String>,
     models: Option<Spanned<String>>,
     #[serde(default)]
     lessons: Vec<Spanned<String>>,
+    variants: Option<Spanned<super::variant::VariantSpec>>,
 }
 
 /// A pack that does not load: every problem found.
@@ -56,19 +60,19 @@ impl fmt::Display for LoadError {
 
 impl std::error::Error for LoadError {}
 
-fn has_errors(d: &[Diagnostic]) -> bool {
+pub(super) fn has_errors(d: &[Diagnostic]) -> bool {
     d.iter().any(|d| !d.warning)
 }
 
 /// Where the files of a pack come from.
-enum Origin<'a> {
+pub(super) enum Origin<'a> {
     Builtin,
     Dir(&'a Path),
 }
 
 impl Origin<'_> {
     /// The name used in messages.
-    fn display(&self, file: &str) -> String {
+    pub(super) fn display(&self, file: &str) -> String {
         match self {
             Origin::Builtin => format!("lessons/{file}"),
             Origin::Dir(d) => d.join(file).display().to_string(),
@@ -90,7 +94,7 @@ impl Origin<'_> {
 /// Resolves `rel` (a path written in `pack.toml`) under the pack directory `root`, refusing a
 /// path that leaves the pack: absolute, with `..`, or (after following symlinks) outside
 /// `root`. A pack is content from someone else; it may name only its own files.
-fn inside_pack(root: &Path, rel: &str) -> Result<PathBuf, String> {
+pub(super) fn inside_pack(root: &Path, rel: &str) -> Result<PathBuf, String> {
     use std::path::Component;
     let p = Path::new(rel);
     if p.is_absolute()
@@ -113,65 +117,28 @@ fn inside_pack(root: &Path, rel: &str) -> Result<PathBuf, String> {
     Ok(full)
 }
 
-impl Pack {
-    /// The default pack compiled into the binary. Like [`Pack::load`], it fails only when no
-    /// lesson loads (a bug in the build: a test checks the built-in pack).
-    pub fn builtin() -> Result<Pack, LoadError> {
-        usable(Pack::builtin_with_diagnostics())
-    }
-
-    /// The built-in pack and every problem found while loading it (warnings included).
-    pub fn builtin_with_diagnostics() -> (Pack, Vec<Diagnostic>) {
-        load(Origin::Builtin)
-    }
-
-    /// Loads a pack directory for students: lessons and directives with errors are left out,
-    /// so one broken chart does not lock a class out. It fails (with every problem) only when
-    /// no lesson loads, e.g. a missing or unparsable `pack.toml`. Use
-    /// [`Pack::load_with_diagnostics`] to show the problems, and `check` to find them all.
-    pub fn load(dir: &Path) -> Result<Pack, LoadError> {
-        usable(Pack::load_with_diagnostics(dir))
-    }
-
-    /// Like [`Pack::load`], but any error fails (for instructors' tools and tests).
-    pub fn load_strict(dir: &Path) -> Result<Pack, LoadError> {
-        let (p, d) = Pack::load_with_diagnostics(dir);
-        if has_errors(&d) {
-            Err(LoadError(d))
-        } else {
-            Ok(p)
-        }
-    }
-
-    /// Loads as much of a pack as possible, with every problem found (warnings included).
-    /// Lessons or directives with errors are left out of the pack.
-    pub fn load_with_diagnostics(dir: &Path) -> (Pack, Vec<Diagnostic>) {
-        load(Origin::Dir(dir))
-    }
-}
-
-fn usable((p, d): (Pack, Vec<Diagnostic>)) -> Result<Pack, LoadError> {
-    if p.lessons.is_empty() {
-        Err(LoadError(d))
-    } else {
-        Ok(p)
-    }
-}
-
 fn empty_pack(catalog: Catalog, dir: Option<PathBuf>) -> Pack {
     Pack {
         format_version: PACK_FORMAT_VERSION,
         id: String::new(),
+        version: String::new(),
         title: String::new(),
         author: String::new(),
         description: String::new(),
         lessons: Vec::new(),
         catalog,
         dir,
+        variants: None,
+        manifest_error: None,
+        unloaded: Vec::new(),
     }
 }
 
-fn load(origin: Origin) -> (Pack, Vec<Diagnostic>) {
+pub(super) fn load_manifest(
+    origin: &Origin,
+    variant: Option<&super::variant::Variant>,
+    manifest_text: Option<String>,
+) -> (Pack, Vec<Diagnostic>) {
     let mut out: Vec<Diagnostic> = Vec::new();
     let dir = match &origin {
         Origin::Builtin => None,
@@ -185,7 +152,7 @@ fn load(origin: Origin) -> (Pack, Vec<Diagnostic>) {
         }
     };
     let manifest = origin.display("pack.toml");
-    let text = match origin.read("pack.toml") {
+    let text = match manifest_text.map_or_else(|| origin.read("pack.toml"), Ok) {
         Ok(t) => t,
         Err(e) => {
             out.push(Diagnostic {
@@ -226,7 +193,9 @@ fn load(origin: Origin) -> (Pack, Vec<Diagnostic>) {
             "pack.toml lists no lessons: add `lessons = [\"01-intro.md\", ...]`",
         );
     }
-    // the pack's own models
+    // the pack's own models; those that do not load (file stem, first error's place) are
+    // the root cause of the lessons' "unknown model" errors, reported once
+    let mut broken_models: Vec<(String, String)> = Vec::new();
     if let Origin::Dir(root) = &origin {
         let (mdir, off) = match &raw.models {
             Some(m) => match inside_pack(root, m.get_ref()) {
@@ -252,6 +221,14 @@ fn load(origin: Origin) -> (Pack, Vec<Diagnostic>) {
                 );
             } else {
                 for e in catalog.add_dir(&mdir) {
+                    if let Some(first) = e.0.iter().find(|x| !x.warning) {
+                        let stem = Path::new(&first.file)
+                            .file_stem()
+                            .map(|s| s.to_string_lossy().into_owned())
+                            .unwrap_or_default();
+                        broken_models
+                            .push((stem, format!("{}:{}:{}", first.file, first.line, first.col)));
+                    }
                     d.out.extend(e.0);
                 }
             }
@@ -262,8 +239,20 @@ fn load(origin: Origin) -> (Pack, Vec<Diagnostic>) {
             "the built-in pack cannot have a models directory",
         );
     }
+    // per-student variants: validated against the models, then applied before the lessons
+    // are read (so everything computed from the models is the variant's)
+    let variants = raw.variants.as_ref().map(|v| {
+        for problem in v.get_ref().problems(&catalog) {
+            d.error(v.span().start, problem);
+        }
+        v.get_ref().clone()
+    });
+    if let Some(v) = variant {
+        super::variant::VariantSpec::apply(v, &mut catalog);
+    }
     // lessons
     let mut lessons = Vec::new();
+    let mut unloaded: Vec<super::Unloaded> = Vec::new();
     let mut files_seen: HashMap<String, usize> = HashMap::new();
     let mut ids_seen: HashMap<String, String> = HashMap::new();
     for f in &raw.lessons {
@@ -282,17 +271,33 @@ fn load(origin: Origin) -> (Pack, Vec<Diagnostic>) {
         let ltext = match origin.read(name) {
             Ok(t) => t,
             Err(e) => {
-                d.error(
-                    off,
-                    format!("lesson '{name}' is listed but its file is missing: {e}"),
-                );
+                let msg = format!("lesson '{name}' is listed but its file is missing: {e}");
+                unloaded.push(super::Unloaded {
+                    file: name.clone(),
+                    error: msg.clone(),
+                });
+                d.error(off, msg);
                 continue;
             }
         };
         let lfile = origin.display(name);
         let mut ld: Vec<Diagnostic> = Vec::new();
         let lesson = parse_lesson(&ltext, name, &lfile, &catalog, &mut ld);
+        for diag in &mut ld {
+            super::diagnose::explain_percent(diag, &ltext);
+        }
+        super::diagnose::root_cause_once(&mut ld, &broken_models);
+        let first_error = ld
+            .iter()
+            .find(|x| !x.warning)
+            .map(|x| format!("line {}:{}: {}", x.line, x.col, x.message));
         d.out.extend(ld);
+        if lesson.is_none() {
+            unloaded.push(super::Unloaded {
+                file: name.clone(),
+                error: first_error.unwrap_or_else(|| "it does not load".into()),
+            });
+        }
         if let Some((lesson, id_off)) = lesson {
             if let Some(other) = ids_seen.get(&lesson.id) {
                 let (line, col) = Source {
@@ -339,12 +344,19 @@ fn load(origin: Origin) -> (Pack, Vec<Diagnostic>) {
             .format_version
             .map_or(PACK_FORMAT_VERSION, |v| v.into_inner()),
         id: raw.id.map(|i| i.into_inner()).unwrap_or_default(),
+        version: raw.version.unwrap_or_else(|| match &origin {
+            Origin::Builtin => env!("CARGO_PKG_VERSION").to_string(),
+            Origin::Dir(_) => String::new(),
+        }),
         title: raw.title.unwrap_or_default(),
         author: raw.author.unwrap_or_default(),
         description: raw.description.unwrap_or_default(),
         lessons,
         catalog,
         dir,
+        variants,
+        manifest_error: None,
+        unloaded,
     };
     (pack, out)
 }

@@ -64,6 +64,9 @@ pub struct Live {
     pub show_poles: bool,
     /// The poles and root locus at the current values, computed while `show_poles`.
     pub poles: Option<super::poles::Poles>,
+    /// What a question of the page hides now (`"modes"`, `"peaks"`, `"metrics"`,
+    /// `"compare"`): set by the lesson screen, consulted by the renderers ([`Live::hides`]).
+    pub hidden: Vec<String>,
 }
 
 /// How many curves can be pinned.
@@ -108,9 +111,15 @@ impl Live {
             cursor: None,
             show_poles: false,
             poles: None,
+            hidden: Vec::new(),
         };
         live.solve_with(false, false);
         live
+    }
+
+    /// True while a question of the page hides `what` of this experiment (until answered).
+    pub fn hides(&self, what: &str) -> bool {
+        self.hidden.iter().any(|h| h == what)
     }
 
     /// Shows why the experiment cannot be computed, dropping any solve asked for.

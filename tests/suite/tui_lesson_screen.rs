@@ -116,14 +116,16 @@ fn every_chart_shows_its_numbers() {
                 for (w, h) in [(80, 24), (120, 40)] {
                     let text = screen_text(&app, w, h);
                     let at = format!("lesson {} page {} at {w}x{h}:\n{text}", li + 1, si + 1);
+                    // a question that predicts them hides them until it is answered
+                    let hidden = text.contains("hidden until you answer");
                     if is_series && compare {
-                        assert!(text.contains("vs passive"), "{at}");
+                        assert!(text.contains("vs passive") || hidden, "{at}");
                     } else if is_series {
-                        assert!(text.contains("pk"), "{at}");
+                        assert!(text.contains("pk") || hidden, "{at}");
                         series += 1;
                     }
                     if is_bode {
-                        assert!(text.contains("peak"), "{at}");
+                        assert!(text.contains("peak") || hidden, "{at}");
                     }
                 }
                 press(&mut app, "v");

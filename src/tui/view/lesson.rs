@@ -30,7 +30,7 @@ pub(super) fn lesson_view(app: &App, v: &LessonView, header: Rect, body: Rect, b
     ]))
     .render(header, buf);
     let side = v.live.is_some() || v.question.is_some();
-    let segments = crate::tui::screens::lesson::text_segments(&v.text, theme);
+    let segments = crate::tui::screens::lesson::text_segments(&v.shown_text(), theme);
     let live = v.live.as_ref().map(|x| &x.1);
     // beside the experiment only when there is one: a page with a question alone stacks the
     // question (its rows only) under the full-width text
@@ -320,7 +320,7 @@ fn question_lines(q: &QuestionState, theme: &Theme) -> Vec<Line<'static>> {
         q.question.prompt.clone(),
         theme.title(),
     ))];
-    let unit = &q.question.unit;
+    let unit = crate::tui::screens::lesson::unit_or_dimensionless(&q.question.unit);
     match &q.input {
         Some(t) => lines.push(Line::from(vec![
             Span::raw("answer: "),
@@ -328,7 +328,15 @@ fn question_lines(q: &QuestionState, theme: &Theme) -> Vec<Line<'static>> {
             Span::raw(format!(" {unit}   (Enter to check, Esc to cancel)")),
         ])),
         None => lines.push(Line::from(Span::styled(
-            format!("a: type your answer in {unit}   h: hint   x: show the answer"),
+            if q.question.design.is_some() {
+                "a: judge the design on the sliders   h: hint   x: show a design that meets it"
+                    .to_string()
+            } else if q.question.unit.is_empty() {
+                "a: type your answer (a dimensionless number)   h: hint   x: show the answer"
+                    .to_string()
+            } else {
+                format!("a: type your answer in {unit}   h: hint   x: show the answer")
+            },
             theme.dim(),
         ))),
     }

@@ -108,24 +108,39 @@ pub fn chart_least_height(live: &Live, width: u16) -> u16 {
 /// cursor's reading of every curve.
 pub fn under_chart_lines(live: &Live, theme: &Theme, width: u16) -> Vec<Line<'static>> {
     let mut lines = Vec::new();
+    // what a question of the page hides until it is answered (the cursor's reading too: it
+    // would read the hidden numbers off the curves)
+    let hidden = |what: &str| {
+        Line::from(Span::styled(
+            format!("{what}: hidden until you answer the question (a: answer, x: reveal)"),
+            theme.dim(),
+        ))
+    };
     match &live.result {
         Ok(Outcome::Series(s)) => {
             let page = current_page(live, s);
             match &live.comparison {
+                Some(_) if live.hides("compare") => lines.push(hidden("comparison")),
                 Some(c) => lines.extend(comparison_lines(c, theme)),
+                None if live.hides("metrics") => lines.push(hidden("metrics")),
                 None => lines.extend(metrics::series_lines(s, &page, theme, width)),
             }
-            if let Some(c) = live.cursor {
+            let concealed = live.hides("metrics") || live.hides("compare");
+            if let (Some(c), false) = (live.cursor, concealed) {
                 lines.push(cursor_line(live, s, &page, c, theme, width));
             }
         }
         Ok(Outcome::Bode(fr)) => {
-            lines.push(Line::from(Span::styled(
-                metrics::bode_text(fr),
-                theme.dim(),
-            )));
-            if let Some(c) = live.cursor {
-                lines.push(bode_cursor_line(live, fr, c, theme));
+            if live.hides("peaks") {
+                lines.push(hidden("peaks"));
+            } else {
+                lines.push(Line::from(Span::styled(
+                    metrics::bode_text(fr),
+                    theme.dim(),
+                )));
+                if let Some(c) = live.cursor {
+                    lines.push(bode_cursor_line(live, fr, c, theme));
+                }
             }
         }
         _ => {}
@@ -379,6 +394,14 @@ pub fn live_panel(
             } else {
                 chart::render(&part(BodePart::Magnitude), theme, chart_area, buf);
             }
+        }
+        Ok(Outcome::Modes(_)) if live.hides("modes") => {
+            Paragraph::new(Line::from(Span::styled(
+                "The modes table is hidden until you answer the question (a: answer, x: reveal).",
+                theme.dim(),
+            )))
+            .wrap(Wrap { trim: true })
+            .render(inner, buf);
         }
         Ok(Outcome::Modes(m)) => {
             modes::render(m, &live.geometry, live.mode, frame, theme, inner, buf);

@@ -10,6 +10,9 @@ use nalgebra::Complex;
 use std::f64::consts::TAU;
 use std::fmt;
 
+mod table;
+pub use table::{RoadTable, NODES_PER_WAVELENGTH};
+
 /// ISO 8608 classes A–H: geometric-mean displacement PSD at n0 = 0.1 cycle/m, in m³.
 pub const ISO8608_GD0: [f64; 8] = [
     16e-6, 64e-6, 256e-6, 1024e-6, 4096e-6, 16384e-6, 65536e-6, 262144e-6,
@@ -222,6 +225,8 @@ impl fmt::Display for RoadError {
     }
 }
 
+impl std::error::Error for RoadError {}
+
 /// The keys each kind takes (required first), for messages and `--help`.
 pub const KINDS: &[(&str, &[&str], &str)] = &[
     ("step", &["height", "at"], "step:height=0.05,at=0.5"),
@@ -371,6 +376,10 @@ pub struct RoadSet {
     profiles: Vec<Profile>,
     /// Independent random profiles for each lateral track (left/right wheels).
     track_profiles: Vec<Vec<Option<Profile>>>,
+    /// The random roads tabulated by [`RoadSet::tabulate`], and for each (profile, input) the
+    /// table it reads (the rear wheels read their track's table shifted by their delay).
+    tables: Vec<RoadTable>,
+    table_of: Vec<Vec<Option<usize>>>,
 }
 
 impl RoadSet {
@@ -429,23 +438,95 @@ impl RoadSet {
         Ok(RoadSet {
             routes,
             profiles: specs.iter().map(|s| s.profile.clone()).collect(),
+            table_of: vec![vec![None; inputs.len()]; specs.len()],
             track_profiles,
+            tables: Vec::new(),
         })
     }
 
-    /// Writes the road displacements at time `t` into `out` (one per input).
-    pub fn eval(&self, t: f64, out: &mut [f64]) {
-        for (i, r) in self.routes.iter().enumerate() {
-            out[i] = r
-                .iter()
-                .map(|(p, d)| {
-                    let prof = self.track_profiles[*p][i]
-                        .as_ref()
-                        .unwrap_or(&self.profiles[*p]);
-                    prof.value(t - d)
-                })
-                .sum();
+    /// Tabulates every random road once as height against distance ([`RoadTable`]) over the
+    /// distances the inputs reach for `t ∈ [t_min, t_max]` (each input at `speed·(t − delay)`):
+    /// one table per track, which the rear wheels read shifted. [`RoadSet::eval`] then reads
+    /// the tables (within [`RoadTable::error_bound`] of the cosine sums) and falls back to the
+    /// sums outside them.
+    pub fn tabulate(&mut self, t_min: f64, t_max: f64) {
+        self.tables.clear();
+        let mut roads: Vec<(RandomRoad, f64, f64)> = Vec::new();
+        for (i, routes) in self.routes.iter().enumerate() {
+            for &(pi, d) in routes {
+                let prof = self.track_profiles[pi][i]
+                    .as_ref()
+                    .unwrap_or(&self.profiles[pi]);
+                let Profile::Random(r) = prof else { continue };
+                let (lo, hi) = (r.speed * (t_min - d), r.speed * (t_max - d));
+                let (lo, hi) = (lo.min(hi), lo.max(hi));
+                let slot = match roads.iter().position(|(q, _, _)| q == r) {
+                    Some(k) => {
+                        roads[k].1 = roads[k].1.min(lo);
+                        roads[k].2 = roads[k].2.max(hi);
+                        k
+                    }
+                    None => {
+                        roads.push((r.clone(), lo, hi));
+                        roads.len() - 1
+                    }
+                };
+                self.table_of[pi][i] = Some(slot);
+            }
         }
+        self.tables = roads
+            .iter()
+            .map(|(r, lo, hi)| RoadTable::new(r, *lo, *hi))
+            .collect();
+    }
+
+    /// Writes the road displacements at time `t` into `out` (one per input). A profile that
+    /// reaches several inputs with the same delay and track (a sine or a step on every wheel,
+    /// a random road on both wheels of an axle's track) is evaluated once.
+    pub fn eval(&self, t: f64, out: &mut [f64]) {
+        // (profile, delay, input whose track profile it uses or usize::MAX, value), this call
+        let mut seen: [(usize, f64, usize, f64); 8] = [(usize::MAX, 0.0, 0, 0.0); 8];
+        let mut n_seen = 0;
+        for (i, r) in self.routes.iter().enumerate() {
+            let mut sum = 0.0;
+            for &(p, d) in r {
+                let own = if self.track_profiles[p][i].is_some() {
+                    i
+                } else {
+                    usize::MAX
+                };
+                let hit = seen[..n_seen]
+                    .iter()
+                    .find(|s| s.0 == p && s.1 == d && s.2 == own && own == usize::MAX);
+                let v = match hit {
+                    Some(s) => s.3,
+                    None => {
+                        let v = self.value_of(p, i, t - d);
+                        if n_seen < seen.len() {
+                            seen[n_seen] = (p, d, own, v);
+                            n_seen += 1;
+                        }
+                        v
+                    }
+                };
+                sum += v;
+            }
+            out[i] = sum;
+        }
+    }
+
+    /// Profile `p` as input `i` sees it at (delayed) time `t`: its track's table when tabulated,
+    /// else the profile itself.
+    fn value_of(&self, p: usize, i: usize, t: f64) -> f64 {
+        let prof = self.track_profiles[p][i]
+            .as_ref()
+            .unwrap_or(&self.profiles[p]);
+        if let (Some(k), Profile::Random(road)) = (self.table_of[p][i], prof) {
+            if let Some(z) = self.tables.get(k).and_then(|tb| tb.at(road.speed * t)) {
+                return z;
+            }
+        }
+        prof.value(t)
     }
 
     /// The largest displacement any profile reaches, m.
