@@ -152,6 +152,28 @@ fn comparison_rows(
     Ok(rows)
 }
 
+/// `y(t)` sampled at `t` and interpolated linearly at each of `at` (held at the ends).
+fn resample(t: &[f64], y: &[f64], at: &[f64]) -> Vec<f64> {
+    let n = t.len().min(y.len());
+    if n == 0 {
+        return vec![0.0; at.len()];
+    }
+    at.iter()
+        .map(|&x| {
+            let k = t[..n].partition_point(|v| *v < x);
+            if k == 0 {
+                y[0]
+            } else if k >= n {
+                y[n - 1]
+            } else {
+                let (t0, t1) = (t[k - 1], t[k]);
+                let u = if t1 > t0 { (x - t0) / (t1 - t0) } else { 0.0 };
+                y[k - 1] + u * (y[k] - y[k - 1])
+            }
+        })
+        .collect()
+}
+
 /// Merges overlaid runs into one time response: each output is renamed `name (label)`;
 /// a run that fails becomes a warning, so the others still show.
 fn merge_runs(runs: Vec<(String, Result<Outcome, String>)>) -> Result<Series, String> {
@@ -168,18 +190,21 @@ fn merge_runs(runs: Vec<(String, Result<Outcome, String>)>) -> Result<Series, St
                     final_values: Vec::new(),
                     ..s.clone()
                 });
-                if s.t.len() > m.t.len() {
-                    m.t = s.t.clone();
-                }
+                // one time axis for all: the first run's; a run sampled at other times (an
+                // adaptive rk45 fallback) is interpolated onto it
+                let same = s.t == m.t;
+                let on_axis = |y: Vec<f64>| if same { y } else { resample(&s.t, &y, &m.t) };
                 for ((name, unit, y), f) in s.outputs.into_iter().zip(s.final_values) {
+                    let y = on_axis(y);
                     m.outputs.push((format!("{name} ({label})"), unit, y));
                     m.final_values.push(f);
                 }
-                m.forces.extend(
-                    s.forces
-                        .into_iter()
-                        .map(|(n, f)| (format!("{n} ({label})"), f)),
-                );
+                let forces: Vec<(String, Vec<f64>)> = s
+                    .forces
+                    .into_iter()
+                    .map(|(n, f)| (format!("{n} ({label})"), on_axis(f)))
+                    .collect();
+                m.forces.extend(forces);
             }
             Ok(_) => warnings.push(format!("{label}: not a time response")),
             Err(e) => warnings.push(format!("{label}: {e}")),

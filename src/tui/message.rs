@@ -30,6 +30,16 @@ pub enum Message {
     ZoomOut,
     NextMode,
     PrevMode,
+    /// Pin the current curves (with the slider values in the legend).
+    Pin,
+    /// Drop every pinned curve.
+    Unpin,
+    /// Move the reading cursor by this fraction of the chart's x range.
+    Cursor(f64),
+    /// Hide the reading cursor.
+    CursorOff,
+    /// Show the poles in the complex plane instead of the chart, or back.
+    TogglePoles,
     /// An animation tick (~20 per second while something moves).
     Tick,
     /// Pack home: open the selected lesson (at the step the student left) or sandbox.
@@ -38,6 +48,9 @@ pub enum Message {
     PrevStep,
     ScrollDown,
     ScrollUp,
+    /// Scroll the page's equations and matrices sideways.
+    ScrollRight,
+    ScrollLeft,
     /// Folds the lesson text away (or back) so the experiment gets the room.
     FoldText,
     /// The next question of the page.

@@ -17,10 +17,12 @@
 pub mod app;
 pub mod background;
 pub mod input;
+pub mod keymap;
 pub mod keys;
 pub mod live;
 pub mod markdown;
 pub mod message;
+pub mod poles;
 mod restore;
 pub mod screens;
 pub mod session;

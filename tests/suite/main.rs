@@ -51,6 +51,7 @@ mod terminal_frictions;
 mod tmux;
 mod tui_background;
 mod tui_e2e;
+mod tui_lesson_screen;
 mod tui_restore_e2e;
 mod tui_session;
 mod tui_snapshots;
