@@ -389,7 +389,7 @@ fn lab(
 
 fn human(d: Duration) -> String {
     let s = d.as_secs();
-    if s >= 120 && s % 60 == 0 {
+    if s >= 120 && s.is_multiple_of(60) {
         format!("{} minutes", s / 60)
     } else {
         format!("{s} s")
