@@ -155,7 +155,16 @@ fn data_dir(data: Option<&Path>) -> Result<PathBuf, String> {
 /// `serve`: runs until SIGTERM / SIGINT.
 pub fn serve(opts: Options) -> Result<(), String> {
     let data = data_dir(opts.data.as_deref())?;
-    std::fs::create_dir_all(&data).map_err(|e| format!("cannot create {}: {e}", data.display()))?;
+    if !data.exists() {
+        std::fs::create_dir_all(&data)
+            .map_err(|e| format!("cannot create {}: {e}", data.display()))?;
+        // the host key, the students' progress and addresses: for the server's user only
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            let _ = std::fs::set_permissions(&data, std::fs::Permissions::from_mode(0o700));
+        }
+    }
     let roster_path = opts
         .roster
         .clone()

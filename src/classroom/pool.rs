@@ -181,3 +181,50 @@ fn work(shared: &Shared) {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::time::Duration;
+
+    fn job(panel: u64, generation: u64) -> Job {
+        Job {
+            panel,
+            generation,
+            runs: Vec::new(),
+            compare: false,
+            keep_ghost: false,
+            clamp_page: false,
+        }
+    }
+
+    /// A held key: many jobs of one panel; the newest is always solved and nothing older
+    /// arrives after it. Another session's job is solved too.
+    #[test]
+    fn coalesces_a_panel_and_serves_every_session() {
+        let pool = Pool::start(1).expect("pool");
+        let (tx, rx) = mpsc::channel();
+        for g in 1..=50 {
+            pool.submit(1, job(7, g), tx.clone());
+        }
+        let (tx2, rx2) = mpsc::channel();
+        pool.submit(2, job(8, 1), tx2);
+        let mut last = 0;
+        loop {
+            let d = rx.recv_timeout(Duration::from_secs(30)).expect("a result");
+            assert!(d.generation > last, "results arrive newest last");
+            last = d.generation;
+            if last == 50 {
+                break;
+            }
+        }
+        assert_eq!(
+            rx2.recv_timeout(Duration::from_secs(30))
+                .expect("session 2")
+                .panel,
+            8
+        );
+        assert!(rx.recv_timeout(Duration::from_millis(50)).is_err());
+        assert_eq!(pool.waiting(), 0);
+    }
+}

@@ -395,3 +395,28 @@ fn human(d: Duration) -> String {
         format!("{s} s")
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A slow client: once the queue is full every waiting frame is stale and dropped, later
+    /// diffs are dropped too, and the repaint that follows starts a clean queue.
+    #[test]
+    fn a_full_outbox_drops_stale_frames_until_a_repaint() {
+        let out = Outbox::default();
+        for i in 0..MAX_FRAMES {
+            out.push(vec![b'a' + i as u8]);
+        }
+        assert!(!out.take_dropped());
+        out.push(b"one too many".to_vec());
+        assert!(out.take_dropped(), "a full queue asks for a repaint");
+        out.push(b"a diff against a screen the client never saw".to_vec());
+        assert_eq!(out.pop().0, b"", "the stale frames are gone");
+        out.push_repaint(b"CLEAR".to_vec());
+        out.push(b"FULL FRAME".to_vec());
+        assert!(!out.take_dropped());
+        assert_eq!(out.pop().0, b"CLEARFULL FRAME");
+        assert_eq!(out.dropped_total(), MAX_FRAMES as u64 + 1);
+    }
+}
