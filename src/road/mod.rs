@@ -378,7 +378,7 @@ pub struct RoadSet {
     track_profiles: Vec<Vec<Option<Profile>>>,
     /// The random roads tabulated by [`RoadSet::tabulate`], and for each (profile, input) the
     /// table it reads (the rear wheels read their track's table shifted by their delay).
-    tables: Vec<RoadTable>,
+    tables: Vec<(RandomRoad, std::sync::Arc<RoadTable>)>,
     table_of: Vec<Vec<Option<usize>>>,
 }
 
@@ -448,9 +448,10 @@ impl RoadSet {
     /// distances the inputs reach for `t ∈ [t_min, t_max]` (each input at `speed·(t − delay)`):
     /// one table per track, which the rear wheels read shifted. [`RoadSet::eval`] then reads
     /// the tables (within [`RoadTable::error_bound`] of the cosine sums) and falls back to the
-    /// sums outside them.
-    pub fn tabulate(&mut self, t_min: f64, t_max: f64) {
-        self.tables.clear();
+    /// sums outside them. A table of `previous` for the same road (class, speed, seed) that
+    /// covers the distances is shared instead of rebuilt; new tables reach 2 m further back and
+    /// 0.5 m further on, so that a change of wheelbase or axle position keeps them.
+    pub fn tabulate(&mut self, t_min: f64, t_max: f64, previous: Option<&RoadSet>) {
         let mut roads: Vec<(RandomRoad, f64, f64)> = Vec::new();
         for (i, routes) in self.routes.iter().enumerate() {
             for &(pi, d) in routes {
@@ -474,34 +475,69 @@ impl RoadSet {
                 self.table_of[pi][i] = Some(slot);
             }
         }
+        let old: &[(RandomRoad, std::sync::Arc<RoadTable>)] =
+            previous.map_or(&[], |p| p.tables.as_slice());
         self.tables = roads
-            .iter()
-            .map(|(r, lo, hi)| RoadTable::new(r, *lo, *hi))
+            .into_iter()
+            .map(|(r, lo, hi)| {
+                let kept = old
+                    .iter()
+                    .find(|(q, tb)| *q == r && tb.covers(lo, hi))
+                    .map(|(_, tb)| tb.clone());
+                let table = kept
+                    .unwrap_or_else(|| std::sync::Arc::new(RoadTable::new(&r, lo - 2.0, hi + 0.5)));
+                (r, table)
+            })
             .collect();
     }
 
-    /// Writes the road displacements at time `t` into `out` (one per input).
+    /// Writes the road displacements at time `t` into `out` (one per input). A profile that
+    /// reaches several inputs with the same delay and track (a sine or a step on every wheel,
+    /// a random road on both wheels of an axle's track) is evaluated once.
     pub fn eval(&self, t: f64, out: &mut [f64]) {
+        // (profile, delay, input whose track profile it uses or usize::MAX, value), this call
+        let mut seen: [(usize, f64, usize, f64); 8] = [(usize::MAX, 0.0, 0, 0.0); 8];
+        let mut n_seen = 0;
         for (i, r) in self.routes.iter().enumerate() {
-            out[i] = r
-                .iter()
-                .map(|(p, d)| {
-                    let prof = self.track_profiles[*p][i]
-                        .as_ref()
-                        .unwrap_or(&self.profiles[*p]);
-                    if let (Some(k), Profile::Random(road)) = (self.table_of[*p][i], prof) {
-                        if let Some(z) = self
-                            .tables
-                            .get(k)
-                            .and_then(|tb| tb.at(road.speed * (t - d)))
-                        {
-                            return z;
+            let mut sum = 0.0;
+            for &(p, d) in r {
+                let own = if self.track_profiles[p][i].is_some() {
+                    i
+                } else {
+                    usize::MAX
+                };
+                let hit = seen[..n_seen]
+                    .iter()
+                    .find(|s| s.0 == p && s.1 == d && s.2 == own && own == usize::MAX);
+                let v = match hit {
+                    Some(s) => s.3,
+                    None => {
+                        let v = self.value_of(p, i, t - d);
+                        if n_seen < seen.len() {
+                            seen[n_seen] = (p, d, own, v);
+                            n_seen += 1;
                         }
+                        v
                     }
-                    prof.value(t - d)
-                })
-                .sum();
+                };
+                sum += v;
+            }
+            out[i] = sum;
         }
+    }
+
+    /// Profile `p` as input `i` sees it at (delayed) time `t`: its track's table when tabulated,
+    /// else the profile itself.
+    fn value_of(&self, p: usize, i: usize, t: f64) -> f64 {
+        let prof = self.track_profiles[p][i]
+            .as_ref()
+            .unwrap_or(&self.profiles[p]);
+        if let (Some(k), Profile::Random(road)) = (self.table_of[p][i], prof) {
+            if let Some(z) = self.tables.get(k).and_then(|tb| tb.1.at(road.speed * t)) {
+                return z;
+            }
+        }
+        prof.value(t)
     }
 
     /// The largest displacement any profile reaches, m.
@@ -554,63 +590,4 @@ impl RoadSet {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn parses_targets_and_kinds() {
-        let s = RoadSpec::parse("front=step:height=1,at=0").unwrap();
-        assert_eq!(s.target.as_deref(), Some("front"));
-        assert_eq!(
-            s.profile,
-            Profile::Step {
-                height: 1.0,
-                at: 0.0
-            }
-        );
-        let s = RoadSpec::parse("sine:amplitude=0.05,freq=1").unwrap();
-        assert_eq!(s.target, None);
-        assert!(RoadSpec::parse("stpe:height=1")
-            .unwrap_err()
-            .0
-            .contains("unknown road kind"));
-        assert!(RoadSpec::parse("step:hieght=1")
-            .unwrap_err()
-            .0
-            .contains("did you mean 'height'"));
-        assert!(RoadSpec::parse("step:height=abc").is_err());
-        assert!(RoadSpec::parse("random:class=Z").is_err());
-    }
-
-    #[test]
-    fn rear_input_is_delayed_by_wheelbase_over_speed() {
-        let spec = RoadSpec::parse("bump:height=0.1,length=1,speed=10,at=0").unwrap();
-        let set = RoadSet::new(
-            &[spec],
-            &["front".into(), "rear".into()],
-            &[1.3, -1.2],
-            &[0.0, 0.0],
-        )
-        .unwrap();
-        let mut out = [0.0; 2];
-        // front peak at s = 0.5 m → t = 0.05 s; rear 2.5 m later → t = 0.3 s
-        set.eval(0.05, &mut out);
-        assert!((out[0] - 0.1).abs() < 1e-12 && out[1] == 0.0);
-        set.eval(0.3, &mut out);
-        assert!((out[1] - 0.1).abs() < 1e-12 && out[0] == 0.0);
-    }
-
-    #[test]
-    fn random_road_variance_matches_iso8608_integral() {
-        // ∫ Gd0 (n/n0)^-2 dn over [n1, n2] = Gd0 n0² (1/n1 − 1/n2); class C, Gd0 = 256e-6 m³.
-        let r = RandomRoad::new(2, 20.0, 7);
-        let expected = 256e-6 * 0.01 * (1.0 / 0.011 - 1.0 / 2.83);
-        let rel = (r.variance() - expected).abs() / expected;
-        assert!(rel < 1e-3, "variance {} vs {expected}", r.variance());
-        // same seed, same profile
-        assert_eq!(
-            r.at_distance(12.3),
-            RandomRoad::new(2, 20.0, 7).at_distance(12.3)
-        );
-    }
-}
+mod tests;
