@@ -52,40 +52,12 @@ fn main() {
 
 /// `suspension-lab lab MODEL`: the terminal sandbox.
 fn lab(catalog: &Catalog, model: &str, set: &[String]) -> i32 {
-    let model = match catalog.resolve(model) {
-        Ok(m) => m,
-        Err(e) => {
-            eprintln!(
-                "error: {}",
-                suspension_lab::report::sanitize(&e.to_string())
-            );
-            return 1;
-        }
-    };
-    let overrides = match cli::parse_assignments(set, "--set") {
-        Ok(o) => o,
-        Err(e) => {
-            eprintln!(
-                "error: {}",
-                suspension_lab::report::sanitize(&e.to_string())
-            );
-            return 1;
-        }
-    };
-    if let Err(why) = terminal_check() {
-        eprintln!("error: the lab needs a terminal: {why}");
-        return 1;
-    }
-    match suspension_lab::tui::run_lab(model, &overrides) {
-        Ok(()) => 0,
-        Err(e) => {
-            eprintln!(
-                "error: {}",
-                suspension_lab::report::sanitize(&e.to_string())
-            );
-            1
-        }
-    }
+    exit_code((|| {
+        let model = catalog.resolve(model).map_err(|e| e.to_string())?;
+        let overrides = cli::parse_assignments(set, "--set").map_err(|e| e.to_string())?;
+        terminal_check().map_err(|why| format!("the lab needs a terminal: {why}"))?;
+        suspension_lab::tui::run_lab(model, &overrides).map_err(|e| e.to_string())
+    })())
 }
 
 /// `suspension-lab [--pack DIR]`: the lessons in the terminal.
@@ -94,34 +66,29 @@ fn home(
     progress: Option<&std::path::Path>,
     student: Option<&str>,
 ) -> i32 {
-    let pack = match pack {
-        Some(dir) => suspension_lab::lesson::Pack::load(dir),
-        None => suspension_lab::lesson::Pack::builtin(),
-    };
-    let pack = match pack {
-        Ok(p) => p,
-        Err(e) => {
-            eprintln!(
-                "error: {}",
-                suspension_lab::report::sanitize(&e.to_string())
-            );
-            return 1;
+    exit_code((|| {
+        let pack = match pack {
+            Some(dir) => suspension_lab::lesson::Pack::load(dir),
+            None => suspension_lab::lesson::Pack::builtin(),
         }
-    };
-    if let Err(why) = terminal_check() {
-        eprintln!("error: the lessons need a terminal: {why}; see `suspension-lab --help`");
-        return 1;
-    }
-    let store = suspension_lab::progress::FileStore::locate(progress).map(|s| {
-        std::sync::Arc::new(s) as std::sync::Arc<dyn suspension_lab::progress::ProgressStore>
-    });
-    match suspension_lab::tui::run_home(pack, store, &cli::student_id(student)) {
+        .map_err(|e| e.to_string())?;
+        terminal_check().map_err(|why| {
+            format!("the lessons need a terminal: {why}; see `suspension-lab --help`")
+        })?;
+        let store = suspension_lab::progress::FileStore::locate(progress).map(|s| {
+            std::sync::Arc::new(s) as std::sync::Arc<dyn suspension_lab::progress::ProgressStore>
+        });
+        suspension_lab::tui::run_home(pack, store, &cli::student_id(student))
+            .map_err(|e| e.to_string())
+    })())
+}
+
+/// 0, or 1 after printing the error (control characters made visible) on stderr.
+fn exit_code(r: Result<(), String>) -> i32 {
+    match r {
         Ok(()) => 0,
         Err(e) => {
-            eprintln!(
-                "error: {}",
-                suspension_lab::report::sanitize(&e.to_string())
-            );
+            eprintln!("error: {}", suspension_lab::report::sanitize(&e));
             1
         }
     }

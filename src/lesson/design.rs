@@ -236,18 +236,26 @@ pub fn judged_at(values: &Values) -> std::collections::BTreeMap<String, f64> {
         .collect()
 }
 
-/// The one place a judged design is recorded in a student's progress: an attempt, right when
-/// the design meets the specification. When the event log lands, a pass becomes
-/// `progress.record_design_passed(lesson, question, judged_at(values))`.
+/// The one place a judged design is recorded in a student's progress: every judgement is an
+/// attempt (its value the design as "kd = 2500 N·s/m, ..."), and a pass is also a
+/// `design_passed` event with the values it was judged at.
 pub fn record(
     progress: &mut super::progress::Progress,
+    q: &Question,
     lesson: &str,
-    question: &str,
     verdict: &Verdict,
     values: &Values,
 ) {
-    let _at = judged_at(values);
-    progress.record_attempt(lesson, question, verdict.passed());
+    let grade = if verdict.passed() {
+        "design_passed"
+    } else {
+        "design_failed"
+    };
+    let typed = q.describe_values(values);
+    progress.record_answer(lesson, &q.id, &typed, verdict.passed(), grade);
+    if verdict.passed() {
+        progress.record_design_passed(lesson, &q.id, judged_at(values));
+    }
 }
 
 /// What `check` finds on one page about hiding and design questions, as (line, message):

@@ -388,6 +388,10 @@ fn the_bus_specification_is_judged_on_the_students_gains() {
     let qp = &app.progress.lessons["pid"].questions["bus-specification"];
     assert_eq!(qp.attempts, 2);
     assert!(qp.correct);
+    // the progress record keeps the design that passed, at the values it was judged at
+    let design = qp.design.as_ref().expect("the passed design is recorded");
+    assert_eq!(design.get("kd"), Some(&2500.0));
+    assert_eq!(design.get("kp"), Some(&0.0));
 }
 
 #[test]

@@ -91,11 +91,9 @@ pub(super) fn slider(
                 d.error(
                     off,
                     format!(
-                        "slider range {} .. {} for '{name}' is outside the parameter's bounds {} .. {} in model '{}'",
-                        crate::fmt_num(a),
-                        crate::fmt_num(b),
-                        crate::fmt_num(p.min),
-                        crate::fmt_num(p.max),
+                        "slider range {} for '{name}' is outside the parameter's bounds {} in model '{}'",
+                        range(a, b),
+                        range(p.min, p.max),
                         model.id
                     ),
                 );
@@ -226,10 +224,9 @@ pub(super) fn slider(
         d.warn(
             off,
             format!(
-                "slider '{name}' starts at {} which is outside its range {} .. {}; it will start at the nearest end",
+                "slider '{name}' starts at {} which is outside its range {}; it will start at the nearest end",
                 crate::fmt_num(value),
-                crate::fmt_num(min),
-                crate::fmt_num(max)
+                range(min, max)
             ),
         );
     }
@@ -242,4 +239,9 @@ pub(super) fn slider(
         step,
         value: value.clamp(min, max),
     })
+}
+
+/// "500 .. 4000", as messages print a range.
+fn range(a: f64, b: f64) -> String {
+    format!("{} .. {}", crate::fmt_num(a), crate::fmt_num(b))
 }

@@ -443,8 +443,13 @@ fn update_page(app: &mut App, msg: Message) {
                     if verdict.passed() {
                         q.revealed = true;
                     }
-                    let qid = q.question.id.clone();
-                    crate::lesson::design::record(&mut app.progress, &id, &qid, &verdict, &values);
+                    crate::lesson::design::record(
+                        &mut app.progress,
+                        &q.question,
+                        &id,
+                        &verdict,
+                        &values,
+                    );
                     app.save();
                 } else {
                     q.input = Some(String::new());
