@@ -111,6 +111,14 @@ pub(super) fn question(
     let prompt = expand(&prompt, "prompt", d);
     let hints: Vec<String> = raw.hints.iter().map(|h| expand(h, "hints", d)).collect();
     let explanation = expand(raw.explanation.as_deref().unwrap_or(""), "explanation", d);
+    // a design question's "answer" is its specification, as `check --answers` lists it
+    let answer_text = match &design {
+        Some(d) => {
+            let reqs: Vec<&str> = d.requirements.iter().map(|r| r.text.as_str()).collect();
+            format!("design: {}", reqs.join("; "))
+        }
+        None => answer_text,
+    };
     Some(Question {
         id,
         prompt,
