@@ -141,16 +141,22 @@ fn pct(x: f64) -> String {
 pub(super) fn run(
     globals: &Globals,
     inputs: &[PathBuf],
+    class: (Option<&Path>, Option<&str>),
     format: (bool, bool),
     summary: bool,
     out: &mut dyn Write,
     err: &mut dyn Write,
 ) -> Result<(), Failure> {
     let (csv, json) = format;
-    if inputs.is_empty() {
-        return fail("give the progress files or directories to grade, e.g. `suspension-lab grades submissions/`");
-    }
-    let (records, errors) = read_records(inputs);
+    let (records, errors) = if class.0.is_some() || class.1.is_some() {
+        // the classroom server's database (`serve --data DIR` / `--database URL`)
+        (crate::classroom::records(class.0, class.1)?, Vec::new())
+    } else {
+        if inputs.is_empty() {
+            return fail("give the progress files or directories to grade, e.g. `suspension-lab grades submissions/`");
+        }
+        read_records(inputs)
+    };
     let rows = grades::rows(&records, &known(globals));
     let (header, cells, value): (Vec<&str>, Vec<Vec<String>>, serde_json::Value) = if summary {
         let s = grades::summary(&rows);
