@@ -308,7 +308,17 @@ impl Experiment {
         // step, so a step at t = 0 is a step from this state, as MATLAB's step(G)). The
         // initial conditions given are x(0⁻); a random road adds its stationary state.
         let sines = cache.set.sinusoids();
+        // the adaptive solver also ends a step where a bump, sine or chirp starts or ends
+        // (`Profile::breakpoints`); the others split at the jumps only
         let jumps = cache.set.jumps();
+        let breaks = cache.set.breakpoints();
+        let stops = |m: Method| {
+            if m == Method::Rk45 {
+                breaks.clone()
+            } else {
+                jumps.clone()
+            }
+        };
         let mut warnings = Vec::new();
         let solver = s.method.solver();
         let mut method_used = s.method;
@@ -321,7 +331,7 @@ impl Experiment {
                 };
                 let sys = WithJumps {
                     sys: &plant,
-                    jumps: jumps.clone(),
+                    jumps: stops(s.method),
                 };
                 let x0 = &x0 + stationary_state(&ss.a, &ss.b, &sines)?;
                 if s.method == Method::Exact {
@@ -356,7 +366,7 @@ impl Experiment {
                 })?;
                 let sys = WithJumps {
                     sys: cl.dynamics(),
-                    jumps: jumps.clone(),
+                    jumps: stops(s.method),
                 };
                 // the stationary state of the loop actually simulated (controller states too)
                 let mut x0 = cl.x0(&x0);
@@ -393,6 +403,10 @@ impl Experiment {
                             // rk45 (and say so)
                             warnings.push(msg);
                             method_used = Method::Rk45;
+                            let sys = WithJumps {
+                                sys: cl.dynamics(),
+                                jumps: stops(method_used),
+                            };
                             let traj = method_used
                                 .solver()
                                 .solve(&sys, &x0, s.dt, s.t_end)

@@ -186,6 +186,23 @@ impl Profile {
         }
     }
 
+    /// Times at which the profile starts, ends or jumps, s: [`Profile::jumps`] and the edges of
+    /// a bump (`at`, `at + L/speed`), the start of a sine or chirp. The adaptive solver ends a
+    /// step at each, so that it cannot step over a short input: from rest before a bump the
+    /// right-hand side is zero, the error estimate is zero and the step grows fivefold a step,
+    /// past a 50 ms bump whose stages it never samples.
+    pub fn breakpoints(&self) -> Vec<f64> {
+        let mut out = self.jumps();
+        match self {
+            Profile::Bump {
+                length, speed, at, ..
+            } if *speed > 0.0 => out.extend([*at, at + length / speed]),
+            Profile::Sine { at, .. } | Profile::Chirp { at, .. } => out.push(*at),
+            _ => {}
+        }
+        out
+    }
+
     /// The driving speed of a profile that is driven over, m/s.
     pub fn speed(&self) -> Option<f64> {
         match self {
@@ -547,11 +564,21 @@ impl RoadSet {
 
     /// The times at which some input jumps (road steps, chirp ends, with their delays), s.
     pub fn jumps(&self) -> Vec<f64> {
+        self.times(Profile::jumps)
+    }
+
+    /// [`Profile::breakpoints`] of every input, with their delays, s: where the adaptive
+    /// solver ends a step.
+    pub fn breakpoints(&self) -> Vec<f64> {
+        self.times(Profile::breakpoints)
+    }
+
+    fn times(&self, of: fn(&Profile) -> Vec<f64>) -> Vec<f64> {
         let mut out: Vec<f64> = self
             .routes
             .iter()
             .flatten()
-            .flat_map(|(p, d)| self.profiles[*p].jumps().into_iter().map(move |t| t + d))
+            .flat_map(|(p, d)| of(&self.profiles[*p]).into_iter().map(move |t| t + d))
             .collect();
         out.sort_by(f64::total_cmp);
         out.dedup();

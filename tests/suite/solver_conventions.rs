@@ -264,6 +264,51 @@ fn bump_with_first_order_hold_matches_the_continuous_response() {
     assert!(zw > 5e-4 && zb > 5e-5, "ZOH error body {zb}, wheel {zw}");
 }
 
+/// The adaptive solver from rest must not step over a bump: before it the right-hand side is
+/// zero, so the error estimate is zero and the step grows fivefold a step; without breakpoints
+/// at the bump's edges it stepped from 0.16 s to past the bump (0.2 to 0.25 s) and drew a flat
+/// zero response (found on lesson 7's PID page, where the saturated loop runs on rk45).
+#[test]
+fn rk45_does_not_step_over_a_bump() {
+    let mut sim = step_sim(BUMP, 1.0, None);
+    sim.outputs = vec!["body".into(), "wheel".into()];
+    sim.method = solve::Method::Rk45;
+    let s = run(builtin("quarter-car"), sim);
+    let (eb, ew) = bump_error(s.output("body").unwrap(), s.output("wheel").unwrap(), 1e-3);
+    // rtol 1e-6, atol 1e-9 on a response of 8 mm (body) and 48 mm (wheel)
+    assert!(eb < 1e-6 && ew < 1e-6, "rk45 error body {eb}, wheel {ew}");
+
+    // a 5 ms bump (0.1 m at 20 m/s) at 1 s, and the saturating PID loop of lesson 7 over the
+    // 0.5 m bump: rk45 against rk4 at a tenth of the time step
+    for (road, controller) in [
+        ("bump:height=0.05,length=0.1,speed=20,at=1", None),
+        (
+            "bump:height=0.05,length=0.5,speed=10,at=0.5",
+            Some("pid:output=travel,actuator=u,kp=0,ki=0,kd=3000"),
+        ),
+    ] {
+        let peak = |method, dt| {
+            let mut sim = step_sim(road, 3.0, controller);
+            sim.method = method;
+            sim.dt = dt;
+            let s = run(builtin("quarter-car"), sim);
+            s.output("body")
+                .unwrap()
+                .iter()
+                .fold(0.0f64, |m, v| m.max(v.abs()))
+        };
+        let (a, b) = (
+            peak(solve::Method::Rk45, 1e-3),
+            peak(solve::Method::Rk4, 1e-4),
+        );
+        assert!(b > 1e-4, "{road}: the reference moves ({b})");
+        assert!(
+            (a - b).abs() <= 1e-3 * b,
+            "{road}: rk45 peak {a} vs rk4 {b}"
+        );
+    }
+}
+
 #[test]
 fn first_order_hold_error_is_second_order_in_dt() {
     // against a very fine exact run (dt = 0.05 ms), at common samples
