@@ -12,13 +12,14 @@
 //! The async runtime only moves bytes; everything that blocks (a solve, a database commit,
 //! drawing a frame) runs on the session threads or the pool.
 
+mod conn;
 pub mod hostkey;
 pub mod log;
 pub mod pool;
 pub mod postgres;
 pub mod roster;
 pub mod session;
-pub mod ssh;
+mod ssh;
 pub mod store;
 
 use std::collections::HashMap;
