@@ -136,6 +136,38 @@ fn every_chart_shows_its_numbers() {
     assert!(series > 10);
 }
 
+/// A chart that declares no sliders draws no empty Sliders box (lesson 5 page 4, lesson 8
+/// page 4): its two rows go to the chart and the text.
+#[test]
+fn a_chart_without_sliders_has_no_sliders_box() {
+    let pack = Pack::builtin().expect("pack");
+    let mut checked = 0;
+    for (li, l) in pack.lessons.iter().enumerate() {
+        let mut app = home();
+        press(&mut app, &format!("{}<Enter>", "<Down>".repeat(li)));
+        for si in 0..l.steps.len() {
+            if lives_on_page(&app) == 1 {
+                if let Some(live) = app.live() {
+                    if live.sliders.is_empty() && live.message.is_none() {
+                        for (w, h) in [(80, 24), (120, 40)] {
+                            let text = screen_text(&app, w, h);
+                            assert!(
+                                !text.contains("┌ Sliders"),
+                                "lesson {} page {} at {w}x{h}:\n{text}",
+                                li + 1,
+                                si + 1
+                            );
+                            checked += 1;
+                        }
+                    }
+                }
+            }
+            press(&mut app, "n");
+        }
+    }
+    assert!(checked >= 4, "{checked} pages checked");
+}
+
 /// The sandbox's step response: `P` pins the curve with its slider values, and the pinned
 /// curve is drawn with its tag after the slider moves; `U` drops it.
 #[test]

@@ -215,7 +215,12 @@ pub fn render(live: &Live, theme: &Theme, title: &str, area: Rect, buf: &mut Buf
 pub fn wanted_height(live: &Live, width: u16) -> u16 {
     let inner = width.saturating_sub(2) as usize;
     let per = rows_per_slider(inner);
-    (2 + live.sliders.len() * per + message_rows(live, inner)) as u16
+    let message = message_rows(live, inner);
+    if live.sliders.is_empty() && message == 0 {
+        // a chart without sliders: no empty box, the rows go to the chart and the text
+        return 0;
+    }
+    (2 + live.sliders.len() * per + message) as u16
 }
 
 /// The least height that shows the focused slider (borders and its rows); 0 without sliders.
