@@ -25,5 +25,55 @@ fn slider(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, slider);
+/// The parts of the full car's re-run, to see where its time goes.
+fn parts(c: &mut Criterion) {
+    use nalgebra::DVector;
+    use suspension_lab::{analysis, lti, mechanics, solve};
+    let catalog = Catalog::builtin().expect("built-in models load");
+    let model = catalog.get("full-car").expect("model exists");
+    let params = model.defaults();
+    let mech = mechanics::assemble(&model, &params).expect("assembles");
+    let ss = lti::StateSpace::from_mechanics(&mech).expect("state space");
+    let modal = lti::ModalForm::new(&ss.a).expect("modal form");
+    let road = |t: f64, w: &mut DVector<f64>| {
+        let w = w.as_mut_slice();
+        w.fill(0.0);
+        if t >= 0.0 {
+            w[0] = 0.05;
+        }
+    };
+    let sys = solve::LinearSystem {
+        a: &ss.a,
+        b: &ss.b,
+        input: &road,
+    };
+    let (c0, d0) = (ss.c.rows(0, 1).into_owned(), ss.d.rows(0, 1).into_owned());
+    let x0 = DVector::zeros(ss.n_states());
+    c.bench_function("parts/assemble", |b| {
+        b.iter(|| {
+            let mech = mechanics::assemble(&model, &params).expect("assembles");
+            black_box(lti::StateSpace::from_mechanics(&mech).expect("state space"))
+        })
+    });
+    c.bench_function("parts/modal_form", |b| {
+        b.iter(|| black_box(lti::ModalForm::new(&ss.a).expect("modal form")))
+    });
+    c.bench_function("parts/exact_step", |b| {
+        b.iter(|| {
+            black_box(
+                solve::exact_outputs(&sys, Some(&modal), &c0, &d0, &x0, 1e-3, 5.0).expect("solves"),
+            )
+        })
+    });
+    c.bench_function("parts/bode", |b| {
+        b.iter(|| {
+            black_box(analysis::bode_with(&ss, &modal, (0, 0), (0.1, 100.0, 400)).expect("bode"))
+        })
+    });
+    c.bench_function("parts/modes", |b| {
+        b.iter(|| black_box(analysis::modes(&mech, &ss).expect("modes")))
+    });
+}
+
+criterion_group!(benches, slider, parts);
 criterion_main!(benches);

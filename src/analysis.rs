@@ -81,7 +81,11 @@ pub fn undamped_modes(mech: &Mechanics) -> Result<Vec<UndampedMode>, LtiError> {
 /// Damped modes: eigenvalues of A, one of each complex pair and every real one, sorted by
 /// natural frequency `|λ|/2π` (so real eigenvalues sit among the pairs, as in MATLAB's `damp`).
 pub fn damped_modes(sys: &StateSpace) -> Result<Vec<DampedMode>, LtiError> {
-    let eigs = sys.eigenvalues()?;
+    Ok(damped_modes_of(sys.eigenvalues()?))
+}
+
+/// [`damped_modes`] from eigenvalues of A already computed (e.g. a [`ModalForm`]'s).
+pub fn damped_modes_of(eigs: Vec<Complex<f64>>) -> Vec<DampedMode> {
     let mut modes: Vec<DampedMode> = eigs
         .into_iter()
         .map(clean_eigenvalue)
@@ -99,7 +103,7 @@ pub fn damped_modes(sys: &StateSpace) -> Result<Vec<DampedMode>, LtiError> {
         })
         .collect();
     modes.sort_by(|a, b| a.freq_hz.total_cmp(&b.freq_hz));
-    Ok(modes)
+    modes
 }
 
 /// Undamped and damped modes together.
@@ -108,6 +112,16 @@ pub fn modes(mech: &Mechanics, sys: &StateSpace) -> Result<Modes, LtiError> {
         dofs: mech.dofs.clone(),
         undamped: undamped_modes(mech)?,
         damped: damped_modes(sys)?,
+    })
+}
+
+/// [`modes`] with the eigenvalues of A taken from its modal form (one eigendecomposition per
+/// slider move, shared with the time response and the Bode plot).
+pub fn modes_with(mech: &Mechanics, modal: &ModalForm) -> Result<Modes, LtiError> {
+    Ok(Modes {
+        dofs: mech.dofs.clone(),
+        undamped: undamped_modes(mech)?,
+        damped: damped_modes_of(modal.eigenvalues.clone()),
     })
 }
 
@@ -188,7 +202,8 @@ pub fn bode_with(
     let mut prev: Option<f64> = None;
     for &f in &f_hz {
         let g = ev.eval(TAU * f);
-        magnitude_db.push(20.0 * g.norm().log10());
+        // 20 log10 |G| = 10 log10 |G|² (no hypot)
+        magnitude_db.push(10.0 * g.norm_sqr().log10());
         let mut ph = g.arg().to_degrees();
         if let Some(p) = prev {
             ph += 360.0 * ((p - ph) / 360.0).round();
@@ -267,7 +282,8 @@ fn undamped_poles(
 
 /// Golden-section search for the maximum of |G| between `lo` and `hi` Hz (in log f).
 fn refine_peak(ev: &mut FrequencyEvaluator, lo: f64, hi: f64) -> Peak {
-    let mut mag = |lf: f64| ev.eval(TAU * 10f64.powf(lf)).norm();
+    // |G|², which peaks where |G| does
+    let mut mag = |lf: f64| ev.eval(TAU * 10f64.powf(lf)).norm_sqr();
     let (mut a, mut b) = (lo.log10(), hi.log10());
     let g = (5f64.sqrt() - 1.0) / 2.0;
     let mut c = b - g * (b - a);
@@ -291,7 +307,7 @@ fn refine_peak(ev: &mut FrequencyEvaluator, lo: f64, hi: f64) -> Peak {
     let lf = 0.5 * (a + b);
     Peak {
         f_hz: 10f64.powf(lf),
-        magnitude_db: 20.0 * mag(lf).log10(),
+        magnitude_db: 10.0 * mag(lf).log10(),
         unbounded: false,
     }
 }

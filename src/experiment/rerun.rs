@@ -21,6 +21,7 @@ pub fn slider_rerun(model: &Arc<Model>, param: usize, value: f64) -> Result<f64,
     let ss = StateSpace::from_mechanics(&mech).map_err(ExperimentError::from)?;
     let height = 0.05;
     let road = |t: f64, w: &mut DVector<f64>| {
+        let w = w.as_mut_slice();
         w.fill(0.0);
         if t >= 0.0 {
             w[0] = height;
@@ -47,6 +48,6 @@ pub fn slider_rerun(model: &Arc<Model>, param: usize, value: f64) -> Result<f64,
     let y: Vec<f64> = out.y.into_iter().flatten().collect();
     let fr = analysis::bode_with(&ss, &modal, (0, 0), (0.1, 100.0, 400))
         .map_err(ExperimentError::from)?;
-    let modes = analysis::modes(&mech, &ss).map_err(ExperimentError::from)?;
+    let modes = analysis::modes_with(&mech, &modal).map_err(ExperimentError::from)?;
     Ok(y.iter().sum::<f64>() + fr.magnitude_db.iter().sum::<f64>() + modes.undamped[0].freq_hz)
 }

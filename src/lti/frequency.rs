@@ -4,7 +4,8 @@
 use super::*;
 use nalgebra::{Complex, DMatrix, DVector};
 
-/// with residues `rᵢ = (C vᵢ)(wᵢ B)` of the [`ModalForm`].
+/// `G(jω) = D + Σ rᵢ/(jω − λᵢ)`, O(n) a frequency, with residues `rᵢ = (C vᵢ)(wᵢ B)` of the
+/// [`ModalForm`].
 ///
 /// A plain modal sum cancels where `|G|` is far below its terms: at low frequency when `G(0)`
 /// (or its slope) is 0, e.g. suspension travel from a road displacement, and at high
@@ -15,11 +16,13 @@ use nalgebra::{Complex, DMatrix, DVector};
 /// - otherwise the plain sum.
 ///
 /// The Taylor coefficients come from real solves with A, not from the modal sums, so the
-/// cancellation happens in exact (real) arithmetic.
+/// cancellation happens in exact (real) arithmetic. A conjugate pair `(λ, λ̄)` with residues
+/// `(ρ, ρ̄)` is summed as one term with one division: with `λ = σ + jβ`,
+/// `ρ/(jω − λ) + ρ̄/(jω − λ̄) = (−2 Re(ρλ̄) + j 2ω Re ρ) / (|λ|² − ω² − j 2σω)`.
 #[derive(Debug, Clone)]
 pub struct ModalEvaluator {
-    poles: Vec<Complex<f64>>,
-    residues: Vec<Complex<f64>>,
+    /// Real poles and the upper members (Im λ > 0) of conjugate pairs.
+    terms: Vec<Term>,
     d: f64,
     /// `(M₀, M₁, min|λ|)` when A is invertible.
     low: Option<(f64, f64, f64)>,
@@ -27,26 +30,66 @@ pub struct ModalEvaluator {
     high: (f64, f64, f64),
 }
 
+/// One real pole or conjugate pair of a [`ModalEvaluator`], with its residue in each of the
+/// three forms: `ρ`, `ρ/λ²` (low frequency) and `ρλ²` (high frequency).
+#[derive(Debug, Clone, Copy)]
+struct Term {
+    pole: Complex<f64>,
+    pair: bool,
+    plain: Complex<f64>,
+    low: Complex<f64>,
+    high: Complex<f64>,
+}
+
+impl Term {
+    /// `r/(jω − λ)`, plus its conjugate partner's term for a pair.
+    #[inline]
+    fn eval(&self, r: Complex<f64>, omega: f64) -> Complex<f64> {
+        let l = self.pole;
+        if self.pair {
+            // (−2 Re(ρλ̄) + j 2ω Re ρ) / (|λ|² − ω² − j 2σω)
+            let (nr, ni) = (-2.0 * (r.re * l.re + r.im * l.im), 2.0 * omega * r.re);
+            let (dr, di) = (l.norm_sqr() - omega * omega, -2.0 * l.re * omega);
+            let inv = 1.0 / (dr * dr + di * di);
+            Complex::new((nr * dr + ni * di) * inv, (ni * dr - nr * di) * inv)
+        } else {
+            r / (Complex::new(0.0, omega) - l)
+        }
+    }
+}
+
 impl ModalEvaluator {
     /// For input `input` and output `output` of `sys` with the modal form `modal` of `sys.a`
     /// (trusted or not: the caller decides).
     pub fn new(sys: &StateSpace, modal: &ModalForm, input: usize, output: usize) -> Self {
         let n = sys.n_states();
-        let mut poles = Vec::with_capacity(n);
-        let mut residues = Vec::with_capacity(n);
+        let mut terms = Vec::with_capacity(n);
+        let (mut lmin, mut lmax) = (f64::INFINITY, 0.0f64);
         if modal.w.nrows() == n && modal.v.ncols() == n {
             for k in 0..n {
+                let l = modal.eigenvalues[k];
+                lmin = lmin.min(l.norm());
+                lmax = lmax.max(l.norm());
+                // a pair is carried by its upper member (the modal form puts (λ, λ̄) adjacent)
+                let pair = l.im > 0.0 && k + 1 < n && modal.eigenvalues[k + 1] == l.conj();
+                if l.im < 0.0 && k > 0 && modal.eigenvalues[k - 1] == l.conj() {
+                    continue;
+                }
                 let cv: Complex<f64> = (0..n).map(|i| modal.v[(i, k)] * sys.c[(output, i)]).sum();
                 let wb: Complex<f64> = (0..n).map(|i| modal.w[(k, i)] * sys.b[(i, input)]).sum();
-                poles.push(modal.eigenvalues[k]);
-                residues.push(cv * wb);
+                let r = cv * wb;
+                terms.push(Term {
+                    pole: l,
+                    pair,
+                    plain: r,
+                    low: r / (l * l),
+                    high: r * l * l,
+                });
             }
         }
         let b = sys.b.column(input).into_owned();
         let c = sys.c.row(output).transpose();
         let d = sys.d[(output, input)];
-        let lmin = poles.iter().map(|l| l.norm()).fold(f64::INFINITY, f64::min);
-        let lmax = poles.iter().map(|l| l.norm()).fold(0.0, f64::max);
         let lu = sys.a.clone().lu();
         let low = lu.solve(&b).and_then(|x1| {
             let x2 = lu.solve(&x1)?;
@@ -55,8 +98,7 @@ impl ModalEvaluator {
         });
         let ab = &sys.a * &b;
         ModalEvaluator {
-            poles,
-            residues,
+            terms,
             d,
             low,
             high: (c.dot(&b), c.dot(&ab), lmax),
@@ -68,26 +110,17 @@ impl ModalEvaluator {
         let s = Complex::new(0.0, omega);
         let w = omega.abs();
         if let Some((m0, m1, _)) = self.low.filter(|l| w < l.2) {
-            let mut sum = Complex::new(0.0, 0.0);
-            for (l, r) in self.poles.iter().zip(&self.residues) {
-                sum += r / (l * l * (s - l));
-            }
+            let sum: Complex<f64> = self.terms.iter().map(|t| t.eval(t.low, omega)).sum();
             return Complex::new(m0, 0.0) + s * m1 + s * s * sum;
         }
         let (cb, cab, lmax) = self.high;
         if w > lmax {
-            let mut sum = Complex::new(0.0, 0.0);
-            for (l, r) in self.poles.iter().zip(&self.residues) {
-                sum += r * l * l / (s - l);
-            }
+            let sum: Complex<f64> = self.terms.iter().map(|t| t.eval(t.high, omega)).sum();
             let si = s.inv();
             return Complex::new(self.d, 0.0) + si * cb + si * si * (cab + sum);
         }
-        let mut g = Complex::new(self.d, 0.0);
-        for (l, r) in self.poles.iter().zip(&self.residues) {
-            g += r / (s - l);
-        }
-        g
+        let sum: Complex<f64> = self.terms.iter().map(|t| t.eval(t.plain, omega)).sum();
+        Complex::new(self.d, 0.0) + sum
     }
 }
 

@@ -70,18 +70,16 @@ impl ModalForm {
             return Ok(untrusted(eigs));
         }
         let scale = 1.0 + a.amax();
-        let ac = a.map(|x| Complex::new(x, 0.0));
         let mut v = DMatrix::<Complex<f64>>::zeros(n, n);
+        // A V, column by column (for the Rayleigh quotients below)
+        let mut av = DMatrix::<Complex<f64>>::zeros(n, n);
+        let mut ax = vec![Complex::new(0.0, 0.0); n];
         let mut rng = 0x0005_DEEC_E66D_u64;
         let mut col = 0;
         let mut done: Vec<(Complex<f64>, usize)> = Vec::new();
         while col < n {
             let l = ordered[col];
-            let mut m = ac.clone();
-            for i in 0..n {
-                m[(i, i)] -= l;
-            }
-            let lu = ComplexLu::new(m, 1e-15 * scale);
+            let lu = ComplexLu::shifted(a, l, 1e-15 * scale);
             let mut x: Vec<Complex<f64>> = (0..n)
                 .map(|_| {
                     rng = rng
@@ -120,27 +118,28 @@ impl ModalForm {
             x.iter_mut().for_each(|z| *z *= ph);
             // an eigenvector has a round-off residual; a vector orthogonalised out of a
             // defective eigenvalue's one-dimensional eigenspace does not
+            for (i, axi) in ax.iter_mut().enumerate() {
+                *axi = (0..n).map(|j| x[j] * a[(i, j)]).sum();
+            }
             let res = (0..n)
-                .map(|i| {
-                    let ax: Complex<f64> = (0..n).map(|j| ac[(i, j)] * x[j]).sum();
-                    (ax - l * x[i]).norm()
-                })
+                .map(|i| (ax[i] - l * x[i]).norm())
                 .fold(0.0, f64::max);
             if res.is_nan() || res > 1e-10 * scale {
                 return Ok(untrusted(ordered));
             }
             let is_real = l.im == 0.0;
             for i in 0..n {
-                v[(i, col)] = if is_real {
-                    Complex::new(x[i].re, 0.0)
+                (v[(i, col)], av[(i, col)]) = if is_real {
+                    (Complex::new(x[i].re, 0.0), Complex::new(ax[i].re, 0.0))
                 } else {
-                    x[i]
+                    (x[i], ax[i])
                 };
             }
             done.push((l, col));
             if !is_real {
                 for i in 0..n {
                     v[(i, col + 1)] = x[i].conj();
+                    av[(i, col + 1)] = ax[i].conj();
                 }
                 done.push((l.conj(), col + 1));
                 col += 2;
@@ -164,7 +163,6 @@ impl ModalForm {
         let condition = norm1(&v) * norm1(&w);
         // two-sided Rayleigh quotients `λ = w A v / (w v)` (second-order accurate; the Schur
         // eigenvalues of a badly scaled A lose digits on its slow modes)
-        let av = &ac * &v;
         let mut k = 0;
         while k < n {
             let num: Complex<f64> = (0..n).map(|i| w[(k, i)] * av[(i, k)]).sum();
@@ -212,9 +210,16 @@ struct ComplexLu {
 }
 
 impl ComplexLu {
-    fn new(a: DMatrix<Complex<f64>>, tiny: f64) -> ComplexLu {
+    /// The LU of `A − λI`.
+    fn shifted(a: &DMatrix<f64>, l: Complex<f64>, tiny: f64) -> ComplexLu {
         let n = a.nrows();
-        let mut m: Vec<Complex<f64>> = (0..n * n).map(|k| a[(k / n, k % n)]).collect();
+        let mut m = vec![Complex::new(0.0, 0.0); n * n];
+        for i in 0..n {
+            for j in 0..n {
+                m[i * n + j] = Complex::new(a[(i, j)], 0.0);
+            }
+            m[i * n + i] -= l;
+        }
         let mut perm: Vec<usize> = (0..n).collect();
         for k in 0..n {
             let p = (k..n)

@@ -91,6 +91,103 @@ fn mode_hold(l: Complex<f64>, h: f64) -> (Complex<f64>, Complex<f64>, Complex<f6
     (e, (e1 - e2) * h, e2 * h)
 }
 
+/// The modes of [`modal_outputs`] in structure-of-arrays form (one entry per real eigenvalue
+/// and per conjugate pair's upper member), so the per-sample loops vectorise.
+struct ModeArrays {
+    /// `e^{λ dt}` (real, imaginary parts).
+    er: Vec<f64>,
+    ei: Vec<f64>,
+    /// Hold coefficients over `dt` of `u₀` and `u₁`, and their sum (an input constant over
+    /// the interval).
+    g0: Vec<Complex<f64>>,
+    g1: Vec<Complex<f64>>,
+    gs: Vec<Complex<f64>>,
+    /// `f·max_i |V_ik|` (f = 2 for a pair, 1 for a real mode): `max|x_i| ≤ Σ_k vmax_k |z_k|`.
+    vmax: Vec<f64>,
+    /// `f·(C V)` per output row: real and imaginary parts, row-major `[o·nm + q]`.
+    cvr: Vec<f64>,
+    cvi: Vec<f64>,
+    /// `W B` per input column, column-major `[j·nm + q]`.
+    wbr: Vec<f64>,
+    wbi: Vec<f64>,
+}
+
+impl ModeArrays {
+    /// `u = W B w` into `(ur, ui)`: only the non-zero inputs enter.
+    fn project(&self, w: &DVector<f64>, ur: &mut [f64], ui: &mut [f64]) {
+        let nm = ur.len();
+        ur.fill(0.0);
+        ui.fill(0.0);
+        for (j, &wj) in w.iter().enumerate() {
+            if wj != 0.0 {
+                let (br, bi) = (&self.wbr[j * nm..][..nm], &self.wbi[j * nm..][..nm]);
+                for q in 0..nm {
+                    ur[q] += br[q] * wj;
+                    ui[q] += bi[q] * wj;
+                }
+            }
+        }
+    }
+
+    /// `max|x_i|` bound of the state `z`; NaN turns into "diverging" at the caller.
+    fn bound(&self, zr: &[f64], zi: &[f64]) -> f64 {
+        let mut s = 0.0;
+        for q in 0..zr.len() {
+            s += self.vmax[q] * (zr[q].abs() + zi[q].abs());
+        }
+        s
+    }
+}
+
+/// One mode of a constant-input stretch, laid out in two lanes (real, imaginary) so that
+/// `z ← e z + k` is two vector multiplies: `z' = e₁∘z + e₂∘swap(z) + k` with
+/// `e₁ = (Re e, Re e)`, `e₂ = (−Im e, Im e)`; `c = (Re c, −Im c)` reads `Re(c z) = c∘z`.
+#[derive(Debug, Clone, Copy)]
+struct Lane {
+    e1: [f64; 2],
+    e2: [f64; 2],
+    k: [f64; 2],
+    c: [f64; 2],
+}
+
+/// One interval of constant input for every mode, `z ← e z + k`, returning the first output
+/// row's `Re Σ (f C V)_q z_q` of the new state. A function of its own so that the compiler
+/// knows its slices do not overlap (no run-time alias checks in the per-sample loop).
+#[inline(never)]
+fn advance_constant(z: &mut [[f64; 2]], lanes: &[Lane]) -> f64 {
+    let mut acc = [0.0f64; 2];
+    for (z, l) in z.iter_mut().zip(lanes) {
+        let (a, b) = (z[0], z[1]);
+        let n = [
+            l.e1[0] * a + l.e2[0] * b + l.k[0],
+            l.e1[1] * b + l.e2[1] * a + l.k[1],
+        ];
+        *z = n;
+        acc[0] += l.c[0] * n[0];
+        acc[1] += l.c[1] * n[1];
+    }
+    acc[0] + acc[1]
+}
+
+/// Back from lanes to `(zr, zi)` when `packed`.
+fn unpack(zp: &[[f64; 2]], (zr, zi): (&mut [f64], &mut [f64]), packed: &mut bool) {
+    if *packed {
+        for ((z, r), i) in zp.iter().zip(zr.iter_mut()).zip(zi.iter_mut()) {
+            (*r, *i) = (z[0], z[1]);
+        }
+        *packed = false;
+    }
+}
+
+/// `Re Σ c_q z_q` of one output row.
+fn read((cr, ci): (&[f64], &[f64]), z: &[[f64; 2]]) -> f64 {
+    cr.iter()
+        .zip(ci)
+        .zip(z)
+        .map(|((cr, ci), z)| cr * z[0] - ci * z[1])
+        .sum()
+}
+
 #[allow(clippy::too_many_arguments)]
 fn modal_outputs(
     m: &ModalForm,
@@ -109,68 +206,52 @@ fn modal_outputs(
     let modes: Vec<usize> = (0..n).filter(|&k| m.eigenvalues[k].im >= 0.0).collect();
     let nm = modes.len();
     let lam: Vec<Complex<f64>> = modes.iter().map(|&k| m.eigenvalues[k]).collect();
-    let fac: Vec<f64> = lam
-        .iter()
-        .map(|l| if l.im > 0.0 { 2.0 } else { 1.0 })
-        .collect();
-    // W B (modes × inputs), f·C V (outputs × modes), f·max_i |V_ik|
-    let mut wb = vec![Complex::new(0.0, 0.0); nm * nin];
-    let mut cv = vec![Complex::new(0.0, 0.0); p * nm];
-    let mut vmax = vec![0.0; nm];
-    let mut z = vec![Complex::new(0.0, 0.0); nm];
+    let hold: Vec<_> = lam.iter().map(|&l| mode_hold(l, dt)).collect();
+    let mut ar = ModeArrays {
+        er: hold.iter().map(|h| h.0.re).collect(),
+        ei: hold.iter().map(|h| h.0.im).collect(),
+        g0: hold.iter().map(|h| h.1).collect(),
+        g1: hold.iter().map(|h| h.2).collect(),
+        gs: hold.iter().map(|h| h.1 + h.2).collect(),
+        vmax: vec![0.0; nm],
+        cvr: vec![0.0; p * nm],
+        cvi: vec![0.0; p * nm],
+        wbr: vec![0.0; nin * nm],
+        wbi: vec![0.0; nin * nm],
+    };
+    let (mut zr, mut zi) = (vec![0.0; nm], vec![0.0; nm]);
     for (q, &k) in modes.iter().enumerate() {
+        let f = if lam[q].im > 0.0 { 2.0 } else { 1.0 };
         for j in 0..nin {
-            wb[q * nin + j] = (0..n).map(|i| m.w[(k, i)] * b[(i, j)]).sum();
+            let wb: Complex<f64> = (0..n).map(|i| m.w[(k, i)] * b[(i, j)]).sum();
+            (ar.wbr[j * nm + q], ar.wbi[j * nm + q]) = (wb.re, wb.im);
         }
         for o in 0..p {
-            cv[o * nm + q] = (0..n)
+            let cv = (0..n)
                 .map(|i| m.v[(i, k)] * c[(o, i)])
                 .sum::<Complex<f64>>()
-                * fac[q];
+                * f;
+            (ar.cvr[o * nm + q], ar.cvi[o * nm + q]) = (cv.re, cv.im);
         }
-        vmax[q] = fac[q] * (0..n).map(|i| m.v[(i, k)].norm()).fold(0.0, f64::max);
-        z[q] = (0..n).map(|i| m.w[(k, i)] * x0[i]).sum();
+        ar.vmax[q] = f * (0..n).map(|i| m.v[(i, k)].norm()).fold(0.0, f64::max);
+        let z: Complex<f64> = (0..n).map(|i| m.w[(k, i)] * x0[i]).sum();
+        (zr[q], zi[q]) = (z.re, z.im);
     }
-    let hold: Vec<_> = lam.iter().map(|&l| mode_hold(l, dt)).collect();
-    let mut jumps = Jumps::of(sys, dt, t_end);
-    let project = |w: &DVector<f64>, u: &mut [Complex<f64>]| {
-        u.iter_mut().for_each(|x| *x = Complex::new(0.0, 0.0));
-        for j in 0..nin {
-            let wj = w[j];
-            if wj != 0.0 {
-                for q in 0..nm {
-                    u[q] += wb[q * nin + j] * wj;
-                }
-            }
-        }
-    };
-    let bound = |z: &[Complex<f64>]| -> f64 {
-        z.iter()
-            .zip(&vmax)
-            .map(|(z, v)| v * (z.re.abs() + z.im.abs()))
-            .sum()
-    };
     // NaN counts as diverging
-    let diverging = |z: &[Complex<f64>]| {
-        bound(z).partial_cmp(&DIVERGENCE_BOUND) != Some(std::cmp::Ordering::Less)
+    let diverging = |zr: &[f64], zi: &[f64]| {
+        ar.bound(zr, zi).partial_cmp(&DIVERGENCE_BOUND) != Some(std::cmp::Ordering::Less)
     };
+    let mut jumps = Jumps::of(sys, dt, t_end);
     let mut y: Vec<Vec<f64>> = (0..p).map(|_| Vec::with_capacity(count)).collect();
     let mut t_out = Vec::with_capacity(count);
-    let mut w = DVector::zeros(nin);
-    let mut w_side = DVector::zeros(nin);
-    let (mut u0, mut u1) = (
-        vec![Complex::new(0.0, 0.0); nm],
-        vec![Complex::new(0.0, 0.0); nm],
-    );
-    let record = |z: &[Complex<f64>], w: &DVector<f64>, y: &mut Vec<Vec<f64>>| {
+    let record = |zr: &[f64], zi: &[f64], w: &DVector<f64>, y: &mut Vec<Vec<f64>>| {
         for (o, yo) in y.iter_mut().enumerate() {
+            let (cr, ci) = (&ar.cvr[o * nm..][..nm], &ar.cvi[o * nm..][..nm]);
             let mut v = 0.0;
             for q in 0..nm {
-                let (a, b) = (cv[o * nm + q], z[q]);
-                v += a.re * b.re - a.im * b.im;
+                v += cr[q] * zr[q] - ci[q] * zi[q];
             }
-            for j in 0..nin {
-                let wj = w[j];
+            for (j, &wj) in w.iter().enumerate() {
                 if wj != 0.0 {
                     v += d[(o, j)] * wj;
                 }
@@ -178,63 +259,183 @@ fn modal_outputs(
             yo.push(v);
         }
     };
-    if diverging(&z) {
+    if diverging(&zr, &zi) {
         return Ok(None);
     }
+    let mut w = DVector::zeros(nin);
+    let mut w_side = DVector::zeros(nin);
     sys.inputs(0.0, &mut w);
-    record(&z, &w, &mut y);
+    record(&zr, &zi, &w, &mut y);
     t_out.push(0.0);
-    // u0: the projected input at the start of the next interval (right limit)
+    // u0 = W B w0: the projected input at the start of the next interval (right limit), and
+    // w0 the input it projects; u1, w1 the same at the interval's end (left limit)
+    let (mut u0r, mut u0i) = (vec![0.0; nm], vec![0.0; nm]);
+    let (mut u1r, mut u1i) = (vec![0.0; nm], vec![0.0; nm]);
+    let mut w0 = DVector::zeros(nin);
+    let mut w1 = DVector::zeros(nin);
     if jumps.contains(0.0) {
-        sys.inputs(side(0.0), &mut w_side);
-        project(&w_side, &mut u0);
+        sys.inputs(side(0.0), &mut w0);
     } else {
-        project(&w, &mut u0);
+        w0.as_mut_slice().copy_from_slice(w.as_slice());
     }
+    ar.project(&w0, &mut u0r, &mut u0i);
+    // `gs·u0` while the input stays at w0 over whole intervals (`None` until needed)
+    let (mut kr, mut ki) = (vec![0.0; nm], vec![0.0; nm]);
+    let mut constant_ready = false;
+    // while constant: whether |z| provably stays below the divergence bound, and `D w0`
+    let mut bounded = false;
+    let mut dw = vec![0.0; p];
+    let mut continue_after_record = false;
+    // the state in lanes while the input stays constant (`packed`: zr, zi are stale)
+    let mut lanes = vec![
+        Lane {
+            e1: [0.0; 2],
+            e2: [0.0; 2],
+            k: [0.0; 2],
+            c: [0.0; 2],
+        };
+        nm
+    ];
+    let mut zp = vec![[0.0f64; 2]; nm];
+    let mut packed = false;
+    // z ← e^{λh} z + g0 u0 + g1 u1 over a part `h` of an interval (jumps inside it)
+    let part =
+        |zr: &mut [f64], zi: &mut [f64], h: f64, u0: (&[f64], &[f64]), u1: (&[f64], &[f64])| {
+            for q in 0..nm {
+                let (e, g0, g1) = mode_hold(lam[q], h);
+                let z = e * Complex::new(zr[q], zi[q])
+                    + g0 * Complex::new(u0.0[q], u0.1[q])
+                    + g1 * Complex::new(u1.0[q], u1.1[q]);
+                (zr[q], zi[q]) = (z.re, z.im);
+            }
+        };
     for k in 0..count - 1 {
         let (t0, t1) = (k as f64 * dt, (k + 1) as f64 * dt);
         let mut t = t0;
         while let Some(tj) = jumps.next_inside(t0, t1) {
+            unpack(&zp, (&mut zr, &mut zi), &mut packed);
             // a jump strictly inside (t0, t1): integrate to it, restart from its right limit
             sys.inputs(tj - side(tj), &mut w_side);
-            project(&w_side, &mut u1);
-            for q in 0..nm {
-                let (e, g0, g1) = mode_hold(lam[q], tj - t);
-                z[q] = e * z[q] + g0 * u0[q] + g1 * u1[q];
-            }
-            sys.inputs(tj + side(tj), &mut w_side);
-            project(&w_side, &mut u0);
+            ar.project(&w_side, &mut u1r, &mut u1i);
+            part(&mut zr, &mut zi, tj - t, (&u0r, &u0i), (&u1r, &u1i));
+            sys.inputs(tj + side(tj), &mut w0);
+            ar.project(&w0, &mut u0r, &mut u0i);
+            constant_ready = false;
             t = tj;
         }
-        sys.inputs(t1, &mut w);
+        // w1: the input at the interval's end (left limit); w: the sample's own input
         let jump_at_end = jumps.contains(t1);
         if jump_at_end {
-            sys.inputs(t1 - side(t1), &mut w_side);
-            project(&w_side, &mut u1);
+            sys.inputs(t1, &mut w);
+            sys.inputs(t1 - side(t1), &mut w1);
         } else {
-            project(&w, &mut u1);
+            sys.inputs(t1, &mut w1);
         }
-        if t == t0 {
-            for q in 0..nm {
-                let (e, g0, g1) = hold[q];
-                z[q] = e * z[q] + g0 * u0[q] + g1 * u1[q];
+        let same = w1.as_slice() == w0.as_slice();
+        if t != t0 {
+            ar.project(&w1, &mut u1r, &mut u1i);
+            part(&mut zr, &mut zi, t1 - t, (&u0r, &u0i), (&u1r, &u1i));
+        } else if same {
+            // the input is constant over the interval: z ← e z + gs u0
+            if !constant_ready {
+                unpack(&zp, (&mut zr, &mut zi), &mut packed);
+                for q in 0..nm {
+                    let g = ar.gs[q] * Complex::new(u0r[q], u0i[q]);
+                    (kr[q], ki[q]) = (g.re, g.im);
+                }
+                // with |e_q| < 1, |z_q| stays below max(|z_q|, |k_q|/(1 − |e_q|)) while the
+                // input stays: below the divergence bound, no sample needs the test
+                let stretch_bound: f64 = (0..nm)
+                    .map(|q| {
+                        let e = ar.er[q].hypot(ar.ei[q]);
+                        let z = zr[q].hypot(zi[q]);
+                        let k = kr[q].hypot(ki[q]);
+                        let b = if e < 1.0 {
+                            z.max(k / (1.0 - e))
+                        } else {
+                            f64::INFINITY
+                        };
+                        ar.vmax[q] * std::f64::consts::SQRT_2 * b
+                    })
+                    .sum();
+                bounded = stretch_bound < DIVERGENCE_BOUND;
+                for q in 0..nm {
+                    lanes[q] = Lane {
+                        e1: [ar.er[q], ar.er[q]],
+                        e2: [-ar.ei[q], ar.ei[q]],
+                        k: [kr[q], ki[q]],
+                        c: [ar.cvr[q], -ar.cvi[q]],
+                    };
+                }
+                for (o, dwo) in dw.iter_mut().enumerate() {
+                    *dwo = (0..nin)
+                        .filter(|&j| w0[j] != 0.0)
+                        .map(|j| d[(o, j)] * w0[j])
+                        .sum();
+                }
+                constant_ready = true;
             }
+            if !packed {
+                for q in 0..nm {
+                    zp[q] = [zr[q], zi[q]];
+                }
+                packed = true;
+            }
+            let y0 = advance_constant(&mut zp, &lanes);
+            if !bounded {
+                let b: f64 = (0..nm)
+                    .map(|q| ar.vmax[q] * (zp[q][0].abs() + zp[q][1].abs()))
+                    .sum();
+                if b.partial_cmp(&DIVERGENCE_BOUND) != Some(std::cmp::Ordering::Less) {
+                    return Ok(None);
+                }
+            }
+            for (o, yo) in y.iter_mut().enumerate() {
+                let v = if o == 0 {
+                    y0
+                } else {
+                    read((&ar.cvr[o * nm..][..nm], &ar.cvi[o * nm..][..nm]), &zp)
+                };
+                let dw = if jump_at_end {
+                    (0..nin)
+                        .filter(|&j| w[j] != 0.0)
+                        .map(|j| d[(o, j)] * w[j])
+                        .sum()
+                } else {
+                    dw[o]
+                };
+                yo.push(v + dw);
+            }
+            t_out.push(t1);
+            continue_after_record = true;
         } else {
+            unpack(&zp, (&mut zr, &mut zi), &mut packed);
+            ar.project(&w1, &mut u1r, &mut u1i);
             for q in 0..nm {
-                let (e, g0, g1) = mode_hold(lam[q], t1 - t);
-                z[q] = e * z[q] + g0 * u0[q] + g1 * u1[q];
+                let z = Complex::new(ar.er[q], ar.ei[q]) * Complex::new(zr[q], zi[q])
+                    + ar.g0[q] * Complex::new(u0r[q], u0i[q])
+                    + ar.g1[q] * Complex::new(u1r[q], u1i[q]);
+                (zr[q], zi[q]) = (z.re, z.im);
             }
         }
-        if diverging(&z) {
-            return Ok(None);
+        if !continue_after_record {
+            if diverging(&zr, &zi) {
+                return Ok(None);
+            }
+            record(&zr, &zi, if jump_at_end { &w } else { &w1 }, &mut y);
+            t_out.push(t1);
         }
-        record(&z, &w, &mut y);
-        t_out.push(t1);
+        continue_after_record = false;
+        // the next interval starts from the right limit at t1
         if jump_at_end {
-            sys.inputs(t1 + side(t1), &mut w_side);
-            project(&w_side, &mut u0);
-        } else {
-            std::mem::swap(&mut u0, &mut u1);
+            sys.inputs(t1 + side(t1), &mut w0);
+            ar.project(&w0, &mut u0r, &mut u0i);
+            constant_ready = false;
+        } else if !same {
+            std::mem::swap(&mut w0, &mut w1);
+            std::mem::swap(&mut u0r, &mut u1r);
+            std::mem::swap(&mut u0i, &mut u1i);
+            constant_ready = false;
         }
     }
     Ok(Some(Outputs {

@@ -156,7 +156,8 @@ fn near_defective_quarter_car_falls_back_to_hessenberg() {
     let mut he = HessenbergEvaluator::new(&ss, 0, body);
     for (f, db) in fr.f_hz.iter().zip(&fr.magnitude_db) {
         let g = he.eval(std::f64::consts::TAU * f);
-        assert_eq!(*db, 20.0 * g.norm().log10());
+        // bode() writes 20 log10 |G| as 10 log10 |G|²
+        assert_eq!(*db, 10.0 * g.norm_sqr().log10());
         assert_eq!(ev.eval(std::f64::consts::TAU * f), g);
     }
 }
