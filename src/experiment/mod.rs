@@ -288,6 +288,9 @@ impl Experiment {
                 w[i] = 0.0;
             }
         };
+        // the stretches over which every road input holds its value (the modal exact solver
+        // advances them without reading the road)
+        let until = |t: f64| cache.set.constant_until(t);
         // initial state
         let n = ss.n_states();
         let mut x0 = DVector::zeros(n);
@@ -338,8 +341,12 @@ impl Experiment {
                     // only the selected outputs, in modal form when the basis is trusted
                     // (issue 11); the same samples as the exact solver's C X + D W
                     let modal = crate::lti::ModalForm::new(&ss.a).ok();
+                    let held = solve::WithHolds {
+                        sys: &sys,
+                        until: &until,
+                    };
                     let out = solve::exact_outputs(
-                        &sys,
+                        &held,
                         modal.as_ref(),
                         &sel.c,
                         &sel.d,
@@ -381,8 +388,12 @@ impl Experiment {
                         .dynamics()
                         .linear()
                         .and_then(|(a, _)| crate::lti::ModalForm::new(a).ok());
+                    let held = solve::WithHolds {
+                        sys: &sys,
+                        until: &until,
+                    };
                     let mut out = solve::exact_outputs(
-                        &sys,
+                        &held,
                         modal.as_ref(),
                         &rows_c,
                         &rows_d,

@@ -27,10 +27,16 @@ pub fn slider_rerun(model: &Arc<Model>, param: usize, value: f64) -> Result<f64,
             w[0] = height;
         }
     };
-    let sys = LinearSystem {
+    let plant = LinearSystem {
         a: &ss.a,
         b: &ss.b,
         input: &road,
+    };
+    // the step holds its height from t = 0 on
+    let until = |t: f64| if t < 0.0 { 0.0 } else { f64::INFINITY };
+    let sys = solve::WithHolds {
+        sys: &plant,
+        until: &until,
     };
     // one eigendecomposition for the time response and the Bode plot
     let modal = crate::lti::ModalForm::new(&ss.a).map_err(ExperimentError::from)?;
@@ -45,9 +51,9 @@ pub fn slider_rerun(model: &Arc<Model>, param: usize, value: f64) -> Result<f64,
         5.0,
     )
     .map_err(ExperimentError::from)?;
-    let y: Vec<f64> = out.y.into_iter().flatten().collect();
+    let y_sum: f64 = out.y.iter().flatten().sum();
     let fr = analysis::bode_with(&ss, &modal, (0, 0), (0.1, 100.0, 400))
         .map_err(ExperimentError::from)?;
     let modes = analysis::modes_with(&mech, &modal).map_err(ExperimentError::from)?;
-    Ok(y.iter().sum::<f64>() + fr.magnitude_db.iter().sum::<f64>() + modes.undamped[0].freq_hz)
+    Ok(y_sum + fr.magnitude_db.iter().sum::<f64>() + modes.undamped[0].freq_hz)
 }

@@ -112,7 +112,7 @@ impl ModalForm {
             }
             // phase: largest component real and positive (a real mode's vector is then real)
             let imax = (0..n)
-                .max_by(|&i, &j| x[i].norm().total_cmp(&x[j].norm()))
+                .max_by(|&i, &j| x[i].norm_sqr().total_cmp(&x[j].norm_sqr()))
                 .unwrap_or(0);
             let ph = x[imax].conj() / x[imax].norm();
             x.iter_mut().for_each(|z| *z *= ph);
@@ -121,10 +121,11 @@ impl ModalForm {
             for (i, axi) in ax.iter_mut().enumerate() {
                 *axi = (0..n).map(|j| x[j] * a[(i, j)]).sum();
             }
-            let res = (0..n)
-                .map(|i| (ax[i] - l * x[i]).norm())
+            // max |A x − λ x|, compared squared (no square roots)
+            let res2 = (0..n)
+                .map(|i| (ax[i] - l * x[i]).norm_sqr())
                 .fold(0.0, f64::max);
-            if res.is_nan() || res > 1e-10 * scale {
+            if res2.is_nan() || res2 > (1e-10 * scale).powi(2) {
                 return Ok(untrusted(ordered));
             }
             let is_real = l.im == 0.0;
@@ -222,8 +223,9 @@ impl ComplexLu {
         }
         let mut perm: Vec<usize> = (0..n).collect();
         for k in 0..n {
+            // the pivot of largest modulus (compared squared: no square roots)
             let p = (k..n)
-                .max_by(|&i, &j| m[i * n + k].norm().total_cmp(&m[j * n + k].norm()))
+                .max_by(|&i, &j| m[i * n + k].norm_sqr().total_cmp(&m[j * n + k].norm_sqr()))
                 .unwrap_or(k);
             if p != k {
                 for j in 0..n {
@@ -231,7 +233,7 @@ impl ComplexLu {
                 }
                 perm.swap(k, p);
             }
-            if m[k * n + k].norm() < tiny {
+            if m[k * n + k].norm_sqr() < tiny * tiny {
                 m[k * n + k] = Complex::new(tiny, 0.0);
             }
             let piv = m[k * n + k];

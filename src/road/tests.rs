@@ -45,6 +45,39 @@ fn rear_input_is_delayed_by_wheelbase_over_speed() {
     assert!((out[1] - 0.1).abs() < 1e-12 && out[0] == 0.0);
 }
 
+/// A road holds its value before each event and after a step or a bump; the rear wheel's
+/// stretches are the front's delayed by wheelbase/speed (2.5 m at 10 m/s: 0.25 s).
+#[test]
+fn constant_stretches_end_at_the_next_event_of_any_wheel() {
+    let step = Profile::Step {
+        height: 0.1,
+        at: 1.0,
+    };
+    assert_eq!(step.constant_until(0.2), 1.0);
+    assert_eq!(step.constant_until(1.0), f64::INFINITY);
+    let sine = Profile::Sine {
+        amplitude: 0.01,
+        freq: 1.0,
+        at: 0.5,
+    };
+    assert_eq!(sine.constant_until(0.1), 0.5);
+    assert_eq!(sine.constant_until(0.6), 0.6);
+    let spec = RoadSpec::parse("bump:height=0.1,length=1,speed=10,at=0").unwrap();
+    let set = RoadSet::new(
+        &[spec],
+        &["front".into(), "rear".into()],
+        &[1.3, -1.2],
+        &[0.0, 0.0],
+    )
+    .unwrap();
+    // front bump over [0, 0.1] s, rear over [0.25, 0.35] s
+    assert_eq!(set.constant_until(-1.0), 0.0);
+    assert_eq!(set.constant_until(0.05), 0.05);
+    assert!((set.constant_until(0.12) - 0.25).abs() < 1e-12);
+    assert_eq!(set.constant_until(0.3), 0.3);
+    assert_eq!(set.constant_until(0.4), f64::INFINITY);
+}
+
 /// The tabulated set reads the cosine sums within the table's bound, front and delayed
 /// rear alike; moving the axles by 20 cm keeps the same table (shared, not rebuilt).
 #[test]

@@ -74,6 +74,12 @@ pub trait Dynamics {
     fn input_jumps(&self) -> Vec<f64> {
         Vec::new()
     }
+    /// A time `t_c ≥ t` such that the inputs stay equal to `w(t)` on `[t, t_c)` (a road between
+    /// its events: before a step, after a bump); the modal exact solver advances such a stretch
+    /// without reading the inputs. Default `t`: nothing known.
+    fn inputs_constant_until(&self, t: f64) -> f64 {
+        t
+    }
 }
 
 /// A system with the jump times of its inputs made known (see [`Dynamics::input_jumps`]).
@@ -100,6 +106,40 @@ impl Dynamics for WithJumps<'_> {
     }
     fn input_jumps(&self) -> Vec<f64> {
         self.jumps.clone()
+    }
+    fn inputs_constant_until(&self, t: f64) -> f64 {
+        self.sys.inputs_constant_until(t)
+    }
+}
+
+/// A system with the stretches of constant input made known (see
+/// [`Dynamics::inputs_constant_until`]): `until(t)` is that time for the inputs of `sys`.
+pub struct WithHolds<'a> {
+    pub sys: &'a dyn Dynamics,
+    pub until: &'a dyn Fn(f64) -> f64,
+}
+
+impl Dynamics for WithHolds<'_> {
+    fn dim(&self) -> usize {
+        self.sys.dim()
+    }
+    fn n_inputs(&self) -> usize {
+        self.sys.n_inputs()
+    }
+    fn inputs(&self, t: f64, w: &mut DVector<f64>) {
+        self.sys.inputs(t, w)
+    }
+    fn deriv(&self, t: f64, x: &DVector<f64>, dx: &mut DVector<f64>) {
+        self.sys.deriv(t, x, dx)
+    }
+    fn linear(&self) -> Option<(&DMatrix<f64>, &DMatrix<f64>)> {
+        self.sys.linear()
+    }
+    fn input_jumps(&self) -> Vec<f64> {
+        self.sys.input_jumps()
+    }
+    fn inputs_constant_until(&self, t: f64) -> f64 {
+        (self.until)(t)
     }
 }
 

@@ -154,9 +154,17 @@ struct Lane {
 /// row's `Re Σ (f C V)_q z_q` of the new state. A function of its own so that the compiler
 /// knows its slices do not overlap (no run-time alias checks in the per-sample loop).
 #[inline(never)]
-fn advance_constant(z: &mut [[f64; 2]], lanes: &[Lane]) -> f64 {
+fn advance_constant(z: &mut [[f64; 2]], lanes: &[Lane], n_real: usize) -> f64 {
+    let (zr_modes, zc_modes) = z.split_at_mut(n_real.min(lanes.len()));
+    let (lr, lc) = lanes.split_at(zr_modes.len());
+    // real modes: one lane (their imaginary parts are 0)
+    let mut y = 0.0;
+    for (z, l) in zr_modes.iter_mut().zip(lr) {
+        z[0] = l.e1[0] * z[0] + l.k[0];
+        y += l.c[0] * z[0];
+    }
     let mut acc = [0.0f64; 2];
-    for (z, l) in z.iter_mut().zip(lanes) {
+    for (z, l) in zc_modes.iter_mut().zip(lc) {
         let (a, b) = (z[0], z[1]);
         let n = [
             l.e1[0] * a + l.e2[0] * b + l.k[0],
@@ -166,7 +174,7 @@ fn advance_constant(z: &mut [[f64; 2]], lanes: &[Lane]) -> f64 {
         acc[0] += l.c[0] * n[0];
         acc[1] += l.c[1] * n[1];
     }
-    acc[0] + acc[1]
+    y + acc[0] + acc[1]
 }
 
 /// Back from lanes to `(zr, zi)` when `packed`.
@@ -236,7 +244,17 @@ fn modal_outputs(
         ar.vmax[q] = f * (0..n).map(|i| m.v[(i, k)].norm()).fold(0.0, f64::max);
         let z: Complex<f64> = (0..n).map(|i| m.w[(k, i)] * x0[i]).sum();
         (zr[q], zi[q]) = (z.re, z.im);
+        if lam[q].im == 0.0 {
+            // a real mode: V's column is real, so only Re z reaches the outputs; its
+            // imaginary part (round-off of W = V⁻¹) is dropped
+            zi[q] = 0.0;
+            for j in 0..nin {
+                ar.wbi[j * nm + q] = 0.0;
+            }
+        }
     }
+    // the real modes come first (see ModalForm)
+    let n_real = lam.iter().take_while(|l| l.im == 0.0).count();
     // NaN counts as diverging
     let diverging = |zr: &[f64], zi: &[f64]| {
         ar.bound(zr, zi).partial_cmp(&DIVERGENCE_BOUND) != Some(std::cmp::Ordering::Less)
@@ -309,8 +327,43 @@ fn modal_outputs(
                 (zr[q], zi[q]) = (z.re, z.im);
             }
         };
-    for k in 0..count - 1 {
+    let mut k = 0;
+    while k + 1 < count {
         let (t0, t1) = (k as f64 * dt, (k + 1) as f64 * dt);
+        if packed && constant_ready && bounded {
+            // the last interval held the input: advance the samples before the inputs change
+            // without reading them (the state stays bounded by the stretch's bound)
+            let until = sys.inputs_constant_until(t0);
+            let mut last = k;
+            while last + 1 < count && ((last + 1) as f64 * dt) < until {
+                last += 1;
+            }
+            if last > k && p == 1 {
+                let (y0, dw0) = (&mut y[0], dw[0]);
+                for _ in k + 1..=last {
+                    y0.push(advance_constant(&mut zp, &lanes, n_real) + dw0);
+                }
+                t_out.extend((k + 1..=last).map(|j| j as f64 * dt));
+                k = last;
+                continue;
+            }
+            if last > k {
+                for j in k + 1..=last {
+                    let y0 = advance_constant(&mut zp, &lanes, n_real);
+                    for (o, yo) in y.iter_mut().enumerate() {
+                        let v = if o == 0 {
+                            y0
+                        } else {
+                            read((&ar.cvr[o * nm..][..nm], &ar.cvi[o * nm..][..nm]), &zp)
+                        };
+                        yo.push(v + dw[o]);
+                    }
+                    t_out.push(j as f64 * dt);
+                }
+                k = last;
+                continue;
+            }
+        }
         let mut t = t0;
         while let Some(tj) = jumps.next_inside(t0, t1) {
             unpack(&zp, (&mut zr, &mut zi), &mut packed);
@@ -381,7 +434,7 @@ fn modal_outputs(
                 }
                 packed = true;
             }
-            let y0 = advance_constant(&mut zp, &lanes);
+            let y0 = advance_constant(&mut zp, &lanes, n_real);
             if !bounded {
                 let b: f64 = (0..nm)
                     .map(|q| ar.vmax[q] * (zp[q][0].abs() + zp[q][1].abs()))
@@ -437,6 +490,7 @@ fn modal_outputs(
             std::mem::swap(&mut u0i, &mut u1i);
             constant_ready = false;
         }
+        k += 1;
     }
     Ok(Some(Outputs {
         t: t_out,

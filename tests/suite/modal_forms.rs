@@ -216,7 +216,7 @@ fn repeated_eigenvalues_of_two_identical_cars_get_a_basis() {
 mod time_response {
     use super::*;
     use nalgebra::DVector;
-    use suspension_lab::solve::{exact_outputs, Exact, LinearSystem, Solver, WithJumps};
+    use suspension_lab::solve::{exact_outputs, Exact, LinearSystem, Solver, WithHolds, WithJumps};
 
     /// `max |y_modal − y_exact| / max |y_exact|` over every output, and whether the modal path
     /// ran.
@@ -275,6 +275,74 @@ mod time_response {
             );
             assert!(modal, "{id}: modal path");
             assert!(err <= 1e-9, "{id}: modal vs exact {err:e}");
+        }
+    }
+
+    /// Held stretches (`inputs_constant_until`) advance without reading the inputs: the same
+    /// samples as the matrix-exponential recursion, for a step at 0, a second step inside an
+    /// interval (0.2503 s) and a held input between them, on every built-in model.
+    #[test]
+    fn held_stretches_match_the_exact_recursion() {
+        for id in ["quarter-car", "half-car", "mpv-pitch-plane", "full-car"] {
+            let ss = system(id, &[]);
+            let nr = ss.n_road;
+            let input = move |t: f64, w: &mut DVector<f64>| {
+                w.fill(0.0);
+                if t >= 0.0 {
+                    w[0] = 0.05;
+                }
+                if t >= 0.2503 {
+                    w[nr - 1] += -0.02;
+                }
+            };
+            let until = |t: f64| {
+                if t < 0.0 {
+                    0.0
+                } else if t < 0.2503 {
+                    0.2503
+                } else {
+                    f64::INFINITY
+                }
+            };
+            let plant = LinearSystem {
+                a: &ss.a,
+                b: &ss.b,
+                input: &input,
+            };
+            let jumped = WithJumps {
+                sys: &plant,
+                jumps: vec![0.0, 0.2503],
+            };
+            let held = WithHolds {
+                sys: &jumped,
+                until: &until,
+            };
+            let m = ModalForm::new(&ss.a).expect("modal form");
+            let x0 = DVector::zeros(ss.n_states());
+            let out = exact_outputs(&held, Some(&m), &ss.c, &ss.d, &x0, 1e-3, 2.0).expect("modal");
+            let traj = Exact.solve(&jumped, &x0, 1e-3, 2.0).expect("exact");
+            let y = &ss.c * &traj.x + &ss.d * &traj.w;
+            assert!(out.modal, "{id}: modal path");
+            assert_eq!(out.t, traj.t);
+            for o in 0..y.nrows() {
+                let scale = y.row(o).amax().max(1e-300);
+                for k in 0..y.ncols() {
+                    let e = (out.y[o][k] - y[(o, k)]).abs() / scale;
+                    assert!(e <= 1e-9, "{id} output {o} sample {k}: {e:e}");
+                }
+            }
+            // one output alone takes the one-row path: the same numbers
+            let one = exact_outputs(
+                &held,
+                Some(&m),
+                &ss.c.rows(0, 1).into_owned(),
+                &ss.d.rows(0, 1).into_owned(),
+                &x0,
+                1e-3,
+                2.0,
+            )
+            .expect("modal");
+            assert_eq!(one.y[0], out.y[0], "{id}: one output");
         }
     }
 
