@@ -318,6 +318,75 @@ impl ControllerSpec {
         })
     }
 
+    /// A controller built in code, checked as [`ControllerSpec::parse`] checks it (a PID needs
+    /// an output, `tf > 0` and a gain that is not 0; an LQR needs a weight), its `text` the
+    /// canonical one ([`std::fmt::Display`]).
+    pub fn new(controller: Controller) -> Result<ControllerSpec, ControlError> {
+        let mut spec = ControllerSpec {
+            text: String::new(),
+            controller,
+        };
+        spec.text = spec.to_string();
+        match &spec.controller {
+            Controller::Pid(p) => p.check(&spec.text)?,
+            Controller::Lqr(l) if l.weights.is_empty() => {
+                return Err(ControlError::Spec(format!(
+                    "controller '{}': lqr needs weights=NAME:Q;..., e.g. weights=travel:1000;body_velocity:1000",
+                    spec.text
+                )))
+            }
+            Controller::Lqr(_) => {}
+        }
+        Ok(spec)
+    }
+
+    /// PID on `output` (N per unit of it) through `actuator` (default: the model's only one),
+    /// with the default filter and the model's force limit.
+    pub fn pid(
+        output: &str,
+        actuator: Option<&str>,
+        kp: f64,
+        ki: f64,
+        kd: f64,
+    ) -> Result<ControllerSpec, ControlError> {
+        ControllerSpec::new(Controller::Pid(PidSpec {
+            output: output.to_string(),
+            actuator: actuator.map(str::to_string),
+            kp,
+            ki,
+            kd,
+            tf: DEFAULT_TF,
+            umax: ForceLimit::Model,
+        }))
+    }
+
+    /// LQR with `weights` (`(output, Q_ii)`) and `R = r·I`, with the model's force limit.
+    pub fn lqr(weights: Vec<(String, f64)>, r: f64) -> Result<ControllerSpec, ControlError> {
+        ControllerSpec::new(Controller::Lqr(LqrSpec {
+            weights,
+            r: RWeight::Scalar(r),
+            umax: ForceLimit::Model,
+        }))
+    }
+
+    /// The value of `key` as written in `text` (`"1400"` for `kd` in `pid:...,kd=1400`), or
+    /// `None` when the text does not give it (it then has its default).
+    pub fn written(&self, key: &str) -> Option<&str> {
+        let (_, rest) = self.text.split_once(':')?;
+        rest.split(',')
+            .filter_map(|kv| kv.split_once('='))
+            .find(|(k, _)| k.trim() == key)
+            .map(|(_, v)| v.trim())
+    }
+
+    /// The output a PID acts on (`None` for an LQR).
+    pub fn output(&self) -> Option<&str> {
+        match &self.controller {
+            Controller::Pid(p) => Some(&p.output),
+            Controller::Lqr(_) => None,
+        }
+    }
+
     /// The numeric keys a gain slider may set on this kind of controller.
     pub fn gain_keys(&self) -> &'static [&'static str] {
         match &self.controller {

@@ -144,7 +144,10 @@ pub fn judge(q: &Question, design: &Design, values: &Values) -> Verdict {
         .requirements
         .iter()
         .map(|r| {
-            let value = answer::evaluate(&r.expr, &spec);
+            let value = spec
+                .as_ref()
+                .map_err(Clone::clone)
+                .and_then(|s| answer::evaluate(&r.expr, s));
             let (passed, line) = match &value {
                 Ok(v) => {
                     let ok = if r.below {

@@ -106,14 +106,10 @@ fn value(inner: &str, spec: Option<&ChartSpec>) -> Result<String, String> {
         }
         if spec.model.param_index(name).is_none() {
             // a controller key (`r`, `kp`, ...) of the directive's controllers, as a gain slider
-            if spec
-                .controllers
-                .iter()
-                .any(|c| super::controller_key(c, name).is_some())
-            {
+            if spec.controllers.iter().any(|c| c.written(name).is_some()) {
                 for c in spec.controllers.iter_mut() {
-                    if super::controller_key(c, name).is_some() {
-                        *c = super::set_controller_key(c, name, v);
+                    if c.written(name).is_some() {
+                        c.set_gain(name, v).map_err(|e| e.to_string())?;
                     }
                 }
                 continue;

@@ -241,8 +241,9 @@ pub struct ChartSpec {
     pub simulation: Simulation,
     /// Methods to overlay (at least one).
     pub methods: Vec<Method>,
-    /// Controllers as written (`"pid:output=travel,kd=1400"`), overlaid with the passive car.
-    pub controllers: Vec<String>,
+    /// Controllers, parsed once when the directive is read (each keeps its text as written,
+    /// `"pid:output=travel,kd=1400"`), overlaid with the passive car.
+    pub controllers: Vec<ControllerSpec>,
     /// The frequency response of a bode chart (and of a question's `bode_peak_*`).
     pub bode: BodeSpec,
     pub sliders: Vec<Slider>,
@@ -272,20 +273,9 @@ impl ChartSpec {
         self.sliders.iter().map(|s| s.value).collect()
     }
 
-    /// The typed scenario of this chart: `set` applied, controllers parsed (an error names
-    /// the controller as written).
+    /// The typed scenario of this chart: `set` applied, slider parameters resolved.
     pub fn scenario(&self) -> Result<Scenario, ScenarioError> {
         let params = self.model.params_with(&self.set)?;
-        let controllers = self
-            .controllers
-            .iter()
-            .map(|c| {
-                ControllerSpec::parse(c).map_err(|source| ScenarioError::Controller {
-                    text: c.clone(),
-                    source,
-                })
-            })
-            .collect::<Result<Vec<_>, _>>()?;
         Scenario::new(
             self.kind,
             self.title.clone(),
@@ -293,36 +283,18 @@ impl ChartSpec {
             params,
             self.simulation.clone(),
             self.methods.clone(),
-            controllers,
+            self.controllers.clone(),
             self.bode.clone(),
             self.sliders.clone(),
         )
     }
 
-    /// The experiments to run for the given slider values (aligned with `sliders`; missing
-    /// values take the slider's default), each with a legend label: one per method for a
-    /// method comparison, or the passive car then one per controller (see
-    /// [`Scenario::experiments`]). Errors are for students (e.g. a controller that does not
-    /// parse).
+    /// The experiments of [`ChartSpec::scenario`] at the given slider values (aligned with
+    /// `sliders`; missing values take the slider's default), each with a legend label (see
+    /// [`Scenario::experiments`]).
     pub fn experiments(&self, values: &[f64]) -> Result<Vec<(String, Experiment)>, ScenarioError> {
         Ok(self.scenario()?.with_values(values)?.experiments())
     }
-}
-
-/// The value of `key` in a controller text `kind:key=value,...`, as written.
-pub fn controller_key<'a>(text: &'a str, key: &str) -> Option<&'a str> {
-    let (_, rest) = text.split_once(':')?;
-    rest.split(',')
-        .filter_map(|kv| kv.split_once('='))
-        .find(|(k, _)| k.trim() == key)
-        .map(|(_, v)| v.trim())
-}
-
-/// The controller text with `key` set to `value` (replaced in place, or appended). Kept for
-/// callers that still edit controllers as text; [`crate::control::ControllerSpec::set_gain`] is
-/// the typed way.
-pub fn set_controller_key(text: &str, key: &str, value: f64) -> String {
-    crate::control::with_key(text, key, value)
 }
 
 /// The equations of motion of a model.
@@ -404,27 +376,27 @@ mod tests {
     use crate::experiment::Kind;
 
     #[test]
-    fn controller_keys_are_rewritten_in_place() {
-        let c = "pid:output=travel,kp=0,kd=1400";
-        assert_eq!(controller_key(c, "kd"), Some("1400"));
-        assert_eq!(
-            set_controller_key(c, "kd", 2000.0),
-            "pid:output=travel,kp=0,kd=2000"
-        );
-        assert_eq!(
-            set_controller_key(c, "ki", 5.0),
-            "pid:output=travel,kp=0,kd=1400,ki=5"
-        );
+    fn controller_keys_are_read_as_written_and_set_by_key() {
+        let mut c = ControllerSpec::parse("pid:output=travel,kp=0,kd=1400").expect("parses");
+        assert_eq!((c.written("kd"), c.written("ki")), (Some("1400"), None));
+        c.set_gain("kd", 2000.0).expect("kd");
+        assert_eq!(c.text, "pid:output=travel,kp=0,kd=2000");
+        assert_eq!(c.gain("kd"), Some(2000.0));
+        c.set_gain("ki", 5.0).expect("ki");
+        assert_eq!(c.text, "pid:output=travel,kp=0,kd=2000,ki=5");
     }
 
     #[test]
     fn controllers_of_one_kind_are_numbered() {
         let mut s = spec();
-        s.controllers = vec![
-            "pid:output=travel,kd=1400".into(),
-            "lqr:weights=travel:1000,r=0.03".into(),
-            "pid:output=body,kd=100".into(),
-        ];
+        s.controllers = [
+            "pid:output=travel,kd=1400",
+            "lqr:weights=travel:1000,r=0.03",
+            "pid:output=body,kd=100",
+        ]
+        .iter()
+        .map(|c| ControllerSpec::parse(c).expect("parses"))
+        .collect();
         let runs = s.experiments(&[]).expect("builds");
         let labels: Vec<&str> = runs.iter().map(|r| r.0.as_str()).collect();
         assert_eq!(labels, ["passive", "pid 1", "lqr", "pid 2"]);

@@ -3,6 +3,7 @@
 
 use crate::experiment::{Experiment, Kind, Outcome, Series};
 use crate::lesson::ChartSpec;
+use crate::scenario::Scenario;
 use std::sync::Arc;
 
 use super::background::{next_id, Done, Job, Runner};
@@ -38,8 +39,16 @@ pub struct Live {
     /// A message under the sliders: (text, is an error).
     pub message: Option<(String, bool)>,
     pub geometry: SideView,
-    /// A lesson chart: the experiment is rebuilt from the spec and the slider values.
-    pub spec: Option<Arc<ChartSpec>>,
+    /// The typed plan (a lesson chart, the sandbox): a slider move sets its value in the
+    /// scenario and the experiments are rebuilt from it.
+    pub scenario: Option<Box<Scenario>>,
+    /// The slider values last set in `scenario` (a solve sets only the ones that moved).
+    applied: Vec<Option<f64>>,
+    /// Every output a time response of this panel can draw, `(name, unit)` in order (the
+    /// chart's `outputs`, or all of the model's): the pages are made of them, and a solve asks
+    /// only for the outputs of the page on screen. Empty: unknown (pages then come from the
+    /// result, and a solve asks for every output).
+    pub drawable: Vec<(String, String)>,
     /// Further experiments overlaid on the first (other methods, or controllers): their
     /// outputs are merged into one time response, labelled.
     pub overlays: Vec<(String, Experiment)>,
@@ -86,7 +95,14 @@ pub(crate) fn adopt(dst: &mut Experiment, src: Experiment) {
 impl Live {
     /// A live experiment whose sliders start at their values and reset to them.
     pub fn new(experiment: Experiment, sliders: Vec<Slider>) -> Live {
-        let mut live = Live {
+        let mut live = Live::unsolved(experiment, sliders);
+        live.solve_with(false, false);
+        live
+    }
+
+    /// [`Live::new`] without asking for a solve.
+    fn unsolved(experiment: Experiment, sliders: Vec<Slider>) -> Live {
+        Live {
             experiment,
             defaults: sliders.iter().map(|s| s.value).collect(),
             sliders,
@@ -99,7 +115,9 @@ impl Live {
             edit: None,
             message: None,
             geometry: SideView::default(),
-            spec: None,
+            scenario: None,
+            applied: Vec::new(),
+            drawable: Vec::new(),
             overlays: Vec::new(),
             label: String::new(),
             compare: false,
@@ -112,9 +130,7 @@ impl Live {
             show_poles: false,
             poles: None,
             hidden: Vec::new(),
-        };
-        live.solve_with(false, false);
-        live
+        }
     }
 
     /// True while a question of the page hides `what` of this experiment (until answered).
@@ -146,38 +162,13 @@ impl Live {
     /// [`Live::solve`]; `keep_ghost` false drops the ghost (a new experiment), `clamp_page`
     /// keeps the output page in range of the new result.
     pub(crate) fn solve_with(&mut self, keep_ghost: bool, clamp_page: bool) {
-        if let Some(spec) = &self.spec {
-            let values: Vec<f64> = self.sliders.iter().map(|s| s.value).collect();
-            match spec.experiments(&values) {
-                Ok(v) if !v.is_empty() => {
-                    let mut it = v.into_iter();
-                    if let Some((label, first)) = it.next() {
-                        self.label = label;
-                        adopt(&mut self.experiment, first);
-                    }
-                    let rest: Vec<(String, Experiment)> = it.collect();
-                    self.overlays.truncate(rest.len());
-                    for (i, (label, e)) in rest.into_iter().enumerate() {
-                        match self.overlays.get_mut(i) {
-                            Some(slot) => {
-                                slot.0 = label;
-                                adopt(&mut slot.1, e);
-                            }
-                            None => self.overlays.push((label, e)),
-                        }
-                    }
-                }
-                Ok(_) => {
-                    self.fail("the chart has no experiment".into());
-                    return;
-                }
-                Err(e) => {
-                    self.fail(e.to_string());
-                    return;
-                }
+        if self.scenario.is_some() {
+            if let Err(e) = self.rebuild_runs() {
+                self.fail(e);
+                return;
             }
         }
-        for s in &self.sliders {
+        for s in self.sliders.iter().filter(|_| self.scenario.is_none()) {
             match &s.target {
                 Target::Param(name) => {
                     if let Err(e) = self.experiment.set(name, s.value) {
@@ -193,6 +184,15 @@ impl Live {
                 Target::Gain(_) => {}
             }
         }
+        if let Some(names) = self.wanted_outputs() {
+            let runs = std::iter::once(&mut self.experiment)
+                .chain(self.overlays.iter_mut().map(|o| &mut o.1));
+            for e in runs {
+                if let Kind::Simulate(sim) = &mut e.kind {
+                    sim.outputs.clone_from(&names);
+                }
+            }
+        }
         self.geometry = SideView::of(&self.experiment.model, &self.experiment.params);
         let generation = next_id();
         let mut runs = vec![(self.label.clone(), self.experiment.clone())];
@@ -206,6 +206,40 @@ impl Live {
             clamp_page,
         });
         self.pending = Some(generation);
+    }
+
+    /// Sets the sliders that moved in the scenario and rebuilds the experiment and its
+    /// overlays from it (keeping their cached roads).
+    fn rebuild_runs(&mut self) -> Result<(), String> {
+        let Some(scenario) = self.scenario.as_mut() else {
+            return Ok(());
+        };
+        self.applied.resize(self.sliders.len(), None);
+        for (i, s) in self.sliders.iter().enumerate() {
+            if self.applied[i] != Some(s.value) {
+                self.applied[i] = None;
+                scenario.set(i, s.value)?;
+                self.applied[i] = Some(s.value);
+            }
+        }
+        let mut it = scenario.experiments().into_iter();
+        let Some((label, first)) = it.next() else {
+            return Err("the chart has no experiment".into());
+        };
+        self.label = label;
+        adopt(&mut self.experiment, first);
+        let rest: Vec<(String, Experiment)> = it.collect();
+        self.overlays.truncate(rest.len());
+        for (i, (label, e)) in rest.into_iter().enumerate() {
+            match self.overlays.get_mut(i) {
+                Some(slot) => {
+                    slot.0 = label;
+                    adopt(&mut slot.1, e);
+                }
+                None => self.overlays.push((label, e)),
+            }
+        }
+        Ok(())
     }
 
     /// Applies a finished solve if it is the one this panel waits for; true if it was.
@@ -264,24 +298,75 @@ impl Live {
     /// [`Live::from_spec`] with the solve asked for, not done (the app's solver does it);
     /// `compare` makes it a `compare` directive (metrics table).
     pub fn from_spec_as(spec: &ChartSpec, compare: bool) -> Result<Live, String> {
-        let sliders: Vec<Slider> = spec
+        Live::of_scenario(spec.scenario()?, compare)
+    }
+
+    /// The live experiment of a scenario, its sliders starting at the scenario's values and
+    /// resetting to them; the solve is asked for, not done.
+    pub fn of_scenario(scenario: Scenario, compare: bool) -> Result<Live, String> {
+        let sliders: Vec<Slider> = scenario
             .sliders
             .iter()
             .cloned()
             .map(sliders::normalized)
             .collect();
-        let mut first = spec.experiments(&spec.default_values())?;
+        let mut first = scenario.experiments();
         if first.is_empty() {
             return Err("the chart has no experiment".into());
         }
         let (label, experiment) = first.remove(0);
-        let mut live = Live::new(experiment, sliders);
+        let mut live = Live::unsolved(experiment, sliders);
         live.label = label;
         live.compare = compare;
         live.overlays = first;
-        live.spec = Some(Arc::new(spec.clone()));
+        live.scenario = Some(Box::new(scenario));
+        live.drawable = drawable(&live.experiment);
         live.solve_with(false, false);
         Ok(live)
+    }
+
+    /// Replaces the scenario (a new choice of experiment), keeping the sliders: every value
+    /// is set in it at the next solve.
+    pub fn set_scenario(&mut self, scenario: Scenario) {
+        self.drawable = match scenario.experiments().first() {
+            Some((_, e)) => drawable(e),
+            None => Vec::new(),
+        };
+        self.scenario = Some(Box::new(scenario));
+        self.applied.clear();
+    }
+
+    /// Shows the next output page (`o`), solving for its outputs.
+    pub fn next_page(&mut self) {
+        self.page = (self.page + 1) % self.page_count();
+        if !self.drawable.is_empty() && !self.compare {
+            self.solve_with(true, false);
+        }
+    }
+
+    /// The names of the outputs on each page: by unit, at most four a page; with overlaid
+    /// runs, one output a page (drawn for every run).
+    fn name_pages(&self) -> Vec<Vec<&str>> {
+        if self.overlays.is_empty() {
+            let units: Vec<&str> = self.drawable.iter().map(|o| o.1.as_str()).collect();
+            unit_pages(&units)
+                .into_iter()
+                .map(|p| p.into_iter().map(|i| self.drawable[i].0.as_str()).collect())
+                .collect()
+        } else {
+            self.drawable.iter().map(|o| vec![o.0.as_str()]).collect()
+        }
+    }
+
+    /// The outputs a solve asks for: the page on screen (every output for a `compare`
+    /// directive, whose metrics need them, or while the drawable outputs are unknown).
+    fn wanted_outputs(&self) -> Option<Vec<String>> {
+        if self.compare || self.drawable.is_empty() {
+            return None;
+        }
+        let pages = self.name_pages();
+        let page = pages.get(self.page % pages.len().max(1))?;
+        Some(page.iter().map(|n| n.to_string()).collect())
     }
 
     pub fn focused(&self) -> Option<&Slider> {
@@ -330,11 +415,34 @@ impl Live {
     /// The output pages of this panel's series: with overlaid runs (methods, controllers), one
     /// output at a time with every run; otherwise by unit ([`output_pages`]).
     pub fn pages(&self, s: &Series) -> Vec<Vec<usize>> {
-        if self.overlays.is_empty() {
-            output_pages(s)
-        } else {
-            overlay_pages(s, &self.run_labels())
+        if self.drawable.is_empty() {
+            return if self.overlays.is_empty() {
+                output_pages(s)
+            } else {
+                overlay_pages(s, &self.run_labels())
+            };
         }
+        // the pages of every drawable output; a result holds the outputs of one of them
+        let labels = self.run_labels();
+        let at = |name: &str| s.outputs.iter().position(|o| o.0 == name);
+        self.name_pages()
+            .into_iter()
+            .map(|names| {
+                names
+                    .into_iter()
+                    .flat_map(|n| -> Vec<usize> {
+                        if self.overlays.is_empty() {
+                            at(n).into_iter().collect()
+                        } else {
+                            labels
+                                .iter()
+                                .filter_map(|l| at(&format!("{n} ({l})")))
+                                .collect()
+                        }
+                    })
+                    .collect()
+            })
+            .collect()
     }
 
     /// Pins the current result with the slider values as its label (the oldest pin goes when
@@ -416,24 +524,45 @@ pub fn overlay_pages(s: &Series, labels: &[String]) -> Vec<Vec<usize>> {
 
 /// The outputs of a time response grouped for one chart each: same unit, at most four.
 pub fn output_pages(s: &Series) -> Vec<Vec<usize>> {
-    let mut units: Vec<&str> = Vec::new();
-    for (_, u, _) in &s.outputs {
-        if !units.contains(&u.as_str()) {
-            units.push(u);
+    let units: Vec<&str> = s.outputs.iter().map(|o| o.1.as_str()).collect();
+    unit_pages(&units)
+}
+
+/// Indices of `units` grouped by unit (in order of first appearance), at most four a group.
+fn unit_pages(units: &[&str]) -> Vec<Vec<usize>> {
+    let mut seen: Vec<&str> = Vec::new();
+    for u in units {
+        if !seen.contains(u) {
+            seen.push(u);
         }
     }
     let mut pages = Vec::new();
-    for u in units {
-        let idx: Vec<usize> = s
-            .outputs
-            .iter()
-            .enumerate()
-            .filter(|(_, o)| o.1 == u)
-            .map(|(i, _)| i)
-            .collect();
+    for u in seen {
+        let idx: Vec<usize> = (0..units.len()).filter(|&i| units[i] == u).collect();
         for chunk in idx.chunks(4) {
             pages.push(chunk.to_vec());
         }
     }
     pages
+}
+
+/// The outputs a time response of `e` can draw, `(name, unit)`: its `outputs`, or all of the
+/// model's; empty for another kind or when the model does not assemble.
+fn drawable(e: &Experiment) -> Vec<(String, String)> {
+    let Kind::Simulate(sim) = &e.kind else {
+        return Vec::new();
+    };
+    let Ok((_, ss)) = e.system() else {
+        return Vec::new();
+    };
+    let all = ss.outputs.into_iter().zip(ss.output_units);
+    if sim.outputs.is_empty() {
+        all.collect()
+    } else {
+        let all: Vec<(String, String)> = all.collect();
+        sim.outputs
+            .iter()
+            .filter_map(|n| all.iter().find(|o| o.0 == *n).cloned())
+            .collect()
+    }
 }

@@ -147,9 +147,7 @@ pub fn update_live(live: &mut Live, msg: Message) {
                 live.edit = Some(String::new());
             }
         }
-        Message::NextOutputs => {
-            live.page = (live.page + 1) % live.page_count();
-        }
+        Message::NextOutputs => live.next_page(),
         Message::Pin => {
             live.pin();
         }

@@ -55,4 +55,5 @@ mod tui_lesson_screen;
 mod tui_restore_e2e;
 mod tui_session;
 mod tui_snapshots;
+mod typed_views;
 mod variants;

@@ -556,7 +556,10 @@ fn unstable_controller_message_in_the_chart_panel() {
             ..Default::default()
         },
         methods: vec![suspension_lab::solve::Method::Exact],
-        controllers: vec!["pid:output=body,kp=1e7,kd=1e5".into()],
+        controllers: vec![suspension_lab::control::ControllerSpec::parse(
+            "pid:output=body,kp=1e7,kd=1e5",
+        )
+        .expect("parses")],
         bode: Default::default(),
         sliders: vec![],
     };

@@ -66,10 +66,7 @@ impl AnswerContext<'_> {
         sim.method = method;
         sim.outputs.clear();
         if let Some(c) = self.spec.controllers.first().filter(|_| controlled) {
-            sim.controller = Some(
-                crate::control::ControllerSpec::parse(c)
-                    .map_err(|e| format!("controller '{c}': {e}"))?,
-            );
+            sim.controller = Some(c.clone());
         }
         let Outcome::Series(s) = self
             .experiment(Kind::Simulate(sim))

@@ -30,23 +30,26 @@ impl Values {
 }
 
 impl ChartSpec {
-    /// This spec with `values` applied: parameter overrides appended to `set`, gains written
-    /// into every controller (a controller without the key gets it, as a gain slider does).
-    pub fn at(&self, values: &Values) -> ChartSpec {
+    /// This spec with `values` applied: parameter overrides appended to `set`, each gain set
+    /// in every controller that has the key (as a gain slider does); an error when a gain
+    /// makes a controller invalid (e.g. every PID gain 0).
+    pub fn at(&self, values: &Values) -> Result<ChartSpec, String> {
         let mut spec = self.clone();
         spec.set.extend(values.params.iter().cloned());
         for c in &mut spec.controllers {
             for (k, v) in &values.gains {
-                *c = crate::control::with_key(c, k, *v);
+                if c.gain_keys().contains(&k.as_str()) {
+                    c.set_gain(k, *v).map_err(|e| e.to_string())?;
+                }
             }
         }
-        spec
+        Ok(spec)
     }
 }
 
 /// Evaluates an answer expression on a chart spec at `values` (see [`Values`]).
 pub fn evaluate_at(e: &Expr, spec: &ChartSpec, values: &Values) -> Result<f64, String> {
-    evaluate(e, &spec.at(values))
+    evaluate(e, &spec.at(values)?)
 }
 
 impl Question {
@@ -64,7 +67,7 @@ impl Question {
             .first()
             .filter(|_| self.design.is_none())
         {
-            if let Some((_, rest)) = c.split_once(':') {
+            if let Some((_, rest)) = c.text.split_once(':') {
                 for (k, val) in rest.split(',').filter_map(|kv| kv.split_once('=')) {
                     if let Ok(x) = val.trim().parse::<f64>() {
                         v.gains.push((k.trim().to_string(), x));
@@ -126,9 +129,12 @@ impl Question {
             parts.push(format!("{k} = {}{}", group_digits(*x), spaced(&unit)));
         }
         parts.reverse();
-        let out = self.context.controllers.first().map_or("", |c| {
-            super::super::controller_key(c, "output").unwrap_or("")
-        });
+        let out = self
+            .context
+            .controllers
+            .first()
+            .and_then(|c| c.output())
+            .unwrap_or("");
         let y_unit = if own.gains.is_empty() && values.gains.is_empty() {
             String::new()
         } else {

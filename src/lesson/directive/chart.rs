@@ -109,13 +109,16 @@ pub(super) fn chart_spec(
     }
     let dt = positive(&raw.dt, "dt", 1e-3, base, d);
     let t_end = positive(&raw.t_end, "t_end", 5.0, base, d);
+    // parsed once, here: an error is at the controller's FILE:LINE:COL (its message names it)
+    let written = raw.controller.as_deref().unwrap_or(&[]);
     let mut controllers = Vec::new();
-    for c in raw.controller.as_deref().unwrap_or(&[]) {
-        if let Err(e) = ControllerSpec::parse(c.get_ref()) {
-            d.error(at(c.span()), format!("controller '{}': {e}", c.get_ref()));
+    for c in written {
+        match ControllerSpec::parse(c.get_ref()) {
+            Ok(spec) => controllers.push(spec),
+            Err(e) => d.error(at(c.span()), e.to_string()),
         }
-        controllers.push(c.get_ref().clone());
     }
+    let broken = controllers.len() < written.len();
     if model.actuators.is_empty() {
         if let Some(c) = raw.controller.as_deref().and_then(|c| c.first()) {
             d.error(
@@ -230,7 +233,7 @@ pub(super) fn chart_spec(
         sliders: Vec::new(),
     };
     for s in raw.sliders.as_deref().unwrap_or(&[]) {
-        if let Some(sl) = slider(name, s, &spec, base, d) {
+        if let Some(sl) = slider(name, s, &spec, broken, base, d) {
             if spec.sliders.iter().any(|x| x.target == sl.target) {
                 d.error(at(s.span()), format!("two sliders for '{}'", sl.label));
             } else {

@@ -323,7 +323,7 @@ pub(crate) fn parse_directive(
             if name == "question" {
                 DirectiveKind::Question(question(raw, spec, base, fence, d)?)
             } else if name == "compare" {
-                if spec.controllers.is_empty() {
+                if raw.controller.as_deref().is_none_or(<[_]>::is_empty) {
                     d.error(fence, "a 'compare' directive needs `controller = [...]` to compare with the passive car");
                 }
                 DirectiveKind::Compare(spec)

@@ -204,7 +204,10 @@ fn design(
         return None;
     }
     if context.controllers.is_empty() {
-        d.error(fence, format!("design question '{id}' needs a `controller` (the structure whose gains the student chooses)"));
+        // a controller written but not parsed has its own error
+        if raw.controller.as_deref().is_none_or(<[_]>::is_empty) {
+            d.error(fence, format!("design question '{id}' needs a `controller` (the structure whose gains the student chooses)"));
+        }
         return None;
     }
     let Some(reference) = &raw.reference else {

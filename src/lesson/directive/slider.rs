@@ -11,6 +11,7 @@ pub(super) fn slider(
     directive: &str,
     s: &Spanned<toml::Value>,
     spec: &ChartSpec,
+    broken_controller: bool,
     base: usize,
     d: &mut Diags,
 ) -> Option<Slider> {
@@ -117,24 +118,21 @@ pub(super) fn slider(
             dt,
         )
     } else if GAINS.contains(&name.as_str())
-        || spec
-            .controllers
-            .iter()
-            .any(|c| super::super::controller_key(c, &name).is_some())
+        || spec.controllers.iter().any(|c| c.written(&name).is_some())
     {
         if spec.controllers.is_empty() {
-            d.error(
-                off,
-                format!(
-                    "slider '{name}' is a controller gain, but this directive has no `controller`"
-                ),
-            );
+            // a controller that does not parse has its own error
+            if !broken_controller {
+                d.error(
+                    off,
+                    format!(
+                        "slider '{name}' is a controller gain, but this directive has no `controller`"
+                    ),
+                );
+            }
             return None;
         }
-        let written = spec
-            .controllers
-            .iter()
-            .find_map(|c| super::super::controller_key(c, &name));
+        let written = spec.controllers.iter().find_map(|c| c.written(&name));
         let value = match written.map(|w| w.parse::<f64>()) {
             Some(Ok(v)) => v,
             Some(Err(_)) => {
@@ -158,14 +156,14 @@ pub(super) fn slider(
         let ctl = spec
             .controllers
             .iter()
-            .find(|c| super::super::controller_key(c, &name).is_some())
+            .find(|c| c.written(&name).is_some())
             .or(spec.controllers.first());
-        let unit = match ctl.map(|c| (c, super::super::controller_key(c, "output"))) {
+        let unit = match ctl.map(|c| (c, c.output())) {
             Some((_, Some(out))) => super::super::answer::gain_unit(
                 &name,
                 &super::super::answer::output_unit(&spec.model, out),
             ),
-            Some((c, None)) if c.starts_with("lqr") || name == "tf" || name == "umax" => {
+            Some((c, None)) if c.label() == "lqr" || name == "tf" || name == "umax" => {
                 super::super::answer::gain_unit(&name, "")
             }
             _ => String::new(),

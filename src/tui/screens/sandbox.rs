@@ -1,9 +1,10 @@
 //! The sandbox screen: one model, every parameter a slider, a choice of experiment.
 
+use crate::control::ControllerSpec;
 use crate::experiment::{BodeSpec, Experiment, Kind, Simulation};
-use crate::lesson::ChartSpec;
 use crate::model::Model;
 use crate::road::RoadSpec;
+use crate::scenario::{Compute, Scenario};
 use crate::solve::Method;
 use std::sync::Arc;
 
@@ -13,7 +14,7 @@ use crate::tui::sliders::{self, Slider, Target};
 use crate::tui::update::update_live;
 
 /// The experiments of the sandbox. PID and LQR overlay the controlled car on the passive one
-/// for a bump (see [`Lab::controller_spec`]).
+/// for a bump (see [`Lab::controller_scenario`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Choice {
     Step,
@@ -115,8 +116,8 @@ impl Lab {
         defaults.push(Simulation::default().dt);
         let choice = Choice::Step;
         let method = Method::Exact;
-        let experiment = Experiment::new(model.clone(), Lab::kind(&model, choice, method, 0));
-        let mut live = Live::new(experiment, sliders);
+        let scenario = Lab::plain_scenario(&model, choice, method, 0, params, sliders)?;
+        let mut live = Live::of_scenario(scenario, false)?;
         live.defaults = defaults;
         Ok(Lab {
             model,
@@ -125,6 +126,34 @@ impl Lab {
             bode_output: 0,
             live,
         })
+    }
+
+    /// The scenario of a choice that is not a controller: `params`, the given sliders (every
+    /// parameter and the time step).
+    fn plain_scenario(
+        model: &Arc<Model>,
+        choice: Choice,
+        method: Method,
+        bode_output: usize,
+        params: Vec<f64>,
+        sliders: Vec<Slider>,
+    ) -> Result<Scenario, String> {
+        let (compute, simulation, bode) = match Lab::kind(model, choice, method, bode_output) {
+            Kind::Simulate(s) => (Compute::Simulate, s, BodeSpec::default()),
+            Kind::Bode(b) => (Compute::Bode, Simulation::default(), b),
+            Kind::Modes => (Compute::Modes, Simulation::default(), BodeSpec::default()),
+        };
+        Ok(Scenario::new(
+            compute,
+            choice.title().into(),
+            model.clone(),
+            params,
+            simulation,
+            vec![method],
+            Vec::new(),
+            bode,
+            sliders,
+        )?)
     }
 
     /// The experiment of a choice.
@@ -151,8 +180,8 @@ impl Lab {
     /// every parameter a slider, plus the controller's gains. PID acts on the suspension
     /// travel through the first actuator; LQR uses Bryson-style weights (1 m/s² of body
     /// acceleration, 10 cm of travel, 1 cm of tyre deflection, force through `r`).
-    pub fn controller_spec(&self) -> Result<ChartSpec, String> {
-        use crate::lesson::{ChartKind, Slider as LSlider, SliderTarget as T};
+    pub fn controller_scenario(&self) -> Result<Scenario, String> {
+        use crate::lesson::{Slider as LSlider, SliderTarget as T};
         let m = &self.model;
         let Some(actuator) = m.actuators.first() else {
             return Err(format!(
@@ -185,7 +214,7 @@ impl Lab {
                 return Err(format!("model '{}' has no travel output for the PID", m.id));
             };
             (
-                format!("pid:output={y},actuator={},kp=0,ki=0,kd=1500", actuator.id),
+                ControllerSpec::pid(y, Some(&actuator.id), 0.0, 0.0, 1500.0),
                 vec![
                     gain("kp", "PID proportional gain", "N/m", 50000.0, 500.0, 0.0),
                     gain("ki", "PID integral gain", "N/(m s)", 50000.0, 500.0, 0.0),
@@ -193,12 +222,14 @@ impl Lab {
                 ],
             )
         } else {
-            let mut w: Vec<String> = Vec::new();
-            if outs.contains(&"body_accel") {
-                w.push("body_accel:1".into());
-            }
-            w.extend(travel.iter().map(|t| format!("{t}:100")));
-            w.extend(tyre.iter().map(|t| format!("{t}:10000")));
+            // Q_ii = 1/y_max²: 1 m/s², 0.1 m, 0.01 m
+            let accel = outs.iter().copied().filter(|o| *o == "body_accel");
+            let w: Vec<(String, f64)> = accel
+                .map(|o| (o, 1.0))
+                .chain(travel.iter().map(|t| (*t, 100.0)))
+                .chain(tyre.iter().map(|t| (*t, 10000.0)))
+                .map(|(n, q)| (n.to_string(), q))
+                .collect();
             if w.is_empty() {
                 return Err(format!(
                     "model '{}' has no outputs to weight for the LQR",
@@ -206,13 +237,14 @@ impl Lab {
                 ));
             }
             (
-                format!("lqr:weights={},r=1e-7", w.join(";")),
+                ControllerSpec::lqr(w, 1e-7),
                 vec![LSlider {
                     min: 1e-8,
                     ..gain("r", "LQR force weight R", "1/N²", 2e-6, 1e-8, 1e-7)
                 }],
             )
         };
+        let controller = controller.map_err(|e| e.to_string())?;
         let mut sliders: Vec<LSlider> = self
             .live
             .sliders
@@ -221,12 +253,6 @@ impl Lab {
             .cloned()
             .collect();
         sliders.extend(gains);
-        let mut set = Vec::new();
-        for s in &sliders {
-            if let T::Param(p) = &s.target {
-                set.push((p.clone(), s.value));
-            }
-        }
         let road = self
             .choice
             .road()
@@ -243,23 +269,23 @@ impl Lab {
         if let Some(t) = travel.first() {
             outputs.push((*t).into());
         }
-        Ok(ChartSpec {
-            kind: ChartKind::Simulate,
-            title: self.choice.title().into(),
-            model: m.clone(),
-            set,
-            simulation: Simulation {
+        Ok(Scenario::new(
+            Compute::Simulate,
+            self.choice.title().into(),
+            m.clone(),
+            self.live.experiment.params.clone(),
+            Simulation {
                 roads: road.into_iter().collect(),
                 outputs,
                 method: self.method,
                 t_end: 3.0,
                 ..Simulation::default()
             },
-            methods: vec![self.method],
-            controllers: vec![controller],
-            bode: BodeSpec::default(),
+            vec![self.method],
+            vec![controller],
+            BodeSpec::default(),
             sliders,
-        })
+        )?)
     }
 
     /// Rebuilds the experiment (new choice, method or Bode output), keeping the sliders.
@@ -267,8 +293,8 @@ impl Lab {
         if self.choice.controlled() {
             let focus = self.live.focus;
             match self
-                .controller_spec()
-                .and_then(|spec| Live::from_spec_as(&spec, false))
+                .controller_scenario()
+                .and_then(|sc| Live::of_scenario(sc, false))
             {
                 Ok(mut live) => {
                     live.focus = focus.min(live.sliders.len().saturating_sub(1));
@@ -281,9 +307,14 @@ impl Lab {
             }
             return;
         }
-        if self.live.spec.is_some() {
+        if !self.live.overlays.is_empty()
+            || self
+                .live
+                .sliders
+                .iter()
+                .any(|s| matches!(s.target, Target::Gain(_)))
+        {
             // back from PID/LQR: plain parameter sliders (and dt) at their current values
-            self.live.spec = None;
             self.live.overlays.clear();
             let dt = match &self.live.experiment.kind {
                 Kind::Simulate(s) => s.dt,
@@ -299,6 +330,21 @@ impl Lab {
                 .chain(std::iter::once((sliders::dt(dt), dt)))
                 .collect();
             self.live.set_sliders(kept);
+        }
+        let scenario = Lab::plain_scenario(
+            &self.model,
+            self.choice,
+            self.method,
+            self.bode_output,
+            self.live.experiment.params.clone(),
+            self.live.sliders.clone(),
+        );
+        match scenario {
+            Ok(sc) => self.live.set_scenario(sc),
+            Err(e) => {
+                self.live.fail(e);
+                return;
+            }
         }
         let kind = Lab::kind(&self.model, self.choice, self.method, self.bode_output);
         let old = std::mem::replace(
