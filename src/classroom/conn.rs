@@ -11,10 +11,12 @@ use std::time::Duration;
 use russh::server::{Auth, Handler, Msg, PublicKeyOffer, Session, VerifiedPublicKey};
 use russh::{Channel, ChannelId, ChannelWriteHalf};
 
+use super::error::ChannelError;
 use super::roster::{Person, Role};
 use super::session::{self, Input, Outbox, Spec};
 use super::ssh::INPUT_QUEUE;
 use super::{Class, Live};
+use crate::progress::StoreError;
 
 /// One session channel.
 struct Chan {
@@ -132,13 +134,13 @@ impl Conn {
     }
 
     /// Starts a student's lab on the channel, within the limits.
-    fn start_lab(&mut self, id: ChannelId, person: &Person) -> Result<(), String> {
+    fn start_lab(&mut self, id: ChannelId, person: &Person) -> Result<(), ChannelError> {
         let class = Arc::clone(&self.class);
         let Some(chan) = self.channels.get_mut(&id) else {
-            return Err("no such channel".into());
+            return Err(ChannelError::NoChannel);
         };
         let Some(write) = chan.write.take() else {
-            return Err("this channel already runs something".into());
+            return Err(ChannelError::Busy);
         };
         let sid = class.next_id();
         let refusal = {
@@ -220,19 +222,19 @@ impl Conn {
             });
         if let Err(e) = started {
             class.sessions().remove(&sid);
-            return Err(format!("cannot start the session: {e}"));
+            return Err(ChannelError::Thread(e));
         }
         Ok(())
     }
 
     /// An instructor's shell: the class's status, redrawn every 2 s; q quits.
-    fn start_status(&mut self, id: ChannelId) -> Result<(), String> {
+    fn start_status(&mut self, id: ChannelId) -> Result<(), ChannelError> {
         let class = Arc::clone(&self.class);
         let Some(chan) = self.channels.get_mut(&id) else {
-            return Err("no such channel".into());
+            return Err(ChannelError::NoChannel);
         };
         let Some(write) = chan.write.take() else {
-            return Err("this channel already runs something".into());
+            return Err(ChannelError::Busy);
         };
         let (tx, mut rx) = tokio::sync::mpsc::channel::<Vec<u8>>(16);
         chan.status = Some(tx);
@@ -470,7 +472,7 @@ impl Handler for Conn {
                     &[
                         ("student", &person.id),
                         ("addr", &self.addr),
-                        ("reason", &e),
+                        ("reason", &e.to_string()),
                     ],
                 );
                 session.channel_failure(channel)?;
@@ -586,10 +588,9 @@ async fn send(tx: SyncSender<Input>, mut input: Input) {
 }
 
 /// A student's progress as `suspension-lab progress --json` prints it.
-fn progress_json(class: &Class, student: &str) -> Result<String, String> {
+fn progress_json(class: &Class, student: &str) -> Result<String, StoreError> {
     let key = class.pack.progress_key(student);
-    let p = crate::progress::Progress::load(class.store.as_ref(), key.clone())
-        .map_err(|e| e.to_string())?;
+    let p = crate::progress::Progress::load(class.store.as_ref(), key.clone())?;
     let v = serde_json::json!({
         "format_version": crate::progress::PROGRESS_FORMAT_VERSION,
         "student": key.student,

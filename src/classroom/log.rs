@@ -13,7 +13,7 @@ pub struct Log {
 
 impl Log {
     /// Appends to `path` (created 0600: it names students and their addresses).
-    pub fn open(path: &Path) -> Result<Log, String> {
+    pub fn open(path: &Path) -> Result<Log, super::ClassroomError> {
         let mut o = OpenOptions::new();
         o.create(true).append(true);
         #[cfg(unix)]
@@ -21,9 +21,10 @@ impl Log {
             use std::os::unix::fs::OpenOptionsExt;
             o.mode(0o600);
         }
-        let f = o
-            .open(path)
-            .map_err(|e| format!("cannot open the log {}: {e}", path.display()))?;
+        let f = o.open(path).map_err(|source| super::ClassroomError::Log {
+            path: path.to_path_buf(),
+            source,
+        })?;
         Ok(Log {
             file: Mutex::new(Some(f)),
         })

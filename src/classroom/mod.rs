@@ -13,6 +13,7 @@
 //! drawing a frame) runs on the session threads or the pool.
 
 mod conn;
+pub mod error;
 pub mod hostkey;
 pub mod log;
 pub mod pool;
@@ -30,6 +31,8 @@ use std::sync::{Arc, Mutex, PoisonError};
 use std::time::Duration;
 
 use crate::lesson::Pack;
+
+pub use self::error::ClassroomError;
 
 use self::log::Log;
 use self::pool::Pool;
@@ -116,49 +119,50 @@ pub fn open_store(
     database: Option<&str>,
     data: &Path,
     rt: &tokio::runtime::Handle,
-) -> Result<Arc<dyn ClassStore>, String> {
+) -> Result<Arc<dyn ClassStore>, ClassroomError> {
     match database {
-        Some(url) if url.starts_with("postgres://") || url.starts_with("postgresql://") => Ok(
-            Arc::new(postgres::Postgres::connect(url, rt.clone()).map_err(|e| e.to_string())?),
-        ),
+        Some(url) if url.starts_with("postgres://") || url.starts_with("postgresql://") => {
+            Ok(Arc::new(postgres::Postgres::connect(url, rt.clone())?))
+        }
         Some(url) => {
             let path = url.strip_prefix("sqlite://").unwrap_or(url);
-            Ok(Arc::new(
-                store::Sqlite::open(Path::new(path)).map_err(|e| e.to_string())?,
-            ))
+            Ok(Arc::new(store::Sqlite::open(Path::new(path))?))
         }
         None => {
-            std::fs::create_dir_all(data)
-                .map_err(|e| format!("cannot create {}: {e}", data.display()))?;
-            Ok(Arc::new(
-                store::Sqlite::open(&data.join("class.db")).map_err(|e| e.to_string())?,
-            ))
+            create_dir(data)?;
+            Ok(Arc::new(store::Sqlite::open(&data.join("class.db"))?))
         }
     }
 }
 
+fn create_dir(dir: &Path) -> Result<(), ClassroomError> {
+    std::fs::create_dir_all(dir).map_err(|source| ClassroomError::CreateDir {
+        dir: dir.to_path_buf(),
+        source,
+    })
+}
+
 /// The runtime the server (and a PostgreSQL store) runs on: two threads move the bytes.
-pub fn runtime() -> Result<tokio::runtime::Runtime, String> {
+pub fn runtime() -> Result<tokio::runtime::Runtime, ClassroomError> {
     tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .thread_name("ssh")
         .enable_all()
         .build()
-        .map_err(|e| format!("cannot start the async runtime: {e}"))
+        .map_err(ClassroomError::Runtime)
 }
 
-fn data_dir(data: Option<&Path>) -> Result<PathBuf, String> {
+fn data_dir(data: Option<&Path>) -> Result<PathBuf, ClassroomError> {
     data.map(Path::to_path_buf)
         .or_else(default_data_dir)
-        .ok_or_else(|| "no data directory is known (no home directory): give --data DIR".into())
+        .ok_or(ClassroomError::NoDataDir)
 }
 
 /// `serve`: runs until SIGTERM / SIGINT.
-pub fn serve(opts: Options) -> Result<(), String> {
+pub fn serve(opts: Options) -> Result<(), ClassroomError> {
     let data = data_dir(opts.data.as_deref())?;
     if !data.exists() {
-        std::fs::create_dir_all(&data)
-            .map_err(|e| format!("cannot create {}: {e}", data.display()))?;
+        create_dir(&data)?;
         // the host key, the students' progress and addresses: for the server's user only
         #[cfg(unix)]
         {
@@ -172,14 +176,11 @@ pub fn serve(opts: Options) -> Result<(), String> {
         .unwrap_or_else(|| data.join("roster.toml"));
     let roster = Roster::load(&roster_path)?;
     let pack = match &opts.pack {
-        Some(d) => Pack::load(d).map_err(|e| {
-            format!(
-                "the pack {} does not load (run `suspension-lab check {}`):\n{e}",
-                d.display(),
-                d.display()
-            )
+        Some(d) => Pack::load(d).map_err(|source| ClassroomError::Pack {
+            dir: d.clone(),
+            source,
         })?,
-        None => Pack::builtin().map_err(|e| format!("the built-in pack does not load: {e}"))?,
+        None => Pack::builtin().map_err(ClassroomError::BuiltinPack)?,
     };
     let key_path = opts
         .host_key
@@ -192,7 +193,7 @@ pub fn serve(opts: Options) -> Result<(), String> {
     let workers = opts.workers.unwrap_or_else(|| {
         std::thread::available_parallelism().map_or(2, std::num::NonZeroUsize::get)
     });
-    let pool = Pool::start(workers).map_err(|e| format!("cannot start the solver threads: {e}"))?;
+    let pool = Pool::start(workers).map_err(ClassroomError::Pool)?;
     let class = Arc::new(Class {
         roster,
         pack: Arc::new(pack),
@@ -219,17 +220,14 @@ pub fn serve(opts: Options) -> Result<(), String> {
 }
 
 /// `serve --status`: who is connected, on which lesson and page, and how far.
-pub fn status(data: Option<&Path>, database: Option<&str>) -> Result<String, String> {
+pub fn status(data: Option<&Path>, database: Option<&str>) -> Result<String, ClassroomError> {
     let data = data_dir(data)?;
     if database.is_none() && !data.join("class.db").exists() {
-        return Err(format!(
-            "{} holds no class database (class.db); is it `serve --data`?",
-            data.display()
-        ));
+        return Err(ClassroomError::NoDatabase(data));
     }
     let rt = runtime()?;
     let store = open_store(database, &data, rt.handle())?;
-    let rows = store.presence().map_err(|e| e.to_string())?;
+    let rows = store.presence()?;
     Ok(status_text(&rows))
 }
 
@@ -237,19 +235,16 @@ pub fn status(data: Option<&Path>, database: Option<&str>) -> Result<String, Str
 pub fn records(
     data: Option<&Path>,
     database: Option<&str>,
-) -> Result<Vec<(crate::progress::Key, Vec<crate::progress::Event>)>, String> {
+) -> Result<Vec<(crate::progress::Key, Vec<crate::progress::Event>)>, ClassroomError> {
     let data = data_dir(data)?;
     if database.is_none() && !data.join("class.db").exists() {
-        return Err(format!(
-            "{} holds no class database (class.db); is it `serve --data`?",
-            data.display()
-        ));
+        return Err(ClassroomError::NoDatabase(data));
     }
     let rt = runtime()?;
     let store = open_store(database, &data, rt.handle())?;
     let mut out = Vec::new();
-    for key in store.keys().map_err(|e| e.to_string())? {
-        let events = store.load(&key).map_err(|e| e.to_string())?;
+    for key in store.keys()? {
+        let events = store.load(&key)?;
         out.push((key, events));
     }
     Ok(out)

@@ -163,7 +163,7 @@ fn work(shared: &Shared) {
             Done {
                 panel,
                 generation,
-                result: Err("internal error: the solver panicked; please report it".into()),
+                result: Err(crate::tui::error::ChartError::Panicked),
                 comparison: None,
                 keep_ghost,
                 clamp_page,

@@ -18,6 +18,8 @@ use russh::keys::ssh_key::public::KeyData;
 use russh::keys::PublicKey;
 use serde::Deserialize;
 
+pub use super::error::{RosterError, RosterFileError};
+
 /// What a person may do.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Role {
@@ -60,15 +62,20 @@ struct Entry {
 
 impl Roster {
     /// Reads and checks a roster file.
-    pub fn load(path: &Path) -> Result<Roster, String> {
-        let text = crate::files::read_user_file(path)
-            .map_err(|e| format!("cannot read the roster {}: {e}", path.display()))?;
-        Roster::parse(&text).map_err(|e| format!("{}: {e}", path.display()))
+    pub fn load(path: &Path) -> Result<Roster, RosterFileError> {
+        let text = crate::files::read_user_file(path).map_err(|source| RosterFileError::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Roster::parse(&text).map_err(|source| RosterFileError::Invalid {
+            path: path.to_path_buf(),
+            source,
+        })
     }
 
     /// Parses a roster. Errors name the entry and key at fault.
-    pub fn parse(text: &str) -> Result<Roster, String> {
-        let file: File = toml::from_str(text).map_err(|e| e.to_string())?;
+    pub fn parse(text: &str) -> Result<Roster, RosterError> {
+        let file: File = toml::from_str(text).map_err(|e| RosterError::Toml(Box::new(e)))?;
         let mut r = Roster::default();
         let entries = file
             .student
@@ -78,32 +85,29 @@ impl Roster {
         for (e, role) in entries {
             let id = e.id.trim().to_string();
             if id.is_empty() || id.len() > 64 || id.chars().any(|c| c.is_control()) {
-                return Err(format!(
-                    "the id {:?} is not usable (1 to 64 characters, no control characters)",
-                    e.id
-                ));
+                return Err(RosterError::BadId(e.id));
             }
             if r.people.iter().any(|p| p.id == id) {
-                return Err(format!("the id '{id}' is in the roster twice"));
+                return Err(RosterError::IdTwice(id));
             }
             if e.keys.is_empty() {
-                return Err(format!("'{id}' has no keys"));
+                return Err(RosterError::NoKeys(id));
             }
             let at = r.people.len();
             for (n, line) in e.keys.iter().enumerate() {
-                let key = PublicKey::from_openssh(line.trim()).map_err(|err| {
-                    format!(
-                        "key {} of '{id}' is not an OpenSSH public key line ({err})",
-                        n + 1
-                    )
-                })?;
+                let key =
+                    PublicKey::from_openssh(line.trim()).map_err(|source| RosterError::BadKey {
+                        n: n + 1,
+                        id: id.clone(),
+                        source,
+                    })?;
                 if let Some(other) = r.by_key.insert(key.key_data().clone(), at) {
                     let who = r.people.get(other).map_or(id.as_str(), |p| p.id.as_str());
-                    return Err(format!(
-                        "key {} of '{id}' is also a key of '{who}': a key decides who logs in, \
-                         so it may belong to one person only",
-                        n + 1
-                    ));
+                    return Err(RosterError::SharedKey {
+                        n: n + 1,
+                        other: who.to_string(),
+                        id,
+                    });
                 }
             }
             r.people.push(Person {
@@ -149,10 +153,10 @@ mod tests {
         let twice = format!(
             "[[student]]\nid = \"a\"\nkeys = [\"{ED}\"]\n[[student]]\nid = \"b\"\nkeys = [\"{ED}\"]\n"
         );
-        let e = Roster::parse(&twice).expect_err("shared key");
+        let e = Roster::parse(&twice).expect_err("shared key").to_string();
         assert!(e.contains("also a key of 'a'"), "{e}");
         let bad = "[[student]]\nid = \"a\"\nkeys = [\"ssh-ed25519 nonsense\"]\n";
-        let e = Roster::parse(bad).expect_err("bad key");
+        let e = Roster::parse(bad).expect_err("bad key").to_string();
         assert!(e.contains("key 1 of 'a'"), "{e}");
     }
 }

@@ -14,6 +14,7 @@ use std::sync::mpsc::{Receiver, RecvTimeoutError};
 use std::sync::{Arc, Mutex, PoisonError};
 use std::time::{Duration, Instant};
 
+use super::error::SessionError;
 use crate::lesson::Pack;
 use crate::progress::{Progress, ProgressStore};
 use crate::tui::app::{App, Screen};
@@ -214,7 +215,7 @@ pub fn run(class: &Arc<Class>, spec: &Spec, input: &Receiver<Input>, out: &Arc<O
     let _ = class.store.absent(&class.server_id, spec.id);
     let end = match run {
         Ok(Ok(end)) => end,
-        Ok(Err(e)) => End::Failed(e),
+        Ok(Err(e)) => End::Failed(e.to_string()),
         Err(_) => {
             let msg = "\x1b[0m\x1b[?25h\x1b[?1049l\r\nThe lab hit an internal error and this \
                        session ended; your progress up to your last change is saved. Please \
@@ -265,11 +266,16 @@ fn lab(
     spec: &Spec,
     input: &Receiver<Input>,
     out: &Arc<Outbox>,
-) -> Result<End, String> {
+) -> Result<End, SessionError> {
     let pack = Arc::clone(&class.pack);
     let store: Arc<dyn ProgressStore> = class.store.clone();
-    let progress = Progress::load(store.as_ref(), pack.progress_key(&spec.student))
-        .map_err(|e| format!("cannot load the progress of {}: {e}", spec.student))?;
+    let progress =
+        Progress::load(store.as_ref(), pack.progress_key(&spec.student)).map_err(|source| {
+            SessionError::Progress {
+                student: spec.student.clone(),
+                source,
+            }
+        })?;
     let theme = Theme::detect(
         spec.no_color.as_deref(),
         spec.colorterm.as_deref(),
@@ -284,8 +290,8 @@ fn lab(
     };
     let now = Instant::now();
     let (cols, rows) = (spec.cols.max(1), spec.rows.max(1));
-    let mut session = Session::new(app, sink, cols, rows, now).map_err(|e| e.to_string())?;
-    session.enter().map_err(|e| e.to_string())?;
+    let mut session = Session::new(app, sink, cols, rows, now)?;
+    session.enter()?;
     let connected_at = crate::progress::now_rfc3339();
     let mut presence = Presence {
         server: class.server_id.clone(),
@@ -329,9 +335,7 @@ fn lab(
                     last_key = Instant::now();
                     session.feed(&bytes, last_key);
                 }
-                Input::Resize(c, r) => session
-                    .resize(c.max(1), r.max(1))
-                    .map_err(|e| e.to_string())?,
+                Input::Resize(c, r) => session.resize(c.max(1), r.max(1))?,
                 Input::Hangup => stop = Some(End::Hangup),
                 Input::Shutdown => stop = Some(End::Shutdown),
             }
@@ -364,9 +368,9 @@ fn lab(
         }
         if out.take_dropped() {
             session.writer_mut().repaint = true;
-            session.repaint().map_err(|e| e.to_string())?;
+            session.repaint()?;
         }
-        session.draw().map_err(|e| e.to_string())?;
+        session.draw()?;
     };
     let _ = session.leave();
     if out.take_dropped() {

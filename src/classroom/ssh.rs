@@ -19,7 +19,8 @@ use tokio::io::AsyncReadExt;
 use tokio::net::{TcpListener, TcpStream};
 
 use super::conn::Conn;
-use super::{Class, Options};
+use super::error::ProxyError;
+use super::{Class, ClassroomError, Options};
 
 /// How many inputs (reads of the client's bytes, resizes) may wait for a session; past that
 /// the connection stops reading (TCP backpressure), no key is dropped.
@@ -27,7 +28,7 @@ pub(super) const INPUT_QUEUE: usize = 64;
 
 /// Runs the server until SIGTERM or SIGINT, then tells every session, waits for them to save
 /// and close (at most 10 s), and returns.
-pub async fn run(class: Arc<Class>, key: PrivateKey, opts: &Options) -> Result<(), String> {
+pub async fn run(class: Arc<Class>, key: PrivateKey, opts: &Options) -> Result<(), ClassroomError> {
     let config = Arc::new(Config {
         methods: MethodSet::from(&[MethodKind::PublicKey][..]),
         keys: vec![key],
@@ -40,9 +41,13 @@ pub async fn run(class: Arc<Class>, key: PrivateKey, opts: &Options) -> Result<(
         nodelay: true,
         ..Default::default()
     });
-    let listener = TcpListener::bind(opts.listen)
-        .await
-        .map_err(|e| format!("cannot listen on {}: {e}", opts.listen))?;
+    let listener =
+        TcpListener::bind(opts.listen)
+            .await
+            .map_err(|source| ClassroomError::Listen {
+                addr: opts.listen,
+                source,
+            })?;
     let local = listener
         .local_addr()
         .map_or_else(|_| opts.listen.to_string(), |a| a.to_string());
@@ -57,8 +62,8 @@ pub async fn run(class: Arc<Class>, key: PrivateKey, opts: &Options) -> Result<(
     );
     let (mut term, mut int) = {
         use tokio::signal::unix::{signal, SignalKind};
-        let t = signal(SignalKind::terminate()).map_err(|e| e.to_string())?;
-        let i = signal(SignalKind::interrupt()).map_err(|e| e.to_string())?;
+        let t = signal(SignalKind::terminate()).map_err(ClassroomError::Signal)?;
+        let i = signal(SignalKind::interrupt()).map_err(ClassroomError::Signal)?;
         (t, i)
     };
     let why = loop {
@@ -100,23 +105,23 @@ pub async fn run(class: Arc<Class>, key: PrivateKey, opts: &Options) -> Result<(
 
 /// Reads a PROXY protocol v1 header (`PROXY TCP4 SRC DST SPORT DPORT\r\n`, at most 107
 /// bytes, read byte by byte so nothing of the SSH stream is consumed) and returns `SRC:SPORT`.
-async fn proxy_header(stream: &mut TcpStream) -> Result<String, String> {
+async fn proxy_header(stream: &mut TcpStream) -> Result<String, ProxyError> {
     let mut line = Vec::with_capacity(108);
     let read = async {
         loop {
-            let b = stream.read_u8().await.map_err(|e| e.to_string())?;
+            let b = stream.read_u8().await.map_err(ProxyError::Read)?;
             line.push(b);
             if line.ends_with(b"\r\n") {
                 return Ok(());
             }
             if line.len() >= 107 {
-                return Err("a PROXY header longer than 107 bytes".to_string());
+                return Err(ProxyError::TooLong);
             }
         }
     };
     tokio::time::timeout(Duration::from_secs(5), read)
         .await
-        .map_err(|_| "no PROXY header within 5 s".to_string())??;
+        .map_err(|_| ProxyError::Timeout)??;
     let text = String::from_utf8_lossy(&line);
     let parts: Vec<&str> = text.trim_end().split(' ').collect();
     match parts.as_slice() {
@@ -126,7 +131,7 @@ async fn proxy_header(stream: &mut TcpStream) -> Result<String, String> {
             format!("{src}:{sport}")
         }),
         ["PROXY", "UNKNOWN", ..] => Ok("unknown".into()),
-        _ => Err("not a PROXY protocol v1 header".into()),
+        _ => Err(ProxyError::NotProxy),
     }
 }
 
@@ -141,7 +146,9 @@ async fn connection(
         match proxy_header(&mut stream).await {
             Ok(a) => a,
             Err(e) => {
-                class.log.line("refuse", &[("addr", &peer), ("reason", &e)]);
+                class
+                    .log
+                    .line("refuse", &[("addr", &peer), ("reason", &e.to_string())]);
                 return;
             }
         }

@@ -378,7 +378,8 @@ failure_from!(
     crate::scenario::ScenarioError,
     crate::control::ControlError,
     crate::mechanics::MechanicsError,
-    crate::lti::LtiError
+    crate::lti::LtiError,
+    crate::classroom::ClassroomError
 );
 
 fn fail<T>(msg: impl Into<String>) -> Result<T, Failure> {

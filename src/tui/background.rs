@@ -21,6 +21,8 @@ use std::sync::{Arc, Condvar, Mutex};
 use crate::experiment::{Experiment, Outcome, Series};
 use crate::scenario::compare::RunMetrics;
 
+use super::error::ChartError;
+
 use super::live::{adopt, Live};
 use super::state::{App, Screen};
 
@@ -48,8 +50,8 @@ pub struct Job {
 pub struct Done {
     pub panel: u64,
     pub generation: u64,
-    pub result: Result<Outcome, String>,
-    pub comparison: Option<Result<Vec<RunMetrics>, String>>,
+    pub result: Result<Outcome, ChartError>,
+    pub comparison: Option<Result<Vec<RunMetrics>, ChartError>>,
     pub keep_ghost: bool,
     pub clamp_page: bool,
 }
@@ -97,24 +99,24 @@ impl Runner {
     }
 }
 
-type Comparison = Option<Result<Vec<RunMetrics>, String>>;
+type Comparison = Option<Result<Vec<RunMetrics>, ChartError>>;
 
 /// Runs the experiment and its overlays: one result (overlays merged into one time response)
 /// and, for a `compare` directive, the metrics of every run.
 fn run_all(
     runs: &mut [(String, Experiment)],
     compare: bool,
-) -> (Result<Outcome, String>, Comparison) {
+) -> (Result<Outcome, ChartError>, Comparison) {
     let Some(((label, experiment), overlays)) = runs.split_first_mut() else {
-        return (Err("the chart has no experiment".into()), None);
+        return (Err(ChartError::NoExperiment), None);
     };
-    let first = experiment.run();
+    let first = experiment.run().map_err(ChartError::from);
     if overlays.is_empty() && !compare {
-        return (first.map_err(|e| e.to_string()), None);
+        return (first, None);
     }
-    let mut results = vec![(label.clone(), first.map_err(|e| e.to_string()))];
+    let mut results = vec![(label.clone(), first)];
     for (label, e) in overlays.iter_mut() {
-        results.push((label.clone(), e.run().map_err(|e| e.to_string())));
+        results.push((label.clone(), e.run().map_err(ChartError::from)));
     }
     let comparison = compare.then(|| comparison_rows(experiment, &results));
     let result = if results.len() == 1 {
@@ -128,8 +130,8 @@ fn run_all(
 /// The metrics of each run of a `compare` directive (passive first).
 fn comparison_rows(
     first: &Experiment,
-    runs: &[(String, Result<Outcome, String>)],
-) -> Result<Vec<crate::scenario::compare::RunMetrics>, String> {
+    runs: &[(String, Result<Outcome, ChartError>)],
+) -> Result<Vec<crate::scenario::compare::RunMetrics>, ChartError> {
     use crate::scenario::compare::{metric_outputs, run_metrics, tire_loads, RunMetrics};
     let mut rows: Vec<RunMetrics> = Vec::new();
     let mech = first.system().ok().map(|(m, _)| m);
@@ -137,16 +139,15 @@ fn comparison_rows(
         match r {
             Ok(Outcome::Series(s)) => {
                 let names: Vec<String> = s.outputs.iter().map(|o| o.0.clone()).collect();
-                let mut outs =
-                    metric_outputs(&first.model.id, &names).map_err(|e| e.to_string())?;
+                let mut outs = metric_outputs(&first.model.id, &names)?;
                 if let Some(m) = &mech {
                     tire_loads(m, &mut outs);
                 }
                 let band = rows.first().map(|p| p.body_settling_band);
                 rows.push(run_metrics(label, None, s, &outs, band));
             }
-            Ok(_) => return Err(format!("{label}: not a time response")),
-            Err(e) => return Err(format!("{label}: {e}")),
+            Ok(_) => return Err(ChartError::run(label, ChartError::NotTimeResponse)),
+            Err(e) => return Err(ChartError::run(label, e.clone())),
         }
     }
     Ok(rows)
@@ -176,9 +177,10 @@ fn resample(t: &[f64], y: &[f64], at: &[f64]) -> Vec<f64> {
 
 /// Merges overlaid runs into one time response: each output is renamed `name (label)`;
 /// a run that fails becomes a warning, so the others still show.
-fn merge_runs(runs: Vec<(String, Result<Outcome, String>)>) -> Result<Series, String> {
+fn merge_runs(runs: Vec<(String, Result<Outcome, ChartError>)>) -> Result<Series, ChartError> {
     let mut merged: Option<Series> = None;
     let mut warnings = Vec::new();
+    let mut failed = Vec::new();
     for (label, r) in runs {
         match r {
             Ok(Outcome::Series(s)) => {
@@ -206,8 +208,15 @@ fn merge_runs(runs: Vec<(String, Result<Outcome, String>)>) -> Result<Series, St
                     .collect();
                 m.forces.extend(forces);
             }
-            Ok(_) => warnings.push(format!("{label}: not a time response")),
-            Err(e) => warnings.push(format!("{label}: {e}")),
+            other => {
+                let why = match other {
+                    Err(e) => e,
+                    Ok(_) => ChartError::NotTimeResponse,
+                };
+                let f = ChartError::run(&label, why);
+                warnings.push(f.to_string());
+                failed.push(f);
+            }
         }
     }
     match merged {
@@ -215,7 +224,8 @@ fn merge_runs(runs: Vec<(String, Result<Outcome, String>)>) -> Result<Series, St
             m.warnings = warnings;
             Ok(m)
         }
-        None => Err(warnings.join("; ")),
+        // no run gave a series, so the warnings are the failures: the same text
+        None => Err(ChartError::NoRun(failed)),
     }
 }
 
@@ -315,7 +325,7 @@ fn work(shared: &Shared, tx: &Sender<Done>, gate: Option<&Receiver<()>>) {
                 Done {
                     panel,
                     generation,
-                    result: Err("internal error: the solver panicked; please report it".into()),
+                    result: Err(ChartError::Panicked),
                     comparison: None,
                     keep_ghost,
                     clamp_page,

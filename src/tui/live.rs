@@ -7,6 +7,7 @@ use crate::scenario::Scenario;
 use std::sync::Arc;
 
 use super::background::{next_id, Done, Job, Runner};
+use super::error::ChartError;
 use super::side_view::SideView;
 use super::sliders::{self, Slider, Target};
 
@@ -24,8 +25,8 @@ pub struct Live {
     pub defaults: Vec<f64>,
     /// The focused slider.
     pub focus: usize,
-    /// The latest result, or the message of why it failed.
-    pub result: Result<Outcome, String>,
+    /// The latest result, or why there is none.
+    pub result: Result<Outcome, ChartError>,
     /// The result before the last slider move, drawn faintly.
     pub ghost: Option<Outcome>,
     /// Output page of a time response (see [`output_pages`]).
@@ -56,7 +57,7 @@ pub struct Live {
     pub label: String,
     /// A `compare` directive: the metrics table of every run, or why there is none.
     pub compare: bool,
-    pub comparison: Option<Result<Vec<crate::scenario::compare::RunMetrics>, String>>,
+    pub comparison: Option<Result<Vec<crate::scenario::compare::RunMetrics>, ChartError>>,
     /// Which panel this is, for the solve worker (unique in the process).
     pub id: u64,
     /// The solve this panel waits for (the newest asked): while it is set, the chart on
@@ -107,7 +108,7 @@ impl Live {
             defaults: sliders.iter().map(|s| s.value).collect(),
             sliders,
             focus: 0,
-            result: Err(String::new()),
+            result: Err(ChartError::NotSolved),
             ghost: None,
             page: 0,
             zoom: 0,
@@ -139,8 +140,8 @@ impl Live {
     }
 
     /// Shows why the experiment cannot be computed, dropping any solve asked for.
-    pub fn fail(&mut self, message: String) {
-        self.result = Err(message);
+    pub fn fail(&mut self, why: impl Into<ChartError>) {
+        self.result = Err(why.into());
         self.pending = None;
         self.request = None;
     }
@@ -172,7 +173,7 @@ impl Live {
             match &s.target {
                 Target::Param(name) => {
                     if let Err(e) = self.experiment.set(name, s.value) {
-                        self.fail(e.to_string());
+                        self.fail(e);
                         return;
                     }
                 }
@@ -210,7 +211,7 @@ impl Live {
 
     /// Sets the sliders that moved in the scenario and rebuilds the experiment and its
     /// overlays from it (keeping their cached roads).
-    fn rebuild_runs(&mut self) -> Result<(), String> {
+    fn rebuild_runs(&mut self) -> Result<(), ChartError> {
         let Some(scenario) = self.scenario.as_mut() else {
             return Ok(());
         };
@@ -224,7 +225,7 @@ impl Live {
         }
         let mut it = scenario.experiments().into_iter();
         let Some((label, first)) = it.next() else {
-            return Err("the chart has no experiment".into());
+            return Err(ChartError::NoExperiment);
         };
         self.label = label;
         adopt(&mut self.experiment, first);
@@ -251,7 +252,7 @@ impl Live {
         if let Some(c) = done.comparison {
             self.comparison = Some(c);
         }
-        let previous = std::mem::replace(&mut self.result, Err(String::new()));
+        let previous = std::mem::replace(&mut self.result, Err(ChartError::NotSolved));
         match done.result {
             Ok(outcome) => {
                 if let Ok(p) = previous {
@@ -289,7 +290,7 @@ impl Live {
     }
 
     /// The live experiment of a lesson directive.
-    pub fn from_spec(spec: &ChartSpec) -> Result<Live, String> {
+    pub fn from_spec(spec: &ChartSpec) -> Result<Live, ChartError> {
         let mut live = Live::from_spec_as(spec, false)?;
         live.solve_here();
         Ok(live)
@@ -297,13 +298,13 @@ impl Live {
 
     /// [`Live::from_spec`] with the solve asked for, not done (the app's solver does it);
     /// `compare` makes it a `compare` directive (metrics table).
-    pub fn from_spec_as(spec: &ChartSpec, compare: bool) -> Result<Live, String> {
+    pub fn from_spec_as(spec: &ChartSpec, compare: bool) -> Result<Live, ChartError> {
         Live::of_scenario(spec.scenario()?, compare)
     }
 
     /// The live experiment of a scenario, its sliders starting at the scenario's values and
     /// resetting to them; the solve is asked for, not done.
-    pub fn of_scenario(scenario: Scenario, compare: bool) -> Result<Live, String> {
+    pub fn of_scenario(scenario: Scenario, compare: bool) -> Result<Live, ChartError> {
         let sliders: Vec<Slider> = scenario
             .sliders
             .iter()
@@ -312,7 +313,7 @@ impl Live {
             .collect();
         let mut first = scenario.experiments();
         if first.is_empty() {
-            return Err("the chart has no experiment".into());
+            return Err(ChartError::NoExperiment);
         }
         let (label, experiment) = first.remove(0);
         let mut live = Live::unsolved(experiment, sliders);

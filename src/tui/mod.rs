@@ -16,6 +16,7 @@
 
 pub mod app;
 pub mod background;
+pub mod error;
 pub mod input;
 pub mod keymap;
 pub mod keys;
@@ -232,9 +233,12 @@ fn event_loop(
 }
 
 /// `suspension-lab lab MODEL`: the sandbox on one model.
-pub fn run_lab(model: Arc<crate::model::Model>, overrides: &[(String, f64)]) -> Result<(), String> {
+pub fn run_lab(
+    model: Arc<crate::model::Model>,
+    overrides: &[(String, f64)],
+) -> Result<(), error::LabError> {
     let app = App::lab(model, overrides, theme::Theme::from_env())?.in_background();
-    run(app).map_err(|e| format!("terminal error: {e}"))
+    run(app).map_err(error::LabError::Terminal)
 }
 
 /// `suspension-lab` (no subcommand): the pack home on a pack, with the student's progress
@@ -243,7 +247,7 @@ pub fn run_home(
     pack: crate::lesson::Pack,
     store: Option<Arc<dyn crate::progress::ProgressStore>>,
     student: &str,
-) -> Result<(), String> {
+) -> Result<(), error::LabError> {
     let key = pack.progress_key(student);
     let broken = pack.manifest_error.as_ref().map(|e| {
         format!(
@@ -278,7 +282,7 @@ pub fn run_home(
     if !app.progress.pending().is_empty() {
         app.save();
     }
-    run(app).map_err(|e| format!("terminal error: {e}"))
+    run(app).map_err(error::LabError::Terminal)
 }
 
 #[cfg(test)]

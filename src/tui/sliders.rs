@@ -3,6 +3,7 @@
 //! slider's reset value ([`crate::tui::live::Live`]). [`SliderExt`] adds what moving a slider
 //! needs; when the core's slider type lands, it replaces `lesson::Slider` here.
 
+use super::error::SliderInputError;
 pub use crate::lesson::{Slider, SliderTarget as Target};
 use crate::model::Parameter;
 
@@ -53,7 +54,7 @@ pub trait SliderExt {
     fn ratio(&self) -> f64;
     /// Checks a typed value: a finite number within the range (`example` is offered when
     /// the text is not a number).
-    fn parse(&self, text: &str, example: f64) -> Result<f64, String>;
+    fn parse(&self, text: &str, example: f64) -> Result<f64, SliderInputError>;
 }
 
 impl SliderExt for Slider {
@@ -91,26 +92,23 @@ impl SliderExt for Slider {
         }
     }
 
-    fn parse(&self, text: &str, example: f64) -> Result<f64, String> {
+    fn parse(&self, text: &str, example: f64) -> Result<f64, SliderInputError> {
         let t = text.trim();
-        let v: f64 = t.parse().map_err(|_| {
-            format!(
-                "'{t}' is not a number; type e.g. {}",
-                crate::fmt_num(example)
-            )
+        let v: f64 = t.parse().map_err(|_| SliderInputError::NotANumber {
+            text: t.to_string(),
+            example: crate::fmt_num(example),
         })?;
         if !v.is_finite() {
-            return Err(format!("{} must be a finite number", self.name()));
+            return Err(SliderInputError::NotFinite(self.name().to_string()));
         }
         if v < self.min || v > self.max {
-            return Err(format!(
-                "{} must be between {} and {} {} (got {})",
-                self.name(),
-                crate::fmt_num(self.min),
-                crate::fmt_num(self.max),
-                self.unit,
-                crate::fmt_num(v)
-            ));
+            return Err(SliderInputError::OutOfRange {
+                name: self.name().to_string(),
+                min: crate::fmt_num(self.min),
+                max: crate::fmt_num(self.max),
+                unit: self.unit.clone(),
+                got: crate::fmt_num(v),
+            });
         }
         Ok(v)
     }
@@ -149,10 +147,15 @@ mod tests {
     fn slider_validates_typed_values() {
         let s = slider();
         assert_eq!(s.parse(" 2500 ", 1000.0), Ok(2500.0));
-        assert!(s.parse("abc", 1000.0).unwrap_err().contains("not a number"));
+        assert!(s
+            .parse("abc", 1000.0)
+            .unwrap_err()
+            .to_string()
+            .contains("not a number"));
         assert!(s
             .parse("9000", 1000.0)
             .unwrap_err()
+            .to_string()
             .contains("between 0 and 5000 N s/m"));
         assert!(s.parse("inf", 1000.0).is_err());
     }

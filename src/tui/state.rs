@@ -47,7 +47,7 @@ impl App {
         model: Arc<Model>,
         overrides: &[(String, f64)],
         theme: Theme,
-    ) -> Result<App, String> {
+    ) -> Result<App, super::error::SandboxError> {
         let lab = Lab::new(model, overrides)?;
         Ok(App::with(
             Screen::Lab(Box::new(lab)),

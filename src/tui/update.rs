@@ -83,7 +83,7 @@ pub fn update_live(live: &mut Live, msg: Message) {
                         live.message = None;
                         live.change(|s| s.value = v);
                     }
-                    Err(e) => live.message = Some((e, true)),
+                    Err(e) => live.message = Some((e.to_string(), true)),
                 }
             }
             _ => {}

@@ -35,7 +35,7 @@ pub fn update(app: &mut App, msg: Message) {
             } else if let Some(m) = pack.catalog.models.get(sel - pack.lessons.len()) {
                 match Lab::new(m.clone(), &[]) {
                     Ok(lab) => app.screens.push(Screen::Lab(Box::new(lab))),
-                    Err(e) => app.notice = Some(e),
+                    Err(e) => app.notice = Some(e.to_string()),
                 }
             }
         }

@@ -8,6 +8,7 @@ use crate::scenario::{Compute, Scenario};
 use crate::solve::Method;
 use std::sync::Arc;
 
+use crate::tui::error::{ChartError, SandboxError};
 use crate::tui::live::Live;
 use crate::tui::message::Message;
 use crate::tui::sliders::{self, Slider, Target};
@@ -102,7 +103,7 @@ pub struct Lab {
 
 impl Lab {
     /// Opens the sandbox on a model, with parameter overrides.
-    pub fn new(model: Arc<Model>, overrides: &[(String, f64)]) -> Result<Lab, String> {
+    pub fn new(model: Arc<Model>, overrides: &[(String, f64)]) -> Result<Lab, SandboxError> {
         let params = model.params_with(overrides)?;
         let mut sliders: Vec<Slider> = model.parameters.iter().map(sliders::param).collect();
         // `r` goes back to the model's value, not to the override
@@ -117,7 +118,7 @@ impl Lab {
         let choice = Choice::Step;
         let method = Method::Exact;
         let scenario = Lab::plain_scenario(&model, choice, method, 0, params, sliders)?;
-        let mut live = Live::of_scenario(scenario, false)?;
+        let mut live = Live::of_scenario(scenario, false).map_err(Box::new)?;
         live.defaults = defaults;
         Ok(Lab {
             model,
@@ -137,13 +138,13 @@ impl Lab {
         bode_output: usize,
         params: Vec<f64>,
         sliders: Vec<Slider>,
-    ) -> Result<Scenario, String> {
+    ) -> Result<Scenario, crate::scenario::ScenarioError> {
         let (compute, simulation, bode) = match Lab::kind(model, choice, method, bode_output) {
             Kind::Simulate(s) => (Compute::Simulate, s, BodeSpec::default()),
             Kind::Bode(b) => (Compute::Bode, Simulation::default(), b),
             Kind::Modes => (Compute::Modes, Simulation::default(), BodeSpec::default()),
         };
-        Ok(Scenario::new(
+        Scenario::new(
             compute,
             choice.title().into(),
             model.clone(),
@@ -153,7 +154,7 @@ impl Lab {
             Vec::new(),
             bode,
             sliders,
-        )?)
+        )
     }
 
     /// The experiment of a choice.
@@ -180,14 +181,11 @@ impl Lab {
     /// every parameter a slider, plus the controller's gains. PID acts on the suspension
     /// travel through the first actuator; LQR uses Bryson-style weights (1 m/s² of body
     /// acceleration, 10 cm of travel, 1 cm of tyre deflection, force through `r`).
-    pub fn controller_scenario(&self) -> Result<Scenario, String> {
+    pub fn controller_scenario(&self) -> Result<Scenario, SandboxError> {
         use crate::lesson::{Slider as LSlider, SliderTarget as T};
         let m = &self.model;
         let Some(actuator) = m.actuators.first() else {
-            return Err(format!(
-                "model '{}' has no actuator; PID and LQR need one (add [[actuators]] to the model)",
-                m.id
-            ));
+            return Err(SandboxError::NoActuator(m.id.clone()));
         };
         let outs: Vec<&str> = m.outputs.iter().map(|o| o.name.as_str()).collect();
         let travel: Vec<&str> = outs
@@ -211,7 +209,7 @@ impl Lab {
         };
         let (controller, gains) = if self.choice == Choice::Pid {
             let Some(y) = travel.first() else {
-                return Err(format!("model '{}' has no travel output for the PID", m.id));
+                return Err(SandboxError::NoTravel(m.id.clone()));
             };
             (
                 ControllerSpec::pid(y, Some(&actuator.id), 0.0, 0.0, 1500.0),
@@ -231,10 +229,7 @@ impl Lab {
                 .map(|(n, q)| (n.to_string(), q))
                 .collect();
             if w.is_empty() {
-                return Err(format!(
-                    "model '{}' has no outputs to weight for the LQR",
-                    m.id
-                ));
+                return Err(SandboxError::NothingToWeight(m.id.clone()));
             }
             (
                 ControllerSpec::lqr(w, 1e-7),
@@ -244,7 +239,7 @@ impl Lab {
                 }],
             )
         };
-        let controller = controller.map_err(|e| e.to_string())?;
+        let controller = controller?;
         let mut sliders: Vec<LSlider> = self
             .live
             .sliders
@@ -253,12 +248,7 @@ impl Lab {
             .cloned()
             .collect();
         sliders.extend(gains);
-        let road = self
-            .choice
-            .road()
-            .map(RoadSpec::parse)
-            .transpose()
-            .map_err(|e| e.0)?;
+        let road = self.choice.road().map(RoadSpec::parse).transpose()?;
         let mut outputs: Vec<String> = Vec::new();
         for o in ["body_accel", "body", "heave"] {
             if outs.contains(&o) {
@@ -294,6 +284,7 @@ impl Lab {
             let focus = self.live.focus;
             match self
                 .controller_scenario()
+                .map_err(ChartError::from)
                 .and_then(|sc| Live::of_scenario(sc, false))
             {
                 Ok(mut live) => {
@@ -354,7 +345,7 @@ impl Lab {
         self.live.experiment.params = old.params;
         if !keep_ghost {
             // a new experiment: the ghost and the pins were of another one
-            self.live.result = Err(String::new());
+            self.live.result = Err(ChartError::NotSolved);
             self.live.ghost = None;
             self.live.pins.clear();
         }

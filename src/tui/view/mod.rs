@@ -16,6 +16,7 @@ use ratatui::Frame;
 
 use crate::experiment::Outcome;
 use crate::tui::app::{App, Live, Screen, ZOOMS};
+use crate::tui::error::ChartError;
 use crate::tui::keys;
 use crate::tui::theme::Theme;
 use crate::tui::widgets::chart::{self, BodePart};
@@ -318,14 +319,14 @@ pub fn live_panel(
     }
     match &live.result {
         // a new experiment whose first solve has not arrived yet: nothing to show
-        Err(msg) if msg.is_empty() && live.pending.is_some() => {}
+        Err(ChartError::NotSolved) if live.pending.is_some() => {}
         Err(msg) => {
             let text = vec![
                 Line::from(Span::styled(
                     "This experiment cannot be computed:",
                     theme.error(),
                 )),
-                Line::from(Span::styled(msg.clone(), theme.error())),
+                Line::from(Span::styled(msg.to_string(), theme.error())),
                 Line::from(""),
                 Line::from(Span::styled(
                     "Change a slider, or press r (R: all) to reset.",
@@ -412,7 +413,7 @@ pub fn live_panel(
 /// The metrics table of a `compare` directive: a row per metric, a column per run, each
 /// controller's value with its % change against passive; lengths in mm.
 fn comparison_lines(
-    c: &Result<Vec<crate::scenario::compare::RunMetrics>, String>,
+    c: &Result<Vec<crate::scenario::compare::RunMetrics>, ChartError>,
     theme: &Theme,
 ) -> Vec<Line<'static>> {
     let rows = match c {
