@@ -5,9 +5,10 @@
 //! What a front end uses:
 //! - [`Pack::builtin`] / [`Pack::load`] give a [`Pack`]: ordered [`Lesson`]s, each a list of
 //!   [`Step`]s (pages), each a list of [`Block`]s: raw Markdown, or a [`Directive`].
-//! - A chart, modes table or comparison is a [`ChartSpec`]: [`ChartSpec::default_values`] gives
-//!   the slider values to start from, [`ChartSpec::experiments`] turns slider values into ready
-//!   [`Experiment`]s (one per overlaid method or controller), and the front end calls `run()`.
+//! - A chart, modes table or comparison is a [`ChartSpec`] (its controllers parsed when the
+//!   directive is read): [`ChartSpec::scenario`] gives the typed [`Scenario`] the front ends
+//!   run, and [`ChartSpec::experiments`] its ready [`Experiment`]s at given slider values (one
+//!   per overlaid method or controller).
 //! - A [`Question`] is graded with [`Question::grade`] against [`answer_value`].
 
 pub mod answer;

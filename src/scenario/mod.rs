@@ -71,14 +71,6 @@ pub enum ScenarioError {
     NoSlider(usize),
 }
 
-/// Compatibility for callers that still carry messages as `String` (the TUI, until it moves to
-/// the typed API).
-impl From<ScenarioError> for String {
-    fn from(e: ScenarioError) -> String {
-        e.to_string()
-    }
-}
-
 /// A typed plan of experiments.
 #[derive(Debug, Clone)]
 pub struct Scenario {

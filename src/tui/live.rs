@@ -1,5 +1,7 @@
-//! A live experiment (the sandbox's chart, or a lesson directive's): the experiment, its
-//! sliders, its latest result and the view state of its chart.
+//! A live experiment (the sandbox's chart, or a lesson directive's): its typed scenario, the
+//! experiments built from it, its sliders, its latest result and the view state of its chart.
+//! A slider move sets that slider in the scenario ([`crate::scenario::Scenario::set`]); a
+//! solve asks only for the outputs of the page on screen.
 
 use crate::experiment::{Experiment, Kind, Outcome, Series};
 use crate::lesson::ChartSpec;

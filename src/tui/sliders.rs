@@ -1,7 +1,7 @@
-//! Sliders. The data is the lesson layer's [`Slider`] (what it changes, label, unit, range,
-//! step and value), used as is: the TUI keeps only the focus, the text being typed and each
-//! slider's reset value ([`crate::tui::live::Live`]). [`SliderExt`] adds what moving a slider
-//! needs; when the core's slider type lands, it replaces `lesson::Slider` here.
+//! Sliders. The data is the core's one slider type, [`crate::scenario::Slider`] (what it
+//! changes, label, unit, range, step and value), used as is: the TUI keeps only the focus, the
+//! text being typed and each slider's reset value ([`crate::tui::live::Live`]). [`SliderExt`]
+//! adds what moving a slider needs.
 
 use super::error::SliderInputError;
 pub use crate::lesson::{Slider, SliderTarget as Target};
