@@ -83,7 +83,7 @@ pub fn update_live(live: &mut Live, msg: Message) {
                         live.message = None;
                         live.change(|s| s.value = v);
                     }
-                    Err(e) => live.message = Some((e, true)),
+                    Err(e) => live.message = Some((e.to_string(), true)),
                 }
             }
             _ => {}
@@ -147,9 +147,7 @@ pub fn update_live(live: &mut Live, msg: Message) {
                 live.edit = Some(String::new());
             }
         }
-        Message::NextOutputs => {
-            live.page = (live.page + 1) % live.page_count();
-        }
+        Message::NextOutputs => live.next_page(),
         Message::Pin => {
             live.pin();
         }
