@@ -1,5 +1,6 @@
 //! Markdown to ratatui `Text` (pulldown-cmark): headings, emphasis, lists, code, tables and
-//! inline maths as readable text. Lines are logical; the view wraps them.
+//! inline maths as readable text. Lines are logical; the view wraps prose and keeps code
+//! blocks, display maths and tables whole ([`render_marked`] says which is which).
 
 use pulldown_cmark::{CodeBlockKind, Event, HeadingLevel, Options, Parser, Tag, TagEnd};
 use ratatui::style::{Modifier, Style};
@@ -9,10 +10,21 @@ use super::theme::Theme;
 
 /// Renders Markdown into lines.
 pub fn render(md: &str, theme: &Theme) -> Vec<Line<'static>> {
+    render_marked(md, theme)
+        .into_iter()
+        .map(|(_, l)| l)
+        .collect()
+}
+
+/// Renders Markdown into lines, each with whether it must be kept whole (a line of a code
+/// block, display maths or a table: an equation or a column cut by wrapping reads wrong, so
+/// the view cuts it at the pane's edge and scrolls it sideways) or may wrap (prose).
+pub fn render_marked(md: &str, theme: &Theme) -> Vec<(bool, Line<'static>)> {
     let opts = Options::ENABLE_TABLES | Options::ENABLE_MATH | Options::ENABLE_STRIKETHROUGH;
     let mut r = Renderer {
         theme,
         lines: Vec::new(),
+        whole: Vec::new(),
         spans: Vec::new(),
         styles: vec![Style::new()],
         lists: Vec::new(),
@@ -28,12 +40,17 @@ pub fn render(md: &str, theme: &Theme) -> Vec<Line<'static>> {
     while r.lines.last().is_some_and(|l| l.spans.is_empty()) {
         r.lines.pop();
     }
-    r.lines
+    let mut whole = r.whole;
+    whole.resize(r.lines.len(), false);
+    whole.into_iter().zip(r.lines).collect()
 }
 
 struct Renderer<'t> {
     theme: &'t Theme,
     lines: Vec<Line<'static>>,
+    /// Indexes into `lines`: true for a line kept whole (see [`render_marked`]); shorter
+    /// than `lines` when the last lines wrap.
+    whole: Vec<bool>,
     spans: Vec<Span<'static>>,
     styles: Vec<Style>,
     /// Open lists: the next number of an ordered list, None for bullets.
@@ -52,6 +69,13 @@ impl Renderer<'_> {
     fn push_style(&mut self, s: Style) {
         let base = self.style();
         self.styles.push(base.patch(s));
+    }
+
+    /// Adds a line that is kept whole.
+    fn push_whole(&mut self, line: Line<'static>) {
+        self.whole.resize(self.lines.len(), false);
+        self.lines.push(line);
+        self.whole.push(true);
     }
 
     fn flush(&mut self) {
@@ -91,7 +115,15 @@ impl Renderer<'_> {
                 let s = self.theme.accent();
                 self.text(&t, s);
             }
-            Event::InlineMath(t) | Event::DisplayMath(t) => {
+            Event::DisplayMath(t) => {
+                // an equation of its own: whole lines, as a code block
+                self.flush();
+                let s = self.style().add_modifier(Modifier::ITALIC);
+                for l in t.lines() {
+                    self.push_whole(Line::from(Span::styled(format!("  {l}"), s)));
+                }
+            }
+            Event::InlineMath(t) => {
                 let s = self.style().add_modifier(Modifier::ITALIC);
                 self.text(&t, s);
             }
@@ -205,10 +237,10 @@ impl Renderer<'_> {
             TagEnd::CodeBlock => {
                 let code = self.code.take().unwrap_or_default();
                 for l in code.lines() {
-                    self.lines.push(Line::from(Span::styled(
-                        format!("    {l}"),
-                        self.theme.dim(),
-                    )));
+                    // indented two columns: marked off from the prose (NO_COLOR too) without
+                    // cutting more of a wide equation than needed
+                    let line = Line::from(Span::styled(format!("  {l}"), self.theme.dim()));
+                    self.push_whole(line);
                 }
                 self.blank();
             }
@@ -262,15 +294,42 @@ impl Renderer<'_> {
             } else {
                 Style::new()
             };
-            self.lines
-                .push(Line::from(Span::styled(cells.join(" │ "), style)));
+            self.push_whole(Line::from(Span::styled(cells.join(" │ "), style)));
             if k == 0 {
                 let rule: Vec<String> = widths.iter().map(|w| "─".repeat(*w)).collect();
-                self.lines
-                    .push(Line::from(Span::styled(rule.join("─┼─"), self.theme.dim())));
+                let rule = Line::from(Span::styled(rule.join("─┼─"), self.theme.dim()));
+                self.push_whole(rule);
             }
         }
     }
+}
+
+/// The rows `lines` take when word-wrapped at `width` (greedy, as the paragraph wraps).
+pub fn wrapped_rows(lines: &[Line], width: usize) -> usize {
+    let width = width.max(1);
+    lines
+        .iter()
+        .map(|l| {
+            let text: String = l.spans.iter().map(|s| s.content.as_ref()).collect();
+            let mut rows = 1;
+            let mut col = 0usize;
+            for word in text.split_inclusive(' ') {
+                let n = word.chars().count();
+                let visible = word.trim_end().chars().count();
+                if col > 0 && col + visible > width {
+                    rows += 1;
+                    col = 0;
+                }
+                if n > width {
+                    rows += (col + n - 1) / width;
+                    col = (col + n) % width;
+                } else {
+                    col += n;
+                }
+            }
+            rows
+        })
+        .sum()
 }
 
 #[cfg(test)]
@@ -302,7 +361,49 @@ mod tests {
         assert!(out.contains("• one") && out.contains("• two"));
         assert!(out.contains("1. first") && out.contains("2. second"));
         assert!(out.contains("a │ bb") && out.contains("1 │ 2 "), "{out}");
-        assert!(out.contains("    x = 1"));
+        assert!(out.contains("\n  x = 1"), "{out}");
+    }
+
+    #[test]
+    fn code_blocks_display_maths_and_tables_are_kept_whole() {
+        let md = "Some prose that wraps.\n\n```text\n[ m_s 0 ] q'' = r\n```\n\n$$x' = A x$$\n\n| a | b |\n|---|---|\n| 1 | 2 |\n\nMore prose.\n";
+        let marked = render_marked(md, &Theme::mono());
+        let text = |l: &Line| {
+            l.spans
+                .iter()
+                .map(|s| s.content.to_string())
+                .collect::<String>()
+        };
+        let whole: Vec<String> = marked
+            .iter()
+            .filter(|(w, _)| *w)
+            .map(|(_, l)| text(l))
+            .collect();
+        assert_eq!(
+            whole,
+            [
+                "  [ m_s 0 ] q'' = r",
+                "  x' = A x",
+                "a │ b",
+                "──┼──",
+                "1 │ 2"
+            ],
+            "{marked:?}"
+        );
+        let prose: Vec<String> = marked
+            .iter()
+            .filter(|(w, l)| !*w && !l.spans.is_empty())
+            .map(|(_, l)| text(l))
+            .collect();
+        assert_eq!(prose, ["Some prose that wraps.", "More prose."]);
+    }
+
+    #[test]
+    fn wrapped_rows_counts_as_the_paragraph_wraps() {
+        let l = |s: &str| Line::from(s.to_string());
+        assert_eq!(wrapped_rows(&[l("one two three")], 7), 2);
+        assert_eq!(wrapped_rows(&[l("abcdefghij")], 4), 3);
+        assert_eq!(wrapped_rows(&[l(""), l("x")], 10), 2);
     }
 
     #[test]

@@ -52,6 +52,7 @@ mod tmux;
 mod tui_background;
 mod tui_e2e;
 mod tui_lesson_screen;
+mod tui_page_fit;
 mod tui_restore_e2e;
 mod tui_session;
 mod tui_snapshots;

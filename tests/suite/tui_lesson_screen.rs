@@ -255,7 +255,7 @@ fn poles_move_with_the_gain() {
     assert_eq!(g, "kd");
     assert!(locus.len() > 100);
     let text = screen_text(&app, 120, 40);
-    assert!(text.contains("root locus kd"), "{text}");
+    assert!(text.contains("locus kd 0…10000"), "{text}");
     insta::assert_snapshot!("poles_pid_kd_120x40", text);
     insta::assert_snapshot!("poles_pid_kd_80x24", screen_text(&app, 80, 24));
     press(&mut app, "l");

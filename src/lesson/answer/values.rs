@@ -110,52 +110,61 @@ impl Question {
     /// "c = 2000 N s/m, k = 16 812 N/m": the values an answer was evaluated at, for the
     /// feedback (the question's own values, then the ones taken from the sliders).
     pub fn describe_values(&self, values: &Values) -> String {
-        let model = &self.context.model;
         let own = self.own_values();
-        let mut seen: Vec<&str> = Vec::new();
-        let mut parts = Vec::new();
-        for (k, x) in own.params.iter().chain(&values.params).rev() {
-            if seen.contains(&k.as_str()) {
-                continue;
-            }
-            seen.push(k);
-            let unit = model
-                .param_index(k)
-                .map(|i| model.parameters[i].unit.clone())
-                .unwrap_or_default();
-            parts.push(format!("{k} = {}{}", group_digits(*x), spaced(&unit)));
-        }
-        parts.reverse();
-        let out = self.context.controllers.first().map_or("", |c| {
-            super::super::controller_key(c, "output").unwrap_or("")
-        });
-        let y_unit = if own.gains.is_empty() && values.gains.is_empty() {
-            String::new()
+        let g_all: Vec<(String, f64)> = if self.design.is_some() {
+            own.gains.iter().chain(&values.gains).cloned().collect()
         } else {
-            output_unit(model, out)
+            own.gains.clone()
         };
-        let mut gains: Vec<String> = Vec::new();
-        let mut gseen: Vec<&str> = Vec::new();
-        let g_all: Vec<&(String, f64)> = if self.design.is_some() {
-            own.gains.iter().chain(&values.gains).collect()
-        } else {
-            own.gains.iter().collect()
-        };
-        for (k, x) in g_all.into_iter().rev() {
-            if gseen.contains(&k.as_str()) {
-                continue;
-            }
-            gseen.push(k);
-            gains.push(format!(
-                "{k} = {}{}",
-                group_digits(*x),
-                spaced(&gain_unit(k, &y_unit))
-            ));
+        self.describe_exactly(&Values {
+            params: own.params.iter().chain(&values.params).cloned().collect(),
+            gains: g_all,
+        })
+    }
+
+    /// "c = 3000 N s/m, kd = 1400 N s/m": exactly `values` (the last value of a name wins)
+    /// with the units of the question's model and controller, in the order first given.
+    pub fn describe_exactly(&self, values: &Values) -> String {
+        let model = &self.context.model;
+        let mut parts = last_of_each(&values.params)
+            .into_iter()
+            .map(|(k, x)| {
+                let unit = model
+                    .param_index(k)
+                    .map(|i| model.parameters[i].unit.clone())
+                    .unwrap_or_default();
+                format!("{k} = {}{}", group_digits(x), spaced(&unit))
+            })
+            .collect::<Vec<_>>();
+        if !values.gains.is_empty() {
+            let out = self.context.controllers.first().map_or("", |c| {
+                super::super::controller_key(c, "output").unwrap_or("")
+            });
+            let y_unit = output_unit(model, out);
+            parts.extend(last_of_each(&values.gains).into_iter().map(|(k, x)| {
+                format!(
+                    "{k} = {}{}",
+                    group_digits(x),
+                    spaced(&gain_unit(k, &y_unit))
+                )
+            }));
         }
-        gains.reverse();
-        parts.extend(gains);
         parts.join(", ")
     }
+}
+
+/// The last value of every name of `list`, in the order of each name's last appearance.
+fn last_of_each(list: &[(String, f64)]) -> Vec<(&str, f64)> {
+    let mut seen: Vec<&str> = Vec::new();
+    let mut out = Vec::new();
+    for (k, x) in list.iter().rev() {
+        if !seen.contains(&k.as_str()) {
+            seen.push(k);
+            out.push((k.as_str(), *x));
+        }
+    }
+    out.reverse();
+    out
 }
 
 impl Question {

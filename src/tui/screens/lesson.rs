@@ -25,6 +25,9 @@ pub struct QuestionState {
     pub feedback: Option<(String, bool)>,
     /// The explanation is shown (answered right, or given up).
     pub revealed: bool,
+    /// What the sliders were set to when the question opened (its own values, e.g.
+    /// "c = 3000 N s/m"), shown until the first feedback; None when nothing moved.
+    pub snapped: Option<String>,
 }
 
 /// A piece of a lesson page's text, kept as data and drawn by [`text_lines`].
@@ -52,15 +55,25 @@ pub fn text_lines(text: &[TextBlock], theme: &Theme) -> Vec<Line<'static>> {
         .collect()
 }
 
-/// The lines of a page's text in runs: (keep each line whole, lines). Equations and matrices
-/// are kept whole (they scroll sideways instead of wrapping); the rest wraps.
+/// The lines of a page's text in runs: (keep each line whole, lines). Equations, matrices and
+/// the Markdown's code blocks, display maths and tables are kept whole (they scroll sideways
+/// instead of wrapping); the prose wraps.
 pub fn text_segments(text: &[TextBlock], theme: &Theme) -> Vec<(bool, Vec<Line<'static>>)> {
     let mut segs: Vec<(bool, Vec<Line<'static>>)> = Vec::new();
+    let mut add = |whole: bool, out: Vec<Line<'static>>| match segs.last_mut() {
+        Some((w, lines)) if *w == whole => lines.extend(out),
+        _ => segs.push((whole, out)),
+    };
     for b in text {
         let whole = matches!(b, TextBlock::Equations { .. } | TextBlock::Matrix(_));
         let mut out = Vec::new();
         match b {
-            TextBlock::Markdown(md) => out.extend(crate::tui::markdown::render(md, theme)),
+            TextBlock::Markdown(md) => {
+                for (whole, line) in crate::tui::markdown::render_marked(md, theme) {
+                    add(whole, vec![line]);
+                }
+                continue;
+            }
             TextBlock::OtherLive { number, title } => out.push(Line::from(Span::styled(
                 format!("[experiment {number}: {title} (press v to show it)]"),
                 theme.dim(),
@@ -84,12 +97,26 @@ pub fn text_segments(text: &[TextBlock], theme: &Theme) -> Vec<(bool, Vec<Line<'
             }
             TextBlock::Matrix(m) => out.extend(matrix::lines(m, theme)),
         }
-        match segs.last_mut() {
-            Some((w, lines)) if *w == whole => lines.extend(out),
-            _ => segs.push((whole, out)),
-        }
+        add(whole, out);
     }
     segs
+}
+
+/// The rows a page's text takes in a panel `width` columns wide inside its borders: the
+/// wrapped prose and the lines kept whole.
+pub fn text_height(text: &[TextBlock], width: u16) -> u16 {
+    let segments = text_segments(text, &Theme::mono());
+    let rows: usize = segments
+        .iter()
+        .map(|(whole, lines)| {
+            if *whole {
+                lines.len()
+            } else {
+                crate::tui::markdown::wrapped_rows(lines, usize::from(width.max(1)))
+            }
+        })
+        .sum();
+    u16::try_from(rows).unwrap_or(u16::MAX)
 }
 
 /// One lesson, one step (page) at a time.
@@ -185,6 +212,7 @@ impl LessonView {
                                 hints: 0,
                                 feedback: None,
                                 revealed: false,
+                                snapped: None,
                             };
                             if question.is_none() {
                                 question = Some(state);
@@ -296,38 +324,46 @@ impl LessonView {
         }
     }
 
-    /// Moves the sliders of the experiment on screen to the values the question on screen
-    /// states itself (its `set` and its controller's gains), and re-runs it when one moved.
+    /// Moves the sliders of every experiment of the page (the one on screen and the ones `v`
+    /// shows) on the question's model to the values the question on screen states itself
+    /// (its `set` and its controller's gains), re-runs each experiment whose slider moved, and
+    /// tells the question which values it set ([`QuestionState::snapped`]).
     fn snap_to_question(&mut self) {
-        let (Some(q), Some((_, live))) = (&self.question, &mut self.live) else {
-            return;
-        };
-        if live.experiment.model.id != q.question.context.model.id {
-            return;
-        }
+        let Some(q) = &mut self.question else { return };
+        let model = &q.question.context.model.id;
         let own = q.question.own_values();
-        let mut moved = false;
-        for s in &mut live.sliders {
-            let want = match &s.target {
-                crate::lesson::SliderTarget::Param(p) => {
-                    own.params.iter().rev().find(|(k, _)| k == p).map(|x| x.1)
-                }
-                crate::lesson::SliderTarget::Gain(g) => {
-                    own.gains.iter().rev().find(|(k, _)| k == g).map(|x| x.1)
-                }
-                crate::lesson::SliderTarget::Dt => None,
-            };
-            if let Some(v) = want {
+        let mut set = crate::lesson::answer::Values::none();
+        for (_, live) in self.live.iter_mut().chain(self.waiting_lives.iter_mut()) {
+            if &live.experiment.model.id != model {
+                continue;
+            }
+            let mut moved = false;
+            for s in &mut live.sliders {
+                let (want, into) = match &s.target {
+                    crate::lesson::SliderTarget::Param(p) => (
+                        own.params.iter().rev().find(|(k, _)| k == p),
+                        &mut set.params,
+                    ),
+                    crate::lesson::SliderTarget::Gain(g) => {
+                        (own.gains.iter().rev().find(|(k, _)| k == g), &mut set.gains)
+                    }
+                    crate::lesson::SliderTarget::Dt => continue,
+                };
+                let Some((k, v)) = want else { continue };
                 let v = v.clamp(s.min, s.max);
+                if !into.iter().any(|(n, _)| n == k) {
+                    into.push((k.clone(), v));
+                }
                 if v != s.value {
                     s.value = v;
                     moved = true;
                 }
             }
+            if moved {
+                live.solve();
+            }
         }
-        if moved {
-            live.solve();
-        }
+        q.snapped = (!set.is_empty()).then(|| q.question.describe_exactly(&set));
     }
 }
 
@@ -442,8 +478,13 @@ fn update_page(app: &mut App, msg: Message) {
                 view.live_pos = (i % n.max(1) + 1, n);
             }
         }
-        Message::ScrollDown => view.scroll = view.scroll.saturating_add(3),
-        Message::ScrollUp => view.scroll = view.scroll.saturating_sub(3),
+        // two rows a press: the least a text panel shows, so no line is skipped; never
+        // further than the text's rows in the narrowest panel (58 columns at 60x18)
+        Message::ScrollDown => {
+            let most = text_height(&view.shown_text(), 58);
+            view.scroll = view.scroll.saturating_add(2).min(most);
+        }
+        Message::ScrollUp => view.scroll = view.scroll.saturating_sub(2),
         Message::ScrollRight => view.hscroll = view.hscroll.saturating_add(8).min(400),
         Message::ScrollLeft => view.hscroll = view.hscroll.saturating_sub(8),
         Message::Answer => {

@@ -69,21 +69,30 @@ pub(super) fn lesson_view(app: &App, v: &LessonView, header: Rect, body: Rect, b
         )
     };
     let text_area = if wide || !side { text_area } else { rooms.text };
-    let title = if v.text_folded {
-        " text folded: z unfolds ".to_string()
-    } else if side && !wide {
-        " j/k scroll, z fold ".to_string()
-    } else {
-        " j/k scroll ".to_string()
+    let title = match rooms.fold {
+        Fold::Text => " text folded: z unfolds ".to_string(),
+        Fold::Question => " j/k scroll, z: back to the question ".to_string(),
+        _ if side && !wide => " j/k scroll, z fold ".to_string(),
+        _ => " j/k scroll ".to_string(),
     };
-    text_panel(
-        &segments,
-        (v.scroll, v.hscroll),
-        &title,
-        theme,
-        text_area,
-        buf,
-    );
+    if rooms.fold == Fold::TextAuto {
+        let n = text_rows(&segments, text_area.width);
+        fold_hint(
+            &format!("▸ the text ({n} lines) is folded to make room: z shows it"),
+            theme,
+            text_area,
+            buf,
+        );
+    } else {
+        text_panel(
+            &segments,
+            (v.scroll, v.hscroll),
+            &title,
+            theme,
+            text_area,
+            buf,
+        );
+    }
     if !side {
         return;
     }
@@ -99,8 +108,53 @@ pub(super) fn lesson_view(app: &App, v: &LessonView, header: Rect, body: Rect, b
         }
     }
     if let Some(q) = &v.question {
-        question_panel(q, v.question_pos, theme, rooms.question, !stacked, buf);
+        if rooms.fold == Fold::Question {
+            fold_hint(
+                "▸ the question is folded while you read the text: z shows it",
+                theme,
+                rooms.question,
+                buf,
+            );
+        } else {
+            question_panel(q, v.question_pos, theme, rooms.question, !stacked, buf);
+        }
     }
+}
+
+/// A folded panel: one line that says what is folded and how to show it.
+fn fold_hint(text: &str, theme: &Theme, area: Rect, buf: &mut Buffer) {
+    Paragraph::new(Line::from(Span::styled(text.to_string(), theme.accent()))).render(area, buf);
+}
+
+/// The rows the page's text takes in a panel `width` wide (borders included in the width).
+fn text_rows(segments: &[(bool, Vec<Line<'static>>)], width: u16) -> usize {
+    let w = width.saturating_sub(2).max(1) as usize;
+    segments
+        .iter()
+        .map(|(whole, lines)| {
+            if *whole {
+                lines.len()
+            } else {
+                wrapped_rows(lines, w)
+            }
+        })
+        .sum()
+}
+
+/// What a stacked page (below 120 columns) folds away.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+enum Fold {
+    /// Nothing: every panel has its rows.
+    #[default]
+    None,
+    /// The student folded the text (`z`): its panel is its title.
+    Text,
+    /// No room for the question's prompt and two lines of text: the text is one line saying
+    /// so (`z` shows it).
+    TextAuto,
+    /// On such a page the student pressed `z`: the text takes the question's rows, the
+    /// question is one line saying so (`z` shows it again).
+    Question,
 }
 
 /// The areas of a lesson page's experiment: chart (with its metrics), sliders, question, and
@@ -111,6 +165,7 @@ struct Rooms {
     chart: Rect,
     sliders: Rect,
     question: Rect,
+    fold: Fold,
 }
 
 impl Rooms {
@@ -118,6 +173,9 @@ impl Rooms {
     /// chart (at least [`CHART_LEAST`] rows of plot) and its metrics, then to the question's
     /// prompt, two lines of text (`z` folds it to its title), the rest of the question; what
     /// is left goes to every slider, then the text, then the chart.
+    /// When the prompt and two lines of text do not fit beside the chart, the text is folded
+    /// to a line that says so ([`Fold::TextAuto`]); `z` then gives the text the question's
+    /// rows instead ([`Fold::Question`]).
     /// `q` is the question's (least, wanted) height: its prompt, and all of it.
     fn stacked(live: Option<&Live>, folded: bool, q: (u16, u16), body: Rect) -> Rooms {
         let (q_least, q_want) = q;
@@ -139,6 +197,11 @@ impl Rooms {
         } else {
             h * 35 / 100
         };
+        // a question shows its prompt (its title says the unit), then how to answer (the
+        // status bar says that too) and the feedback
+        let q_cap = if live.is_some() { 6 } else { h };
+        let q_first = q_least.min(q_want).min(q_cap);
+        let short = q_first > 0 && h.saturating_sub(s_least).saturating_sub(c_least) < q_first + 4;
         let mut left = h;
         let mut take = |want: u16| {
             let t = want.min(left);
@@ -147,21 +210,37 @@ impl Rooms {
         };
         let mut sliders = take(s_least);
         let mut chart = take(c_least);
-        // a question shows its prompt (its title says the unit), then how to answer (the
-        // status bar says that too) and the feedback
-        let q_cap = if live.is_some() { 6 } else { h };
-        let mut question = take(q_least.min(q_want).min(q_cap));
-        let mut text = take(text_least);
-        question += take(q_want.min(q_cap).saturating_sub(question));
+        let (mut question, mut text, fold);
+        if short && folded {
+            // the student asked for the text: it gets the question's rows
+            question = take(1);
+            text = take(u16::MAX);
+            fold = Fold::Question;
+        } else if short {
+            question = take(q_first);
+            text = take(1);
+            question += take(q_cap.saturating_sub(question));
+            fold = Fold::TextAuto;
+        } else {
+            question = take(q_first);
+            text = take(text_least);
+            question += take(q_want.min(q_cap).saturating_sub(question));
+            fold = if folded { Fold::Text } else { Fold::None };
+        }
         sliders += take(s_want.saturating_sub(sliders));
-        text += take(text_want.saturating_sub(text));
+        if fold == Fold::None || fold == Fold::Text {
+            text += take(text_want.saturating_sub(text));
+        }
         let rest = take(u16::MAX);
         if live.is_some() {
             chart += rest;
         } else {
             text += rest;
         }
-        Rooms::column(body, [text, chart, sliders, question])
+        Rooms {
+            fold,
+            ..Rooms::column(body, [text, chart, sliders, question])
+        }
     }
 
     /// Text, chart, sliders and question one under the other in `area`, `rows` high each.
@@ -173,6 +252,7 @@ impl Rooms {
             chart,
             sliders,
             question,
+            fold: Fold::None,
         }
     }
 
@@ -198,33 +278,7 @@ impl Rooms {
     }
 }
 
-/// The rows `lines` take when word-wrapped at `width` (greedy, as the paragraph wraps).
-pub(super) fn wrapped_rows(lines: &[Line], width: usize) -> usize {
-    let width = width.max(1);
-    lines
-        .iter()
-        .map(|l| {
-            let text: String = l.spans.iter().map(|s| s.content.as_ref()).collect();
-            let mut rows = 1;
-            let mut col = 0usize;
-            for word in text.split_inclusive(' ') {
-                let n = word.chars().count();
-                let visible = word.trim_end().chars().count();
-                if col > 0 && col + visible > width {
-                    rows += 1;
-                    col = 0;
-                }
-                if n > width {
-                    rows += (col + n - 1) / width;
-                    col = (col + n) % width;
-                } else {
-                    col += n;
-                }
-            }
-            rows
-        })
-        .sum()
-}
+pub(super) use crate::tui::markdown::wrapped_rows;
 
 /// The page's text, scrolled: prose wraps; equations and matrices stay whole and scroll
 /// sideways by `scroll.1` columns, with `→` where a line goes on past the panel. A
@@ -246,13 +300,15 @@ fn text_panel(
         }
     };
     let total: u16 = segments.iter().map(rows_of).sum();
+    let shown = area.height.saturating_sub(2);
+    // past the end (a wider panel than the one the scroll was capped for): the last rows
+    let scroll = (scroll.0.min(total.saturating_sub(shown)), scroll.1);
     let cut = segments.iter().any(|(whole, lines)| {
         *whole
             && lines
                 .iter()
                 .any(|l| l.width() > (inner_w + scroll.1) as usize)
     });
-    let shown = area.height.saturating_sub(2);
     let mut block = Block::default()
         .borders(Borders::ALL)
         .title(Span::styled(title.to_string(), theme.dim()));
@@ -345,6 +401,11 @@ fn question_lines(q: &QuestionState, theme: &Theme) -> Vec<Line<'static>> {
             text.clone(),
             if *right { theme.good() } else { theme.error() },
         )));
+    } else if let Some(set) = &q.snapped {
+        lines.push(Line::from(Span::styled(
+            format!("the sliders are at this question's values: {set}"),
+            theme.dim(),
+        )));
     }
     for (i, h) in q.question.hints.iter().take(q.hints).enumerate() {
         lines.push(Line::from(Span::styled(
@@ -356,6 +417,58 @@ fn question_lines(q: &QuestionState, theme: &Theme) -> Vec<Line<'static>> {
         lines.push(Line::from(Span::raw(q.question.explanation.clone())));
     }
     lines
+}
+
+/// The question's lines for a panel `rows` high and `width` wide: all of them when they fit;
+/// else the line saying what the sliders snapped to goes, then the how-to-answer line goes when feedback, hints or an explanation follow it (the
+/// status bar names the keys), and then the prompt is cut to the rows the rest leaves it (at
+/// least one, ending in "…"), so that the feedback of the last attempt is always in view.
+fn fitted_question_lines(
+    q: &QuestionState,
+    theme: &Theme,
+    width: usize,
+    rows: usize,
+) -> Vec<Line<'static>> {
+    let mut lines = question_lines(q, theme);
+    if wrapped_rows(&lines, width) <= rows {
+        return lines;
+    }
+    // what the sliders snapped to goes first (the feedback names the values again)
+    if q.feedback.is_none() && q.snapped.is_some() && lines.len() > 2 {
+        lines.remove(2);
+        if wrapped_rows(&lines, width) <= rows {
+            return lines;
+        }
+    }
+    if lines.len() > 2 {
+        lines.remove(1);
+    }
+    let rest = wrapped_rows(&lines[1..], width);
+    let room = rows.saturating_sub(rest).max(1);
+    if let Some(prompt) = lines.first_mut() {
+        if wrapped_rows(std::slice::from_ref(prompt), width) > room {
+            let text: String = prompt.spans.iter().map(|s| s.content.as_ref()).collect();
+            let style = prompt.spans.first().map(|s| s.style).unwrap_or_default();
+            *prompt = Line::from(Span::styled(cut_to_rows(&text, width, room), style));
+        }
+    }
+    lines
+}
+
+/// The longest start of `text` that word-wraps into `rows` rows of `width`, with "…" at
+/// its end.
+fn cut_to_rows(text: &str, width: usize, rows: usize) -> String {
+    let fits = |t: &str| wrapped_rows(&[Line::from(t.to_string())], width.max(1)) <= rows;
+    let words: Vec<&str> = text.split_inclusive(' ').collect();
+    let mut out = String::new();
+    for w in words {
+        let next = format!("{out}{w}");
+        if !fits(&format!("{}…", next.trim_end())) {
+            break;
+        }
+        out = next;
+    }
+    format!("{}…", out.trim_end())
 }
 
 fn question_height(q: Option<&QuestionState>, width: u16) -> u16 {
@@ -386,7 +499,9 @@ fn question_panel(
     } else {
         Borders::TOP | Borders::LEFT | Borders::RIGHT
     };
-    Paragraph::new(question_lines(q, theme))
+    let inner_w = area.width.saturating_sub(2) as usize;
+    let inner_h = area.height.saturating_sub(if bottom { 2 } else { 1 }) as usize;
+    Paragraph::new(fitted_question_lines(q, theme, inner_w, inner_h))
         .wrap(Wrap { trim: true })
         .block(
             Block::default()

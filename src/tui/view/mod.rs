@@ -313,7 +313,7 @@ pub fn live_panel(
         Paragraph::new(under).render(under_area, buf);
     }
     if let (true, Some(p)) = (live.show_poles, &live.poles) {
-        poles::render(p, theme, inner, buf);
+        poles::render(p, theme, live.hides("modes"), inner, buf);
         return;
     }
     match &live.result {

@@ -141,8 +141,19 @@ pub fn label(v: f64) -> String {
     }
 }
 
+/// The middle of an axis, 0 when it is within a thousandth of the span of it (a symmetric
+/// ±58 mm axis reads "0" in its middle, not "0.0063").
+fn middle(b: [f64; 2]) -> f64 {
+    let m = (b[0] + b[1]) / 2.0;
+    if m.abs() <= 1e-3 * (b[1] - b[0]).abs() {
+        0.0
+    } else {
+        m
+    }
+}
+
 fn three_labels(b: [f64; 2]) -> Vec<String> {
-    vec![label(b[0]), label((b[0] + b[1]) / 2.0), label(b[1])]
+    vec![label(b[0]), label(middle(b)), label(b[1])]
 }
 
 /// The chart of some outputs of a time response over the first `window` seconds.
@@ -216,7 +227,7 @@ pub fn series_plot(
 }
 
 fn yb_labels(b: [f64; 2], sc: &super::metrics::Scale) -> Vec<String> {
-    [b[0], (b[0] + b[1]) / 2.0, b[1]]
+    [b[0], middle(b), b[1]]
         .iter()
         .map(|v| label(v * sc.factor))
         .collect()

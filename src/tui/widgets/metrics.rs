@@ -56,71 +56,74 @@ pub fn show(v: f64, s: &Scale) -> String {
     }
 }
 
-/// The metrics of output `i` of a series as one line of text (no styling) of at most
-/// `width` characters: long labels when they fit, short ones (pk, fin, ts) when not, and the
-/// last items left out when even those do not fit.
-pub fn output_text(s: &Series, i: usize, name_width: usize, width: usize) -> Option<String> {
-    let (name, unit, y) = s.outputs.get(i)?;
+/// One metric as text: (long form, short form, rank: the lower, the longer it stays when a
+/// line is too long).
+type Item = (String, String, u8);
+
+/// The metrics of output `i` of a series, every number with its unit: the peak |y| and its
+/// time, the final (static) value unless it is zero (every output after a bump), the
+/// overshoot, the 2 % settling time and the RMS.
+fn output_items(s: &Series, i: usize) -> Option<Vec<Item>> {
+    let (_, unit, y) = s.outputs.get(i)?;
     let static_value = s.final_values.get(i).copied().flatten();
     let m = crate::analysis::metrics(&s.t, y, static_value, &s.event);
     let sc = scale(unit, m.peak);
-    let name: String = name.chars().take(name_width).collect();
     let t = |v: f64| crate::fmt_sig(v, 3);
-    // (long, short) forms of each item
-    let mut items: Vec<(String, String)> = vec![(
-        format!(
-            "pk|y| {}{} @{}s",
-            show(m.peak, &sc),
-            sc.unit,
-            t(m.peak_time)
+    let u = |v: f64| format!("{}{}", show(v, &sc), sc.unit);
+    let mut items: Vec<Item> = vec![
+        (
+            format!("pk|y| {} @{}s", u(m.peak), t(m.peak_time)),
+            format!("pk {}", u(m.peak)),
+            0,
         ),
-        format!("pk {}{} @{}s", show(m.peak, &sc), sc.unit, t(m.peak_time)),
-    )];
-    if let Some(f) = m.static_value {
-        items.push((
-            format!("final {}", show(f, &sc)),
-            format!("fin {}", show(f, &sc)),
-        ));
+        // the peak's time: in the long form it is part of the peak
+        (String::new(), format!("@{}s", t(m.peak_time)), 5),
+    ];
+    if let Some(f) = m.static_value.filter(|f| f.abs() > 1e-9 * m.peak) {
+        items.push((format!("final {}", u(f)), format!("fin {}", u(f)), 4));
     }
     if let Some(os) = m.overshoot_pct {
         let o = format!("OS {}%", crate::fmt_sig(os, 2));
-        items.push((o.clone(), o));
+        items.push((o.clone(), o, 2));
     }
     match m.settling {
         Settling::Settled(v) => {
-            items.push((format!("settle {}s", t(v)), format!("ts {}s", t(v))));
+            items.push((format!("settle {}s", t(v)), format!("ts {}s", t(v)), 3));
         }
-        Settling::NotSettled => items.push(("not settled".into(), "unsettled".into())),
+        Settling::NotSettled => items.push(("not settled".into(), "unsettled".into(), 3)),
         Settling::NotApplicable => {}
     }
-    items.push((
-        format!("RMS {}", show(m.rms, &sc)),
-        format!("rms {}", show(m.rms, &sc)),
-    ));
-    let join = |long: bool| -> String {
-        let parts: Vec<&str> = items
+    items.push((format!("RMS {}", u(m.rms)), format!("rms {}", u(m.rms)), 1));
+    Some(items)
+}
+
+/// The items of a line in the long form (`rank` None) or in the short form keeping the
+/// items of rank up to `rank`.
+fn join_items(name: &str, items: &[Item], rank: Option<u8>) -> String {
+    let parts: Vec<&str> = match rank {
+        None => items
             .iter()
-            .map(|(l, s)| if long { l.as_str() } else { s.as_str() })
-            .collect();
-        format!("{name:<name_width$} {}", parts.join(" "))
+            .map(|x| x.0.as_str())
+            .filter(|x| !x.is_empty())
+            .collect(),
+        Some(r) => items
+            .iter()
+            .filter(|x| x.2 <= r)
+            .map(|x| x.1.as_str())
+            .collect(),
     };
-    let long = join(true);
-    if long.chars().count() <= width {
-        return Some(long);
-    }
-    let mut text = format!("{name:<name_width$}");
-    for (_, short) in &items {
-        if text.chars().count() + 1 + short.chars().count() > width {
-            break;
-        }
-        text.push(' ');
-        text.push_str(short);
-    }
-    Some(text)
+    format!(
+        "{name} {}",
+        parts.join(if rank.is_none() { "  " } else { " " })
+    )
 }
 
 /// One line of metrics per drawn output (`outputs` indexes the series), at most `width`
-/// columns each.
+/// columns each, every number with its unit (`pk|y| 50.1mm @0.81s  final 50mm  OS 12%
+/// settle 1.2s  RMS 20.1mm`). Every line takes the same form, so that they read as a table:
+/// long labels when every line fits, else short ones (`pk`, `fin`, `ts`, `rms`), and then
+/// the least telling items left out of every line, in turn: the peak's time, the final
+/// value, the settling time, the overshoot (the peak and the RMS stay).
 pub fn series_lines(
     s: &Series,
     outputs: &[usize],
@@ -134,17 +137,39 @@ pub fn series_lines(
         .max()
         .unwrap_or(0)
         .min(22);
-    outputs
+    // (legend index, tag, name, items)
+    let rows: Vec<(usize, String, String, Vec<Item>)> = outputs
         .iter()
         .enumerate()
         .filter_map(|(k, &i)| {
-            let tag = theme.legend_tag(k);
-            let room = (width as usize).saturating_sub(tag.chars().count() + 1);
-            let text = output_text(s, i, name_width, room)?;
-            Some(Line::from(vec![
+            let name: String = s.outputs.get(i)?.0.chars().take(name_width).collect();
+            Some((
+                k,
+                theme.legend_tag(k).to_string(),
+                format!("{name:<name_width$}"),
+                output_items(s, i)?,
+            ))
+        })
+        .collect();
+    let room = |tag: &str| (width as usize).saturating_sub(tag.chars().count() + 1);
+    let fits = |rank: Option<u8>| {
+        rows.iter()
+            .all(|(_, tag, name, items)| join_items(name, items, rank).chars().count() <= room(tag))
+    };
+    let rank = [None, Some(5), Some(4), Some(3), Some(2), Some(1)]
+        .into_iter()
+        .find(|r| fits(*r))
+        .unwrap_or(Some(1));
+    rows.into_iter()
+        .map(|(k, tag, name, items)| {
+            let text: String = join_items(&name, &items, rank)
+                .chars()
+                .take(room(&tag))
+                .collect();
+            Line::from(vec![
                 Span::styled(format!("{tag}━"), theme.series(k)),
                 Span::styled(text, theme.dim()),
-            ]))
+            ])
         })
         .collect()
 }
