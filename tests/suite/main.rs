@@ -43,6 +43,7 @@ mod lesson_screen;
 mod modal_closed_loop;
 mod modal_forms;
 mod pack_new;
+mod pack_reading;
 mod progress_tui;
 mod scenario_api;
 mod solver_conventions;
