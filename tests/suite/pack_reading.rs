@@ -40,7 +40,10 @@ fn tables(md: &str) -> Vec<Vec<Vec<String>>> {
                 .map(|c| c.trim().replace(['`', '*'], ""))
                 .collect();
             // the |---|---| rule is drawn by the screen, not counted as a row
-            if !cells.iter().all(|c| c.chars().all(|ch| ch == '-' || ch == ':')) {
+            if !cells
+                .iter()
+                .all(|c| c.chars().all(|ch| ch == '-' || ch == ':'))
+            {
                 cur.push(cells);
             }
         } else if !cur.is_empty() {
