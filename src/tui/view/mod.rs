@@ -112,10 +112,13 @@ pub fn under_chart_lines(live: &Live, theme: &Theme, width: u16) -> Vec<Line<'st
     // what a question of the page hides until it is answered (the cursor's reading too: it
     // would read the hidden numbers off the curves)
     let hidden = |what: &str| {
-        Line::from(Span::styled(
-            format!("{what}: hidden until you answer the question (a: answer, x: reveal)"),
-            theme.dim(),
-        ))
+        let long = format!("{what}: hidden until you answer the question (a: answer, x: reveal)");
+        let text = if long.chars().count() <= width as usize {
+            long
+        } else {
+            format!("{what}: hidden until you answer (a: answer, x: reveal)")
+        };
+        Line::from(Span::styled(text, theme.dim()))
     };
     match &live.result {
         Ok(Outcome::Series(s)) => {
