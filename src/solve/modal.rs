@@ -316,6 +316,11 @@ fn modal_outputs(
     ];
     let mut zp = vec![[0.0f64; 2]; nm];
     let mut packed = false;
+    // per stretch: each mode's |z| bound, the modes the first output sees and their lanes
+    let mut mode_bound = vec![0.0; nm];
+    let mut seen_modes: Vec<usize> = Vec::with_capacity(nm);
+    let mut seen_lanes: Vec<Lane> = Vec::with_capacity(nm);
+    let mut zs: Vec<[f64; 2]> = Vec::with_capacity(nm);
     // z ← e^{λh} z + g0 u0 + g1 u1 over a part `h` of an interval (jumps inside it)
     let part =
         |zr: &mut [f64], zi: &mut [f64], h: f64, u0: (&[f64], &[f64]), u1: (&[f64], &[f64])| {
@@ -340,8 +345,30 @@ fn modal_outputs(
             }
             if last > k && p == 1 {
                 let (y0, dw0) = (&mut y[0], dw[0]);
+                let seen_real = seen_modes.iter().take_while(|&&q| q < n_real).count();
+                zs.clear();
+                zs.extend(seen_modes.iter().map(|&q| zp[q]));
                 for _ in k + 1..=last {
-                    y0.push(advance_constant(&mut zp, &lanes, n_real) + dw0);
+                    y0.push(advance_constant(&mut zs, &seen_lanes, seen_real) + dw0);
+                }
+                for (&q, z) in seen_modes.iter().zip(&zs) {
+                    zp[q] = *z;
+                }
+                // the unseen modes: z ← z* + e^m (z − z*), z* = k/(1 − e), e^m = e^{λ m dt}
+                let steps = (last - k) as f64;
+                let mut next = seen_modes.iter().peekable();
+                for q in 0..nm {
+                    if next.peek() == Some(&&q) {
+                        next.next();
+                        continue;
+                    }
+                    let one = Complex::new(1.0, 0.0);
+                    let kq = Complex::new(kr[q], ki[q]);
+                    let fixed = kq / (one - Complex::new(ar.er[q], ar.ei[q]));
+                    let z = fixed
+                        + (lam[q] * (steps * dt)).exp()
+                            * (Complex::new(zp[q][0], zp[q][1]) - fixed);
+                    zp[q] = [z.re, z.im];
                 }
                 t_out.extend((k + 1..=last).map(|j| j as f64 * dt));
                 k = last;
@@ -398,19 +425,35 @@ fn modal_outputs(
                 }
                 // with |e_q| < 1, |z_q| stays below max(|z_q|, |k_q|/(1 − |e_q|)) while the
                 // input stays: below the divergence bound, no sample needs the test
+                for q in 0..nm {
+                    let e = ar.er[q].hypot(ar.ei[q]);
+                    let z = zr[q].hypot(zi[q]);
+                    let k = kr[q].hypot(ki[q]);
+                    mode_bound[q] = if e < 1.0 {
+                        z.max(k / (1.0 - e))
+                    } else {
+                        f64::INFINITY
+                    };
+                }
                 let stretch_bound: f64 = (0..nm)
-                    .map(|q| {
-                        let e = ar.er[q].hypot(ar.ei[q]);
-                        let z = zr[q].hypot(zi[q]);
-                        let k = kr[q].hypot(ki[q]);
-                        let b = if e < 1.0 {
-                            z.max(k / (1.0 - e))
-                        } else {
-                            f64::INFINITY
-                        };
-                        ar.vmax[q] * std::f64::consts::SQRT_2 * b
-                    })
+                    .map(|q| ar.vmax[q] * std::f64::consts::SQRT_2 * mode_bound[q])
                     .sum();
+                // the modes the first output row sees: a mode whose share |c_q|·bound_q is
+                // below 1e-11 of the row's whole bound (the roll modes in a heave output, a
+                // share of round-off: two orders below the modal sums' own error bound
+                // 2e-12·max(κ, 500) ≥ 1e-9, see MODAL_CONDITION_LIMIT) is not advanced
+                // sample by sample in a held stretch
+                // but jumps to its end in closed form; a mode with e_q near 1 always is
+                // advanced (its fixed point k/(1 − e) would cancel)
+                let share = |q: usize| ar.cvr[q].hypot(ar.cvi[q]) * mode_bound[q];
+                let whole: f64 = (0..nm).map(share).sum();
+                seen_modes.clear();
+                for q in 0..nm {
+                    let near_one = (1.0 - ar.er[q]).hypot(ar.ei[q]) < 1e-3;
+                    if !(share(q) <= 1e-11 * whole) || near_one {
+                        seen_modes.push(q);
+                    }
+                }
                 bounded = stretch_bound < DIVERGENCE_BOUND;
                 for q in 0..nm {
                     lanes[q] = Lane {
@@ -420,6 +463,8 @@ fn modal_outputs(
                         c: [ar.cvr[q], -ar.cvi[q]],
                     };
                 }
+                seen_lanes.clear();
+                seen_lanes.extend(seen_modes.iter().map(|&q| lanes[q]));
                 for (o, dwo) in dw.iter_mut().enumerate() {
                     *dwo = (0..nin)
                         .filter(|&j| w0[j] != 0.0)

@@ -331,7 +331,8 @@ mod time_response {
                     assert!(e <= 1e-9, "{id} output {o} sample {k}: {e:e}");
                 }
             }
-            // one output alone takes the one-row path: the same numbers
+            // one output alone takes the one-row path (the modes it cannot see jump over the
+            // held stretches in closed form): the same samples to 1e-9
             let one = exact_outputs(
                 &held,
                 Some(&m),
@@ -342,7 +343,11 @@ mod time_response {
                 2.0,
             )
             .expect("modal");
-            assert_eq!(one.y[0], out.y[0], "{id}: one output");
+            let scale = y.row(0).amax().max(1e-300);
+            for k in 0..y.ncols() {
+                let e = (one.y[0][k] - y[(0, k)]).abs() / scale;
+                assert!(e <= 1e-9, "{id} one output, sample {k}: {e:e}");
+            }
         }
     }
 
