@@ -450,7 +450,8 @@ fn modal_outputs(
                 seen_modes.clear();
                 for q in 0..nm {
                     let near_one = (1.0 - ar.er[q]).hypot(ar.ei[q]) < 1e-3;
-                    if !(share(q) <= 1e-11 * whole) || near_one {
+                    let small = share(q) <= 1e-11 * whole; // NaN: not small
+                    if !small || near_one {
                         seen_modes.push(q);
                     }
                 }
