@@ -177,6 +177,43 @@ fn advance_constant(z: &mut [[f64; 2]], lanes: &[Lane], n_real: usize) -> f64 {
     y + acc[0] + acc[1]
 }
 
+/// [`advance_constant`] over `steps` intervals, pushing `y + dw` of each new state onto `out`:
+/// the held stretch's loop in one function (the slices are split once, not per sample).
+#[inline(never)]
+fn advance_held(
+    z: &mut [[f64; 2]],
+    lanes: &[Lane],
+    n_real: usize,
+    steps: usize,
+    dw: f64,
+    out: &mut Vec<f64>,
+) {
+    let n = z.len().min(lanes.len());
+    let (z, lanes) = (&mut z[..n], &lanes[..n]);
+    let (zr_modes, zc_modes) = z.split_at_mut(n_real.min(n));
+    let (lr, lc) = lanes.split_at(zr_modes.len());
+    out.reserve(steps);
+    for _ in 0..steps {
+        let mut y = dw;
+        for (z, l) in zr_modes.iter_mut().zip(lr) {
+            z[0] = l.e1[0] * z[0] + l.k[0];
+            y += l.c[0] * z[0];
+        }
+        let mut acc = [0.0f64; 2];
+        for (z, l) in zc_modes.iter_mut().zip(lc) {
+            let (a, b) = (z[0], z[1]);
+            let n = [
+                l.e1[0] * a + l.e2[0] * b + l.k[0],
+                l.e1[1] * b + l.e2[1] * a + l.k[1],
+            ];
+            *z = n;
+            acc[0] += l.c[0] * n[0];
+            acc[1] += l.c[1] * n[1];
+        }
+        out.push(y + acc[0] + acc[1]);
+    }
+}
+
 /// Back from lanes to `(zr, zi)` when `packed`.
 fn unpack(zp: &[[f64; 2]], (zr, zi): (&mut [f64], &mut [f64]), packed: &mut bool) {
     if *packed {
@@ -348,9 +385,7 @@ fn modal_outputs(
                 let seen_real = seen_modes.iter().take_while(|&&q| q < n_real).count();
                 zs.clear();
                 zs.extend(seen_modes.iter().map(|&q| zp[q]));
-                for _ in k + 1..=last {
-                    y0.push(advance_constant(&mut zs, &seen_lanes, seen_real) + dw0);
-                }
+                advance_held(&mut zs, &seen_lanes, seen_real, last - k, dw0, y0);
                 for (&q, z) in seen_modes.iter().zip(&zs) {
                     zp[q] = *z;
                 }
