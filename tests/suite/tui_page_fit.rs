@@ -476,3 +476,22 @@ fn the_pole_plane_is_labelled_in_rad_per_s() {
     insta::assert_snapshot!("pole_plane_80x24", frame(&app, 80, 24).backend());
     insta::assert_snapshot!("pole_plane_120x40", frame(&app, 120, 40).backend());
 }
+
+/// The header keeps "page n/m" on every page at both sizes: a long lesson title (lessons 8
+/// and 9 at 80 columns) is cut with … instead.
+#[test]
+fn the_header_always_shows_the_page_number() {
+    each_page(|app, li, si| {
+        for (w, h) in SIZES {
+            let screen = rows(app, w, h);
+            let want = format!("page {}/", si + 1);
+            assert!(
+                screen[0].contains(&want) && screen[0].contains("(n/p)"),
+                "lesson {} page {} at {w}x{h}: {}",
+                li + 1,
+                si + 1,
+                screen[0]
+            );
+        }
+    });
+}

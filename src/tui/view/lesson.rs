@@ -17,16 +17,21 @@ pub(super) fn lesson_view(app: &App, v: &LessonView, header: Rect, body: Rect, b
     let Some(lesson) = pack.lessons.get(v.lesson) else {
         return;
     };
+    // the page number always shows: a long title is cut to what is left of the header
+    let prefix = format!(" Lesson {}/{}: ", v.lesson + 1, pack.lessons.len());
+    let suffix = format!(" │ page {}/{} (n/p)", v.step + 1, lesson.steps.len());
+    let room =
+        (header.width as usize).saturating_sub(prefix.chars().count() + suffix.chars().count());
+    let title = if lesson.title.chars().count() <= room {
+        lesson.title.clone()
+    } else {
+        let cut: String = lesson.title.chars().take(room.saturating_sub(1)).collect();
+        format!("{cut}…")
+    };
     Paragraph::new(Line::from(vec![
-        Span::styled(
-            format!(" Lesson {}/{}: ", v.lesson + 1, pack.lessons.len()),
-            theme.dim(),
-        ),
-        Span::styled(lesson.title.clone(), theme.accent()),
-        Span::styled(
-            format!(" │ page {}/{} (n/p)", v.step + 1, lesson.steps.len()),
-            theme.dim(),
-        ),
+        Span::styled(prefix, theme.dim()),
+        Span::styled(title, theme.accent()),
+        Span::styled(suffix, theme.dim()),
     ]))
     .render(header, buf);
     let side = v.live.is_some() || v.question.is_some();
