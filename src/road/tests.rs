@@ -27,16 +27,21 @@ fn parses_targets_and_kinds() {
     assert!(RoadSpec::parse("random:class=Z").is_err());
 }
 
-#[test]
-fn rear_input_is_delayed_by_wheelbase_over_speed() {
+/// A 10 cm, 1 m bump at 10 m/s under a front and a rear wheel 2.5 m apart.
+fn front_and_rear_bump() -> RoadSet {
     let spec = RoadSpec::parse("bump:height=0.1,length=1,speed=10,at=0").unwrap();
-    let set = RoadSet::new(
+    RoadSet::new(
         &[spec],
         &["front".into(), "rear".into()],
         &[1.3, -1.2],
         &[0.0, 0.0],
     )
-    .unwrap();
+    .unwrap()
+}
+
+#[test]
+fn rear_input_is_delayed_by_wheelbase_over_speed() {
+    let set = front_and_rear_bump();
     let mut out = [0.0; 2];
     // front peak at s = 0.5 m → t = 0.05 s; rear 2.5 m later → t = 0.3 s
     set.eval(0.05, &mut out);
@@ -62,14 +67,7 @@ fn constant_stretches_end_at_the_next_event_of_any_wheel() {
     };
     assert_eq!(sine.constant_until(0.1), 0.5);
     assert_eq!(sine.constant_until(0.6), 0.6);
-    let spec = RoadSpec::parse("bump:height=0.1,length=1,speed=10,at=0").unwrap();
-    let set = RoadSet::new(
-        &[spec],
-        &["front".into(), "rear".into()],
-        &[1.3, -1.2],
-        &[0.0, 0.0],
-    )
-    .unwrap();
+    let set = front_and_rear_bump();
     // front bump over [0, 0.1] s, rear over [0.25, 0.35] s
     assert_eq!(set.constant_until(-1.0), 0.0);
     assert_eq!(set.constant_until(0.05), 0.05);

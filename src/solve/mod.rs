@@ -88,22 +88,29 @@ pub struct WithJumps<'a> {
     pub jumps: Vec<f64>,
 }
 
+/// The [`Dynamics`] methods a wrapper passes on to its `sys` unchanged.
+macro_rules! forward_dynamics {
+    () => {
+        fn dim(&self) -> usize {
+            self.sys.dim()
+        }
+        fn n_inputs(&self) -> usize {
+            self.sys.n_inputs()
+        }
+        fn inputs(&self, t: f64, w: &mut DVector<f64>) {
+            self.sys.inputs(t, w)
+        }
+        fn deriv(&self, t: f64, x: &DVector<f64>, dx: &mut DVector<f64>) {
+            self.sys.deriv(t, x, dx)
+        }
+        fn linear(&self) -> Option<(&DMatrix<f64>, &DMatrix<f64>)> {
+            self.sys.linear()
+        }
+    };
+}
+
 impl Dynamics for WithJumps<'_> {
-    fn dim(&self) -> usize {
-        self.sys.dim()
-    }
-    fn n_inputs(&self) -> usize {
-        self.sys.n_inputs()
-    }
-    fn inputs(&self, t: f64, w: &mut DVector<f64>) {
-        self.sys.inputs(t, w)
-    }
-    fn deriv(&self, t: f64, x: &DVector<f64>, dx: &mut DVector<f64>) {
-        self.sys.deriv(t, x, dx)
-    }
-    fn linear(&self) -> Option<(&DMatrix<f64>, &DMatrix<f64>)> {
-        self.sys.linear()
-    }
+    forward_dynamics!();
     fn input_jumps(&self) -> Vec<f64> {
         self.jumps.clone()
     }
@@ -120,21 +127,7 @@ pub struct WithHolds<'a> {
 }
 
 impl Dynamics for WithHolds<'_> {
-    fn dim(&self) -> usize {
-        self.sys.dim()
-    }
-    fn n_inputs(&self) -> usize {
-        self.sys.n_inputs()
-    }
-    fn inputs(&self, t: f64, w: &mut DVector<f64>) {
-        self.sys.inputs(t, w)
-    }
-    fn deriv(&self, t: f64, x: &DVector<f64>, dx: &mut DVector<f64>) {
-        self.sys.deriv(t, x, dx)
-    }
-    fn linear(&self) -> Option<(&DMatrix<f64>, &DMatrix<f64>)> {
-        self.sys.linear()
-    }
+    forward_dynamics!();
     fn input_jumps(&self) -> Vec<f64> {
         self.sys.input_jumps()
     }

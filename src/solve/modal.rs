@@ -150,21 +150,32 @@ struct Lane {
     c: [f64; 2],
 }
 
+/// The modes of a held stretch split into the real ones (first `n_real`) and the pairs.
+type HeldModes<'a> = (
+    (&'a mut [[f64; 2]], &'a [Lane]),
+    (&'a mut [[f64; 2]], &'a [Lane]),
+);
+
+fn split_held<'a>(z: &'a mut [[f64; 2]], lanes: &'a [Lane], n_real: usize) -> HeldModes<'a> {
+    let n = z.len().min(lanes.len());
+    let (z, lanes) = (&mut z[..n], &lanes[..n]);
+    let (zr, zc) = z.split_at_mut(n_real.min(n));
+    let (lr, lc) = lanes.split_at(zr.len());
+    ((zr, lr), (zc, lc))
+}
+
 /// One interval of constant input for every mode, `z ← e z + k`, returning the first output
-/// row's `Re Σ (f C V)_q z_q` of the new state. A function of its own so that the compiler
-/// knows its slices do not overlap (no run-time alias checks in the per-sample loop).
-#[inline(never)]
-fn advance_constant(z: &mut [[f64; 2]], lanes: &[Lane], n_real: usize) -> f64 {
-    let (zr_modes, zc_modes) = z.split_at_mut(n_real.min(lanes.len()));
-    let (lr, lc) = lanes.split_at(zr_modes.len());
-    // real modes: one lane (their imaginary parts are 0)
+/// row's `Re Σ (f C V)_q z_q` of the new state: the real modes in one lane (their imaginary
+/// parts are 0), the pairs in two.
+#[inline(always)]
+fn held_step(((zr, lr), (zc, lc)): &mut HeldModes) -> f64 {
     let mut y = 0.0;
-    for (z, l) in zr_modes.iter_mut().zip(lr) {
+    for (z, l) in zr.iter_mut().zip(lr.iter()) {
         z[0] = l.e1[0] * z[0] + l.k[0];
         y += l.c[0] * z[0];
     }
     let mut acc = [0.0f64; 2];
-    for (z, l) in zc_modes.iter_mut().zip(lc) {
+    for (z, l) in zc.iter_mut().zip(lc.iter()) {
         let (a, b) = (z[0], z[1]);
         let n = [
             l.e1[0] * a + l.e2[0] * b + l.k[0],
@@ -177,8 +188,15 @@ fn advance_constant(z: &mut [[f64; 2]], lanes: &[Lane], n_real: usize) -> f64 {
     y + acc[0] + acc[1]
 }
 
-/// [`advance_constant`] over `steps` intervals, pushing `y + dw` of each new state onto `out`:
-/// the held stretch's loop in one function (the slices are split once, not per sample).
+/// [`held_step`] once. A function of its own so that the compiler knows its slices do not
+/// overlap (no run-time alias checks in the per-sample loop).
+#[inline(never)]
+fn advance_constant(z: &mut [[f64; 2]], lanes: &[Lane], n_real: usize) -> f64 {
+    held_step(&mut split_held(z, lanes, n_real))
+}
+
+/// [`held_step`] over `steps` intervals, pushing `y + dw` of each new state onto `out`: the
+/// held stretch's loop in one function (the slices are split once, not per sample).
 #[inline(never)]
 fn advance_held(
     z: &mut [[f64; 2]],
@@ -188,29 +206,10 @@ fn advance_held(
     dw: f64,
     out: &mut Vec<f64>,
 ) {
-    let n = z.len().min(lanes.len());
-    let (z, lanes) = (&mut z[..n], &lanes[..n]);
-    let (zr_modes, zc_modes) = z.split_at_mut(n_real.min(n));
-    let (lr, lc) = lanes.split_at(zr_modes.len());
+    let mut modes = split_held(z, lanes, n_real);
     out.reserve(steps);
     for _ in 0..steps {
-        let mut y = dw;
-        for (z, l) in zr_modes.iter_mut().zip(lr) {
-            z[0] = l.e1[0] * z[0] + l.k[0];
-            y += l.c[0] * z[0];
-        }
-        let mut acc = [0.0f64; 2];
-        for (z, l) in zc_modes.iter_mut().zip(lc) {
-            let (a, b) = (z[0], z[1]);
-            let n = [
-                l.e1[0] * a + l.e2[0] * b + l.k[0],
-                l.e1[1] * b + l.e2[1] * a + l.k[1],
-            ];
-            *z = n;
-            acc[0] += l.c[0] * n[0];
-            acc[1] += l.c[1] * n[1];
-        }
-        out.push(y + acc[0] + acc[1]);
+        out.push(held_step(&mut modes) + dw);
     }
 }
 
