@@ -10,6 +10,7 @@ use nalgebra::Complex;
 use std::f64::consts::TAU;
 use std::fmt;
 
+mod holds;
 mod table;
 pub use table::{RoadTable, NODES_PER_WAVELENGTH};
 
@@ -201,34 +202,6 @@ impl Profile {
             _ => {}
         }
         out
-    }
-
-    /// A time `t_c ≥ t` such that the profile stays at its value at `t` over `[t, t_c)`: before
-    /// a step, a bump, a sine or a chirp starts (`at`), and after a step or a bump for ever;
-    /// `t` itself where the profile moves (and for a random road).
-    pub fn constant_until(&self, t: f64) -> f64 {
-        match self {
-            Profile::Step { at, .. } => {
-                if t < *at {
-                    *at
-                } else {
-                    f64::INFINITY
-                }
-            }
-            Profile::Bump {
-                length, speed, at, ..
-            } => {
-                if *speed <= 0.0 || t >= at + length / speed {
-                    f64::INFINITY
-                } else if t < *at {
-                    *at
-                } else {
-                    t
-                }
-            }
-            Profile::Sine { at, .. } | Profile::Chirp { at, .. } if t < *at => *at,
-            _ => t,
-        }
     }
 
     /// The driving speed of a profile that is driven over, m/s.
@@ -599,22 +572,6 @@ impl RoadSet {
     /// solver ends a step.
     pub fn breakpoints(&self) -> Vec<f64> {
         self.times(Profile::breakpoints)
-    }
-
-    /// [`Profile::constant_until`] of every input: the earliest time after `t` at which any
-    /// input may change (each input reads its profiles delayed by its own delay).
-    pub fn constant_until(&self, t: f64) -> f64 {
-        let mut until = f64::INFINITY;
-        for (i, r) in self.routes.iter().enumerate() {
-            for &(p, d) in r {
-                let prof = self.track_profiles[p][i]
-                    .as_ref()
-                    .unwrap_or(&self.profiles[p]);
-                let u = prof.constant_until(t - d);
-                until = until.min(if u > t - d { u + d } else { t });
-            }
-        }
-        until
     }
 
     fn times(&self, of: fn(&Profile) -> Vec<f64>) -> Vec<f64> {
