@@ -21,8 +21,10 @@ use nalgebra::{Complex, DMatrix, DVector};
 /// `ρ/(jω − λ) + ρ̄/(jω − λ̄) = (−2 Re(ρλ̄) + j 2ω Re ρ) / (|λ|² − ω² − j 2σω)`.
 #[derive(Debug, Clone)]
 pub struct ModalEvaluator {
-    /// Real poles and the upper members (Im λ > 0) of conjugate pairs.
-    terms: Vec<Term>,
+    /// The residues in the plain, low- and high-frequency forms over the same poles.
+    plain: Terms,
+    low_terms: Terms,
+    high_terms: Terms,
     d: f64,
     /// `(M₀, M₁, min|λ|)` when A is invertible.
     low: Option<(f64, f64, f64)>,
@@ -30,31 +32,58 @@ pub struct ModalEvaluator {
     high: (f64, f64, f64),
 }
 
-/// One real pole or conjugate pair of a [`ModalEvaluator`], with its residue in each of the
-/// three forms: `ρ`, `ρ/λ²` (low frequency) and `ρλ²` (high frequency).
-#[derive(Debug, Clone, Copy)]
-struct Term {
-    pole: Complex<f64>,
-    pair: bool,
-    plain: Complex<f64>,
-    low: Complex<f64>,
-    high: Complex<f64>,
+/// The real poles and conjugate pairs of a [`ModalEvaluator`] with one form of their
+/// residues (`ρ`, `ρ/λ²` at low frequency or `ρλ²` at high frequency), in structure-of-arrays
+/// form so that the sum over the pairs vectorises: a pair `(λ, λ̄)`, `λ = σ + jβ`, adds
+/// `(α + jωb) / (γ − ω² + jωδ)` with `α = −2 Re(ρλ̄)`, `b = 2 Re ρ`, `γ = |λ|²`, `δ = −2σ`.
+#[derive(Debug, Clone, Default)]
+struct Terms {
+    /// Real poles `λ` and their residues `ρ`: `ρ/(jω − λ)`.
+    real_pole: Vec<f64>,
+    real_res: Vec<Complex<f64>>,
+    alpha: Vec<f64>,
+    beta: Vec<f64>,
+    gamma: Vec<f64>,
+    delta: Vec<f64>,
 }
 
-impl Term {
-    /// `r/(jω − λ)`, plus its conjugate partner's term for a pair.
-    #[inline]
-    fn eval(&self, r: Complex<f64>, omega: f64) -> Complex<f64> {
-        let l = self.pole;
-        if self.pair {
-            // (−2 Re(ρλ̄) + j 2ω Re ρ) / (|λ|² − ω² − j 2σω)
-            let (nr, ni) = (-2.0 * (r.re * l.re + r.im * l.im), 2.0 * omega * r.re);
-            let (dr, di) = (l.norm_sqr() - omega * omega, -2.0 * l.re * omega);
-            let inv = 1.0 / (dr * dr + di * di);
-            Complex::new((nr * dr + ni * di) * inv, (ni * dr - nr * di) * inv)
+impl Terms {
+    fn push(&mut self, l: Complex<f64>, r: Complex<f64>, pair: bool) {
+        if pair {
+            self.alpha.push(-2.0 * (r.re * l.re + r.im * l.im));
+            self.beta.push(2.0 * r.re);
+            self.gamma.push(l.norm_sqr());
+            self.delta.push(-2.0 * l.re);
         } else {
-            r / (Complex::new(0.0, omega) - l)
+            self.real_pole.push(l.re);
+            self.real_res.push(r);
         }
+    }
+
+    /// `Σ ρ/(jω − λ)` over every pole.
+    #[inline]
+    fn sum(&self, omega: f64) -> Complex<f64> {
+        let mut s: Complex<f64> = self
+            .real_pole
+            .iter()
+            .zip(&self.real_res)
+            .map(|(&l, &r)| r / Complex::new(-l, omega))
+            .sum();
+        let w2 = omega * omega;
+        let n = self.alpha.len();
+        let (al, be) = (&self.alpha[..n], &self.beta[..n]);
+        let (ga, de) = (&self.gamma[..n], &self.delta[..n]);
+        let (mut sr, mut si) = (0.0, 0.0);
+        for i in 0..n {
+            let (nr, ni) = (al[i], be[i] * omega);
+            let (dr, di) = (ga[i] - w2, de[i] * omega);
+            let inv = 1.0 / (dr * dr + di * di);
+            sr += (nr * dr + ni * di) * inv;
+            si += (ni * dr - nr * di) * inv;
+        }
+        s.re += sr;
+        s.im += si;
+        s
     }
 }
 
@@ -63,7 +92,8 @@ impl ModalEvaluator {
     /// (trusted or not: the caller decides).
     pub fn new(sys: &StateSpace, modal: &ModalForm, input: usize, output: usize) -> Self {
         let n = sys.n_states();
-        let mut terms = Vec::with_capacity(n);
+        let (mut plain, mut low_terms, mut high_terms) =
+            (Terms::default(), Terms::default(), Terms::default());
         let (mut lmin, mut lmax) = (f64::INFINITY, 0.0f64);
         if modal.w.nrows() == n && modal.v.ncols() == n {
             for k in 0..n {
@@ -78,13 +108,9 @@ impl ModalEvaluator {
                 let cv: Complex<f64> = (0..n).map(|i| modal.v[(i, k)] * sys.c[(output, i)]).sum();
                 let wb: Complex<f64> = (0..n).map(|i| modal.w[(k, i)] * sys.b[(i, input)]).sum();
                 let r = cv * wb;
-                terms.push(Term {
-                    pole: l,
-                    pair,
-                    plain: r,
-                    low: r / (l * l),
-                    high: r * l * l,
-                });
+                plain.push(l, r, pair);
+                low_terms.push(l, r / (l * l), pair);
+                high_terms.push(l, r * l * l, pair);
             }
         }
         let b = sys.b.column(input).into_owned();
@@ -98,7 +124,9 @@ impl ModalEvaluator {
         });
         let ab = &sys.a * &b;
         ModalEvaluator {
-            terms,
+            plain,
+            low_terms,
+            high_terms,
             d,
             low,
             high: (c.dot(&b), c.dot(&ab), lmax),
@@ -110,16 +138,16 @@ impl ModalEvaluator {
         let s = Complex::new(0.0, omega);
         let w = omega.abs();
         if let Some((m0, m1, _)) = self.low.filter(|l| w < l.2) {
-            let sum: Complex<f64> = self.terms.iter().map(|t| t.eval(t.low, omega)).sum();
+            let sum = self.low_terms.sum(omega);
             return Complex::new(m0, 0.0) + s * m1 + s * s * sum;
         }
         let (cb, cab, lmax) = self.high;
         if w > lmax {
-            let sum: Complex<f64> = self.terms.iter().map(|t| t.eval(t.high, omega)).sum();
+            let sum = self.high_terms.sum(omega);
             let si = s.inv();
             return Complex::new(self.d, 0.0) + si * cb + si * si * (cab + sum);
         }
-        let sum: Complex<f64> = self.terms.iter().map(|t| t.eval(t.plain, omega)).sum();
+        let sum = self.plain.sum(omega);
         Complex::new(self.d, 0.0) + sum
     }
 }
@@ -130,7 +158,7 @@ impl ModalEvaluator {
 /// `G(jω)` of the undamped model is real and its phase (0 or ±180°) is decided by the signs of
 /// round-off, which the modal sum (with `Re λ ≈ ±5e-15`) would draw differently.
 pub enum FrequencyEvaluator {
-    Modal(ModalEvaluator),
+    Modal(Box<ModalEvaluator>),
     Hessenberg(HessenbergEvaluator),
 }
 
@@ -142,7 +170,7 @@ impl FrequencyEvaluator {
             .iter()
             .any(|l| crate::lti::is_undamped(*l));
         if modal.trusted() && !undamped {
-            FrequencyEvaluator::Modal(ModalEvaluator::new(sys, modal, input, output))
+            FrequencyEvaluator::Modal(Box::new(ModalEvaluator::new(sys, modal, input, output)))
         } else {
             FrequencyEvaluator::Hessenberg(HessenbergEvaluator::new(sys, input, output))
         }

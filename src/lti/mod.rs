@@ -62,20 +62,24 @@ impl StateSpace {
         let mut c = DMatrix::zeros(p, 2 * n);
         let mut d = DMatrix::zeros(p, nr + na);
         for (i, o) in mech.outputs.iter().enumerate() {
-            // q'' = −M⁻¹K x1 − M⁻¹C x2 + M⁻¹(K_r − C M⁻¹C_r) r + M⁻¹B_u u + M⁻¹C_r r'
-            let aq = -(minv_k.transpose() * &o.a);
-            let av = -(minv_c.transpose() * &o.a);
-            let cq = &o.q + aq;
-            let cv = &o.v + av;
-            c.view_mut((i, 0), (1, n)).copy_from(&cq.transpose());
-            c.view_mut((i, n), (1, n)).copy_from(&cv.transpose());
-            let dr = minv_cr.transpose() * &o.v + road_b.transpose() * &o.a + &o.r;
-            let du = minv_bu.transpose() * &o.a + &o.u;
-            d.view_mut((i, 0), (1, nr)).copy_from(&dr.transpose());
-            d.view_mut((i, nr), (1, na)).copy_from(&du.transpose());
-            let rdot = minv_cr.transpose() * &o.a + &o.rdot;
-            if rdot.amax() > 1e-12 * (1.0 + o.a.amax()) {
-                return Err(LtiError::RoadVelocityOutput(o.name.clone()));
+            // q'' = −M⁻¹K x1 − M⁻¹C x2 + M⁻¹(K_r − C M⁻¹C_r) r + M⁻¹B_u u + M⁻¹C_r r'; each
+            // row entry is one dot product (`tr_dot`: no transposed copies, no temporaries)
+            let acc = o.a.iter().any(|&x| x != 0.0);
+            let through_a =
+                |m: &DMatrix<f64>, j: usize| if acc { m.column(j).dot(&o.a) } else { 0.0 };
+            for j in 0..n {
+                c[(i, j)] = o.q[j] - through_a(&minv_k, j);
+                c[(i, n + j)] = o.v[j] - through_a(&minv_c, j);
+            }
+            for j in 0..nr {
+                d[(i, j)] = minv_cr.column(j).dot(&o.v) + through_a(&road_b, j) + o.r[j];
+                let rdot = through_a(&minv_cr, j) + o.rdot[j];
+                if rdot.abs() > 1e-12 * (1.0 + o.a.amax()) {
+                    return Err(LtiError::RoadVelocityOutput(o.name.clone()));
+                }
+            }
+            for j in 0..na {
+                d[(i, nr + j)] = through_a(&minv_bu, j) + o.u[j];
             }
         }
         let mut states = mech.dofs.clone();
@@ -134,15 +138,28 @@ impl StateSpace {
 
 /// Eigenvalues of a real square matrix via `Schur::try_new` (never loops on NaN).
 pub fn eigenvalues(a: &DMatrix<f64>) -> Result<Vec<Complex<f64>>, LtiError> {
+    Ok(real_schur(a)?.2)
+}
+
+/// `(Q, T, eigenvalues)` of [`real_schur`].
+pub(crate) type RealSchur = (DMatrix<f64>, DMatrix<f64>, Vec<Complex<f64>>);
+
+/// The real Schur form `A = Q T Qᵀ` (Q orthogonal, T quasi upper triangular: upper Hessenberg
+/// with a non-zero subdiagonal entry only inside a 2x2 block of a complex pair) and the
+/// eigenvalues in T's diagonal order. Errors on a non-finite A or no convergence (never loops
+/// on NaN).
+pub(crate) fn real_schur(a: &DMatrix<f64>) -> Result<RealSchur, LtiError> {
     if !a.iter().all(|x| x.is_finite()) {
         return Err(LtiError::NotFinite);
     }
     if a.nrows() == 0 {
-        return Ok(vec![]);
+        return Ok((a.clone(), a.clone(), vec![]));
     }
-    let schur = nalgebra::Schur::try_new(a.clone(), 1e-14 * (1.0 + a.amax()), 10_000)
-        .ok_or(LtiError::NoConvergence)?;
-    Ok(schur.complex_eigenvalues().iter().copied().collect())
+    let schur =
+        nalgebra::Schur::try_new(a.clone(), f64::EPSILON, 10_000).ok_or(LtiError::NoConvergence)?;
+    let eigs = schur.complex_eigenvalues().iter().copied().collect();
+    let (q, t) = schur.unpack();
+    Ok((q, t, eigs))
 }
 
 mod eigen;

@@ -14,11 +14,12 @@ pub const MODAL_CONDITION_LIMIT: f64 = 1e4;
 
 /// The modal form of A: `A V = V Λ`, `W = V⁻¹`, so `x = V z`, `z' = Λ z + W B w`.
 ///
-/// Method: eigenvalues from the real Schur form; each eigenvector by inverse iteration on
-/// `(A − λI) v_{k+1} = v_k` with a complex LU (three iterations from a seeded start vector;
-/// vectors of a repeated eigenvalue are orthogonalised against the earlier ones of its
-/// cluster, so a semisimple multiple eigenvalue gets a basis of its eigenspace); `W` by a
-/// complex LU inverse of V. Columns have unit 2-norm; a conjugate pair's columns are exact
+/// Method: eigenvalues from the real Schur form `A = Q T Qᵀ`; each eigenvector by inverse
+/// iteration on the quasi-triangular T, `(T − λI) y_{k+1} = y_k`, with a complex LU of a
+/// Hessenberg matrix (O(n²), pivoting between adjacent rows; three iterations from a seeded
+/// start vector; vectors of a repeated eigenvalue are orthogonalised against the earlier ones
+/// of its cluster, so a semisimple multiple eigenvalue gets a basis of its eigenspace), then
+/// `v = Q y`; `W` by a complex LU inverse of V. Columns have unit 2-norm; a conjugate pair's columns are exact
 /// conjugates and a real eigenvalue's column is real, so `V`'s columns in the order of
 /// [`ModalForm::eigenvalues`] are: each real mode, and each pair as `(v, v̄)`.
 ///
@@ -42,7 +43,7 @@ pub struct ModalForm {
 impl ModalForm {
     /// The modal form of `a` (see the type's documentation).
     pub fn new(a: &DMatrix<f64>) -> Result<ModalForm, LtiError> {
-        let eigs = eigenvalues(a)?;
+        let (q, t, eigs) = real_schur(a)?;
         let n = a.nrows();
         let untrusted = |eigenvalues: Vec<Complex<f64>>| ModalForm {
             eigenvalues,
@@ -71,6 +72,9 @@ impl ModalForm {
         }
         let scale = 1.0 + a.amax();
         let mut v = DMatrix::<Complex<f64>>::zeros(n, n);
+        // the eigenvectors in Schur coordinates (`v = Q y`; the same inner products)
+        let mut ys = DMatrix::<Complex<f64>>::zeros(n, n);
+        let mut x = vec![Complex::new(0.0, 0.0); n];
         // A V, column by column (for the Rayleigh quotients below)
         let mut av = DMatrix::<Complex<f64>>::zeros(n, n);
         let mut ax = vec![Complex::new(0.0, 0.0); n];
@@ -79,8 +83,8 @@ impl ModalForm {
         let mut done: Vec<(Complex<f64>, usize)> = Vec::new();
         while col < n {
             let l = ordered[col];
-            let lu = ComplexLu::shifted(a, l, 1e-15 * scale);
-            let mut x: Vec<Complex<f64>> = (0..n)
+            let lu = HessenbergLu::shifted(&t, l, 1e-15 * scale);
+            let mut y: Vec<Complex<f64>> = (0..n)
                 .map(|_| {
                     rng = rng
                         .wrapping_mul(6364136223846793005)
@@ -97,18 +101,25 @@ impl ModalForm {
                 .map(|&(_, c)| c)
                 .collect();
             for _ in 0..3 {
-                lu.solve(&mut x);
+                lu.solve(&mut y);
                 for &c in &cluster {
-                    let p: Complex<f64> = (0..n).map(|i| v[(i, c)].conj() * x[i]).sum();
-                    for (i, xi) in x.iter_mut().enumerate() {
-                        *xi -= p * v[(i, c)];
+                    let p: Complex<f64> = (0..n).map(|i| ys[(i, c)].conj() * y[i]).sum();
+                    for (i, yi) in y.iter_mut().enumerate() {
+                        *yi -= p * ys[(i, c)];
                     }
                 }
-                let nrm = x.iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt();
+                let nrm = y.iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt();
                 if !(nrm > 0.0 && nrm.is_finite()) {
                     return Ok(untrusted(ordered));
                 }
-                x.iter_mut().for_each(|z| *z /= nrm);
+                y.iter_mut().for_each(|z| *z /= nrm);
+            }
+            for (i, yi) in y.iter().enumerate() {
+                ys[(i, col)] = *yi;
+            }
+            // back to A's coordinates: x = Q y (unit 2-norm, as y)
+            for (i, xi) in x.iter_mut().enumerate() {
+                *xi = (0..n).map(|j| y[j] * q[(i, j)]).sum();
             }
             // phase: largest component real and positive (a real mode's vector is then real)
             let imax = (0..n)
@@ -141,6 +152,9 @@ impl ModalForm {
                 for i in 0..n {
                     v[(i, col + 1)] = x[i].conj();
                     av[(i, col + 1)] = ax[i].conj();
+                }
+                for i in 0..n {
+                    ys[(i, col + 1)] = ys[(i, col)].conj();
                 }
                 done.push((l.conj(), col + 1));
                 col += 2;
@@ -202,69 +216,73 @@ impl ModalForm {
     }
 }
 
-/// A complex LU with partial pivoting, for inverse iteration: a zero pivot (an exact
-/// eigenvalue) is replaced by `tiny`, so `solve` always returns a (huge) finite vector.
-struct ComplexLu {
-    m: Vec<Complex<f64>>,
-    perm: Vec<usize>,
+/// A complex LU of an upper Hessenberg matrix with partial pivoting between adjacent rows, for
+/// inverse iteration on the Schur form (entries below the subdiagonal are taken as 0): a zero
+/// pivot (an exact eigenvalue) is replaced by `tiny`, so `solve` always returns a (huge)
+/// finite vector. O(n²) to factor and to solve.
+struct HessenbergLu {
+    /// `U` row-major; `swap[k]`: rows k and k+1 were exchanged; `f[k]`: the multiplier of
+    /// row k subtracted from row k+1.
+    u: Vec<Complex<f64>>,
+    swap: Vec<bool>,
+    f: Vec<Complex<f64>>,
     n: usize,
 }
 
-impl ComplexLu {
-    /// The LU of `A − λI`.
-    fn shifted(a: &DMatrix<f64>, l: Complex<f64>, tiny: f64) -> ComplexLu {
-        let n = a.nrows();
-        let mut m = vec![Complex::new(0.0, 0.0); n * n];
+impl HessenbergLu {
+    /// The LU of `H − λI`.
+    fn shifted(h: &DMatrix<f64>, l: Complex<f64>, tiny: f64) -> HessenbergLu {
+        let n = h.nrows();
+        let mut u = vec![Complex::new(0.0, 0.0); n * n];
         for i in 0..n {
-            for j in 0..n {
-                m[i * n + j] = Complex::new(a[(i, j)], 0.0);
+            for j in i.saturating_sub(1)..n {
+                u[i * n + j] = Complex::new(h[(i, j)], 0.0);
             }
-            m[i * n + i] -= l;
+            u[i * n + i] -= l;
         }
-        let mut perm: Vec<usize> = (0..n).collect();
+        let mut swap = vec![false; n];
+        let mut f = vec![Complex::new(0.0, 0.0); n];
         for k in 0..n {
-            // the pivot of largest modulus (compared squared: no square roots)
-            let p = (k..n)
-                .max_by(|&i, &j| m[i * n + k].norm_sqr().total_cmp(&m[j * n + k].norm_sqr()))
-                .unwrap_or(k);
-            if p != k {
-                for j in 0..n {
-                    m.swap(k * n + j, p * n + j);
-                }
-                perm.swap(k, p);
+            if k + 1 < n && u[(k + 1) * n + k].norm_sqr() > u[k * n + k].norm_sqr() {
+                let (top, bottom) = u.split_at_mut((k + 1) * n);
+                top[k * n + k..k * n + n].swap_with_slice(&mut bottom[k..n]);
+                swap[k] = true;
             }
-            if m[k * n + k].norm_sqr() < tiny * tiny {
-                m[k * n + k] = Complex::new(tiny, 0.0);
+            if u[k * n + k].norm_sqr() < tiny * tiny {
+                u[k * n + k] = Complex::new(tiny, 0.0);
             }
-            let piv = m[k * n + k];
-            for i in k + 1..n {
-                let f = m[i * n + k] / piv;
-                m[i * n + k] = f;
-                for j in k + 1..n {
-                    let v = m[k * n + j];
-                    m[i * n + j] -= f * v;
+            if k + 1 < n {
+                let fk = u[(k + 1) * n + k] / u[k * n + k];
+                f[k] = fk;
+                u[(k + 1) * n + k] = Complex::new(0.0, 0.0);
+                let (top, bottom) = u.split_at_mut((k + 1) * n);
+                for (b, t) in bottom[k + 1..n]
+                    .iter_mut()
+                    .zip(&top[k * n + k + 1..k * n + n])
+                {
+                    *b -= fk * t;
                 }
             }
         }
-        ComplexLu { m, perm, n }
+        HessenbergLu { u, swap, f, n }
     }
 
     fn solve(&self, x: &mut [Complex<f64>]) {
         let n = self.n;
-        let b: Vec<Complex<f64>> = self.perm.iter().map(|&p| x[p]).collect();
-        x.copy_from_slice(&b);
-        for i in 0..n {
-            for j in 0..i {
-                let v = self.m[i * n + j] * x[j];
-                x[i] -= v;
+        for k in 0..n.saturating_sub(1) {
+            if self.swap[k] {
+                x.swap(k, k + 1);
             }
+            let v = self.f[k] * x[k];
+            x[k + 1] -= v;
         }
         for i in (0..n).rev() {
+            let row = &self.u[i * n..(i + 1) * n];
+            let mut s = x[i];
             for j in i + 1..n {
-                let v = self.m[i * n + j] * x[j];
-                x[i] -= v;
+                s -= row[j] * x[j];
             }
-            x[i] /= self.m[i * n + i];
+            x[i] = s / row[i];
         }
     }
 }
