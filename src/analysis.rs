@@ -289,7 +289,12 @@ fn refine_peak(ev: &mut FrequencyEvaluator, lo: f64, hi: f64) -> Peak {
     let mut c = b - g * (b - a);
     let mut d = a + g * (b - a);
     let (mut fc, mut fd) = (mag(c), mag(d));
+    // until the bracket is 1e-10 wide in log10 f (f to 1.2e-10 relative; a flat maximum
+    // locates to about √ε ≈ 1e-8 anyway), at most 60 steps
     for _ in 0..60 {
+        if b - a <= 1e-10 {
+            break;
+        }
         if fc > fd {
             b = d;
             d = c;

@@ -95,9 +95,10 @@ impl ModalForm {
                     )
                 })
                 .collect();
+            let cluster_tol = 1e-8 * l.norm().max(1e-300);
             let cluster: Vec<usize> = done
                 .iter()
-                .filter(|(m, _)| (m - l).norm() <= 1e-8 * l.norm().max(1e-300))
+                .filter(|(m, _)| (m - l).norm_sqr() <= cluster_tol * cluster_tol)
                 .map(|&(_, c)| c)
                 .collect();
             for _ in 0..3 {
@@ -164,10 +165,12 @@ impl ModalForm {
         }
         let norm1 = |m: &DMatrix<Complex<f64>>| {
             (0..m.ncols())
-                .map(|j| m.column(j).iter().map(|z| z.norm()).sum::<f64>())
+                // |z| as √(re² + im²): no hypot (V's columns have unit norm; W's entries are far
+                // from overflow for any κ the test could accept)
+                .map(|j| m.column(j).iter().map(|z| z.norm_sqr().sqrt()).sum::<f64>())
                 .fold(0.0, f64::max)
         };
-        let Some(w) = v.clone().lu().try_inverse() else {
+        let Some(w) = complex_inverse(&v) else {
             return Ok(ModalForm {
                 eigenvalues: ordered,
                 v,
@@ -214,6 +217,61 @@ impl ModalForm {
     pub fn n_real(&self) -> usize {
         self.eigenvalues.iter().take_while(|l| l.im == 0.0).count()
     }
+}
+
+/// `M⁻¹` by Gauss–Jordan elimination with partial pivoting on `[M | I]` (row-major, real and
+/// imaginary parts in separate arrays so the row updates vectorise), or `None` when a pivot is
+/// exactly 0 (M singular, as nalgebra's `LU::try_inverse`). About 1.5 n³ complex
+/// multiply-adds.
+fn complex_inverse(m: &DMatrix<Complex<f64>>) -> Option<DMatrix<Complex<f64>>> {
+    let n = m.nrows();
+    let w = 2 * n;
+    let (mut re, mut im) = (vec![0.0; n * w], vec![0.0; n * w]);
+    for i in 0..n {
+        for j in 0..n {
+            (re[i * w + j], im[i * w + j]) = (m[(i, j)].re, m[(i, j)].im);
+        }
+        re[i * w + n + i] = 1.0;
+    }
+    let (mut pr, mut pi) = (vec![0.0; w], vec![0.0; w]);
+    for k in 0..n {
+        let mag = |i: usize| re[i * w + k] * re[i * w + k] + im[i * w + k] * im[i * w + k];
+        let p = (k..n).max_by(|&i, &j| mag(i).total_cmp(&mag(j)))?;
+        if mag(p) == 0.0 {
+            return None;
+        }
+        if p != k {
+            for v in [&mut re, &mut im] {
+                let (top, bottom) = v.split_at_mut(p * w);
+                top[k * w..(k + 1) * w].swap_with_slice(&mut bottom[..w]);
+            }
+        }
+        // the pivot row divided by its pivot
+        let inv = Complex::new(1.0, 0.0) / Complex::new(re[k * w + k], im[k * w + k]);
+        let len = w - k;
+        let (pr, pi) = (&mut pr[..len], &mut pi[..len]);
+        let (rk, ik) = (&re[k * w + k..(k + 1) * w], &im[k * w + k..(k + 1) * w]);
+        for j in 0..len {
+            pr[j] = rk[j] * inv.re - ik[j] * inv.im;
+            pi[j] = rk[j] * inv.im + ik[j] * inv.re;
+        }
+        re[k * w + k..(k + 1) * w].copy_from_slice(pr);
+        im[k * w + k..(k + 1) * w].copy_from_slice(pi);
+        for i in (0..n).filter(|&i| i != k) {
+            let (fr, fi) = (re[i * w + k], im[i * w + k]);
+            if fr != 0.0 || fi != 0.0 {
+                let zr = &mut re[i * w + k..(i + 1) * w];
+                let zi = &mut im[i * w + k..(i + 1) * w];
+                for j in 0..len {
+                    zr[j] -= fr * pr[j] - fi * pi[j];
+                    zi[j] -= fr * pi[j] + fi * pr[j];
+                }
+            }
+        }
+    }
+    Some(DMatrix::from_fn(n, n, |i, j| {
+        Complex::new(re[i * w + n + j], im[i * w + n + j])
+    }))
 }
 
 /// A complex LU of an upper Hessenberg matrix with partial pivoting between adjacent rows, for

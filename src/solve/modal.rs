@@ -213,6 +213,34 @@ fn advance_held(
     }
 }
 
+/// The largest `j` in `[k, count − 1]` with every sample `i` in `(k, j]` before `until`
+/// (`i·dt < until`): the samples a held stretch from sample k advances over. A first guess
+/// from `until/dt`, then corrected by the exact test (the sample times increase with `i`).
+fn last_sample_before(k: usize, count: usize, dt: f64, until: f64) -> usize {
+    let top = count.saturating_sub(1).max(k);
+    let before = |i: usize| (i as f64 * dt) < until;
+    if before(top) {
+        return top;
+    }
+    if !before(k + 1) {
+        return k;
+    }
+    // before(k + 1) and not before(top): the answer is in [k + 1, top − 1]
+    let guess = (until / dt).ceil();
+    let mut j = if guess.is_finite() && guess >= 1.0 {
+        ((guess as usize) - 1).clamp(k + 1, top - 1)
+    } else {
+        k + 1
+    };
+    while j + 1 < top && before(j + 1) {
+        j += 1;
+    }
+    while j > k + 1 && !before(j) {
+        j -= 1;
+    }
+    j
+}
+
 /// Back from lanes to `(zr, zi)` when `packed`.
 fn unpack(zp: &[[f64; 2]], (zr, zi): (&mut [f64], &mut [f64]), packed: &mut bool) {
     if *packed {
@@ -375,10 +403,7 @@ fn modal_outputs(
             // the last interval held the input: advance the samples before the inputs change
             // without reading them (the state stays bounded by the stretch's bound)
             let until = sys.inputs_constant_until(t0);
-            let mut last = k;
-            while last + 1 < count && ((last + 1) as f64 * dt) < until {
-                last += 1;
-            }
+            let last = last_sample_before(k, count, dt, until);
             if last > k && p == 1 {
                 let (y0, dw0) = (&mut y[0], dw[0]);
                 let seen_real = seen_modes.iter().take_while(|&&q| q < n_real).count();
