@@ -48,6 +48,17 @@ struct Terms {
 }
 
 impl Terms {
+    fn with_capacity(n: usize) -> Terms {
+        Terms {
+            real_pole: Vec::with_capacity(n),
+            real_res: Vec::with_capacity(n),
+            alpha: Vec::with_capacity(n),
+            beta: Vec::with_capacity(n),
+            gamma: Vec::with_capacity(n),
+            delta: Vec::with_capacity(n),
+        }
+    }
+
     fn push(&mut self, l: Complex<f64>, r: Complex<f64>, pair: bool) {
         if pair {
             self.alpha.push(-2.0 * (r.re * l.re + r.im * l.im));
@@ -92,8 +103,11 @@ impl ModalEvaluator {
     /// (trusted or not: the caller decides).
     pub fn new(sys: &StateSpace, modal: &ModalForm, input: usize, output: usize) -> Self {
         let n = sys.n_states();
-        let (mut plain, mut low_terms, mut high_terms) =
-            (Terms::default(), Terms::default(), Terms::default());
+        let (mut plain, mut low_terms, mut high_terms) = (
+            Terms::with_capacity(n),
+            Terms::with_capacity(n),
+            Terms::with_capacity(n),
+        );
         let (mut lmin, mut lmax) = (f64::INFINITY, 0.0f64);
         if modal.w.nrows() == n && modal.v.ncols() == n {
             for k in 0..n {

@@ -3,9 +3,20 @@
 
 use super::*;
 
+/// What an assembled coefficient is, for messages: `{quantity} of {element} '{id}'`, e.g.
+/// "stiffness of spring 'front'" (formatted only when a message needs it).
+#[derive(Clone, Copy)]
+pub(super) struct What<'a>(pub &'a str, pub &'a str, pub &'a str);
+
+impl std::fmt::Display for What<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} of {} '{}'", self.0, self.1, self.2)
+    }
+}
+
 pub(super) fn check_nonneg(
     x: f64,
-    what: &str,
+    what: impl std::fmt::Display,
     text: &str,
     strict: bool,
 ) -> Result<f64, MechanicsError> {
@@ -27,7 +38,7 @@ pub const MAX_MASS_RATIO: f64 = 1e12;
 
 /// Refuses a mass matrix whose condition number max(mᵢ)/min(mᵢ) exceeds [`MAX_MASS_RATIO`],
 /// naming the smallest entry and the parameter text it came from.
-fn check_conditioning(entries: &[(f64, String, String)]) -> Result<(), MechanicsError> {
+fn check_conditioning(entries: &[(f64, What, &str)]) -> Result<(), MechanicsError> {
     let max = entries.iter().map(|e| e.0).fold(0.0, f64::max);
     let Some(min) = entries.iter().min_by(|a, b| a.0.total_cmp(&b.0)) else {
         return Ok(());
@@ -55,30 +66,22 @@ pub fn assemble(model: &Model, params: &[f64]) -> Result<Mechanics, MechanicsErr
     let (nr, na) = (model.roads.len(), model.actuators.len());
     let mut m = DMatrix::zeros(n, n);
     // (value, what, text) of every diagonal entry of M, for the conditioning check below
-    let mut entries: Vec<(f64, String, String)> = Vec::new();
+    let mut entries: Vec<(f64, What, &str)> = Vec::new();
     for b in &model.bodies {
-        let mass = check_nonneg(
-            ctx.val(&b.mass, "mass")?,
-            &format!("mass of body '{}'", b.id),
-            &b.mass.text,
-            true,
-        )?;
+        let what = What("mass", "body", &b.id);
+        let mass = check_nonneg(ctx.val(&b.mass, "mass")?, what, &b.mass.text, true)?;
         let h = b.heave_index;
         m[(h, h)] = mass;
-        entries.push((
-            mass,
-            format!("mass of body '{}'", b.id),
-            b.mass.text.clone(),
-        ));
-        for (dof, inertia, what) in [
-            (b.pitch_index, &b.pitch_inertia, "pitch"),
-            (b.roll_index, &b.roll_inertia, "roll"),
+        entries.push((mass, what, &b.mass.text));
+        for (dof, inertia, quantity) in [
+            (b.pitch_index, &b.pitch_inertia, "pitch_inertia"),
+            (b.roll_index, &b.roll_inertia, "roll_inertia"),
         ] {
             if let (Some(i), Some(j)) = (dof, inertia) {
-                let what = format!("{what}_inertia of body '{}'", b.id);
-                let jv = check_nonneg(ctx.val(j, &what)?, &what, &j.text, true)?;
+                let what = What(quantity, "body", &b.id);
+                let jv = check_nonneg(ctx.val(j, what)?, what, &j.text, true)?;
                 m[(i, i)] = jv;
-                entries.push((jv, what, j.text.clone()));
+                entries.push((jv, what, &j.text));
             }
         }
     }
@@ -86,33 +89,34 @@ pub fn assemble(model: &Model, params: &[f64]) -> Result<Mechanics, MechanicsErr
     let mut k = DMatrix::zeros(n, n);
     let mut c = DMatrix::zeros(n, n);
     for s in &model.springs {
-        let what = format!("stiffness of spring '{}'", s.id);
-        let kv = check_nonneg(ctx.val(&s.coef, &what)?, &what, &s.coef.text, false)?;
+        let what = What("stiffness", "spring", &s.id);
+        let kv = check_nonneg(ctx.val(&s.coef, what)?, what, &s.coef.text, false)?;
         let t = ctx.row(&s.from)? - ctx.row(&s.to)?;
-        k += kv * &t * t.transpose();
+        // K += k·t tᵀ (rank-one update in place)
+        k.ger(kv, &t, &t, 1.0);
     }
     for d in &model.dampers {
-        let what = format!("damping of damper '{}'", d.id);
-        let cv = check_nonneg(ctx.val(&d.coef, &what)?, &what, &d.coef.text, false)?;
+        let what = What("damping", "damper", &d.id);
+        let cv = check_nonneg(ctx.val(&d.coef, what)?, what, &d.coef.text, false)?;
         let t = ctx.row(&d.from)? - ctx.row(&d.to)?;
-        c += cv * &t * t.transpose();
+        c.ger(cv, &t, &t, 1.0);
     }
     let mut kr = DMatrix::zeros(n, nr);
     let mut cr = DMatrix::zeros(n, nr);
     let mut tyres = Vec::new();
     for t in &model.tyres {
-        let what = format!("stiffness of tyre '{}'", t.id);
-        let kv = check_nonneg(ctx.val(&t.k, &what)?, &what, &t.k.text, true)?;
+        let what = What("stiffness", "tyre", &t.id);
+        let kv = check_nonneg(ctx.val(&t.k, what)?, what, &t.k.text, true)?;
         let row = ctx.row(&t.point)?;
-        k += kv * &row * row.transpose();
+        k.ger(kv, &row, &row, 1.0);
         for i in 0..n {
             kr[(i, t.road)] += kv * row[i];
         }
         let mut ct = 0.0;
         if let Some(cv) = &t.c {
-            let what = format!("damping of tyre '{}'", t.id);
-            let cv = check_nonneg(ctx.val(cv, &what)?, &what, &cv.text, false)?;
-            c += cv * &row * row.transpose();
+            let what = What("damping", "tyre", &t.id);
+            let cv = check_nonneg(ctx.val(cv, what)?, what, &cv.text, false)?;
+            c.ger(cv, &row, &row, 1.0);
             for i in 0..n {
                 cr[(i, t.road)] += cv * row[i];
             }

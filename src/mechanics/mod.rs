@@ -87,8 +87,15 @@ pub(crate) struct Ctx<'a> {
 }
 
 impl Ctx<'_> {
-    fn val(&self, v: &Value, what: &str) -> Result<f64, MechanicsError> {
-        Ok(self.model.eval_what(v, self.params, what)?)
+    /// The value of `v`; `what` (formatted only on an error) names it in the message.
+    fn val(&self, v: &Value, what: impl std::fmt::Display) -> Result<f64, MechanicsError> {
+        self.model.eval(v, self.params).map_err(|e| {
+            crate::model::ValueError::In {
+                what: what.to_string(),
+                source: Box::new(e),
+            }
+            .into()
+        })
     }
 
     fn point(&self, p: &PointRef) -> Result<Vec<PointTerm>, MechanicsError> {

@@ -156,12 +156,12 @@ impl Lin {
             return Err(OutputError::ConstantPlusSignal);
         }
         self.konst += sign * o.konst;
-        self.q += sign * &o.q;
-        self.v += sign * &o.v;
-        self.a += sign * &o.a;
-        self.r += sign * &o.r;
-        self.rdot += sign * &o.rdot;
-        self.u += sign * &o.u;
+        self.q.axpy(sign, &o.q, 1.0);
+        self.v.axpy(sign, &o.v, 1.0);
+        self.a.axpy(sign, &o.a, 1.0);
+        self.r.axpy(sign, &o.r, 1.0);
+        self.rdot.axpy(sign, &o.rdot, 1.0);
+        self.u.axpy(sign, &o.u, 1.0);
         self.kind = self.kind.or(o.kind);
         self.angular_only &= o.angular_only;
         Ok(self)
