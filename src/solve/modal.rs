@@ -207,9 +207,56 @@ fn advance_held(
     out: &mut Vec<f64>,
 ) {
     let mut modes = split_held(z, lanes, n_real);
-    out.reserve(steps);
-    for _ in 0..steps {
-        out.push(held_step(&mut modes) + dw);
+    let start = out.len();
+    out.resize(start + steps, 0.0);
+    for y in &mut out[start..] {
+        *y = held_step(&mut modes) + dw;
+    }
+}
+
+/// The lanes of [`advance_held`] for the modes `seen` (ascending; the first `n_real` modes
+/// are real): each pair in its own lane, and the real modes two to a lane,
+/// `e₁ = (e_a, e_b)`, `e₂ = 0`, `k = (k_a, k_b)`, `c = (c_a, c_b)`, so that the pairs' update
+/// `z ← e₁∘z + e₂∘swap(z) + k` and read `c∘z` advance and read both (an odd one out shares
+/// its lane with zeros). Real modes first, in `seen`'s order; then the pairs.
+fn pack_lanes(seen: &[usize], n_real: usize, lanes: &[Lane], out: &mut Vec<Lane>) {
+    let split = seen.iter().take_while(|&&q| q < n_real).count();
+    out.clear();
+    for two in seen[..split].chunks(2) {
+        let (a, b) = (lanes[two[0]], two.get(1).map(|&q| lanes[q]));
+        let second = |f: fn(&Lane) -> f64| b.as_ref().map_or(0.0, f);
+        out.push(Lane {
+            e1: [a.e1[0], second(|l| l.e1[0])],
+            e2: [0.0, 0.0],
+            k: [a.k[0], second(|l| l.k[0])],
+            c: [a.c[0], second(|l| l.c[0])],
+        });
+    }
+    out.extend(seen[split..].iter().map(|&q| lanes[q]));
+}
+
+/// The states of the modes `seen` in [`pack_lanes`]'s layout.
+fn gather_lanes(seen: &[usize], n_real: usize, zp: &[[f64; 2]], out: &mut Vec<[f64; 2]>) {
+    let split = seen.iter().take_while(|&&q| q < n_real).count();
+    out.clear();
+    for two in seen[..split].chunks(2) {
+        out.push([zp[two[0]][0], two.get(1).map_or(0.0, |&q| zp[q][0])]);
+    }
+    out.extend(seen[split..].iter().map(|&q| zp[q]));
+}
+
+/// Back from [`pack_lanes`]'s layout into the per-mode states.
+fn scatter_lanes(seen: &[usize], n_real: usize, zs: &[[f64; 2]], zp: &mut [[f64; 2]]) {
+    let split = seen.iter().take_while(|&&q| q < n_real).count();
+    let lanes_real = split.div_ceil(2);
+    for (two, z) in seen[..split].chunks(2).zip(zs) {
+        zp[two[0]][0] = z[0];
+        if let Some(&q) = two.get(1) {
+            zp[q][0] = z[1];
+        }
+    }
+    for (&q, z) in seen[split..].iter().zip(&zs[lanes_real..]) {
+        zp[q] = *z;
     }
 }
 
@@ -406,13 +453,9 @@ fn modal_outputs(
             let last = last_sample_before(k, count, dt, until);
             if last > k && p == 1 {
                 let (y0, dw0) = (&mut y[0], dw[0]);
-                let seen_real = seen_modes.iter().take_while(|&&q| q < n_real).count();
-                zs.clear();
-                zs.extend(seen_modes.iter().map(|&q| zp[q]));
-                advance_held(&mut zs, &seen_lanes, seen_real, last - k, dw0, y0);
-                for (&q, z) in seen_modes.iter().zip(&zs) {
-                    zp[q] = *z;
-                }
+                gather_lanes(&seen_modes, n_real, &zp, &mut zs);
+                advance_held(&mut zs, &seen_lanes, 0, last - k, dw0, y0);
+                scatter_lanes(&seen_modes, n_real, &zs, &mut zp);
                 // the unseen modes: z ← z* + e^m (z − z*), z* = k/(1 − e), e^m = e^{λ m dt}
                 let steps = (last - k) as f64;
                 let mut next = seen_modes.iter().peekable();
@@ -523,8 +566,7 @@ fn modal_outputs(
                         c: [ar.cvr[q], -ar.cvi[q]],
                     };
                 }
-                seen_lanes.clear();
-                seen_lanes.extend(seen_modes.iter().map(|&q| lanes[q]));
+                pack_lanes(&seen_modes, n_real, &lanes, &mut seen_lanes);
                 for (o, dwo) in dw.iter_mut().enumerate() {
                     *dwo = (0..nin)
                         .filter(|&j| w0[j] != 0.0)

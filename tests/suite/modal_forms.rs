@@ -331,24 +331,105 @@ mod time_response {
                     assert!(e <= 1e-9, "{id} output {o} sample {k}: {e:e}");
                 }
             }
-            // one output alone takes the one-row path (the modes it cannot see jump over the
-            // held stretches in closed form): the same samples to 1e-9
-            let one = exact_outputs(
-                &held,
-                Some(&m),
-                &ss.c.rows(0, 1).into_owned(),
-                &ss.d.rows(0, 1).into_owned(),
-                &x0,
-                1e-3,
-                2.0,
-            )
-            .expect("modal");
-            let scale = y.row(0).amax().max(1e-300);
-            for k in 0..y.ncols() {
-                let e = (one.y[0][k] - y[(0, k)]).abs() / scale;
-                assert!(e <= 1e-9, "{id} one output, sample {k}: {e:e}");
+            // each output alone takes the one-row path (the modes it cannot see jump over the
+            // held stretches in closed form, the real ones it sees go two to a lane): the
+            // same samples to 1e-9
+            for o in 0..y.nrows() {
+                let one = exact_outputs(
+                    &held,
+                    Some(&m),
+                    &ss.c.rows(o, 1).into_owned(),
+                    &ss.d.rows(o, 1).into_owned(),
+                    &x0,
+                    1e-3,
+                    2.0,
+                )
+                .expect("modal");
+                let scale = y.row(o).amax().max(1e-300);
+                for k in 0..y.ncols() {
+                    let e = (one.y[0][k] - y[(o, k)]).abs() / scale;
+                    assert!(e <= 1e-9, "{id} output {o} alone, sample {k}: {e:e}");
+                }
             }
         }
+    }
+
+    /// Three real modes and a pair, all seen by the one output: the real modes share lanes two
+    /// by two with one left over, and the held step still gives the recursion's samples.
+    /// Reference: the matrix-exponential recursion ([`Exact`]); and the closed form of the
+    /// step response of `x' = A x + b·h` from rest, `y = c·A⁻¹(e^{At} − I) b h`, at t = 0.5 s.
+    #[test]
+    fn held_stretches_with_an_odd_number_of_real_modes() {
+        let mut a = DMatrix::zeros(5, 5);
+        a[(0, 0)] = -1.0;
+        a[(1, 1)] = -3.0;
+        a[(2, 2)] = -7.0;
+        a[(3, 3)] = -0.5;
+        a[(3, 4)] = 4.0;
+        a[(4, 3)] = -4.0;
+        a[(4, 4)] = -0.5;
+        let b = DMatrix::from_element(5, 1, 1.0);
+        let c = DMatrix::from_row_slice(1, 5, &[1.0, -2.0, 3.0, 0.5, 1.5]);
+        let d = DMatrix::zeros(1, 1);
+        // a step at 0 and a second one inside an interval: two held stretches, so the lanes'
+        // states go back to the modes in between
+        let input = |t: f64, w: &mut DVector<f64>| {
+            w[0] = if t >= 0.0 { 0.05 } else { 0.0 } + if t >= 0.7503 { -0.02 } else { 0.0 };
+        };
+        let until = |t: f64| {
+            if t < 0.0 {
+                0.0
+            } else if t < 0.7503 {
+                0.7503
+            } else {
+                f64::INFINITY
+            }
+        };
+        let plant = LinearSystem {
+            a: &a,
+            b: &b,
+            input: &input,
+        };
+        let jumped = WithJumps {
+            sys: &plant,
+            jumps: vec![0.0, 0.7503],
+        };
+        let held = WithHolds {
+            sys: &jumped,
+            until: &until,
+        };
+        let m = ModalForm::new(&a).expect("modal form");
+        assert_eq!(m.n_real(), 3);
+        let x0 = DVector::zeros(5);
+        let out = exact_outputs(&held, Some(&m), &c, &d, &x0, 1e-3, 2.0).expect("modal");
+        let traj = Exact.solve(&jumped, &x0, 1e-3, 2.0).expect("exact");
+        let y = &c * &traj.x;
+        assert!(out.modal);
+        let scale = y.amax();
+        for k in 0..y.ncols() {
+            let e = (out.y[0][k] - y[(0, k)]).abs() / scale;
+            assert!(e <= 1e-12, "sample {k}: {e:e}");
+        }
+        // y(0.5) in closed form: real modes c_i (e^{λt} − 1)/λ h; the pair block's
+        // A⁻¹(e^{At} − I)(1, 1)ᵀ with e^{At} = e^{−t/2}[[cos 4t, sin 4t], [−sin 4t, cos 4t]]
+        let (h, t) = (0.05, 0.5f64);
+        let real: f64 = [(-1.0, 1.0), (-3.0, -2.0), (-7.0, 3.0)]
+            .iter()
+            .map(|&(l, ci): &(f64, f64)| ci * ((l * t).exp() - 1.0) / l)
+            .sum();
+        let (ee, cs, sn) = ((-0.5 * t).exp(), (4.0 * t).cos(), (4.0 * t).sin());
+        let m1 = [ee * (cs + sn) - 1.0, ee * (cs - sn) - 1.0]; // (e^{At} − I)(1, 1)ᵀ
+                                                               // A_pair⁻¹ = [[−0.5, −4], [4, −0.5]] / 16.25
+        let x = [
+            (-0.5 * m1[0] - 4.0 * m1[1]) / 16.25,
+            (4.0 * m1[0] - 0.5 * m1[1]) / 16.25,
+        ];
+        let closed = h * (real + 0.5 * x[0] + 1.5 * x[1]);
+        assert!(
+            (out.y[0][500] - closed).abs() <= 1e-12 * closed.abs().max(1e-3),
+            "{} vs {closed}",
+            out.y[0][500]
+        );
     }
 
     #[test]
