@@ -155,8 +155,11 @@ pub(crate) fn real_schur(a: &DMatrix<f64>) -> Result<RealSchur, LtiError> {
     if a.nrows() == 0 {
         return Ok((a.clone(), a.clone(), vec![]));
     }
-    let schur =
-        nalgebra::Schur::try_new(a.clone(), f64::EPSILON, 10_000).ok_or(LtiError::NoConvergence)?;
+    // deflation at ε relative to the neighbouring diagonal entries (LAPACK's test); should
+    // that not converge (a noise floor above it), at the looser 1e-14·(1 + max|A|)
+    let schur = nalgebra::Schur::try_new(a.clone(), f64::EPSILON, 10_000)
+        .or_else(|| nalgebra::Schur::try_new(a.clone(), 1e-14 * (1.0 + a.amax()), 10_000))
+        .ok_or(LtiError::NoConvergence)?;
     let eigs = schur.complex_eigenvalues().iter().copied().collect();
     let (q, t) = schur.unpack();
     Ok((q, t, eigs))
