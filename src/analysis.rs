@@ -206,7 +206,11 @@ pub fn bode_with(
         magnitude_db.push(10.0 * g.norm_sqr().log10());
         let mut ph = g.arg().to_degrees();
         if let Some(p) = prev {
-            ph += 360.0 * ((p - ph) / 360.0).round();
+            // unwrap: the multiple of 360° nearest to the previous point (|p − ph| < 180°
+            // rounds to 0, so only a jump needs the rounding)
+            if (p - ph).abs() >= 180.0 {
+                ph += 360.0 * ((p - ph) / 360.0).round();
+            }
         }
         prev = Some(ph);
         phase_deg.push(ph);
