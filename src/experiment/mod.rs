@@ -7,7 +7,7 @@ use crate::control::{self, ControllerSpec};
 use crate::lti::StateSpace;
 use crate::mechanics::{self, Mechanics};
 use crate::model::Model;
-use crate::road::{RoadSet, RoadSpec};
+use crate::road::{RoadSet, RoadSpec, SampledRoad};
 use crate::solve::{self, LinearSystem, Method, WithJumps};
 use nalgebra::{Complex, DMatrix, DVector};
 use std::sync::Arc;
@@ -133,8 +133,7 @@ pub struct Experiment {
 #[derive(Debug, Clone)]
 struct RoadCache {
     key: (Vec<f64>, Vec<f64>, u64, u64, Vec<String>),
-    set: RoadSet,
-    samples: DMatrix<f64>,
+    road: SampledRoad,
 }
 
 impl Experiment {
@@ -242,55 +241,21 @@ impl Experiment {
             set.tabulate(
                 -s.dt,
                 s.t_end + s.dt,
-                self.road_cache.as_ref().map(|c| &c.set),
+                self.road_cache.as_ref().map(|c| c.road.set()),
             );
-            let mut samples = DMatrix::zeros(ss.n_road, count);
-            let mut buf = vec![0.0; ss.n_road];
-            for k in 0..count {
-                set.eval(k as f64 * s.dt, &mut buf);
-                for (i, v) in buf.iter().enumerate() {
-                    samples[(i, k)] = *v;
-                }
-            }
-            self.road_cache = Some(RoadCache { key, set, samples });
+            self.road_cache = Some(RoadCache {
+                key,
+                road: SampledRoad::new(set, ss.n_road, s.dt, count),
+            });
         }
         let cache = self
             .road_cache
             .as_ref()
             .ok_or(NumericsError::Internal("the road cache is filled above"))?;
-        let dt = s.dt;
-        let n_road = ss.n_road;
-        let n_in = ss.inputs.len();
-        let road = |t: f64, w: &mut DVector<f64>| {
-            // the solvers ask for the sample times as k·dt exactly; any other time (an RK
-            // stage, the one-sided limits at a jump) is evaluated
-            let k = (t / dt).round();
-            let on_grid = t == k * dt && k >= 0.0 && (k as usize) < cache.samples.ncols();
-            if on_grid {
-                for i in 0..n_road {
-                    w[i] = cache.samples[(i, k as usize)];
-                }
-            } else if n_road <= 8 {
-                // no allocation per right-hand-side call (issue 11)
-                let mut buf = [0.0; 8];
-                cache.set.eval(t, &mut buf[..n_road]);
-                for (i, v) in buf.iter().take(n_road).enumerate() {
-                    w[i] = *v;
-                }
-            } else {
-                let mut buf = vec![0.0; n_road];
-                cache.set.eval(t, &mut buf);
-                for (i, v) in buf.into_iter().enumerate() {
-                    w[i] = v;
-                }
-            }
-            for i in n_road..n_in {
-                w[i] = 0.0;
-            }
-        };
+        let road = |t: f64, w: &mut DVector<f64>| cache.road.fill(t, w);
         // the stretches over which every road input holds its value (the modal exact solver
         // advances them without reading the road)
-        let until = |t: f64| cache.set.constant_until(t);
+        let until = |t: f64| cache.road.set().constant_until(t);
         // initial state
         let n = ss.n_states();
         let mut x0 = DVector::zeros(n);
@@ -310,11 +275,11 @@ impl Experiment {
         // The initial state is the state just before t = 0 (x is continuous across a road
         // step, so a step at t = 0 is a step from this state, as MATLAB's step(G)). The
         // initial conditions given are x(0⁻); a random road adds its stationary state.
-        let sines = cache.set.sinusoids();
+        let sines = cache.road.set().sinusoids();
         // the adaptive solver also ends a step where a bump, sine or chirp starts or ends
         // (`Profile::breakpoints`); the others split at the jumps only
-        let jumps = cache.set.jumps();
-        let breaks = cache.set.breakpoints();
+        let jumps = cache.road.set().jumps();
+        let breaks = cache.road.set().breakpoints();
         let stops = |m: Method| {
             if m == Method::Rk45 {
                 breaks.clone()
@@ -487,7 +452,7 @@ impl Experiment {
         }
         let dc = analysis::dc_gain(&sel);
         let w_end = {
-            let mut w = DVector::zeros(n_in);
+            let mut w = DVector::zeros(ss.inputs.len());
             road(s.t_end, &mut w);
             w
         };

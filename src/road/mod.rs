@@ -11,7 +11,10 @@ use std::f64::consts::TAU;
 use std::fmt;
 
 mod holds;
+mod plan;
+mod sampled;
 mod table;
+pub use sampled::SampledRoad;
 pub use table::{RoadTable, NODES_PER_WAVELENGTH};
 
 /// ISO 8608 classes A–H: geometric-mean displacement PSD at n0 = 0.1 cycle/m, in m³.
@@ -398,6 +401,8 @@ pub struct RoadSet {
     /// table it reads (the rear wheels read their track's table shifted by their delay).
     tables: Vec<(RandomRoad, std::sync::Arc<RoadTable>)>,
     table_of: Vec<Vec<Option<usize>>>,
+    /// The routes, profiles and tables resolved for [`RoadSet::eval`].
+    plan: plan::Plan,
 }
 
 impl RoadSet {
@@ -453,13 +458,16 @@ impl RoadSet {
                 }
             }
         }
-        Ok(RoadSet {
+        let mut set = RoadSet {
             routes,
             profiles: specs.iter().map(|s| s.profile.clone()).collect(),
             table_of: vec![vec![None; inputs.len()]; specs.len()],
             track_profiles,
             tables: Vec::new(),
-        })
+            plan: plan::Plan::default(),
+        };
+        set.plan = plan::Plan::of(&set);
+        Ok(set)
     }
 
     /// Tabulates every random road once as height against distance ([`RoadTable`]) over the
@@ -507,55 +515,20 @@ impl RoadSet {
                 (r, table)
             })
             .collect();
+        self.plan = plan::Plan::of(self);
     }
 
-    /// Writes the road displacements at time `t` into `out` (one per input). A profile that
-    /// reaches several inputs with the same delay and track (a sine or a step on every wheel,
-    /// a random road on both wheels of an axle's track) is evaluated once.
+    /// Writes the road displacements at time `t` into `out` (one per input): the sum of the
+    /// profiles routed to each, at its delay, a tabulated random road from its track's table
+    /// (the profile itself outside the table). A profile that reaches several inputs with the
+    /// same delay and track (a sine or a step on every wheel) is evaluated once.
     pub fn eval(&self, t: f64, out: &mut [f64]) {
-        // (profile, delay, input whose track profile it uses or usize::MAX, value), this call
-        let mut seen: [(usize, f64, usize, f64); 8] = [(usize::MAX, 0.0, 0, 0.0); 8];
-        let mut n_seen = 0;
-        for (i, r) in self.routes.iter().enumerate() {
-            let mut sum = 0.0;
-            for &(p, d) in r {
-                let own = if self.track_profiles[p][i].is_some() {
-                    i
-                } else {
-                    usize::MAX
-                };
-                let hit = seen[..n_seen]
-                    .iter()
-                    .find(|s| s.0 == p && s.1 == d && s.2 == own && own == usize::MAX);
-                let v = match hit {
-                    Some(s) => s.3,
-                    None => {
-                        let v = self.value_of(p, i, t - d);
-                        if n_seen < seen.len() {
-                            seen[n_seen] = (p, d, own, v);
-                            n_seen += 1;
-                        }
-                        v
-                    }
-                };
-                sum += v;
-            }
-            out[i] = sum;
-        }
+        self.plan.eval(&self.tables, t, out)
     }
 
-    /// Profile `p` as input `i` sees it at (delayed) time `t`: its track's table when tabulated,
-    /// else the profile itself.
-    fn value_of(&self, p: usize, i: usize, t: f64) -> f64 {
-        let prof = self.track_profiles[p][i]
-            .as_ref()
-            .unwrap_or(&self.profiles[p]);
-        if let (Some(k), Profile::Random(road)) = (self.table_of[p][i], prof) {
-            if let Some(z) = self.tables.get(k).and_then(|tb| tb.1.at(road.speed * t)) {
-                return z;
-            }
-        }
-        prof.value(t)
+    /// The table that profile `p` reads at input `i`, if tabulated.
+    fn table_of(&self, p: usize, i: usize) -> Option<usize> {
+        *self.table_of.get(p)?.get(i)?
     }
 
     /// The largest displacement any profile reaches, m.

@@ -32,9 +32,8 @@ const REANCHOR: usize = 256;
 pub struct RoadTable {
     s0: f64,
     ds: f64,
-    z: Vec<f64>,
-    /// `Δs·z'(s_k)`.
-    dz: Vec<f64>,
+    /// `(z(s_k), Δs·z'(s_k))`, node by node (one lookup reads two adjacent pairs).
+    nodes: Vec<[f64; 2]>,
     bound: f64,
 }
 
@@ -45,7 +44,7 @@ impl RoadTable {
         let ds = 1.0 / (NODES_PER_WAVELENGTH * n_max);
         let s0 = s_min - 2.0 * ds;
         let nodes = (((s_max - s_min) / ds).ceil().max(0.0) as usize) + 5;
-        let (mut z, mut dz) = (vec![0.0; nodes], vec![0.0; nodes]);
+        let mut table = vec![[0.0; 2]; nodes];
         let nb = road.bands.len();
         let amp: Vec<f64> = road.bands.iter().map(|b| b.1).collect();
         // Δs·z' weights: −A_i 2π n_i Δs
@@ -56,7 +55,7 @@ impl RoadTable {
             .map(|b| (TAU * b.0 * ds).sin_cos())
             .collect();
         let (mut c, mut s) = (vec![0.0; nb], vec![0.0; nb]);
-        for k in 0..nodes {
+        for (k, node) in table.iter_mut().enumerate() {
             if k % REANCHOR == 0 {
                 let sk = s0 + k as f64 * ds;
                 for (i, b) in road.bands.iter().enumerate() {
@@ -72,8 +71,7 @@ impl RoadTable {
                 c[i] = ci * cr - si * sr;
                 s[i] = ci * sr + si * cr;
             }
-            z[k] = zk;
-            dz[k] = dzk;
+            *node = [zk, dzk];
         }
         let bound = ds.powi(4) / 384.0
             * road
@@ -84,13 +82,13 @@ impl RoadTable {
         RoadTable {
             s0,
             ds,
-            z,
-            dz,
+            nodes: table,
             bound,
         }
     }
 
     /// The interpolated height at distance `s` m, or `None` outside the table.
+    #[inline]
     pub fn at(&self, s: f64) -> Option<f64> {
         let x = (s - self.s0) / self.ds;
         // NaN and negative x are outside
@@ -98,16 +96,16 @@ impl RoadTable {
             return None;
         }
         let k = x as usize;
-        if k + 1 >= self.z.len() {
+        let [[z0, d0], [z1, d1]] = *self.nodes.get(k..k.checked_add(2)?)? else {
             return None;
-        }
+        };
         let u = x - k as f64;
         let (u2, u3) = (u * u, u * u * u);
         Some(
-            (2.0 * u3 - 3.0 * u2 + 1.0) * self.z[k]
-                + (u3 - 2.0 * u2 + u) * self.dz[k]
-                + (3.0 * u2 - 2.0 * u3) * self.z[k + 1]
-                + (u3 - u2) * self.dz[k + 1],
+            (2.0 * u3 - 3.0 * u2 + 1.0) * z0
+                + (u3 - 2.0 * u2 + u) * d0
+                + (3.0 * u2 - 2.0 * u3) * z1
+                + (u3 - u2) * d1,
         )
     }
 
@@ -118,7 +116,7 @@ impl RoadTable {
 
     /// True when the table holds `[s_min, s_max]` (with the interpolant's two nodes).
     pub fn covers(&self, s_min: f64, s_max: f64) -> bool {
-        s_min >= self.s0 + self.ds && s_max <= self.s0 + (self.z.len() as f64 - 2.0) * self.ds
+        s_min >= self.s0 + self.ds && s_max <= self.s0 + (self.nodes.len() as f64 - 2.0) * self.ds
     }
 
     /// The node spacing Δs, m.

@@ -1,0 +1,142 @@
+//! What a random road costs an rk45 solve of the full car (issue 11: "with rk45 its cost is the
+//! steps the road's bandwidth needs, with ≤ 20 % of the time spent evaluating the road"), on
+//! `random:class=C,speed=20,seed=1` over 5 s at 1 kHz (the default run):
+//!
+//! - `road/run/<road>`: (a) the whole solve as a slider move runs it, `Experiment::run` with
+//!   the road already tabulated and sampled (cached across slider moves): assembly, the
+//!   stationary state, the rk45 integration, the outputs.
+//! - `road/integrate/<road>`: (a') the rk45 integration alone (`DormandPrince::solve` of
+//!   `x' = A x + B w(t)` from the same stationary state, reading the same `SampledRoad`).
+//! - `road/inputs/<road>`: (b) the road alone: exactly the input reads (`SampledRoad::fill`)
+//!   that (a') makes, at the times it makes them (counted once by a recording wrapper: the
+//!   stage times and the samples), in the same order.
+//! - `road/eval/<road>`: (b') `RoadSet::eval` alone at the times of (b) that are off the
+//!   sample grid (the stage times; the grid reads are copies of stored samples).
+//! - `road/tabulate/random`: the one-off per (class, seed, speed, length): routing the road
+//!   and tabulating its two tracks over the run.
+//!
+//! The share is b/a' (and b/a); the step road `step:height=0.05` with rk45 over the same 5 s
+//! gives the ratio random/step. The counts (input reads, off-grid reads, steps) are printed
+//! when the bench starts.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use nalgebra::DVector;
+use std::cell::RefCell;
+use std::hint::black_box;
+use std::sync::Arc;
+use suspension_lab::catalog::Catalog;
+use suspension_lab::experiment::{stationary_state, Experiment, Kind, Simulation};
+use suspension_lab::model::Model;
+use suspension_lab::road::{RoadSet, RoadSpec, SampledRoad};
+use suspension_lab::solve::{DormandPrince, LinearSystem, Method, Solver, WithJumps};
+
+const DT: f64 = 1e-3;
+const T_END: f64 = 5.0;
+const ROADS: [(&str, &str); 2] = [
+    ("random", "random:class=C,speed=20,seed=1"),
+    ("step", "step:height=0.05"),
+];
+
+fn simulation(road: &str) -> Simulation {
+    Simulation {
+        roads: vec![RoadSpec::parse(road).expect("road parses")],
+        method: Method::Rk45,
+        dt: DT,
+        t_end: T_END,
+        ..Simulation::default()
+    }
+}
+
+/// The road set of `exp`'s model, tabulated over the run as `Experiment::run` tabulates it.
+fn road_set(exp: &Experiment, road: &str) -> SampledRoad {
+    let (mech, ss) = exp.system().expect("assembles");
+    let mut set = RoadSet::new(
+        &simulation(road).roads,
+        &ss.inputs[..ss.n_road],
+        &mech.road_x,
+        &mech.road_y,
+    )
+    .expect("routes");
+    set.tabulate(-DT, T_END + DT, None);
+    let count = (T_END / DT).round() as usize + 1;
+    SampledRoad::new(set, ss.n_road, DT, count)
+}
+
+fn road(c: &mut Criterion) {
+    let catalog = Catalog::builtin().expect("built-in models load");
+    let model: Arc<Model> = catalog.get("full-car").expect("model exists");
+    for (name, text) in ROADS {
+        let mut exp = Experiment::new(model.clone(), Kind::Simulate(simulation(text)));
+        exp.run().expect("solves"); // fills the road cache, as the first run of a lab does
+        c.bench_function(&format!("road/run/{name}"), |b| {
+            b.iter(|| black_box(exp.run().expect("solves")))
+        });
+
+        let (_, ss) = exp.system().expect("assembles");
+        let sampled = road_set(&exp, text);
+        let set = sampled.set();
+        let x0 = stationary_state(&ss.a, &ss.b, &set.sinusoids()).expect("stationary state");
+        let solve = |input: &dyn Fn(f64, &mut DVector<f64>)| {
+            let plant = LinearSystem {
+                a: &ss.a,
+                b: &ss.b,
+                input,
+            };
+            let sys = WithJumps {
+                sys: &plant,
+                jumps: set.breakpoints(),
+            };
+            DormandPrince::default()
+                .solve(&sys, &x0, DT, T_END)
+                .expect("solves")
+        };
+        // the input reads of one integration, recorded
+        let times = RefCell::new(Vec::new());
+        let traj = solve(&|t, w| {
+            times.borrow_mut().push(t);
+            sampled.fill(t, w)
+        });
+        let times = times.into_inner();
+        let off_grid: Vec<f64> = times
+            .iter()
+            .copied()
+            .filter(|t| *t != (t / DT).round() * DT)
+            .collect();
+        eprintln!(
+            "road/{name}: {} input reads ({} off the sample grid), {} steps, {} rejected",
+            times.len(),
+            off_grid.len(),
+            traj.steps,
+            traj.rejected
+        );
+        c.bench_function(&format!("road/integrate/{name}"), |b| {
+            b.iter(|| black_box(solve(&|t, w| sampled.fill(t, w))))
+        });
+        let mut w = DVector::zeros(ss.inputs.len());
+        c.bench_function(&format!("road/inputs/{name}"), |b| {
+            b.iter(|| {
+                for &t in &times {
+                    sampled.fill(black_box(t), &mut w);
+                    black_box(&w);
+                }
+            })
+        });
+        let mut out = vec![0.0; ss.n_road];
+        c.bench_function(&format!("road/eval/{name}"), |b| {
+            b.iter(|| {
+                for &t in &off_grid {
+                    set.eval(black_box(t), &mut out);
+                    black_box(&out);
+                }
+            })
+        });
+        if name == "random" {
+            c.bench_function("road/tabulate/random", |b| {
+                b.iter(|| black_box(road_set(&exp, text)))
+            });
+        }
+    }
+}
+
+criterion_group!(benches, road);
+criterion_main!(benches);
