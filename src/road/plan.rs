@@ -1,30 +1,41 @@
-//! The routes of a [`RoadSet`] resolved once into what [`RoadSet::eval`] reads per call: for
-//! each input the list of its terms, each a profile at a delay, or a tabulated random road at
-//! a distance shift, with the profiles it shares with an earlier input found once, not per
-//! call.
+//! The routes of a [`RoadSet`] resolved once into what [`RoadSet::eval`] reads per call.
+//!
+//! Each input sums its terms (in route order): a profile at `t − delay`, or a tabulated random
+//! road at the distance `speed·(t − delay)`. Per call, the terms are computed in three kinds:
+//! - tabulated terms in groups that read the same distance on tables of the same grid (the
+//!   left and right wheels of an axle, whose tracks' tables share their nodes): one
+//!   [`RoadTable::locate`] per group, one [`RoadTable::combine`] per wheel;
+//! - the other terms from their profiles;
+//! - a profile that reaches an earlier input at the same delay (a sine or a step on every
+//!   wheel, not a track's own random road): a copy of that value.
+//!
+//! Every value is the one [`RoadTable::at`] or [`Profile::value`] gives for the term alone.
 
-use super::{Profile, RoadSet, RoadTable};
+use super::{Profile, RandomRoad, RoadSet, RoadTable};
 use std::sync::Arc;
 
-/// No table, no earlier term.
-const NONE: usize = usize::MAX;
-
-/// Terms whose values are kept for the later inputs that read the same profile at the same
-/// delay (a sine or a step on every wheel); past it the terms are evaluated each.
+/// Plans of up to this many terms keep their values on the stack; longer ones (many road
+/// specifications at once) evaluate term by term without sharing.
 const MEMO: usize = 16;
 
-/// One term of an input: `sources[source]` at `t − delay`, or its table at the distance
-/// `speed·(t − delay)` (the profile itself outside the table).
+/// One term: `sources[source]` at `t − delay`, or table `table` at `speed·(t − delay)` (the
+/// profile itself outside the table).
 #[derive(Debug, Clone, Copy)]
 struct Term {
     delay: f64,
     source: usize,
-    /// Index into the set's tables, or [`NONE`].
-    table: usize,
-    /// The tabulated road's speed, m/s.
+    table: Option<usize>,
     speed: f64,
-    /// An earlier term (< [`MEMO`]) with the same value, or [`NONE`].
-    same_as: usize,
+}
+
+/// Tabulated terms that read one distance: `members[range]` as (term, table).
+#[derive(Debug, Clone, Copy)]
+struct Group {
+    delay: f64,
+    speed: f64,
+    /// The table whose grid the members share.
+    table: usize,
+    range: (usize, usize),
 }
 
 /// The flat evaluation plan of a [`RoadSet`].
@@ -36,88 +47,138 @@ pub(super) struct Plan {
     ends: Vec<usize>,
     /// The profiles the terms read: the set's profiles, then each track's own.
     sources: Vec<Profile>,
+    groups: Vec<Group>,
+    /// (term, table), group by group.
+    members: Vec<(usize, usize)>,
+    /// Terms evaluated from their profiles.
+    direct: Vec<usize>,
+    /// (term, earlier term with the same value).
+    copies: Vec<(usize, usize)>,
 }
 
 impl Plan {
-    /// Resolves the routes of `set` (its tables as they are now).
+    /// Resolves the routes of `set` (with its tables as they are now).
     pub(super) fn of(set: &RoadSet) -> Plan {
-        let mut sources = set.profiles.clone();
-        let mut terms: Vec<Term> = Vec::new();
-        let mut ends = Vec::with_capacity(set.routes.len());
+        let mut plan = Plan {
+            sources: set.profiles.clone(),
+            ..Plan::default()
+        };
+        // the base profile each term reads when it is not a track's own (for the copies)
+        let mut base: Vec<Option<usize>> = Vec::new();
         for (i, routes) in set.routes.iter().enumerate() {
             for &(p, delay) in routes {
                 let own = set.track_profiles.get(p).and_then(|tp| tp.get(i)?.as_ref());
                 let source = match own {
                     Some(prof) => {
-                        sources.push(prof.clone());
-                        sources.len() - 1
+                        plan.sources.push(prof.clone());
+                        plan.sources.len() - 1
                     }
                     None => p,
                 };
-                let (table, speed) = match (set.table_of(p, i), &sources[source]) {
-                    (Some(k), Profile::Random(r)) if k < set.tables.len() => (k, r.speed),
-                    _ => (NONE, 0.0),
+                let (table, speed) = match (set.table_of(p, i), &plan.sources[source]) {
+                    (Some(k), Profile::Random(r)) if k < set.tables.len() => (Some(k), r.speed),
+                    _ => (None, 0.0),
                 };
-                // the same profile at the same delay (not a track's own): the same value
-                let same_as = if own.is_none() {
-                    terms
-                        .iter()
-                        .take(MEMO)
-                        .position(|u| u.source == p && u.delay == delay)
-                        .unwrap_or(NONE)
-                } else {
-                    NONE
-                };
-                terms.push(Term {
+                plan.terms.push(Term {
                     delay,
                     source,
                     table,
                     speed,
-                    same_as,
                 });
+                base.push(own.is_none().then_some(p));
             }
-            ends.push(terms.len());
+            plan.ends.push(plan.terms.len());
         }
-        Plan {
-            terms,
-            ends,
-            sources,
+        // copies, groups of tabulated terms, direct terms
+        let mut grouped: Vec<(Group, Vec<(usize, usize)>)> = Vec::new();
+        for (j, term) in plan.terms.iter().enumerate() {
+            let earlier = base[j].and_then(|p| {
+                (0..j).find(|&e| base[e] == Some(p) && plan.terms[e].delay == term.delay)
+            });
+            if let Some(e) = earlier {
+                plan.copies.push((j, e));
+                continue;
+            }
+            let Some(tb) = term.table else {
+                plan.direct.push(j);
+                continue;
+            };
+            let shared = grouped.iter_mut().find(|(g, _)| {
+                g.delay == term.delay
+                    && g.speed == term.speed
+                    && set.tables[g.table].1.same_grid(&set.tables[tb].1)
+            });
+            match shared {
+                Some((_, m)) => m.push((j, tb)),
+                None => grouped.push((
+                    Group {
+                        delay: term.delay,
+                        speed: term.speed,
+                        table: tb,
+                        range: (0, 0),
+                    },
+                    vec![(j, tb)],
+                )),
+            }
         }
+        for (mut g, m) in grouped {
+            g.range = (plan.members.len(), plan.members.len() + m.len());
+            plan.members.extend(m);
+            plan.groups.push(g);
+        }
+        plan
     }
 
     /// The inputs at time `t` into `out` (see [`RoadSet::eval`]).
     #[inline]
-    pub(super) fn eval(
-        &self,
-        tables: &[(super::RandomRoad, Arc<RoadTable>)],
-        t: f64,
-        out: &mut [f64],
-    ) {
-        let mut memo = [0.0; MEMO];
-        let mut k = 0;
-        for (o, &end) in out.iter_mut().zip(&self.ends) {
-            let mut sum = 0.0;
-            while k < end {
-                let term = &self.terms[k];
-                let v = if term.same_as < k {
-                    memo[term.same_as]
-                } else {
-                    let td = t - term.delay;
-                    let tabulated = tables
-                        .get(term.table)
-                        .and_then(|(_, tb)| tb.at(term.speed * td));
-                    match tabulated {
-                        Some(z) => z,
-                        None => self.sources[term.source].value(td),
+    pub(super) fn eval(&self, tables: &[(RandomRoad, Arc<RoadTable>)], t: f64, out: &mut [f64]) {
+        if self.terms.len() > MEMO {
+            return self.eval_each(tables, t, out);
+        }
+        let mut v = [0.0; MEMO];
+        for g in &self.groups {
+            let td = t - g.delay;
+            let members = &self.members[g.range.0..g.range.1];
+            match tables[g.table].1.locate(g.speed * td) {
+                Some(at) => {
+                    for &(j, tb) in members {
+                        v[j] = tables[tb].1.combine(&at);
                     }
-                };
-                if k < MEMO {
-                    memo[k] = v;
                 }
-                sum += v;
-                k += 1;
+                None => {
+                    for &(j, _) in members {
+                        v[j] = self.sources[self.terms[j].source].value(td);
+                    }
+                }
             }
-            *o = sum;
+        }
+        for &j in &self.direct {
+            let term = &self.terms[j];
+            v[j] = self.sources[term.source].value(t - term.delay);
+        }
+        for &(j, e) in &self.copies {
+            v[j] = v[e];
+        }
+        let mut start = 0;
+        for (o, &end) in out.iter_mut().zip(&self.ends) {
+            *o = v[start..end].iter().fold(0.0, |sum, x| sum + x);
+            start = end;
+        }
+    }
+
+    /// [`Plan::eval`] term by term (plans longer than [`MEMO`]).
+    fn eval_each(&self, tables: &[(RandomRoad, Arc<RoadTable>)], t: f64, out: &mut [f64]) {
+        let mut start = 0;
+        for (o, &end) in out.iter_mut().zip(&self.ends) {
+            *o = self.terms[start..end].iter().fold(0.0, |sum, term| {
+                let td = t - term.delay;
+                let z = term
+                    .table
+                    .and_then(|k| tables.get(k)?.1.at(term.speed * td))
+                    .unwrap_or_else(|| self.sources[term.source].value(td));
+                sum + z
+            });
+            start = end;
         }
     }
 }

@@ -28,6 +28,14 @@ const REANCHOR: usize = 256;
 /// `z_k = Σ A_i cos θ_i`, `Δs z'_k = −Δs Σ A_i 2π n_i sin θ_i`.
 ///
 /// Reference: de Boor, *A Practical Guide to Splines*, ch. IV (cubic Hermite error bound).
+/// A distance located on a [`RoadTable`]'s grid: the node below it and the four Hermite
+/// weights there.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Located {
+    pub k: usize,
+    pub h: [f64; 4],
+}
+
 #[derive(Debug, Clone)]
 pub struct RoadTable {
     s0: f64,
@@ -90,23 +98,50 @@ impl RoadTable {
     /// The interpolated height at distance `s` m, or `None` outside the table.
     #[inline]
     pub fn at(&self, s: f64) -> Option<f64> {
+        self.locate(s).map(|at| self.combine(&at))
+    }
+
+    /// Where `s` m falls: the node `k` below it and the Hermite weights
+    /// `(h₀₀(u), h₁₀(u), h₀₁(u), h₁₁(u))`, or `None` outside the table. Tables on the same
+    /// grid ([`RoadTable::same_grid`]) share it: [`RoadTable::combine`] of each.
+    #[inline]
+    pub fn locate(&self, s: f64) -> Option<Located> {
         let x = (s - self.s0) / self.ds;
-        // NaN and negative x are outside
-        if x.is_nan() || x < 0.0 {
+        // NaN and negative x are outside, and x past the last interval; x < 2⁶³ here, so the
+        // conversions are exact
+        if x.is_nan() || x < 0.0 || x >= self.nodes.len().saturating_sub(1) as f64 {
             return None;
         }
-        let k = x as usize;
-        let [[z0, d0], [z1, d1]] = *self.nodes.get(k..k.checked_add(2)?)? else {
-            return None;
-        };
+        let k = x as i64;
         let u = x - k as f64;
         let (u2, u3) = (u * u, u * u * u);
-        Some(
-            (2.0 * u3 - 3.0 * u2 + 1.0) * z0
-                + (u3 - 2.0 * u2 + u) * d0
-                + (3.0 * u2 - 2.0 * u3) * z1
-                + (u3 - u2) * d1,
-        )
+        Some(Located {
+            k: k as usize,
+            h: [
+                2.0 * u3 - 3.0 * u2 + 1.0,
+                u3 - 2.0 * u2 + u,
+                3.0 * u2 - 2.0 * u3,
+                u3 - u2,
+            ],
+        })
+    }
+
+    /// The interpolant at a located distance: `h₀₀ z_k + h₁₀ Δs z'_k + h₀₁ z_{k+1} +
+    /// h₁₁ Δs z'_{k+1}` (0 past the last node, which `locate` of this table never gives).
+    #[inline]
+    pub fn combine(&self, at: &Located) -> f64 {
+        match self.nodes.get(at.k..at.k + 2) {
+            Some(&[[z0, d0], [z1, d1]]) => {
+                at.h[0] * z0 + at.h[1] * d0 + at.h[2] * z1 + at.h[3] * d1
+            }
+            _ => 0.0,
+        }
+    }
+
+    /// True when `other` has the same nodes `s_k` (first node, spacing and count), so that one
+    /// [`RoadTable::locate`] serves both.
+    pub fn same_grid(&self, other: &RoadTable) -> bool {
+        self.s0 == other.s0 && self.ds == other.ds && self.nodes.len() == other.nodes.len()
     }
 
     /// The bound on `|z(s) − p(s)|` inside the table, m (see the type's documentation).
