@@ -7,15 +7,17 @@
 //!   stationary state, the rk45 integration, the outputs.
 //! - `road/integrate/<road>`: (a') the rk45 integration alone (`DormandPrince::solve` of
 //!   `x' = A x + B w(t)` from the same stationary state, reading the same `SampledRoad`).
-//! - `road/inputs/<road>`: (b) the road alone: exactly the input reads (`SampledRoad::fill`)
+//! - `road/inputs/<road>`: (b) the road alone: exactly the input reads (`RoadReader::fill`)
 //!   that (a') makes, at the times it makes them (counted once by a recording wrapper: the
-//!   stage times and the samples), in the same order.
+//!   stage times and the samples), in the same order, through a fresh reader as (a') does.
 //! - `road/eval/<road>`: (b') `RoadSet::eval` alone at the times of (b) that are off the
-//!   sample grid (the stage times; the grid reads are copies of stored samples).
+//!   sample grid (the stage times, each step's end twice; the grid reads are copies of
+//!   stored samples, and the reader evaluates a repeated time once).
 //! - `road/tabulate/random`: the one-off per (class, seed, speed, length): routing the road
 //!   and tabulating its two tracks over the run.
 //!
-//! The share is b/a' (and b/a); the step road `step:height=0.05` with rk45 over the same 5 s
+//! The share is b/a' (and b/a); since the machine is shared, the bench also prints b/a' from
+//! the fastest of 200 interleaved runs of each. The step road `step:height=0.05` with rk45 over the same 5 s
 //! gives the ratio random/step. The counts (input reads, off-grid reads, steps) are printed
 //! when the bench starts.
 
@@ -24,6 +26,7 @@ use nalgebra::DVector;
 use std::cell::RefCell;
 use std::hint::black_box;
 use std::sync::Arc;
+use std::time::Instant;
 use suspension_lab::catalog::Catalog;
 use suspension_lab::experiment::{stationary_state, Experiment, Kind, Simulation};
 use suspension_lab::model::Model;
@@ -47,8 +50,9 @@ fn simulation(road: &str) -> Simulation {
     }
 }
 
-/// The road set of `exp`'s model, tabulated over the run as `Experiment::run` tabulates it.
-fn road_set(exp: &Experiment, road: &str) -> SampledRoad {
+/// The road set of `exp`'s model, tabulated over the run as `Experiment::run` tabulates it
+/// (or not: the cosine sums).
+fn road_set(exp: &Experiment, road: &str, tabulated: bool) -> SampledRoad {
     let (mech, ss) = exp.system().expect("assembles");
     let mut set = RoadSet::new(
         &simulation(road).roads,
@@ -57,7 +61,9 @@ fn road_set(exp: &Experiment, road: &str) -> SampledRoad {
         &mech.road_y,
     )
     .expect("routes");
-    set.tabulate(-DT, T_END + DT, None);
+    if tabulated {
+        set.tabulate(-DT, T_END + DT, None);
+    }
     let count = (T_END / DT).round() as usize + 1;
     SampledRoad::new(set, ss.n_road, DT, count)
 }
@@ -73,7 +79,7 @@ fn road(c: &mut Criterion) {
         });
 
         let (_, ss) = exp.system().expect("assembles");
-        let sampled = road_set(&exp, text);
+        let sampled = road_set(&exp, text, true);
         let set = sampled.set();
         let x0 = stationary_state(&ss.a, &ss.b, &set.sinusoids()).expect("stationary state");
         let solve = |input: &dyn Fn(f64, &mut DVector<f64>)| {
@@ -92,9 +98,10 @@ fn road(c: &mut Criterion) {
         };
         // the input reads of one integration, recorded
         let times = RefCell::new(Vec::new());
+        let reader = sampled.reader();
         let traj = solve(&|t, w| {
             times.borrow_mut().push(t);
-            sampled.fill(t, w)
+            reader.fill(t, w)
         });
         let times = times.into_inner();
         let off_grid: Vec<f64> = times
@@ -102,21 +109,53 @@ fn road(c: &mut Criterion) {
             .copied()
             .filter(|t| *t != (t / DT).round() * DT)
             .collect();
+        let distinct = off_grid.windows(2).filter(|p| p[0] != p[1]).count() + 1;
+        // the same solve on the cosine sums themselves: the steps the road needs
+        let sums = road_set(&exp, text, false);
+        let plain = solve(&|t, w| sums.fill(t, w));
         eprintln!(
-            "road/{name}: {} input reads ({} off the sample grid), {} steps, {} rejected",
+            "road/{name}: {} input reads ({} off the sample grid, {distinct} distinct), {} steps, \
+             {} rejected (on the cosine sums: {} steps, {} rejected)",
             times.len(),
             off_grid.len(),
             traj.steps,
-            traj.rejected
+            traj.rejected,
+            plain.steps,
+            plain.rejected
+        );
+        // the share, robust to a shared machine: the fastest of 200 interleaved runs of each
+        let mut w = DVector::zeros(ss.inputs.len());
+        let (mut best_a, mut best_b) = (f64::INFINITY, f64::INFINITY);
+        for _ in 0..200 {
+            let clock = Instant::now();
+            let reader = sampled.reader();
+            black_box(solve(&|t, w| reader.fill(t, w)));
+            best_a = best_a.min(clock.elapsed().as_secs_f64());
+            let clock = Instant::now();
+            let reader = sampled.reader();
+            for &t in &times {
+                reader.fill(black_box(t), &mut w);
+                black_box(&w);
+            }
+            best_b = best_b.min(clock.elapsed().as_secs_f64());
+        }
+        eprintln!(
+            "road/{name}: fastest of 200 interleaved: integrate {:.0} us, its input reads {:.0} us: {:.1} %",
+            best_a * 1e6,
+            best_b * 1e6,
+            100.0 * best_b / best_a
         );
         c.bench_function(&format!("road/integrate/{name}"), |b| {
-            b.iter(|| black_box(solve(&|t, w| sampled.fill(t, w))))
+            b.iter(|| {
+                let reader = sampled.reader();
+                black_box(solve(&|t, w| reader.fill(t, w)))
+            })
         });
-        let mut w = DVector::zeros(ss.inputs.len());
         c.bench_function(&format!("road/inputs/{name}"), |b| {
             b.iter(|| {
+                let reader = sampled.reader();
                 for &t in &times {
-                    sampled.fill(black_box(t), &mut w);
+                    reader.fill(black_box(t), &mut w);
                     black_box(&w);
                 }
             })
@@ -132,7 +171,7 @@ fn road(c: &mut Criterion) {
         });
         if name == "random" {
             c.bench_function("road/tabulate/random", |b| {
-                b.iter(|| black_box(road_set(&exp, text)))
+                b.iter(|| black_box(road_set(&exp, text, true)))
             });
         }
     }

@@ -252,7 +252,9 @@ impl Experiment {
             .road_cache
             .as_ref()
             .ok_or(NumericsError::Internal("the road cache is filled above"))?;
-        let road = |t: f64, w: &mut DVector<f64>| cache.road.fill(t, w);
+        // one reader per solve: rk45 asks twice for each step's end (issue 11)
+        let reader = cache.road.reader();
+        let road = |t: f64, w: &mut DVector<f64>| reader.fill(t, w);
         // the stretches over which every road input holds its value (the modal exact solver
         // advances them without reading the road)
         let until = |t: f64| cache.road.set().constant_until(t);

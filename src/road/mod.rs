@@ -14,7 +14,7 @@ mod holds;
 mod plan;
 mod sampled;
 mod table;
-pub use sampled::SampledRoad;
+pub use sampled::{RoadReader, SampledRoad};
 pub use table::{RoadTable, NODES_PER_WAVELENGTH};
 
 /// ISO 8608 classes A–H: geometric-mean displacement PSD at n0 = 0.1 cycle/m, in m³.

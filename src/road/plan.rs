@@ -28,13 +28,16 @@ struct Term {
     speed: f64,
 }
 
+/// A tabulated term and its table.
+type Member = (usize, Arc<RoadTable>);
+
 /// Tabulated terms that read one distance: `members[range]` as (term, table).
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 struct Group {
     delay: f64,
     speed: f64,
     /// The table whose grid the members share.
-    table: usize,
+    table: Arc<RoadTable>,
     range: (usize, usize),
 }
 
@@ -49,7 +52,10 @@ pub(super) struct Plan {
     sources: Vec<Profile>,
     groups: Vec<Group>,
     /// (term, table), group by group.
-    members: Vec<(usize, usize)>,
+    members: Vec<Member>,
+    /// Every input has one term, and every term is in a group: `eval` writes the groups'
+    /// values straight into the inputs.
+    single: bool,
     /// Terms evaluated from their profiles.
     direct: Vec<usize>,
     /// (term, earlier term with the same value).
@@ -90,7 +96,7 @@ impl Plan {
             plan.ends.push(plan.terms.len());
         }
         // copies, groups of tabulated terms, direct terms
-        let mut grouped: Vec<(Group, Vec<(usize, usize)>)> = Vec::new();
+        let mut grouped: Vec<(Group, Vec<Member>)> = Vec::new();
         for (j, term) in plan.terms.iter().enumerate() {
             let earlier = base[j].and_then(|p| {
                 (0..j).find(|&e| base[e] == Some(p) && plan.terms[e].delay == term.delay)
@@ -103,21 +109,20 @@ impl Plan {
                 plan.direct.push(j);
                 continue;
             };
+            let table = set.tables[tb].1.clone();
             let shared = grouped.iter_mut().find(|(g, _)| {
-                g.delay == term.delay
-                    && g.speed == term.speed
-                    && set.tables[g.table].1.same_grid(&set.tables[tb].1)
+                g.delay == term.delay && g.speed == term.speed && g.table.same_grid(&table)
             });
             match shared {
-                Some((_, m)) => m.push((j, tb)),
+                Some((_, m)) => m.push((j, table)),
                 None => grouped.push((
                     Group {
                         delay: term.delay,
                         speed: term.speed,
-                        table: tb,
+                        table: table.clone(),
                         range: (0, 0),
                     },
-                    vec![(j, tb)],
+                    vec![(j, table)],
                 )),
             }
         }
@@ -126,32 +131,23 @@ impl Plan {
             plan.members.extend(m);
             plan.groups.push(g);
         }
+        plan.single = plan.ends.iter().enumerate().all(|(i, &end)| end == i + 1)
+            && plan.members.len() == plan.terms.len();
         plan
     }
 
     /// The inputs at time `t` into `out` (see [`RoadSet::eval`]).
     #[inline]
     pub(super) fn eval(&self, tables: &[(RandomRoad, Arc<RoadTable>)], t: f64, out: &mut [f64]) {
+        if self.single && out.len() == self.terms.len() {
+            // a random road alone: term j is input j (the sum of one term is 0 + it)
+            return self.eval_groups(t, |j, z| out[j] = 0.0 + z);
+        }
         if self.terms.len() > MEMO {
             return self.eval_each(tables, t, out);
         }
         let mut v = [0.0; MEMO];
-        for g in &self.groups {
-            let td = t - g.delay;
-            let members = &self.members[g.range.0..g.range.1];
-            match tables[g.table].1.locate(g.speed * td) {
-                Some(at) => {
-                    for &(j, tb) in members {
-                        v[j] = tables[tb].1.combine(&at);
-                    }
-                }
-                None => {
-                    for &(j, _) in members {
-                        v[j] = self.sources[self.terms[j].source].value(td);
-                    }
-                }
-            }
-        }
+        self.eval_groups(t, |j, z| v[j] = z);
         for &j in &self.direct {
             let term = &self.terms[j];
             v[j] = self.sources[term.source].value(t - term.delay);
@@ -163,6 +159,27 @@ impl Plan {
         for (o, &end) in out.iter_mut().zip(&self.ends) {
             *o = v[start..end].iter().fold(0.0, |sum, x| sum + x);
             start = end;
+        }
+    }
+
+    /// The grouped terms' values at `t`, as `put(term, value)`.
+    #[inline]
+    fn eval_groups(&self, t: f64, mut put: impl FnMut(usize, f64)) {
+        for g in &self.groups {
+            let td = t - g.delay;
+            let members = &self.members[g.range.0..g.range.1];
+            match g.table.locate(g.speed * td) {
+                Some(at) => {
+                    for (j, tb) in members {
+                        put(*j, tb.combine(&at));
+                    }
+                }
+                None => {
+                    for (j, _) in members {
+                        put(*j, self.sources[self.terms[*j].source].value(td));
+                    }
+                }
+            }
         }
     }
 
