@@ -199,3 +199,31 @@ impl Plan {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::RoadSpec;
+    use super::*;
+
+    /// A random road under four wheels (two axles, two tracks): the tracks' tables share their
+    /// grid, so each axle locates its distance once (two groups of two), and the plan writes
+    /// the inputs directly.
+    #[test]
+    fn a_random_road_under_four_wheels_locates_once_per_axle() {
+        let spec = RoadSpec::parse("random:class=C,speed=20,seed=1").unwrap();
+        let names: Vec<String> = ["fl", "fr", "rl", "rr"].map(String::from).to_vec();
+        let mut set = RoadSet::new(
+            &[spec],
+            &names,
+            &[1.3, 1.3, -1.2, -1.2],
+            &[0.8, -0.8, 0.8, -0.8],
+        )
+        .unwrap();
+        set.tabulate(-1e-3, 5.0, None);
+        let plan = &set.plan;
+        assert_eq!(set.tables.len(), 2);
+        assert_eq!(plan.groups.len(), 2);
+        assert!(plan.groups.iter().all(|g| g.range.1 - g.range.0 == 2));
+        assert!(plan.single && plan.copies.is_empty() && plan.direct.is_empty());
+    }
+}

@@ -45,6 +45,7 @@ mod modal_forms;
 mod pack_new;
 mod pack_reading;
 mod progress_tui;
+mod road_plan;
 mod scenario_api;
 mod solver_conventions;
 mod solver_limits;
