@@ -2,9 +2,10 @@
 //! steps the road's bandwidth needs, with ≤ 20 % of the time spent evaluating the road"), on
 //! `random:class=C,speed=20,seed=1` over 5 s at 1 kHz (the default run):
 //!
-//! - `road/run/<road>`: (a) the whole solve as a slider move runs it, `Experiment::run` with
-//!   the road already tabulated and sampled (cached across slider moves): assembly, the
-//!   stationary state, the rk45 integration, the outputs.
+//! - `road/run/<road>/<method>`: (a) the whole solve as a slider move runs it,
+//!   `Experiment::run` with the road already tabulated and sampled (cached across slider
+//!   moves): assembly, the stationary state, the integration, the outputs; with rk45, and with
+//!   rk4 and exact for the ratio random/step ("at most 2x a step with exact and rk4").
 //! - `road/integrate/<road>`: (a') the rk45 integration alone (`DormandPrince::solve` of
 //!   `x' = A x + B w(t)` from the same stationary state, reading the same `SampledRoad`).
 //! - `road/inputs/<road>`: (b) the road alone: exactly the input reads (`RoadReader::fill`)
@@ -40,10 +41,10 @@ const ROADS: [(&str, &str); 2] = [
     ("step", "step:height=0.05"),
 ];
 
-fn simulation(road: &str) -> Simulation {
+fn simulation(road: &str, method: Method) -> Simulation {
     Simulation {
         roads: vec![RoadSpec::parse(road).expect("road parses")],
-        method: Method::Rk45,
+        method,
         dt: DT,
         t_end: T_END,
         ..Simulation::default()
@@ -55,7 +56,7 @@ fn simulation(road: &str) -> Simulation {
 fn road_set(exp: &Experiment, road: &str, tabulated: bool) -> SampledRoad {
     let (mech, ss) = exp.system().expect("assembles");
     let mut set = RoadSet::new(
-        &simulation(road).roads,
+        &simulation(road, Method::Rk45).roads,
         &ss.inputs[..ss.n_road],
         &mech.road_x,
         &mech.road_y,
@@ -72,11 +73,18 @@ fn road(c: &mut Criterion) {
     let catalog = Catalog::builtin().expect("built-in models load");
     let model: Arc<Model> = catalog.get("full-car").expect("model exists");
     for (name, text) in ROADS {
-        let mut exp = Experiment::new(model.clone(), Kind::Simulate(simulation(text)));
-        exp.run().expect("solves"); // fills the road cache, as the first run of a lab does
-        c.bench_function(&format!("road/run/{name}"), |b| {
-            b.iter(|| black_box(exp.run().expect("solves")))
-        });
+        for method in [Method::Rk45, Method::Rk4, Method::Exact] {
+            let sim = simulation(text, method);
+            let mut exp = Experiment::new(model.clone(), Kind::Simulate(sim));
+            exp.run().expect("solves"); // fills the road cache, as the first run of a lab does
+            c.bench_function(&format!("road/run/{name}/{}", method.name()), |b| {
+                b.iter(|| black_box(exp.run().expect("solves")))
+            });
+        }
+        let exp = Experiment::new(
+            model.clone(),
+            Kind::Simulate(simulation(text, Method::Rk45)),
+        );
 
         let (_, ss) = exp.system().expect("assembles");
         let sampled = road_set(&exp, text, true);
