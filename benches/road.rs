@@ -14,6 +14,8 @@
 //! - `road/eval/<road>`: (b') `RoadSet::eval` alone at the times of (b) that are off the
 //!   sample grid (the stage times, each step's end twice; the grid reads are copies of
 //!   stored samples, and the reader evaluates a repeated time once).
+//! - `road/stationary/random`: the random road's stationary initial state, which every run
+//!   computes (200 complex solves `(jωI − A) x = B â`; part of (a), not of (a')).
 //! - `road/tabulate/random`: the one-off per (class, seed, speed, length): routing the road
 //!   and tabulating its two tracks over the run.
 //!
@@ -178,6 +180,9 @@ fn road(c: &mut Criterion) {
             })
         });
         if name == "random" {
+            c.bench_function("road/stationary/random", |b| {
+                b.iter(|| black_box(stationary_state(&ss.a, &ss.b, &set.sinusoids())))
+            });
             c.bench_function("road/tabulate/random", |b| {
                 b.iter(|| black_box(road_set(&exp, text, true)))
             });
