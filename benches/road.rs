@@ -16,13 +16,13 @@
 //!   stored samples, and the reader evaluates a repeated time once).
 //! - `road/stationary/random`: the random road's stationary initial state, which every run
 //!   computes (200 complex solves `(jωI − A) x = B â`; part of (a), not of (a')).
-//! - `road/tabulate/random`: the one-off per (class, seed, speed, length): routing the road
-//!   and tabulating its two tracks over the run.
+//! - `road/tabulate/random`: the one-off per (class, seed, speed, length): routing the road,
+//!   tabulating its two tracks over the run and sampling it at the 5,001 sample times.
 //!
 //! The share is b/a' (and b/a); since the machine is shared, the bench also prints b/a' from
-//! the fastest of 200 interleaved runs of each. The step road `step:height=0.05` with rk45 over the same 5 s
-//! gives the ratio random/step. The counts (input reads, off-grid reads, steps) are printed
-//! when the bench starts.
+//! the fastest of 200 interleaved runs of each. The step road `step:height=0.05` over the same
+//! 5 s gives the ratio random/step. The counts (input reads, off-grid reads, steps, and the
+//! steps of the same solve on the cosine sums) are printed when the bench starts.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::DVector;
