@@ -28,13 +28,20 @@ const REANCHOR: usize = 256;
 /// `z_k = Σ A_i cos θ_i`, `Δs z'_k = −Δs Σ A_i 2π n_i sin θ_i`.
 ///
 /// Reference: de Boor, *A Practical Guide to Splines*, ch. IV (cubic Hermite error bound).
+/// A distance located on a [`RoadTable`]'s grid: the node below it and the four Hermite
+/// weights there.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Located {
+    pub k: usize,
+    pub h: [f64; 4],
+}
+
 #[derive(Debug, Clone)]
 pub struct RoadTable {
     s0: f64,
     ds: f64,
-    z: Vec<f64>,
-    /// `Δs·z'(s_k)`.
-    dz: Vec<f64>,
+    /// `(z(s_k), Δs·z'(s_k))`, node by node (one lookup reads two adjacent pairs).
+    nodes: Vec<[f64; 2]>,
     bound: f64,
 }
 
@@ -45,7 +52,7 @@ impl RoadTable {
         let ds = 1.0 / (NODES_PER_WAVELENGTH * n_max);
         let s0 = s_min - 2.0 * ds;
         let nodes = (((s_max - s_min) / ds).ceil().max(0.0) as usize) + 5;
-        let (mut z, mut dz) = (vec![0.0; nodes], vec![0.0; nodes]);
+        let mut table = vec![[0.0; 2]; nodes];
         let nb = road.bands.len();
         let amp: Vec<f64> = road.bands.iter().map(|b| b.1).collect();
         // Δs·z' weights: −A_i 2π n_i Δs
@@ -56,7 +63,7 @@ impl RoadTable {
             .map(|b| (TAU * b.0 * ds).sin_cos())
             .collect();
         let (mut c, mut s) = (vec![0.0; nb], vec![0.0; nb]);
-        for k in 0..nodes {
+        for (k, node) in table.iter_mut().enumerate() {
             if k % REANCHOR == 0 {
                 let sk = s0 + k as f64 * ds;
                 for (i, b) in road.bands.iter().enumerate() {
@@ -72,8 +79,7 @@ impl RoadTable {
                 c[i] = ci * cr - si * sr;
                 s[i] = ci * sr + si * cr;
             }
-            z[k] = zk;
-            dz[k] = dzk;
+            *node = [zk, dzk];
         }
         let bound = ds.powi(4) / 384.0
             * road
@@ -84,31 +90,58 @@ impl RoadTable {
         RoadTable {
             s0,
             ds,
-            z,
-            dz,
+            nodes: table,
             bound,
         }
     }
 
     /// The interpolated height at distance `s` m, or `None` outside the table.
+    #[inline]
     pub fn at(&self, s: f64) -> Option<f64> {
+        self.locate(s).map(|at| self.combine(&at))
+    }
+
+    /// Where `s` m falls: the node `k` below it and the Hermite weights
+    /// `(h₀₀(u), h₁₀(u), h₀₁(u), h₁₁(u))`, or `None` outside the table. Tables on the same
+    /// grid ([`RoadTable::same_grid`]) share it: [`RoadTable::combine`] of each.
+    #[inline]
+    pub fn locate(&self, s: f64) -> Option<Located> {
         let x = (s - self.s0) / self.ds;
-        // NaN and negative x are outside
-        if x.is_nan() || x < 0.0 {
+        // NaN and negative x are outside, and x past the last interval; x < 2⁶³ here, so the
+        // conversions are exact
+        if x.is_nan() || x < 0.0 || x >= self.nodes.len().saturating_sub(1) as f64 {
             return None;
         }
-        let k = x as usize;
-        if k + 1 >= self.z.len() {
-            return None;
-        }
+        let k = x as i64;
         let u = x - k as f64;
         let (u2, u3) = (u * u, u * u * u);
-        Some(
-            (2.0 * u3 - 3.0 * u2 + 1.0) * self.z[k]
-                + (u3 - 2.0 * u2 + u) * self.dz[k]
-                + (3.0 * u2 - 2.0 * u3) * self.z[k + 1]
-                + (u3 - u2) * self.dz[k + 1],
-        )
+        Some(Located {
+            k: k as usize,
+            h: [
+                2.0 * u3 - 3.0 * u2 + 1.0,
+                u3 - 2.0 * u2 + u,
+                3.0 * u2 - 2.0 * u3,
+                u3 - u2,
+            ],
+        })
+    }
+
+    /// The interpolant at a located distance: `h₀₀ z_k + h₁₀ Δs z'_k + h₀₁ z_{k+1} +
+    /// h₁₁ Δs z'_{k+1}` (0 past the last node, which `locate` of this table never gives).
+    #[inline]
+    pub fn combine(&self, at: &Located) -> f64 {
+        match self.nodes.get(at.k..at.k + 2) {
+            Some(&[[z0, d0], [z1, d1]]) => {
+                at.h[0] * z0 + at.h[1] * d0 + at.h[2] * z1 + at.h[3] * d1
+            }
+            _ => 0.0,
+        }
+    }
+
+    /// True when `other` has the same nodes `s_k` (first node, spacing and count), so that one
+    /// [`RoadTable::locate`] serves both.
+    pub fn same_grid(&self, other: &RoadTable) -> bool {
+        self.s0 == other.s0 && self.ds == other.ds && self.nodes.len() == other.nodes.len()
     }
 
     /// The bound on `|z(s) − p(s)|` inside the table, m (see the type's documentation).
@@ -118,7 +151,7 @@ impl RoadTable {
 
     /// True when the table holds `[s_min, s_max]` (with the interpolant's two nodes).
     pub fn covers(&self, s_min: f64, s_max: f64) -> bool {
-        s_min >= self.s0 + self.ds && s_max <= self.s0 + (self.z.len() as f64 - 2.0) * self.ds
+        s_min >= self.s0 + self.ds && s_max <= self.s0 + (self.nodes.len() as f64 - 2.0) * self.ds
     }
 
     /// The node spacing Δs, m.
