@@ -303,11 +303,14 @@ impl Experiment {
                     sys: &plant,
                     jumps: stops(s.method),
                 };
-                let x0 = &x0 + stationary_state(&ss.a, &ss.b, &sines)?;
+                // the modal form for the exact solver and a random road's stationary state
+                let modal = (s.method == Method::Exact || !sines.is_empty())
+                    .then(|| crate::lti::ModalForm::new(&ss.a).ok())
+                    .flatten();
+                let x0 = &x0 + stationary_state_with(&ss.a, &ss.b, modal.as_ref(), &sines)?;
                 if s.method == Method::Exact {
                     // only the selected outputs, in modal form when the basis is trusted
                     // (issue 11); the same samples as the exact solver's C X + D W
-                    let modal = crate::lti::ModalForm::new(&ss.a).ok();
                     let held = solve::WithHolds {
                         sys: &sys,
                         until: &until,
@@ -344,17 +347,20 @@ impl Experiment {
                 };
                 // the stationary state of the loop actually simulated (controller states too)
                 let mut x0 = cl.x0(&x0);
+                let modal = (s.method == Method::Exact || !sines.is_empty())
+                    .then(|| {
+                        cl.dynamics()
+                            .linear()
+                            .and_then(|(a, _)| crate::lti::ModalForm::new(a).ok())
+                    })
+                    .flatten();
                 if let (false, Some((a_cl, b_cl))) = (sines.is_empty(), cl.dynamics().linear()) {
-                    x0 += stationary_state(a_cl, b_cl, &sines)?;
+                    x0 += stationary_state_with(a_cl, b_cl, modal.as_ref(), &sines)?;
                 }
                 if s.method == Method::Exact {
                     // the linear loop in modal form, the selected outputs and the commanded
                     // forces only (issue 11); kept when no force reaches its limit
                     let (rows_c, rows_d) = cl.output_rows(&sel.c, &sel.d);
-                    let modal = cl
-                        .dynamics()
-                        .linear()
-                        .and_then(|(a, _)| crate::lti::ModalForm::new(a).ok());
                     let held = solve::WithHolds {
                         sys: &sys,
                         until: &until,
@@ -489,6 +495,53 @@ impl Experiment {
 enum Solved {
     States(solve::Trajectory),
     Outputs(solve::Outputs),
+}
+
+/// [`stationary_state`] through the modal form of A when it is trusted and A has no undamped
+/// eigenvalue: `x(0) = Re[V Σ_k (jω_k I − Λ)⁻¹ W B ŵ_k]`, O(n·m) a sinusoid after one product
+/// `W B` (a random road has 200 of them; the LU solves cost O(n³) each). Otherwise, or
+/// without `modal`, the LU solves of [`stationary_state`]. The two agree to the modal sums'
+/// round-off (`2e-12·max(κ, 500)`, see [`crate::lti::MODAL_CONDITION_LIMIT`]).
+pub fn stationary_state_with(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    modal: Option<&crate::lti::ModalForm>,
+    sines: &[(f64, Vec<Complex<f64>>)],
+) -> Result<DVector<f64>, ExperimentError> {
+    let n = a.nrows();
+    if sines.is_empty() {
+        return Ok(DVector::zeros(n));
+    }
+    let usable = modal.filter(|m| {
+        m.trusted()
+            && m.v.nrows() == n
+            && m.w.nrows() == n
+            && !m.eigenvalues.iter().any(|l| crate::lti::is_undamped(*l))
+    });
+    let Some(m) = usable else {
+        return stationary_state(a, b, sines);
+    };
+    let wb = &m.w * b.map(|v| Complex::new(v, 0.0));
+    let mut z = vec![Complex::new(0.0, 0.0); n];
+    for (w, amp) in sines {
+        for (q, zq) in z.iter_mut().enumerate() {
+            let u: Complex<f64> = amp
+                .iter()
+                .take(b.ncols())
+                .enumerate()
+                .map(|(j, aj)| wb[(q, j)] * aj)
+                .sum();
+            *zq += u / (Complex::new(0.0, *w) - m.eigenvalues[q]);
+        }
+    }
+    let x = DVector::from_fn(n, |i, _| {
+        (0..n).map(|q| m.v[(i, q)] * z[q]).sum::<Complex<f64>>().re
+    });
+    if x.iter().all(|v| v.is_finite()) {
+        Ok(x)
+    } else {
+        Err(NumericsError::StationaryNotFinite.into())
+    }
 }
 
 /// The stationary state at t = 0 of `x' = A x + B w` driven by the sinusoids

@@ -483,3 +483,54 @@ mod time_response {
         assert!(!out.modal);
     }
 }
+
+/// A random road's stationary state through the modal form against the 200 complex LU solves
+/// of `(jω_k I − A) x_k = B ŵ_k` (the reference: `experiment::stationary_state`), on every
+/// built-in model for a class C road at 20 m/s; and an undamped model keeps the LU solves.
+#[test]
+fn stationary_state_in_modal_form_matches_the_lu_solves() {
+    use suspension_lab::experiment::{stationary_state, stationary_state_with};
+    use suspension_lab::road::{RoadSet, RoadSpec};
+    let spec = RoadSpec::parse("random:class=C,speed=20,seed=1").expect("road");
+    for (id, set) in [
+        ("quarter-car", vec![]),
+        ("half-car", vec![]),
+        ("mpv-pitch-plane", vec![]),
+        ("full-car", vec![]),
+        ("quarter-car", vec![("c", 0.0)]),
+    ] {
+        let model = builtin(id);
+        let mut p = model.defaults();
+        for (name, v) in &set {
+            p[model.param_index(name).expect("param")] = *v;
+        }
+        let mech = mechanics::assemble(&model, &p).expect("assemble");
+        let ss = StateSpace::from_mechanics(&mech).expect("state space");
+        let roads = RoadSet::new(
+            std::slice::from_ref(&spec),
+            &ss.inputs[..ss.n_road],
+            &mech.road_x,
+            &mech.road_y,
+        )
+        .expect("routes");
+        let sines = roads.sinusoids();
+        assert!(sines.len() >= 200, "{id}: {} sinusoids", sines.len());
+        let m = ModalForm::new(&ss.a).expect("modal form");
+        let lu = stationary_state(&ss.a, &ss.b, &sines).expect("LU");
+        let modal = stationary_state_with(&ss.a, &ss.b, Some(&m), &sines).expect("modal");
+        let scale = lu.amax();
+        assert!(scale > 0.0, "{id}");
+        let err = (&modal - &lu).amax() / scale;
+        if set.is_empty() {
+            assert!(
+                err <= tolerance(&m),
+                "{id}: {err:e} (κ = {:e})",
+                m.condition
+            );
+            assert!(err > 0.0 || m.condition < 1.0, "{id}: the modal path ran");
+        } else {
+            // undamped: the LU solves themselves
+            assert_eq!(err, 0.0, "{id} {set:?}");
+        }
+    }
+}
