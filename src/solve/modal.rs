@@ -373,16 +373,26 @@ fn modal_outputs(
     let mut jumps = Jumps::of(sys, dt, t_end);
     let mut y: Vec<Vec<f64>> = (0..p).map(|_| Vec::with_capacity(count)).collect();
     let mut t_out = Vec::with_capacity(count);
+    // the non-zero entries of each row of D, `(input, D_oj)` (most outputs have none)
+    let d_rows: Vec<Vec<(usize, f64)>> = (0..p)
+        .map(|o| {
+            (0..nin)
+                .filter(|&j| d[(o, j)] != 0.0)
+                .map(|j| (j, d[(o, j)]))
+                .collect()
+        })
+        .collect();
     let record = |zr: &[f64], zi: &[f64], w: &DVector<f64>, y: &mut Vec<Vec<f64>>| {
-        for (o, yo) in y.iter_mut().enumerate() {
+        for ((o, yo), d_row) in y.iter_mut().enumerate().zip(&d_rows) {
             let (cr, ci) = (&ar.cvr[o * nm..][..nm], &ar.cvi[o * nm..][..nm]);
             let mut v = 0.0;
             for q in 0..nm {
                 v += cr[q] * zr[q] - ci[q] * zi[q];
             }
-            for (j, &wj) in w.iter().enumerate() {
+            for &(j, dj) in d_row {
+                let wj = w[j];
                 if wj != 0.0 {
-                    v += d[(o, j)] * wj;
+                    v += dj * wj;
                 }
             }
             yo.push(v);
