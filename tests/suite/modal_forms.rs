@@ -216,7 +216,9 @@ fn repeated_eigenvalues_of_two_identical_cars_get_a_basis() {
 mod time_response {
     use super::*;
     use nalgebra::DVector;
-    use suspension_lab::solve::{exact_outputs, Exact, LinearSystem, Solver, WithHolds, WithJumps};
+    use suspension_lab::solve::{
+        exact_outputs, Dynamics, Exact, LinearSystem, Solver, WithHolds, WithJumps,
+    };
 
     /// `max |y_modal − y_exact| / max |y_exact|` over every output, and whether the modal path
     /// ran.
@@ -247,6 +249,38 @@ mod time_response {
             }
         }
         (err, out.modal)
+    }
+
+    /// Runs `f(held, jumped)` on `x' = A x + B w` with `input` stepping at 0 and again at
+    /// `second` (a jump inside an interval): `jumped` splits the recursion at both jumps, and
+    /// `held` also says that the input holds from each jump to the next (the modal solver's
+    /// held stretches).
+    fn with_two_steps<R>(
+        a: &DMatrix<f64>,
+        b: &DMatrix<f64>,
+        input: &dyn Fn(f64, &mut DVector<f64>),
+        second: f64,
+        f: impl FnOnce(&dyn Dynamics, &dyn Dynamics) -> R,
+    ) -> R {
+        let until = move |t: f64| {
+            if t < 0.0 {
+                0.0
+            } else if t < second {
+                second
+            } else {
+                f64::INFINITY
+            }
+        };
+        let plant = LinearSystem { a, b, input };
+        let jumped = WithJumps {
+            sys: &plant,
+            jumps: vec![0.0, second],
+        };
+        let held = WithHolds {
+            sys: &jumped,
+            until: &until,
+        };
+        f(&held, &jumped)
     }
 
     #[test]
@@ -295,62 +329,43 @@ mod time_response {
                     w[nr - 1] += -0.02;
                 }
             };
-            let until = |t: f64| {
-                if t < 0.0 {
-                    0.0
-                } else if t < 0.2503 {
-                    0.2503
-                } else {
-                    f64::INFINITY
+            with_two_steps(&ss.a, &ss.b, &input, 0.2503, |held, jumped| {
+                let m = ModalForm::new(&ss.a).expect("modal form");
+                let x0 = DVector::zeros(ss.n_states());
+                let out =
+                    exact_outputs(held, Some(&m), &ss.c, &ss.d, &x0, 1e-3, 2.0).expect("modal");
+                let traj = Exact.solve(jumped, &x0, 1e-3, 2.0).expect("exact");
+                let y = &ss.c * &traj.x + &ss.d * &traj.w;
+                assert!(out.modal, "{id}: modal path");
+                assert_eq!(out.t, traj.t);
+                for o in 0..y.nrows() {
+                    let scale = y.row(o).amax().max(1e-300);
+                    for k in 0..y.ncols() {
+                        let e = (out.y[o][k] - y[(o, k)]).abs() / scale;
+                        assert!(e <= 1e-9, "{id} output {o} sample {k}: {e:e}");
+                    }
                 }
-            };
-            let plant = LinearSystem {
-                a: &ss.a,
-                b: &ss.b,
-                input: &input,
-            };
-            let jumped = WithJumps {
-                sys: &plant,
-                jumps: vec![0.0, 0.2503],
-            };
-            let held = WithHolds {
-                sys: &jumped,
-                until: &until,
-            };
-            let m = ModalForm::new(&ss.a).expect("modal form");
-            let x0 = DVector::zeros(ss.n_states());
-            let out = exact_outputs(&held, Some(&m), &ss.c, &ss.d, &x0, 1e-3, 2.0).expect("modal");
-            let traj = Exact.solve(&jumped, &x0, 1e-3, 2.0).expect("exact");
-            let y = &ss.c * &traj.x + &ss.d * &traj.w;
-            assert!(out.modal, "{id}: modal path");
-            assert_eq!(out.t, traj.t);
-            for o in 0..y.nrows() {
-                let scale = y.row(o).amax().max(1e-300);
-                for k in 0..y.ncols() {
-                    let e = (out.y[o][k] - y[(o, k)]).abs() / scale;
-                    assert!(e <= 1e-9, "{id} output {o} sample {k}: {e:e}");
+                // each output alone takes the one-row path (the modes it cannot see jump over the
+                // held stretches in closed form, the real ones it sees go two to a lane): the
+                // same samples to 1e-9
+                for o in 0..y.nrows() {
+                    let one = exact_outputs(
+                        held,
+                        Some(&m),
+                        &ss.c.rows(o, 1).into_owned(),
+                        &ss.d.rows(o, 1).into_owned(),
+                        &x0,
+                        1e-3,
+                        2.0,
+                    )
+                    .expect("modal");
+                    let scale = y.row(o).amax().max(1e-300);
+                    for k in 0..y.ncols() {
+                        let e = (one.y[0][k] - y[(o, k)]).abs() / scale;
+                        assert!(e <= 1e-9, "{id} output {o} alone, sample {k}: {e:e}");
+                    }
                 }
-            }
-            // each output alone takes the one-row path (the modes it cannot see jump over the
-            // held stretches in closed form, the real ones it sees go two to a lane): the
-            // same samples to 1e-9
-            for o in 0..y.nrows() {
-                let one = exact_outputs(
-                    &held,
-                    Some(&m),
-                    &ss.c.rows(o, 1).into_owned(),
-                    &ss.d.rows(o, 1).into_owned(),
-                    &x0,
-                    1e-3,
-                    2.0,
-                )
-                .expect("modal");
-                let scale = y.row(o).amax().max(1e-300);
-                for k in 0..y.ncols() {
-                    let e = (one.y[0][k] - y[(o, k)]).abs() / scale;
-                    assert!(e <= 1e-9, "{id} output {o} alone, sample {k}: {e:e}");
-                }
-            }
+            });
         }
     }
 
@@ -376,33 +391,13 @@ mod time_response {
         let input = |t: f64, w: &mut DVector<f64>| {
             w[0] = if t >= 0.0 { 0.05 } else { 0.0 } + if t >= 0.7503 { -0.02 } else { 0.0 };
         };
-        let until = |t: f64| {
-            if t < 0.0 {
-                0.0
-            } else if t < 0.7503 {
-                0.7503
-            } else {
-                f64::INFINITY
-            }
-        };
-        let plant = LinearSystem {
-            a: &a,
-            b: &b,
-            input: &input,
-        };
-        let jumped = WithJumps {
-            sys: &plant,
-            jumps: vec![0.0, 0.7503],
-        };
-        let held = WithHolds {
-            sys: &jumped,
-            until: &until,
-        };
         let m = ModalForm::new(&a).expect("modal form");
         assert_eq!(m.n_real(), 3);
         let x0 = DVector::zeros(5);
-        let out = exact_outputs(&held, Some(&m), &c, &d, &x0, 1e-3, 2.0).expect("modal");
-        let traj = Exact.solve(&jumped, &x0, 1e-3, 2.0).expect("exact");
+        let (out, traj) = with_two_steps(&a, &b, &input, 0.7503, |held, jumped| {
+            let out = exact_outputs(held, Some(&m), &c, &d, &x0, 1e-3, 2.0).expect("modal");
+            (out, Exact.solve(jumped, &x0, 1e-3, 2.0).expect("exact"))
+        });
         let y = &c * &traj.x;
         assert!(out.modal);
         let scale = y.amax();
