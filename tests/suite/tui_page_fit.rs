@@ -53,6 +53,22 @@ fn at_page(li: usize, si: usize) -> App {
     app
 }
 
+/// The lab at the page of lesson `lesson` (its id) that asks question `question` (its id).
+fn at_question(lesson: &str, question: &str) -> App {
+    let p = pack();
+    let li = p
+        .lessons
+        .iter()
+        .position(|l| l.id == lesson)
+        .unwrap_or_else(|| panic!("lesson {lesson}"));
+    let si = p.lessons[li]
+        .steps
+        .iter()
+        .position(|s| s.questions().any(|q| q.id == question))
+        .unwrap_or_else(|| panic!("the page of {question}"));
+    at_page(li, si)
+}
+
 /// Calls `f` on every page of the default pack, in order: each lesson opened once, `n` to the
 /// next page (which opens the page afresh: its sliders, folds, scroll and questions as new).
 /// `f` may press keys, but must leave the page out of typing.
@@ -291,18 +307,7 @@ fn a_question_snaps_every_experiment_of_its_page() {
 fn lesson_6_both_bump_charts_take_the_questions_damper() {
     // lesson 6 page 5: "the largest roll angle ... with the thesis's c = 4000 N s/m"; the
     // page's second chart (both left wheels, shown with v) has a c slider too
-    let p = pack();
-    let li = p
-        .lessons
-        .iter()
-        .position(|l| l.id == "full-car")
-        .expect("lesson 6");
-    let si = p.lessons[li]
-        .steps
-        .iter()
-        .position(|s| s.questions().any(|q| q.id == "roll-peak-bump"))
-        .expect("its page");
-    let mut app = at_page(li, si);
+    let mut app = at_question("full-car", "roll-peak-bump");
     for (w, h) in SIZES {
         let screen = rows(&app, w, h).join("\n");
         assert!(screen.contains("4000 N s/m"), "{w}x{h}:\n{screen}");
@@ -400,18 +405,7 @@ fn every_questions_feedback_is_in_view_after_an_attempt() {
 
 #[test]
 fn the_bus_design_page_at_80x24() {
-    let p = pack();
-    let li = p
-        .lessons
-        .iter()
-        .position(|l| l.id == "pid")
-        .expect("lesson 7");
-    let si = p.lessons[li]
-        .steps
-        .iter()
-        .position(|s| s.questions().any(|q| q.id == "bus-specification"))
-        .expect("its page");
-    let mut app = at_page(li, si);
+    let mut app = at_question("pid", "bus-specification");
     let screen = rows(&app, 80, 24).join("\n");
     assert!(screen.contains("▸ the text"), "{screen}");
     assert!(screen.contains("a: judge the design"), "{screen}");
@@ -438,18 +432,7 @@ fn the_bus_design_page_at_80x24() {
 
 #[test]
 fn the_pole_plane_is_labelled_in_rad_per_s() {
-    let p = pack();
-    let li = p
-        .lessons
-        .iter()
-        .position(|l| l.id == "pid")
-        .expect("lesson 7");
-    let si = p.lessons[li]
-        .steps
-        .iter()
-        .position(|s| s.questions().any(|q| q.id == "kp-as-spring"))
-        .expect("its page");
-    let mut app = at_page(li, si);
+    let mut app = at_question("pid", "kp-as-spring");
     press(&mut app, "l");
     for (w, h) in SIZES {
         let screen = rows(&app, w, h);
