@@ -12,7 +12,8 @@
 
 // The pipeline, bottom up (docs/architecture.md draws it and states the dependency rule).
 
-// Helpers: diagnostics with FILE:LINE:COL, expressions.
+// Helpers: cancellation tokens, diagnostics with FILE:LINE:COL, expressions.
+pub mod cancel;
 pub mod diag;
 pub mod expr;
 pub mod files;

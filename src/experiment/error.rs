@@ -30,9 +30,18 @@ pub enum ExperimentError {
         #[source]
         cause: UnstableCause,
     },
+    /// Whoever started the run cancelled it (a newer slider value, a page left): not a
+    /// failure of the input; front ends drop the run without a message.
+    #[error(transparent)]
+    Cancelled(#[from] crate::cancel::Cancelled),
 }
 
 impl ExperimentError {
+    /// True when the run was cancelled rather than failed.
+    pub fn is_cancelled(&self) -> bool {
+        matches!(self, ExperimentError::Cancelled(_))
+    }
+
     /// This error with `label` (a controller's) in front, when it is about a controlled loop.
     pub fn labelled(self, label: &str) -> ExperimentError {
         match self {

@@ -177,8 +177,25 @@ impl Experiment {
         Ok((mech, ss))
     }
 
-    /// Runs the experiment.
+    /// Runs the experiment; nobody can cancel it.
     pub fn run(&mut self) -> Result<Outcome, ExperimentError> {
+        self.run_cancellable(&crate::cancel::Token::never())
+    }
+
+    /// Runs the experiment until `token` is cancelled: then `Err(ExperimentError::Cancelled)`.
+    pub fn run_cancellable(
+        &mut self,
+        token: &crate::cancel::Token,
+    ) -> Result<Outcome, ExperimentError> {
+        let result = match token.flag() {
+            Some(flag) => crate::solve::with_cancel(flag, || self.run_uncancelled()),
+            None => self.run_uncancelled(),
+        };
+        token.check()?;
+        result
+    }
+
+    fn run_uncancelled(&mut self) -> Result<Outcome, ExperimentError> {
         let (mech, ss) = self.system()?;
         match self.kind.clone() {
             Kind::Modes => analysis::modes(&mech, &ss)
