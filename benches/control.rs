@@ -26,9 +26,14 @@ fn benches(c: &mut Criterion) {
     c.bench_function("lqr_design_full_car_14_states_4_actuators", |b| {
         b.iter(|| {
             black_box(
-                control::lqr(black_box(&ss), l, "full-car")
-                    .expect("design")
-                    .riccati_residual,
+                control::lqr(
+                    black_box(&ss),
+                    l,
+                    "full-car",
+                    &suspension_lab::cancel::Token::never(),
+                )
+                .expect("design")
+                .riccati_residual,
             )
         })
     });

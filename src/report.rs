@@ -417,8 +417,9 @@ pub fn lqr_text(
     }
     let _ = writeln!(
         out,
-        "\nRiccati residual ‖AᵀP + PA − (PB+N)R⁻¹(BᵀP+Nᵀ) + Q‖_F / ‖Q‖_F = {:.3e}",
-        d.riccati_residual
+        "\nRiccati residual ‖AᵀP + PA − (PB+N)K + Q‖_F / (‖Q‖_F + ‖AᵀP + PA‖_F + ‖(PB+N)K‖_F) = {:.3e} (at most {:.0e})",
+        d.riccati_residual,
+        crate::control::care::RESIDUAL_TOLERANCE
     );
     out.push_str("\nclosed-loop eigenvalues of A − B K (one of each conjugate pair)\n");
     out.push_str(&table(

@@ -1,7 +1,12 @@
 use super::*;
 
 /// `suspension-lab lqr`.
-pub(super) fn run(cmd: &Command, catalog: &Catalog, out: &mut dyn Write) -> Result<(), Failure> {
+pub(super) fn run(
+    cmd: &Command,
+    catalog: &Catalog,
+    out: &mut dyn Write,
+    err: &mut dyn Write,
+) -> Result<(), Failure> {
     let Command::Lqr {
         model,
         common,
@@ -30,7 +35,10 @@ pub(super) fn run(cmd: &Command, catalog: &Catalog, out: &mut dyn Write) -> Resu
     let control::Controller::Lqr(l) = &spec.controller else {
         return fail("internal: lqr spec");
     };
-    let d = control::lqr(&ss, l, &model.id)?;
+    let d = control::lqr(&ss, l, &model.id, &crate::cancel::Token::never())?;
+    for wn in &d.warnings {
+        let _ = writeln!(err, "{}", report::sanitize(&format!("warning: {wn}")));
+    }
     if common.json {
         let k: Vec<Value> = (0..d.k.nrows())
             .map(|i| json!((0..d.k.ncols()).map(|j| d.k[(i, j)]).collect::<Vec<_>>()))
@@ -47,6 +55,7 @@ pub(super) fn run(cmd: &Command, catalog: &Catalog, out: &mut dyn Write) -> Resu
             "closed_loop_eigenvalues": ev(&d.closed_loop_eigenvalues),
             "open_loop_eigenvalues": ev(&d.open_loop_eigenvalues),
             "riccati_residual": d.riccati_residual, "weights": wts, "r": r,
+            "warnings": d.warnings,
         });
         return w(out, &format!("{v}\n"));
     }

@@ -290,9 +290,11 @@ Examples:
 
 Controllers (--controller SPEC):
   pid:output=NAME[,actuator=NAME],kp=KP,ki=KI,kd=KD[,tf=TF][,umax=N|none]
-      u = -(KP e + KI ∫e dt + KD de/dt), e = NAME - (its static value for the current road);
-      derivative filtered with time constant TF s (default 0.001); actuator: default the
-      model's only one; umax: force limit in N (default: the actuator's max_force; none = off).
+      u = -(KP e + KI ∫e dt + KD dy/dt filtered), y = NAME, e = y - (its static value for the
+      current road): the derivative acts on the measurement y, not on e (no kick when the road
+      moves the set-point), filtered as s/(TF s + 1) with TF in s (default 0.001); actuator:
+      default the model's only one; umax: force limit in N (default: the actuator's
+      max_force; none = off).
   lqr:weights=NAME:Q;NAME:Q...,r=R[,umax=N|none]
       u = -K (x - x_ss(road)), K minimises ∫ Σ Q·NAME² + R·u² dt (NAME: any output or state);
       r=R for every actuator, or r=ACT:R;ACT:R... per actuator.
@@ -300,7 +302,9 @@ Controllers (--controller SPEC):
   rk45 when the limit is reached (a warning says so). See docs/control.md.";
 
 const LQR_HELP: &str = "Prints K (u = -K x, one row per actuator, one column per state), the relative Riccati
-residual ‖AᵀP + PA − (PB+N)R⁻¹(BᵀP+Nᵀ) + Q‖/‖Q‖ and the closed-loop eigenvalues.
+residual ‖AᵀP + PA − (PB+N)K + Q‖ / (‖Q‖ + ‖AᵀP + PA‖ + ‖(PB+N)K‖) (a solve above 1e-8 fails)
+and the closed-loop eigenvalues; a warning (stderr, and JSON `warnings`) when the weights see
+only modes the actuators cannot move (K = 0).
 Weights follow Bryson's rule: Q = 1/(largest acceptable output)², R = 1/(largest acceptable force)².
 
 Examples:
@@ -575,7 +579,7 @@ fn dispatch(
         | Command::Grades { .. }
         | Command::Pack { .. }
         | Command::Serve(_) => fail("internal: handled by run_command_with"),
-        Command::Lqr { .. } => lqr::run(cmd, catalog, out),
+        Command::Lqr { .. } => lqr::run(cmd, catalog, out, err),
         Command::Compare { .. } => compare::run(cmd, catalog, out, err),
         Command::Bench { .. } => bench::run(cmd, catalog, out),
     }

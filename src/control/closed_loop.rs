@@ -297,20 +297,33 @@ pub fn format_eigenvalues(eigs: &[Complex<f64>]) -> String {
     out.join(", ")
 }
 
-/// Checks that every eigenvalue has `Re λ < 0` (with a small tolerance relative to the
-/// spectrum); otherwise "closed loop is unstable: eigenvalues ...".
+/// The stability margin of [`check_stable`]: a loop is stable when every eigenvalue has
+/// `Re λ < −STABILITY_MARGIN·(1 + max|λ|)` (closer to the axis than that, round-off in a
+/// spectrum of that size cannot tell a damped mode from an undamped one).
+pub const STABILITY_MARGIN: f64 = 1e-9;
+
+/// Checks that every eigenvalue has `Re λ < −m`, `m = STABILITY_MARGIN·(1 + max|λ|)`; otherwise
+/// "closed loop is unstable with ...: eigenvalues ... have Re >= 0", listing only the
+/// eigenvalues that break the rule, and saying the margin when one of them has `Re λ < 0`.
 pub fn check_stable(eigs: &[Complex<f64>], what: &str) -> Result<(), ControlError> {
-    let scale = 1.0 + eigs.iter().map(|l| l.norm()).fold(0.0, f64::max);
-    let bad: Vec<Complex<f64>> = eigs
-        .iter()
-        .copied()
-        .filter(|l| l.re >= -1e-9 * scale)
-        .collect();
+    let max_norm = eigs.iter().map(|l| l.norm()).fold(0.0, f64::max);
+    let margin = STABILITY_MARGIN * (1.0 + max_norm);
+    let bad: Vec<Complex<f64>> = eigs.iter().copied().filter(|l| l.re >= -margin).collect();
     if bad.is_empty() {
         return Ok(());
     }
+    let rule = if bad.iter().all(|l| l.re >= 0.0) {
+        "Re >= 0".to_string()
+    } else {
+        format!(
+            "Re λ ≥ −{} (the margin {}·(1 + max|λ|), max|λ| = {}: closer to the imaginary axis than that, round-off cannot tell damped from undamped)",
+            crate::fmt_sig(margin, 3),
+            crate::fmt_sig(STABILITY_MARGIN, 1),
+            crate::fmt_sig(max_norm, 4)
+        )
+    };
     Err(ControlError::Unstable(format!(
-        "closed loop is unstable with {what}: eigenvalues {} have Re >= 0; lower the gains (or change their sign)",
+        "closed loop is unstable with {what}: eigenvalues {} have {rule}; lower the gains (or change their sign)",
         format_eigenvalues(&bad)
     )))
 }
@@ -335,12 +348,25 @@ pub(super) fn limits_for(mech: &Mechanics, umax: ForceLimit, driven: &[usize]) -
         .collect()
 }
 
-/// Builds the closed loop of a plant and a controller; refuses unstable loops.
+/// Builds the closed loop of a plant and a controller; refuses unstable loops. Nobody can
+/// cancel it (see [`closed_loop_cancellable`]).
 pub fn closed_loop<'a>(
     mech: &Mechanics,
     ss: &StateSpace,
     spec: &ControllerSpec,
     road: &'a dyn Fn(f64, &mut DVector<f64>),
+) -> Result<ClosedLoop<'a>, ControlError> {
+    closed_loop_cancellable(mech, ss, spec, road, &crate::cancel::Token::never())
+}
+
+/// [`closed_loop`] whose LQR design (the Riccati solve) stops at `token`
+/// ([`ControlError::Cancelled`]).
+pub fn closed_loop_cancellable<'a>(
+    mech: &Mechanics,
+    ss: &StateSpace,
+    spec: &ControllerSpec,
+    road: &'a dyn Fn(f64, &mut DVector<f64>),
+    token: &crate::cancel::Token,
 ) -> Result<ClosedLoop<'a>, ControlError> {
     let model = mech.model_id.as_str();
     let (n, nr, nin) = (ss.n_states(), ss.n_road, ss.inputs.len());
@@ -359,9 +385,11 @@ pub fn closed_loop<'a>(
     let mut broad = ss.b.clone();
     broad.columns_mut(nr, na).fill(0.0);
     let mut states = ss.states.clone();
+    let mut warnings = Vec::new();
     let (a_cl, b_cl, f, g, limits, pid, what) = match &spec.controller {
         Controller::Lqr(l) => {
-            let d = lqr(ss, l, model)?;
+            let d = lqr(ss, l, model, token)?;
+            warnings.extend(d.warnings.iter().cloned());
             let mut f = DMatrix::zeros(na, n);
             f.copy_from(&(-&d.k));
             let mut g = DMatrix::zeros(na, nin);
@@ -497,7 +525,6 @@ pub fn closed_loop<'a>(
     let eigs = crate::lti::eigenvalues(&a_cl)
         .map_err(|e| ControlError::Unstable(format!("closed-loop eigenvalues: {e}")))?;
     check_stable(&eigs, &what)?;
-    let mut warnings = Vec::new();
     if let Some(p) = &pid {
         if p.du != 0.0 {
             warnings.push(format!(

@@ -19,7 +19,13 @@ pub struct LqrDesign {
     pub riccati_residual: f64,
     pub open_loop_eigenvalues: Vec<Complex<f64>>,
     pub closed_loop_eigenvalues: Vec<Complex<f64>>,
+    /// What the student should know about the design (e.g. weights that give `K = 0`).
+    pub warnings: Vec<String>,
 }
+
+/// `K` counts as zero when `‖BᵀP + Nᵀ‖_F ≤ ZERO_GAIN·(‖B‖_F ‖P‖_F + ‖N‖_F)`: the weighted
+/// modes give the actuators nothing to do (round-off level, far below any real design).
+pub const ZERO_GAIN: f64 = 1e-9;
 
 pub(super) fn actuator_names(ss: &StateSpace) -> &[String] {
     &ss.inputs[ss.n_road..]
@@ -60,7 +66,15 @@ pub(super) fn output_row(
 /// Designs an LQR for the actuators of `ss`: minimises `J = ∫ yᵀQ_y y + uᵀRu dt` with
 /// `y = C_y x + D_yu u` (road = 0, coordinates relative to static equilibrium), i.e.
 /// `Q = C_yᵀQ_yC_y`, cross term `N = C_yᵀQ_yD_yu`, `R + D_yuᵀQ_yD_yu`; `K = R⁻¹(BᵀP + Nᵀ)`.
-pub fn lqr(ss: &StateSpace, spec: &LqrSpec, model: &str) -> Result<LqrDesign, ControlError> {
+/// Weights that see only modes the actuators cannot move (uncontrollable) give `K = 0`
+/// ([`ZERO_GAIN`]): the design says so in `warnings`. `token` cancels the Riccati solve
+/// ([`ControlError::Cancelled`]).
+pub fn lqr(
+    ss: &StateSpace,
+    spec: &LqrSpec,
+    model: &str,
+    token: &crate::cancel::Token,
+) -> Result<LqrDesign, ControlError> {
     let (n, nr) = (ss.n_states(), ss.n_road);
     let acts = actuator_names(ss).to_vec();
     let na = acts.len();
@@ -114,8 +128,29 @@ pub fn lqr(ss: &StateSpace, spec: &LqrSpec, model: &str) -> Result<LqrDesign, Co
     let n_cross = cy.transpose() * &qy * &dyu;
     let r_total = &r + dyu.transpose() * &qy * &dyu;
     let bu = ss.b.columns(nr, na).into_owned();
-    let sol = care::solve_cross(&ss.a, &bu, &q_state, &r_total, &n_cross)?;
+    let sol =
+        care::solve_cross(&ss.a, &bu, &q_state, &r_total, &n_cross, token).map_err(
+            |e| match e {
+                care::CareError::Cancelled(c) => ControlError::Cancelled(c),
+                e => ControlError::Riccati(e),
+            },
+        )?;
     let open = crate::lti::eigenvalues(&ss.a).map_err(|e| ControlError::Spec(e.to_string()))?;
+    let mut warnings = Vec::new();
+    let drive = (bu.transpose() * &sol.p + n_cross.transpose()).norm();
+    let weighted = q_state.norm() > 0.0 || n_cross.norm() > 0.0;
+    if weighted && drive <= ZERO_GAIN * (bu.norm() * sol.p.norm() + n_cross.norm()) {
+        let names: Vec<&str> = spec
+            .weights
+            .iter()
+            .filter(|(_, w)| *w > 0.0)
+            .map(|(n, _)| n.as_str())
+            .collect();
+        warnings.push(format!(
+            "K = 0: the weighted outputs ({}) see only modes the actuators cannot move (uncontrollable), so the controller applies no force; weight an output the actuators can move",
+            names.join(", ")
+        ));
+    }
     Ok(LqrDesign {
         states: ss.states.clone(),
         actuators: acts,
@@ -127,5 +162,6 @@ pub fn lqr(ss: &StateSpace, spec: &LqrSpec, model: &str) -> Result<LqrDesign, Co
         riccati_residual: sol.residual,
         open_loop_eigenvalues: open,
         closed_loop_eigenvalues: sol.closed_loop_eigenvalues,
+        warnings,
     })
 }

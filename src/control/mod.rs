@@ -58,4 +58,14 @@ pub enum ControlError {
     /// The Riccati equation has no usable solution.
     #[error("LQR: {0}")]
     Riccati(#[from] care::CareError),
+    /// Whoever started the design cancelled it: not an error of the input.
+    #[error(transparent)]
+    Cancelled(crate::cancel::Cancelled),
+}
+
+impl ControlError {
+    /// True for [`ControlError::Cancelled`] (a front end drops it without a message).
+    pub fn is_cancelled(&self) -> bool {
+        matches!(self, ControlError::Cancelled(_))
+    }
 }

@@ -24,13 +24,14 @@ pub use crate::control::compare::{
     dynamic_tire_load, metric_outputs, static_tire_loads, tire_loads, MetricOutputs, TireLoad,
     GRAVITY,
 };
-use crate::control::ControllerSpec;
+use crate::control::{ControlError, ControllerSpec};
 use crate::experiment::{
-    Experiment, ExperimentError, InputError, Kind, NumericsError, Outcome, Series, Simulation,
-    UnstableCause,
+    BodeSpec, Experiment, ExperimentError, InputError, Kind, NumericsError, Outcome, Series,
+    Simulation, UnstableCause,
 };
 use crate::model::Model;
 use crate::road::RoadSpec;
+use crate::scenario::{Compute, Scenario};
 use crate::solve::Method;
 use std::sync::Arc;
 
@@ -47,7 +48,7 @@ pub struct CompareSpec {
 /// The metrics of one run.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct RunMetrics {
-    /// "passive", "pid travel", "lqr".
+    /// "passive", "pid", "lqr"; "pid 1", "pid 2" for several of one kind.
     pub label: String,
     /// The controller as written, or None for passive.
     pub controller: Option<String>,
@@ -181,69 +182,149 @@ pub fn run_metrics(
     }
 }
 
-/// Runs the passive model and each controller on the same road and computes the metrics.
-/// A run that diverges is an error (no inf/NaN in the table).
-pub fn compare(
-    model: &Arc<Model>,
-    params: &[f64],
-    spec: &CompareSpec,
-) -> Result<Comparison, ExperimentError> {
-    let probe = Experiment::new(model.clone(), Kind::Modes);
-    let mut probe = probe;
-    probe.params = params.to_vec();
-    let (mech, ss) = probe.system()?;
-    let mut outs = metric_outputs(&model.id, &ss.outputs)
+/// One run of a comparison as the metrics see it.
+#[derive(Debug, Clone, Copy)]
+pub struct Run<'a> {
+    /// "passive", "pid", "lqr 1", ... ([`crate::scenario::Scenario::experiments`]' labels).
+    pub label: &'a str,
+    /// The controller as written, `None` for passive (or when the caller does not keep it).
+    pub controller: Option<&'a str>,
+    pub series: &'a Series,
+}
+
+/// What [`measure`] gives: the outputs measured, the event settling counts from, each run's
+/// metrics (passive first).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Measured {
+    pub outputs: MetricOutputs,
+    pub event: analysis::InputEvent,
+    pub runs: Vec<RunMetrics>,
+}
+
+/// The metrics of every run of a comparison, passive first: the one path behind both the
+/// command line's `compare` and a lesson's compare table (docs/control.md, "Comparison
+/// metrics"). The rules, in one place:
+/// - the outputs are chosen from the **model's** outputs at `passive`'s parameter values
+///   ([`metric_outputs`]: `body_accel`; `body` else `heave`; `travel` else every `*_travel`;
+///   `tire_deflection` else every `*_tire_deflection`), never from what a run happened to
+///   compute; a run without one of them is an error naming it;
+/// - tyre loads from `passive`'s model (static equilibrium under gravity, [`tire_loads`]);
+/// - `t_peak` and settling from each run's first input event (`Series::event`; the event
+///   reported is the passive run's), the 2 % band the passive run's for every run;
+/// - a run that diverged is an error (no inf/NaN in a table);
+/// - labels as given (unique: the scenario's).
+pub fn measure(passive: &Experiment, runs: &[Run<'_>]) -> Result<Measured, ExperimentError> {
+    let (mech, ss) = passive.system()?;
+    let mut outs = metric_outputs(&passive.model.id, &ss.outputs)
         .map_err(|e| ExperimentError::from(InputError::Controller(e)))?;
     tire_loads(&mech, &mut outs);
-    let event = analysis::InputEvent::of(&spec.roads, &[]);
-    let mut wanted = vec![outs.body_accel.clone(), outs.body.clone()];
-    wanted.extend(outs.travel.iter().cloned());
-    wanted.extend(outs.tire_deflection.iter().cloned());
-    let mut runs = Vec::new();
-    let mut labels: Vec<String> = Vec::new();
-    let cases: Vec<Option<&ControllerSpec>> = std::iter::once(None)
-        .chain(spec.controllers.iter().map(Some))
-        .collect();
-    for c in cases {
-        let sim = Simulation {
-            roads: spec.roads.clone(),
-            initial: Vec::new(),
-            outputs: wanted.clone(),
-            method: spec.method,
-            dt: spec.dt,
-            t_end: spec.t_end,
-            controller: c.cloned(),
-        };
-        let mut e = Experiment::new(model.clone(), Kind::Simulate(sim));
-        e.params = params.to_vec();
-        let label = c.map(|c| c.label()).unwrap_or_else(|| "passive".into());
-        let Outcome::Series(s) = e.run().map_err(|err| err.labelled(&label))? else {
-            return Err(NumericsError::Internal("compare expected a time response").into());
-        };
+    let event = runs.first().map_or_else(
+        || analysis::InputEvent::of(&[], &[]),
+        |r| r.series.event.clone(),
+    );
+    let mut rows: Vec<RunMetrics> = Vec::with_capacity(runs.len());
+    for run in runs {
+        let s = run.series;
         if let Some(t) = s.diverged_at {
             return Err(ExperimentError::Unstable {
-                label: Some(label),
+                label: Some(run.label.to_string()),
                 cause: UnstableCause::Diverged {
                     method: s.method,
                     t,
                 },
             });
         }
-        // unique labels ("lqr", "lqr #2")
-        let mut l = label.clone();
-        let mut k = 2;
-        while labels.contains(&l) {
-            l = format!("{label} #{k}");
-            k += 1;
+        if let Some(name) = measured_names(&outs).find(|n| s.output(n).is_none()) {
+            return Err(InputError::Controller(ControlError::Spec(format!(
+                "run '{}' has no output '{name}', which the comparison measures; list it in the directive's `outputs` (or leave `outputs` out)",
+                run.label
+            )))
+            .into());
         }
-        labels.push(l.clone());
-        let band = runs.first().map(|p: &RunMetrics| p.body_settling_band);
-        runs.push(run_metrics(&l, c.map(|c| c.text.as_str()), &s, &outs, band));
+        let band = rows.first().map(|p| p.body_settling_band);
+        rows.push(run_metrics(run.label, run.controller, s, &outs, band));
     }
-    Ok(Comparison {
-        model: model.id.clone(),
+    Ok(Measured {
         outputs: outs,
         event,
-        runs,
+        runs: rows,
+    })
+}
+
+/// Every output the metrics read.
+fn measured_names(outs: &MetricOutputs) -> impl Iterator<Item = &String> {
+    [&outs.body_accel, &outs.body]
+        .into_iter()
+        .chain(&outs.travel)
+        .chain(&outs.tire_deflection)
+}
+
+/// Runs the passive model and each controller on the same road and measures them
+/// ([`measure`]). The runs are a [`Scenario`]'s (its labels: "pid", or "pid 1", "pid 2" for
+/// several of one kind) and compute every model output, as a lesson's compare page does: the
+/// exact solver's last bit depends on which outputs it is asked for, so the same selection
+/// gives the same numbers to the bit.
+pub fn compare(
+    model: &Arc<Model>,
+    params: &[f64],
+    spec: &CompareSpec,
+) -> Result<Comparison, ExperimentError> {
+    let mut probe = Experiment::new(model.clone(), Kind::Modes);
+    probe.params = params.to_vec();
+    let (_, ss) = probe.system()?;
+    // the model has what the metrics read (else the error names it, before any run)
+    metric_outputs(&model.id, &ss.outputs)
+        .map_err(|e| ExperimentError::from(InputError::Controller(e)))?;
+    let sim = Simulation {
+        roads: spec.roads.clone(),
+        initial: Vec::new(),
+        outputs: Vec::new(),
+        method: spec.method,
+        dt: spec.dt,
+        t_end: spec.t_end,
+        controller: None,
+    };
+    let scenario = Scenario::new(
+        Compute::Simulate,
+        model.title.clone(),
+        model.clone(),
+        params.to_vec(),
+        sim,
+        vec![spec.method],
+        spec.controllers.clone(),
+        BodeSpec::default(),
+        Vec::new(),
+    )
+    .map_err(|_| NumericsError::Internal("a scenario without sliders cannot fail"))?;
+    let mut experiments = scenario.experiments();
+    let mut series = Vec::with_capacity(experiments.len());
+    for (label, e) in experiments.iter_mut() {
+        let Outcome::Series(s) = e.run().map_err(|err| err.labelled(label))? else {
+            return Err(NumericsError::Internal("compare expected a time response").into());
+        };
+        series.push(s);
+    }
+    let controllers =
+        std::iter::once(None).chain(spec.controllers.iter().map(|c| Some(c.text.as_str())));
+    let runs: Vec<Run<'_>> = experiments
+        .iter()
+        .zip(controllers)
+        .zip(&series)
+        .map(|(((label, _), controller), s)| Run {
+            label,
+            controller,
+            series: s,
+        })
+        .collect();
+    let passive = experiments
+        .first()
+        .map(|(_, e)| e)
+        .ok_or(NumericsError::Internal("a comparison has a passive run"))?;
+    let m = measure(passive, &runs)?;
+    Ok(Comparison {
+        model: model.id.clone(),
+        outputs: m.outputs,
+        event: m.event,
+        runs: m.runs,
     })
 }

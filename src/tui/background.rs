@@ -127,30 +127,22 @@ fn run_all(
     (result, comparison)
 }
 
-/// The metrics of each run of a `compare` directive (passive first).
+/// The metrics of each run of a `compare` directive (passive first): the command line's
+/// `compare` path, [`crate::scenario::compare::measure`].
 fn comparison_rows(
     first: &Experiment,
     runs: &[(String, Result<Outcome, ChartError>)],
 ) -> Result<Vec<crate::scenario::compare::RunMetrics>, ChartError> {
-    use crate::scenario::compare::{metric_outputs, run_metrics, tire_loads, RunMetrics};
-    let mut rows: Vec<RunMetrics> = Vec::new();
-    let mech = first.system().ok().map(|(m, _)| m);
-    for (label, r) in runs {
-        match r {
-            Ok(Outcome::Series(s)) => {
-                let names: Vec<String> = s.outputs.iter().map(|o| o.0.clone()).collect();
-                let mut outs = metric_outputs(&first.model.id, &names)?;
-                if let Some(m) = &mech {
-                    tire_loads(m, &mut outs);
-                }
-                let band = rows.first().map(|p| p.body_settling_band);
-                rows.push(run_metrics(label, None, s, &outs, band));
-            }
-            Ok(_) => return Err(ChartError::run(label, ChartError::NotTimeResponse)),
-            Err(e) => return Err(ChartError::run(label, e.clone())),
-        }
-    }
-    Ok(rows)
+    let series = runs.iter().map(|(label, r)| match r {
+        Ok(Outcome::Series(s)) => Ok(crate::scenario::compare::Run {
+            label,
+            controller: None,
+            series: s,
+        }),
+        Ok(_) => Err(ChartError::run(label, ChartError::NotTimeResponse)),
+        Err(e) => Err(ChartError::run(label, e.clone())),
+    });
+    Ok(crate::scenario::compare::measure(first, &series.collect::<Result<Vec<_>, _>>()?)?.runs)
 }
 
 /// `y(t)` sampled at `t` and interpolated linearly at each of `at` (held at the ends).

@@ -8,6 +8,7 @@ use nalgebra::{Complex, DMatrix, DVector};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};
 use std::sync::Arc;
+use suspension_lab::cancel::Token;
 use suspension_lab::catalog::Catalog;
 use suspension_lab::cli::{self, Cli};
 use suspension_lab::control::{self, care, ControlError, Controller, ControllerSpec};
@@ -68,6 +69,7 @@ fn scalar_care_matches_closed_form() {
             &DMatrix::from_element(1, 1, b),
             &DMatrix::from_element(1, 1, q),
             &DMatrix::from_element(1, 1, r),
+            &Token::never(),
         )
         .expect("solvable");
         let p = (a + (a * a + b * b * q / r).sqrt()) * r / (b * b);
@@ -92,8 +94,14 @@ fn scalar_care_matches_closed_form() {
 fn double_integrator_care() {
     let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, 0.0, 0.0]);
     let b = DMatrix::from_row_slice(2, 1, &[0.0, 1.0]);
-    let s =
-        care::solve(&a, &b, &DMatrix::identity(2, 2), &DMatrix::identity(1, 1)).expect("solvable");
+    let s = care::solve(
+        &a,
+        &b,
+        &DMatrix::identity(2, 2),
+        &DMatrix::identity(1, 1),
+        &Token::never(),
+    )
+    .expect("solvable");
     let r3 = 3f64.sqrt();
     let want = DMatrix::from_row_slice(2, 2, &[r3, 1.0, 1.0, r3]);
     assert!((&s.p - &want).amax() < 1e-14, "P = {}", s.p);
@@ -101,37 +109,89 @@ fn double_integrator_care() {
     assert!(s.residual < 1e-14);
 }
 
+/// Each failure of the Riccati solver named for what it is, on a case built to have it (the
+/// iteration limits and the residual tolerance are the unit tests' in src/control/care.rs).
 #[test]
 fn unstabilisable_system_is_refused() {
-    // an unstable mode (eigenvalue +1) that the input cannot reach
+    let never = Token::never();
+    // an unstable mode (eigenvalue +1) that the input cannot reach: H has eigenvalues ±1 (twice),
+    // clear of the axis, and its stable subspace [0 0; 0 *] has no [I; P] form
     let a = DMatrix::from_row_slice(2, 2, &[1.0, 0.0, 0.0, -1.0]);
     let b = DMatrix::from_row_slice(2, 1, &[0.0, 1.0]);
-    let e = care::solve(&a, &b, &DMatrix::identity(2, 2), &DMatrix::identity(1, 1))
-        .expect_err("not stabilisable");
-    assert!(
-        matches!(
-            e,
-            care::CareError::ImaginaryAxis(_) | care::CareError::NotStabilising(_)
-        ),
-        "{e}"
-    );
-    // an undamped, unobserved, uncontrollable oscillator: Hamiltonian eigenvalues on the axis
-    let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -1.0, 0.0]);
-    let b = DMatrix::zeros(2, 1);
-    let e = care::solve(&a, &b, &DMatrix::zeros(2, 2), &DMatrix::identity(1, 1))
-        .expect_err("axis eigenvalues");
-    assert!(
-        e.to_string().contains("imaginary axis") || e.to_string().contains("not stabilising"),
-        "{e}"
-    );
     let e = care::solve(
         &a,
-        &DMatrix::from_row_slice(2, 1, &[0.0, 1.0]),
+        &b,
+        &DMatrix::identity(2, 2),
+        &DMatrix::identity(1, 1),
+        &never,
+    )
+    .expect_err("not stabilisable");
+    assert_eq!(e, care::CareError::NotStabilisable, "{e}");
+    assert!(e.to_string().contains("not stabilisable"), "{e}");
+    // an undamped, unobserved, uncontrollable oscillator (λ = ±j): H = diag(A, −Aᵀ) has ±j twice
+    let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -1.0, 0.0]);
+    let b = DMatrix::zeros(2, 1);
+    let e = care::solve(
+        &a,
+        &b,
+        &DMatrix::zeros(2, 2),
+        &DMatrix::identity(1, 1),
+        &never,
+    )
+    .expect_err("axis eigenvalues");
+    let care::CareError::ImaginaryAxis(which) = &e else {
+        panic!("{e}")
+    };
+    // ±1j listed, with the margin 1e-8·(1 + 1)
+    assert!(which.contains("± 1j"), "{which}");
+    assert!(which.contains("2e-8"), "{which}");
+    assert!(e.to_string().contains("imaginary axis"), "{e}");
+    // R = 0 and an indefinite R (eigenvalues 3 and −1)
+    let b = DMatrix::from_row_slice(2, 1, &[0.0, 1.0]);
+    let e = care::solve(
+        &a,
+        &b,
         &DMatrix::identity(2, 2),
         &DMatrix::zeros(1, 1),
+        &never,
     )
     .expect_err("R = 0");
     assert_eq!(e, care::CareError::RNotPositive);
+    let b2 = DMatrix::from_row_slice(2, 2, &[1.0, 0.0, 0.0, 1.0]);
+    let r = DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 1.0]);
+    let e = care::solve(&a, &b2, &DMatrix::identity(2, 2), &r, &never).expect_err("R indefinite");
+    assert_eq!(e, care::CareError::RNotPositive);
+}
+
+/// A cancelled token stops the solve before its first sign iteration: `Cancelled`, distinct
+/// from every failure, and `lqr` passes it on as `ControlError::Cancelled`.
+#[test]
+fn cancelled_riccati_solve_is_not_a_failure() {
+    let token = Token::new();
+    token.cancel();
+    let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, 0.0, 0.0]);
+    let b = DMatrix::from_row_slice(2, 1, &[0.0, 1.0]);
+    let e = care::solve(
+        &a,
+        &b,
+        &DMatrix::identity(2, 2),
+        &DMatrix::identity(1, 1),
+        &token,
+    )
+    .expect_err("cancelled");
+    assert_eq!(
+        e,
+        care::CareError::Cancelled(suspension_lab::cancel::Cancelled)
+    );
+    let (_, ss) = quarter_car();
+    let e = control::lqr(
+        &ss,
+        &lqr_spec("lqr:weights=travel:1000,r=0.03"),
+        "quarter-car",
+        &token,
+    )
+    .expect_err("cancelled");
+    assert!(e.is_cancelled(), "{e}");
 }
 
 #[test]
@@ -168,7 +228,7 @@ proptest! {
         let c = DMatrix::from_row_slice(n, n, &cv);
         let q = c.transpose() * &c + DMatrix::identity(n, n) * 0.01;
         let rm = DMatrix::identity(m, m) * r;
-        let s = care::solve(&a, &b, &q, &rm).expect("random systems are stabilisable almost surely");
+        let s = care::solve(&a, &b, &q, &rm, &Token::never()).expect("random systems are stabilisable almost surely");
         prop_assert!(s.residual < 1e-9, "residual {}", s.residual);
         prop_assert!(s.closed_loop_eigenvalues.iter().all(|l| l.re < 0.0));
         prop_assert!((&s.p - s.p.transpose()).amax() <= 1e-12 * s.p.amax());
@@ -188,6 +248,7 @@ fn thesis_design_matches_python() {
         &ss,
         &lqr_spec("lqr:weights=travel:1000;body_velocity:1000;tire_deflection:1000;wheel_velocity:1000,r=0.03"),
         "quarter-car",
+        &Token::never(),
     )
     .expect("design");
     let k_ref = [
@@ -264,6 +325,7 @@ fn second_design_matches_python() {
             "lqr:weights=travel:1e5;body_velocity:1e4;tire_deflection:1e5;wheel_velocity:0,r=1e-4",
         ),
         "quarter-car",
+        &Token::never(),
     )
     .expect("design");
     let k_ref = [
@@ -300,6 +362,7 @@ fn cross_term_is_optimal() {
         &ss,
         &lqr_spec("lqr:weights=body_accel:1;travel:100;tire_deflection:10000,r=1.1e-7"),
         "quarter-car",
+        &Token::never(),
     )
     .expect("design");
     assert!(
@@ -939,4 +1002,356 @@ fn simulate_json_metrics_not_settled() {
     let end = m["at_t_end"].as_f64().expect("at_t_end");
     assert!((end - 1.0876300408904456).abs() < 1e-10, "{end}");
     assert_eq!(v["event"]["kind"], "step");
+}
+
+// ------------------------------------------------- LQR weights the actuators cannot act on
+
+/// A bar on two equal tyres and dampers at ±1 m, pushed by one actuator at its centre of mass:
+/// the actuator force has no moment about the centre, and the two corners are alike, so the
+/// pitch mode is uncontrollable (B_u's pitch row is 0 and heave and pitch do not couple).
+const SEE_SAW: &str = r#"
+format_version = 1
+id = "see-saw"
+title = "Bar on two tyres, actuator at the centre"
+source = "test fixture"
+description = "heave and pitch decoupled; the actuator moves heave only"
+
+[parameters]
+m = { value = 100, unit = "kg" }
+J = { value = 50, unit = "kg m^2" }
+k = { value = 10000, unit = "N/m" }
+c = { value = 300, unit = "N s/m" }
+
+[[bodies]]
+id = "bar"
+mass = "m"
+pitch_inertia = "J"
+dofs = { heave = "heave", pitch = "pitch" }
+points = { front = [1, 0], rear = [-1, 0] }
+
+[[roads]]
+id = "front"
+x = 1
+
+[[roads]]
+id = "rear"
+x = -1
+
+[[tyres]]
+id = "front_tyre"
+point = "bar.front"
+road = "front"
+k = "k"
+
+[[tyres]]
+id = "rear_tyre"
+point = "bar.rear"
+road = "rear"
+k = "k"
+
+[[dampers]]
+id = "front_damper"
+from = "bar.front"
+to = "ground"
+c = "c"
+
+[[dampers]]
+id = "rear_damper"
+from = "bar.rear"
+to = "ground"
+c = "c"
+
+[[actuators]]
+id = "u"
+from = "bar"
+to = "ground"
+
+[outputs]
+heave_out = "x(heave)"
+pitch_out = "x(pitch)"
+"#;
+
+fn see_saw_file() -> std::path::PathBuf {
+    let path = std::env::temp_dir().join(format!("control-see-saw-{}.toml", std::process::id()));
+    std::fs::write(&path, SEE_SAW).expect("write the fixture");
+    path
+}
+
+/// Weight only on the pitch mode, which the actuator cannot move: the optimal K is 0 (P is the
+/// pitch mode's Lyapunov solution and BᵀP = 0). `lqr` says so on stderr and in JSON `warnings`;
+/// a weight on heave (controllable) gives K ≠ 0 and no warning.
+#[test]
+fn lqr_weight_on_an_uncontrollable_mode_warns() {
+    let path = see_saw_file();
+    let file = path.to_str().expect("utf8 path");
+    let (code, out, err) = run_cli(&[
+        "lqr",
+        file,
+        "--weight",
+        "pitch_out=1000",
+        "--r",
+        "1e-4",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).expect("json");
+    let k: Vec<f64> = v["k"][0]
+        .as_array()
+        .expect("one actuator row")
+        .iter()
+        .map(|x| x.as_f64().expect("number"))
+        .collect();
+    assert!(k.iter().all(|x| x.abs() < 1e-9), "K = {k:?}");
+    let warnings = v["warnings"].as_array().expect("warnings array");
+    assert_eq!(warnings.len(), 1, "{warnings:?}");
+    let w = warnings[0].as_str().expect("string");
+    assert!(
+        w.contains("K = 0") && w.contains("pitch_out") && w.contains("uncontrollable"),
+        "{w}"
+    );
+    assert!(err.contains("warning: K = 0"), "{err}");
+    // the text view warns too (on stderr)
+    let (code, _, err) = run_cli(&["lqr", file, "--weight", "pitch_out=1000", "--r", "1e-4"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("uncontrollable"), "{err}");
+    // a controllable weight: a real gain, no warning, an empty `warnings`
+    let (code, out, err) = run_cli(&[
+        "lqr",
+        file,
+        "--weight",
+        "heave_out=1000",
+        "--r",
+        "1e-4",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.is_empty(), "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).expect("json");
+    assert_eq!(v["warnings"], serde_json::json!([]));
+    assert!(v["k"][0][0].as_f64().expect("k").abs() > 1.0, "{}", v["k"]);
+    let _ = std::fs::remove_file(&path);
+}
+
+// ------------------------------------------------------- messages that match their numbers
+
+/// kp = ki = kd = 1e9 on body_velocity: the derivative filter puts max|λ| near kd/(tf·m) ~ 1e10,
+/// so the margin 1e-9·(1 + max|λ|) is about 10 and eigenvalues such as −0.5 ± 0.866j break it
+/// without having Re ≥ 0: the message says the margin, never "Re >= 0".
+#[test]
+fn huge_pid_gains_message_states_the_margin() {
+    let (code, _, err) = run_cli(&[
+        "simulate",
+        "quarter-car",
+        "--road",
+        "step:height=0.05",
+        "--controller",
+        "pid:output=body_velocity,kp=1e9,ki=1e9,kd=1e9",
+    ]);
+    assert_ne!(code, 0);
+    assert!(err.contains("closed loop is unstable"), "{err}");
+    assert!(err.contains("-0.5 ± 0.86"), "{err}");
+    assert!(!err.contains("Re >= 0"), "{err}");
+    assert!(
+        err.contains("Re λ ≥ −") && err.contains("the margin 1e-9·(1 + max|λ|)"),
+        "{err}"
+    );
+    let listed = listed_eigenvalues(&err);
+    let margin = margin_in(&err);
+    // every eigenvalue listed breaks the rule Re λ ≥ −margin, none is listed twice
+    assert!(!listed.is_empty());
+    for re in &listed {
+        assert!(*re >= -margin, "{re} listed, margin {margin}: {err}");
+    }
+}
+
+/// A clearly unstable loop (the TUI's and docs' example, Re λ > 0 only) keeps the short
+/// "have Re >= 0", which is then true.
+#[test]
+fn unstable_loop_with_positive_real_parts_says_re_at_least_zero() {
+    let (code, _, err) = run_cli(&[
+        "simulate",
+        "quarter-car",
+        "--road",
+        "step:height=0.05",
+        "--controller",
+        "pid:output=tire_deflection,kp=1e9,ki=1e9,kd=1e9",
+    ]);
+    assert_ne!(code, 0);
+    assert!(err.contains("have Re >= 0"), "{err}");
+    for re in listed_eigenvalues(&err) {
+        assert!(re >= 0.0, "{re}: {err}");
+    }
+}
+
+/// The real parts of "eigenvalues A, B ± Cj, ... have" in a message.
+fn listed_eigenvalues(msg: &str) -> Vec<f64> {
+    let start = msg.find("eigenvalues ").expect("eigenvalues listed") + "eigenvalues ".len();
+    let end = msg[start..].find(" have").expect("have") + start;
+    msg[start..end]
+        .split(", ")
+        .map(|e| {
+            let re = e.split(" ± ").next().expect("real part");
+            re.parse::<f64>()
+                .unwrap_or_else(|_| panic!("{re} in {msg}"))
+        })
+        .collect()
+}
+
+/// `m` of "Re λ ≥ −m (the margin".
+fn margin_in(msg: &str) -> f64 {
+    let start = msg.find("Re λ ≥ −").expect("margin") + "Re λ ≥ −".len();
+    let end = msg[start..].find(' ').expect("space") + start;
+    msg[start..end].parse().expect("a number")
+}
+
+/// The quarter car with a 1e12 body/wheel mass ratio (ms = 6e13 kg, mu = 60 kg) and a weak PID on
+/// travel: the body mode is λ ≈ −c/(2 ms) ± j√(k_eff/ms) ≈ −9e-10 ± 1.2e-4j, inside the margin
+/// 1e-9·(1 + max|λ|) ≈ 6e-8 that the wheel hop (max|λ| ≈ 59 rad/s) sets. The message lists
+/// only the eigenvalues inside the margin (not the wheel hop), with the margin, and no "Re >= 0".
+#[test]
+fn extreme_mass_ratio_message_lists_only_what_breaks_the_rule() {
+    let model = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models/quarter-car.toml"),
+    )
+    .expect("the quarter car ships")
+    .replace(
+        "ms = { value = 290, unit = \"kg\", label = \"Body (sprung) mass\", min = 100, max = 600,",
+        "ms = { value = 6e13, unit = \"kg\", label = \"Body (sprung) mass\", min = 100, max = 1e14,",
+    );
+    assert!(model.contains("6e13"), "the fixture edit applies");
+    let path = std::env::temp_dir().join(format!("control-mass-ratio-{}.toml", std::process::id()));
+    std::fs::write(&path, model).expect("write");
+    let (code, _, err) = run_cli(&[
+        "simulate",
+        path.to_str().expect("utf8"),
+        "--road",
+        "step:height=0.05",
+        "--controller",
+        "pid:output=travel,kp=1",
+    ]);
+    let _ = std::fs::remove_file(&path);
+    assert_ne!(code, 0, "{err}");
+    assert!(err.contains("closed loop is unstable"), "{err}");
+    assert!(!err.contains("Re >= 0"), "{err}");
+    let margin = margin_in(&err);
+    assert!(margin > 1e-8 && margin < 1e-7, "{margin}: {err}");
+    let listed = listed_eigenvalues(&err);
+    assert!(!listed.is_empty(), "{err}");
+    for re in listed {
+        assert!(re >= -margin && re < 0.0, "{re} vs margin {margin}: {err}");
+    }
+}
+
+/// `simulate --help` says what the PID computes: the derivative of the measurement y (filtered),
+/// not de/dt (src/control/closed_loop.rs: `u = −(Kp e + Ki ∫e dt + β(y − z))`).
+#[test]
+fn simulate_help_says_the_derivative_acts_on_the_measurement() {
+    let e = match Cli::try_parse_from(["suspension-lab", "simulate", "--help"]) {
+        Err(e) => e,
+        Ok(_) => panic!("--help prints help"),
+    };
+    let help = e.to_string();
+    assert!(!help.contains("de/dt"), "{help}");
+    assert!(help.contains("KD dy/dt filtered"), "{help}");
+    assert!(
+        help.contains("the derivative acts on the measurement y, not on e"),
+        "{help}"
+    );
+}
+
+// ------------------------------------------- one metrics path: lesson table = `compare` CLI
+
+/// Every `compare` directive of the default pack, measured by the lesson's table (the TUI's
+/// solve of the directive, `Live` with `compare`) and by the command line's `compare` (the
+/// same model, `set`, roads, controllers, method, dt and t_end): the same runs, labels and
+/// metrics, bit for bit (both go through `scenario::compare::measure`; the lesson's rows do not
+/// carry the controller text, which its table does not show).
+#[test]
+fn lesson_compare_tables_match_cli_compare_on_the_default_pack() {
+    use suspension_lab::lesson::{Block, DirectiveKind, Pack};
+    use suspension_lab::scenario::compare::{compare, CompareSpec};
+    let (pack, _) = Pack::builtin_with_diagnostics();
+    let mut seen = 0;
+    for lesson in &pack.lessons {
+        for step in &lesson.steps {
+            for block in &step.blocks {
+                let Block::Directive(d) = block else { continue };
+                let DirectiveKind::Compare(c) = &d.kind else {
+                    continue;
+                };
+                let at = format!("{}:{}", lesson.file, d.line);
+                assert!(
+                    c.simulation.initial.is_empty(),
+                    "{at}: `compare` has no --initial"
+                );
+                let mut live =
+                    suspension_lab::tui::live::Live::from_spec_as(c, true).expect("a live table");
+                live.solve_here();
+                let lesson_rows = live
+                    .comparison
+                    .clone()
+                    .expect("a compare directive has a table")
+                    .unwrap_or_else(|e| panic!("{at}: {e}"));
+                let params = c.model.params_with(&c.set).expect("set applies");
+                let spec = CompareSpec {
+                    roads: c.simulation.roads.clone(),
+                    controllers: c.controllers.clone(),
+                    method: c.methods[0],
+                    dt: c.simulation.dt,
+                    t_end: c.simulation.t_end,
+                };
+                let cli = compare(&c.model, &params, &spec).unwrap_or_else(|e| panic!("{at}: {e}"));
+                assert_eq!(lesson_rows.len(), c.controllers.len() + 1, "{at}");
+                assert_eq!(cli.runs.len(), lesson_rows.len(), "{at}");
+                for (mut l, k) in lesson_rows.into_iter().zip(&cli.runs) {
+                    assert_eq!(l.controller, None);
+                    l.controller.clone_from(&k.controller);
+                    assert_eq!(&l, k, "{at}");
+                }
+                // and the command line itself prints those numbers (JSON round trip)
+                let mut args: Vec<String> = vec!["compare".into(), c.model.id.clone()];
+                for (n, v) in &c.set {
+                    args.extend(["--set".into(), format!("{n}={v}")]);
+                }
+                for r in &c.simulation.roads {
+                    args.extend(["--road".into(), r.text.clone()]);
+                }
+                for k in &c.controllers {
+                    args.extend(["--controller".into(), k.text.clone()]);
+                }
+                args.extend([
+                    "--method".into(),
+                    spec.method.name().into(),
+                    "--dt".into(),
+                    format!("{}", spec.dt),
+                    "--t-end".into(),
+                    format!("{}", spec.t_end),
+                    "--json".into(),
+                ]);
+                let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+                let (code, out, err) = run_cli(&refs);
+                assert_eq!(code, 0, "{at}: {err}");
+                let v: serde_json::Value = serde_json::from_str(&out).expect("json");
+                let printed = v["runs"].as_array().expect("runs");
+                assert_eq!(printed.len(), cli.runs.len(), "{at}");
+                for (p, k) in printed.iter().zip(&cli.runs) {
+                    assert_eq!(p["label"], serde_json::json!(k.label), "{at}");
+                    let want = serde_json::to_value(k).expect("serialises");
+                    for (key, w) in want.as_object().expect("an object") {
+                        match (w.as_f64(), p[key].as_f64()) {
+                            (Some(a), Some(b)) => assert!(
+                                (a - b).abs() <= 1e-15 * a.abs().max(b.abs()),
+                                "{at}: {} {key}: {a} vs {b}",
+                                k.label
+                            ),
+                            _ => assert_eq!(&p[key], w, "{at}: {} {key}", k.label),
+                        }
+                    }
+                }
+                seen += 1;
+            }
+        }
+    }
+    // lessons/07-pid.md (bump, two PIDs) and lessons/08-lqr.md (random road, two LQRs, a PID)
+    assert_eq!(seen, 2, "the default pack's compare directives");
 }
