@@ -167,7 +167,8 @@ pub fn check_pack(pack: &Pack) -> Vec<Diagnostic> {
                     DirectiveKind::Chart(c)
                     | DirectiveKind::Modes(c)
                     | DirectiveKind::Compare(c) => {
-                        for (msg, warning) in run_chart(c) {
+                        let table = matches!(d.kind, DirectiveKind::Compare(_));
+                        for (msg, warning) in run_chart(c, table) {
                             out.push(at(&file, d.line, msg, warning));
                         }
                     }
@@ -245,12 +246,16 @@ pub fn check_pack(pack: &Pack) -> Vec<Diagnostic> {
 }
 
 /// Runs a chart's experiments at the default slider values: (message, is_warning) problems.
-fn run_chart(c: &ChartSpec) -> Vec<(String, bool)> {
+/// The problems of a chart's runs at the default slider values; `table` (a `compare`
+/// directive) also measures them as the lab's table does ([`crate::scenario::compare::measure`]).
+fn run_chart(c: &ChartSpec, table: bool) -> Vec<(String, bool)> {
     let mut out = Vec::new();
     let exps = match c.experiments(&c.default_values()) {
         Ok(e) => e,
         Err(e) => return vec![(format!("'{}' cannot be built: {e}", c.title), false)],
     };
+    let passive = exps.first().map(|(_, e)| e.clone());
+    let mut measured: Vec<(String, crate::experiment::Series)> = Vec::new();
     for (label, mut e) in exps {
         match e.run() {
             Err(err) => out.push((
@@ -280,8 +285,11 @@ fn run_chart(c: &ChartSpec) -> Vec<(String, bool)> {
                         false,
                     ));
                 }
-                for w in s.warnings {
+                for w in &s.warnings {
                     out.push((format!("'{}' ({label}): {w}", c.title), true));
+                }
+                if table {
+                    measured.push((label, s));
                 }
             }
             Ok(Outcome::Bode(b)) => {
@@ -304,6 +312,23 @@ fn run_chart(c: &ChartSpec) -> Vec<(String, bool)> {
                     ));
                 }
             }
+        }
+    }
+    // every run gave a time response (else it is reported above): its metrics table
+    if let (true, Some(passive)) = (table && out.iter().all(|(_, w)| *w), passive) {
+        let runs: Vec<crate::scenario::compare::Run<'_>> = measured
+            .iter()
+            .map(|(label, s)| crate::scenario::compare::Run {
+                label,
+                controller: None,
+                series: s,
+            })
+            .collect();
+        if let Err(e) = crate::scenario::compare::measure(&passive, &runs) {
+            out.push((
+                format!("'{}': the metrics table cannot be computed: {e}", c.title),
+                false,
+            ));
         }
     }
     out

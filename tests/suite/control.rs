@@ -1355,3 +1355,68 @@ fn lesson_compare_tables_match_cli_compare_on_the_default_pack() {
     // lessons/07-pid.md (bump, two PIDs) and lessons/08-lqr.md (random road, two LQRs, a PID)
     assert_eq!(seen, 2, "the default pack's compare directives");
 }
+
+/// A `compare` directive whose `outputs` leave out what the metrics read: before, the lesson's
+/// table chose its outputs from what the runs computed ("no output 'body_accel' ... (outputs:
+/// body)", blaming the model) while the command line chose from the model. Now both choose from
+/// the model; the table says which output the run lacks and where to add it, and `check`
+/// reports it at the directive's line (the lab would otherwise show the error only when opened).
+#[test]
+fn compare_directive_without_the_metric_outputs_is_reported() {
+    use suspension_lab::lesson::{check_dir, Block, DirectiveKind, Pack};
+    let dir = std::env::temp_dir().join(format!("control-compare-outputs-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    std::fs::write(
+        dir.join("pack.toml"),
+        "format_version = 1\nid = \"cmp\"\ntitle = \"t\"\nauthor = \"a\"\ndescription = \"d\"\nlessons = [\"01.md\"]\n",
+    )
+    .expect("pack.toml");
+    let lesson = "+++\nid = \"one\"\ntitle = \"One\"\nmodel = \"quarter-car\"\nobjectives = [\"o\"]\nminutes = 1\n+++\n\n# Page\n\nText.\n\n```compare\nroad = [\"step:height=0.05,at=0.5\"]\ncontroller = [\"pid:output=body_velocity,kp=2000\"]\noutputs = [\"body\"]\nt_end = 2\n```\n";
+    std::fs::write(dir.join("01.md"), lesson).expect("lesson");
+    let report = check_dir(&dir);
+    let found = report
+        .diagnostics
+        .iter()
+        .find(|d| d.message.contains("metrics table"));
+    let d = found.unwrap_or_else(|| {
+        panic!(
+            "{:?}",
+            report
+                .diagnostics
+                .iter()
+                .map(|d| d.to_string())
+                .collect::<Vec<_>>()
+        )
+    });
+    assert!(!d.warning && d.line == 13, "{d}");
+    assert!(
+        d.message.contains("has no output 'body_accel'") && d.message.contains("`outputs`"),
+        "{d}"
+    );
+    // the lab's table gives the same message
+    let (pack, _) = Pack::load_with_diagnostics(&dir);
+    let spec = pack.lessons[0].steps[0]
+        .blocks
+        .iter()
+        .find_map(|b| match b {
+            Block::Directive(d) => match &d.kind {
+                DirectiveKind::Compare(c) => Some(c.clone()),
+                _ => None,
+            },
+            _ => None,
+        })
+        .expect("the compare directive loads");
+    let mut live = suspension_lab::tui::live::Live::from_spec_as(&spec, true).expect("live");
+    live.solve_here();
+    let e = live
+        .comparison
+        .clone()
+        .expect("a table")
+        .expect_err("no body_accel");
+    assert!(
+        e.to_string()
+            .contains("run 'passive' has no output 'body_accel'"),
+        "{e}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
