@@ -298,8 +298,9 @@ pub fn format_eigenvalues(eigs: &[Complex<f64>]) -> String {
 }
 
 /// The stability margin of [`check_stable`]: a loop is stable when every eigenvalue has
-/// `Re λ < −STABILITY_MARGIN·(1 + max|λ|)` (closer to the axis than that, round-off in a
-/// spectrum of that size cannot tell a damped mode from an undamped one).
+/// `Re λ < −STABILITY_MARGIN·(1 + max|λ|)`. Relative, because a repeated eigenvalue (a Jordan
+/// block of 2) is computed only to about √ε·max|λ| ≈ 1.5e-8·max|λ|: an undamped double mode
+/// must not pass for a damped one.
 pub const STABILITY_MARGIN: f64 = 1e-9;
 
 /// Checks that every eigenvalue has `Re λ < −m`, `m = STABILITY_MARGIN·(1 + max|λ|)`; otherwise
@@ -315,11 +316,15 @@ pub fn check_stable(eigs: &[Complex<f64>], what: &str) -> Result<(), ControlErro
     let rule = if bad.iter().all(|l| l.re >= 0.0) {
         "Re >= 0".to_string()
     } else {
+        let max = if max_norm >= 1e4 {
+            format!("{max_norm:.3e}")
+        } else {
+            crate::fmt_sig(max_norm, 4)
+        };
         format!(
-            "Re λ ≥ −{} (the margin {}·(1 + max|λ|), max|λ| = {}: closer to the imaginary axis than that, round-off cannot tell damped from undamped)",
+            "Re λ ≥ −{} = −{}·(1 + max|λ|), max|λ| = {max} (the stability margin: every mode must decay faster than that)",
             crate::fmt_sig(margin, 3),
             crate::fmt_sig(STABILITY_MARGIN, 1),
-            crate::fmt_sig(max_norm, 4)
         )
     };
     Err(ControlError::Unstable(format!(

@@ -1134,9 +1134,9 @@ fn lqr_weight_on_an_uncontrollable_mode_warns() {
 
 // ------------------------------------------------------- messages that match their numbers
 
-/// kp = ki = kd = 1e9 on body_velocity: the derivative filter puts max|λ| near kd/(tf·m) ~ 1e10,
-/// so the margin 1e-9·(1 + max|λ|) is about 10 and eigenvalues such as −0.5 ± 0.866j break it
-/// without having Re ≥ 0: the message says the margin, never "Re >= 0".
+/// kp = ki = kd = 1e9 on body_velocity: the derivative filter makes max|λ| ≈ 3.5e9, so the
+/// margin 1e-9·(1 + max|λ|) is ≈ 3.5 and eigenvalues such as −0.5 ± 0.866j break it without
+/// having Re ≥ 0: the message says the margin (and the rule it broke), never "Re >= 0".
 #[test]
 fn huge_pid_gains_message_states_the_margin() {
     let (code, _, err) = run_cli(&[
@@ -1152,7 +1152,7 @@ fn huge_pid_gains_message_states_the_margin() {
     assert!(err.contains("-0.5 ± 0.86"), "{err}");
     assert!(!err.contains("Re >= 0"), "{err}");
     assert!(
-        err.contains("Re λ ≥ −") && err.contains("the margin 1e-9·(1 + max|λ|)"),
+        err.contains("Re λ ≥ −") && err.contains("= −1e-9·(1 + max|λ|)"),
         "{err}"
     );
     let listed = listed_eigenvalues(&err);
