@@ -1420,3 +1420,63 @@ fn compare_directive_without_the_metric_outputs_is_reported() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A run that diverges (Euler at dt = 10 ms, five times its 2 ms limit on the quarter car): the
+/// command line refused it, while the lesson's table measured it (inf/NaN in the table). Now
+/// both refuse it with the same error, naming the run.
+#[test]
+fn diverged_run_is_an_error_in_the_lesson_table_as_on_the_command_line() {
+    use suspension_lab::lesson::{Block, DirectiveKind, Pack};
+    let dir = std::env::temp_dir().join(format!("control-compare-diverge-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    std::fs::write(
+        dir.join("pack.toml"),
+        "format_version = 1\nid = \"div\"\ntitle = \"t\"\nauthor = \"a\"\ndescription = \"d\"\nlessons = [\"01.md\"]\n",
+    )
+    .expect("pack.toml");
+    let lesson = "+++\nid = \"one\"\ntitle = \"One\"\nmodel = \"quarter-car\"\nobjectives = [\"o\"]\nminutes = 1\n+++\n\n# Page\n\nText.\n\n```compare\nroad = [\"step:height=0.05,at=0.5\"]\ncontroller = [\"pid:output=body_velocity,kp=2000\"]\nmethod = \"euler\"\ndt = 0.01\nt_end = 5\n```\n";
+    std::fs::write(dir.join("01.md"), lesson).expect("lesson");
+    let (pack, _) = Pack::load_with_diagnostics(&dir);
+    let _ = std::fs::remove_dir_all(&dir);
+    let spec = pack.lessons[0].steps[0]
+        .blocks
+        .iter()
+        .find_map(|b| match b {
+            Block::Directive(d) => match &d.kind {
+                DirectiveKind::Compare(c) => Some(c.clone()),
+                _ => None,
+            },
+            _ => None,
+        })
+        .expect("the compare directive loads");
+    let mut live = suspension_lab::tui::live::Live::from_spec_as(&spec, true).expect("live");
+    live.solve_here();
+    let table = live
+        .comparison
+        .clone()
+        .expect("a table")
+        .expect_err("diverges");
+    let (code, _, err) = run_cli(&[
+        "compare",
+        "quarter-car",
+        "--road",
+        "step:height=0.05,at=0.5",
+        "--controller",
+        "pid:output=body_velocity,kp=2000",
+        "--method",
+        "euler",
+        "--dt",
+        "0.01",
+        "--t-end",
+        "5",
+    ]);
+    assert_ne!(code, 0);
+    assert!(
+        table.to_string().contains("euler solution diverged"),
+        "{table}"
+    );
+    assert!(
+        err.contains(&table.to_string()),
+        "CLI: {err}\ntable: {table}"
+    );
+}
