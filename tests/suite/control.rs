@@ -1129,6 +1129,26 @@ fn lqr_weight_on_an_uncontrollable_mode_warns() {
     let v: serde_json::Value = serde_json::from_str(&out).expect("json");
     assert_eq!(v["warnings"], serde_json::json!([]));
     assert!(v["k"][0][0].as_f64().expect("k").abs() > 1.0, "{}", v["k"]);
+    // a simulation with the K = 0 design carries the warning too
+    let (code, out, err) = run_cli(&[
+        "simulate",
+        file,
+        "--road",
+        "step:height=0.01",
+        "--t-end",
+        "1",
+        "--controller",
+        "lqr:weights=pitch_out:1000,r=1e-4",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).expect("json");
+    let warned = v["warnings"]
+        .as_array()
+        .expect("warnings")
+        .iter()
+        .any(|w| w.as_str().is_some_and(|w| w.contains("K = 0")));
+    assert!(warned, "{}", v["warnings"]);
     let _ = std::fs::remove_file(&path);
 }
 
