@@ -30,6 +30,7 @@ use std::cell::RefCell;
 use std::hint::black_box;
 use std::sync::Arc;
 use std::time::Instant;
+use suspension_lab::cancel::Token;
 use suspension_lab::catalog::Catalog;
 use suspension_lab::experiment::{stationary_state, Experiment, Kind, Simulation};
 use suspension_lab::model::Model;
@@ -91,7 +92,8 @@ fn road(c: &mut Criterion) {
         let (_, ss) = exp.system().expect("assembles");
         let sampled = road_set(&exp, text, true);
         let set = sampled.set();
-        let x0 = stationary_state(&ss.a, &ss.b, &set.sinusoids()).expect("stationary state");
+        let x0 = stationary_state(&ss.a, &ss.b, &set.sinusoids(), &Token::never())
+            .expect("stationary state");
         let solve = |input: &dyn Fn(f64, &mut DVector<f64>)| {
             let plant = LinearSystem {
                 a: &ss.a,
@@ -180,8 +182,9 @@ fn road(c: &mut Criterion) {
             })
         });
         if name == "random" {
+            let never = Token::never();
             c.bench_function("road/stationary/random", |b| {
-                b.iter(|| black_box(stationary_state(&ss.a, &ss.b, &set.sinusoids())))
+                b.iter(|| black_box(stationary_state(&ss.a, &ss.b, &set.sinusoids(), &never)))
             });
             c.bench_function("road/tabulate/random", |b| {
                 b.iter(|| black_box(road_set(&exp, text, true)))

@@ -35,6 +35,7 @@ fn parts(c: &mut Criterion) {
     let mech = mechanics::assemble(&model, &params).expect("assembles");
     let ss = lti::StateSpace::from_mechanics(&mech).expect("state space");
     let modal = lti::ModalForm::new(&ss.a).expect("modal form");
+    let never = suspension_lab::cancel::Token::never();
     let road = |t: f64, w: &mut DVector<f64>| {
         let w = w.as_mut_slice();
         w.fill(0.0);
@@ -61,17 +62,25 @@ fn parts(c: &mut Criterion) {
     c.bench_function("parts/exact_step", |b| {
         b.iter(|| {
             black_box(
-                solve::exact_outputs(&sys, Some(&modal), &c0, &d0, &x0, 1e-3, 5.0).expect("solves"),
+                solve::exact_outputs(
+                    solve::Run::new(&sys, &x0, 1e-3, 5.0),
+                    Some(&modal),
+                    &c0,
+                    &d0,
+                )
+                .expect("solves"),
             )
         })
     });
     c.bench_function("parts/bode", |b| {
         b.iter(|| {
-            black_box(analysis::bode_with(&ss, &modal, (0, 0), (0.1, 100.0, 400)).expect("bode"))
+            black_box(
+                analysis::bode_with(&ss, &modal, (0, 0), (0.1, 100.0, 400), &never).expect("bode"),
+            )
         })
     });
     c.bench_function("parts/modes", |b| {
-        b.iter(|| black_box(analysis::modes(&mech, &ss).expect("modes")))
+        b.iter(|| black_box(analysis::modes(&mech, &ss, &never).expect("modes")))
     });
 }
 

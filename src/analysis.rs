@@ -1,6 +1,7 @@
 //! Modal analysis, frequency response and response metrics. Functions return plain data;
 //! tables, charts, JSON and CSV are views of it.
 
+use crate::cancel::Token;
 use crate::lti::{FrequencyEvaluator, LtiError, ModalForm, StateSpace};
 use crate::mechanics::Mechanics;
 use nalgebra::{Complex, DMatrix, DVector};
@@ -106,12 +107,18 @@ pub fn damped_modes_of(eigs: Vec<Complex<f64>>) -> Vec<DampedMode> {
     modes
 }
 
-/// Undamped and damped modes together.
-pub fn modes(mech: &Mechanics, sys: &StateSpace) -> Result<Modes, LtiError> {
+/// Undamped and damped modes together; `cancel` is checked before each of the two
+/// eigenproblems and after the last (cancelled: `Err(LtiError::Cancelled)`).
+pub fn modes(mech: &Mechanics, sys: &StateSpace, cancel: &Token) -> Result<Modes, LtiError> {
+    cancel.check()?;
+    let undamped = undamped_modes(mech)?;
+    cancel.check()?;
+    let damped = damped_modes(sys)?;
+    cancel.check()?;
     Ok(Modes {
         dofs: mech.dofs.clone(),
-        undamped: undamped_modes(mech)?,
-        damped: damped_modes(sys)?,
+        undamped,
+        damped,
     })
 }
 
@@ -168,20 +175,25 @@ pub fn log_grid(f_min: f64, f_max: f64, n: usize) -> Vec<f64> {
 /// `G` is evaluated in modal form, `G(jω) = D + Σ rᵢ/(jω − λᵢ)` (O(n) a frequency), after one
 /// eigendecomposition of A, or by the Hessenberg/LU evaluator when the eigenvector basis is
 /// ill-conditioned (see [`FrequencyEvaluator`]).
+///
+/// `cancel` is checked before each eigenvector, every [`BODE_CANCEL_INTERVAL`] frequencies and
+/// before each peak's refinement: cancelled, `Err(LtiError::Cancelled)`.
 pub fn bode(
     sys: &StateSpace,
     input: usize,
     output: usize,
-    f_min: f64,
-    f_max: f64,
-    points: usize,
+    (f_min, f_max, points): (f64, f64, usize),
+    cancel: &Token,
 ) -> Result<FrequencyResponse, LtiError> {
     if !sys.is_finite() {
         return Err(LtiError::NotFinite);
     }
-    let modal = ModalForm::new(&sys.a)?;
-    bode_with(sys, &modal, (input, output), (f_min, f_max, points))
+    let modal = ModalForm::new_cancellable(&sys.a, cancel)?;
+    bode_with(sys, &modal, (input, output), (f_min, f_max, points), cancel)
 }
+
+/// [`bode`] checks its token once every this many frequencies.
+pub const BODE_CANCEL_INTERVAL: usize = 16;
 
 /// [`bode`] from `(input, output)` on the grid `(f_min, f_max, points)`, with the modal form of
 /// `sys.a` already computed (one eigendecomposition per slider move, shared with the time
@@ -191,6 +203,7 @@ pub fn bode_with(
     modal: &ModalForm,
     (input, output): (usize, usize),
     (f_min, f_max, points): (f64, f64, usize),
+    cancel: &Token,
 ) -> Result<FrequencyResponse, LtiError> {
     if !sys.is_finite() {
         return Err(LtiError::NotFinite);
@@ -200,7 +213,10 @@ pub fn bode_with(
     let mut magnitude_db = Vec::with_capacity(f_hz.len());
     let mut phase_deg = Vec::with_capacity(f_hz.len());
     let mut prev: Option<f64> = None;
-    for &f in &f_hz {
+    for (i, &f) in f_hz.iter().enumerate() {
+        if i.is_multiple_of(BODE_CANCEL_INTERVAL) {
+            cancel.check()?;
+        }
         let g = ev.eval(TAU * f);
         // 20 log10 |G| = 10 log10 |G|² (no hypot)
         magnitude_db.push(10.0 * g.norm_sqr().log10());
@@ -229,6 +245,7 @@ pub fn bode_with(
         // a local maximum next to an undamped pole is that pole's (unbounded) peak
         let (lo, hi) = (f_hz[i - 1], f_hz[i + 1]);
         if b > a && b >= c && b.is_finite() && !poles.iter().any(|&f| f >= lo && f <= hi) {
+            cancel.check()?;
             peaks.push(refine_peak(&mut ev, lo, hi));
         }
     }

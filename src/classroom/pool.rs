@@ -6,7 +6,6 @@
 //! cannot starve the others).
 
 use std::collections::{HashMap, VecDeque};
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{self, Sender};
 use std::sync::{Arc, Condvar, Mutex, PoisonError};
 
@@ -22,7 +21,7 @@ struct Waiting {
 struct Queue {
     waiting: VecDeque<Waiting>,
     /// session → (panel, cancel flag) of its job being solved.
-    running: HashMap<u64, (u64, Arc<AtomicBool>)>,
+    running: HashMap<u64, (u64, crate::cancel::Token)>,
     stop: bool,
 }
 
@@ -78,7 +77,7 @@ impl Pool {
         let mut q = lock(&self.shared);
         q.waiting.retain(|w| w.session != session);
         if let Some((_, cancel)) = q.running.get(&session) {
-            cancel.store(true, Ordering::SeqCst);
+            cancel.cancel();
         }
     }
 }
@@ -89,7 +88,7 @@ impl Drop for Pool {
         q.stop = true;
         q.waiting.clear();
         for (_, cancel) in q.running.values() {
-            cancel.store(true, Ordering::SeqCst);
+            cancel.cancel();
         }
         self.shared.1.notify_all();
     }
@@ -108,7 +107,7 @@ fn submit(shared: &Shared, session: u64, job: Job, reply: Sender<Done>) {
         .retain(|w| !(w.session == session && w.job.panel == job.panel));
     if let Some((panel, cancel)) = q.running.get(&session) {
         if *panel == job.panel {
-            cancel.store(true, Ordering::SeqCst);
+            cancel.cancel();
         }
     }
     q.waiting.push_back(Waiting {
@@ -141,9 +140,8 @@ fn work(shared: &Shared) {
             let Some(w) = q.waiting.remove(next) else {
                 continue;
             };
-            let cancel = Arc::new(AtomicBool::new(false));
-            q.running
-                .insert(w.session, (w.job.panel, Arc::clone(&cancel)));
+            let cancel = crate::cancel::Token::new();
+            q.running.insert(w.session, (w.job.panel, cancel.clone()));
             (w, cancel)
         };
         let Waiting {
@@ -153,9 +151,8 @@ fn work(shared: &Shared) {
         } = w;
         let (panel, generation) = (job.panel, job.generation);
         let (keep_ghost, clamp_page) = (job.keep_ghost, job.clamp_page);
-        let flag = Arc::clone(&cancel);
         let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            crate::solve::with_cancel(flag, || runner.run(job))
+            runner.run_cancellable(job, &cancel)
         }));
         let done = run.unwrap_or_else(|_| {
             // a panic may leave a cache slot half-updated: start the cache afresh
@@ -175,7 +172,7 @@ fn work(shared: &Shared) {
             // the session's next job may be waiting for this one
             wake.notify_all();
         }
-        if !cancel.load(Ordering::SeqCst) {
+        if !cancel.is_cancelled() {
             // Err: the session ended; nobody waits for the result
             let _ = reply.send(done);
         }

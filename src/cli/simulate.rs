@@ -22,7 +22,7 @@ pub(super) fn run(
         return fail("internal: simulate");
     };
     for wn in &s.warnings {
-        let _ = writeln!(err, "warning: {}", report::sanitize(wn));
+        let _ = writeln!(err, "warning: {}", report::sanitize(&wn.to_string()));
     }
     if common.json {
         write_json(out, &model.id, &s)?;
@@ -105,8 +105,8 @@ fn write_json(
         series: BTreeMap<&'a str, &'a [f64]>,
         t: &'a [f64],
         units: BTreeMap<&'a str, &'a str>,
-        #[serde(skip_serializing_if = "<[String]>::is_empty")]
-        warnings: &'a [String],
+        #[serde(skip_serializing_if = "<[crate::experiment::Warning]>::is_empty")]
+        warnings: &'a [crate::experiment::Warning],
     }
     // metrics as in the table: null settling_time unless settling == "settled"
     let metrics: Map<String, Value> = metrics_of(s)

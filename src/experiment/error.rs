@@ -11,12 +11,13 @@ pub enum ExperimentError {
     /// The model cannot be assembled at these parameters.
     #[error(transparent)]
     Mechanics(#[from] crate::mechanics::MechanicsError),
-    /// The state space cannot be built or analysed.
+    /// The state space cannot be built or analysed (never `LtiError::Cancelled`: a cancel
+    /// becomes [`ExperimentError::Cancelled`]).
     #[error(transparent)]
-    Lti(#[from] crate::lti::LtiError),
-    /// The time integration failed.
+    Lti(crate::lti::LtiError),
+    /// The time integration failed (never `SolveError::Cancelled`, as above).
     #[error(transparent)]
-    Solve(#[from] solve::SolveError),
+    Solve(solve::SolveError),
     /// What was asked for is not valid (a name, a number, a road, a controller).
     #[error(transparent)]
     Input(#[from] InputError),
@@ -34,6 +35,26 @@ pub enum ExperimentError {
     /// failure of the input; front ends drop the run without a message.
     #[error(transparent)]
     Cancelled(#[from] crate::cancel::Cancelled),
+}
+
+/// A cancelled solve is [`ExperimentError::Cancelled`]: the one cancelled outcome.
+impl From<solve::SolveError> for ExperimentError {
+    fn from(e: solve::SolveError) -> Self {
+        match e {
+            solve::SolveError::Cancelled(c) => ExperimentError::Cancelled(c),
+            other => ExperimentError::Solve(other),
+        }
+    }
+}
+
+/// A cancelled modal form, Bode plot or modes are [`ExperimentError::Cancelled`].
+impl From<crate::lti::LtiError> for ExperimentError {
+    fn from(e: crate::lti::LtiError) -> Self {
+        match e {
+            crate::lti::LtiError::Cancelled(c) => ExperimentError::Cancelled(c),
+            other => ExperimentError::Lti(other),
+        }
+    }
 }
 
 impl ExperimentError {

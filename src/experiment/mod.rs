@@ -3,6 +3,7 @@
 //! A slider changes one parameter and re-runs one experiment; nothing else.
 
 use crate::analysis::{self, FrequencyResponse, Modes};
+use crate::cancel::Token;
 use crate::control::{self, ControllerSpec};
 use crate::lti::StateSpace;
 use crate::mechanics::{self, Mechanics};
@@ -14,9 +15,11 @@ use std::sync::Arc;
 
 mod error;
 mod rerun;
+mod warning;
 
 pub use error::{ExperimentError, InputError, NumericsError, UnstableCause};
 pub use rerun::slider_rerun;
+pub use warning::Warning;
 
 /// What an experiment computes.
 #[derive(Debug, Clone)]
@@ -93,8 +96,9 @@ pub struct Series {
     pub forces: Vec<(String, Vec<f64>)>,
     /// Where the solution diverged, s.
     pub diverged_at: Option<f64>,
-    /// Things the student should know (e.g. "dt is above Euler's stability limit").
-    pub warnings: Vec<String>,
+    /// Things the student should know (e.g. "dt is above Euler's stability limit"), in the
+    /// order they arose; front ends render them by `Display`.
+    pub warnings: Vec<Warning>,
     /// Largest stable step of the method for this model, s (fixed-step methods).
     pub stability_limit: Option<f64>,
     /// The steady-state value of each output for the final road input (DC gain).
@@ -179,39 +183,65 @@ impl Experiment {
 
     /// Runs the experiment; nobody can cancel it.
     pub fn run(&mut self) -> Result<Outcome, ExperimentError> {
-        self.run_cancellable(&crate::cancel::Token::never())
+        self.run_cancellable(&Token::never())
     }
 
-    /// Runs the experiment until `token` is cancelled: then `Err(ExperimentError::Cancelled)`.
-    pub fn run_cancellable(
-        &mut self,
-        token: &crate::cancel::Token,
-    ) -> Result<Outcome, ExperimentError> {
-        let result = match token.flag() {
-            Some(flag) => crate::solve::with_cancel(flag, || self.run_uncancelled()),
-            None => self.run_uncancelled(),
-        };
+    /// Runs the experiment with `token` checked throughout (every 64 samples of a time
+    /// response, every 16 frequencies of a Bode plot, each eigenvector of a modal form, each
+    /// group of 16 sinusoids of a random road's stationary state): once it is cancelled, the
+    /// run stops there with `Err(ExperimentError::Cancelled)`, never a divergence.
+    pub fn run_cancellable(&mut self, token: &Token) -> Result<Outcome, ExperimentError> {
         token.check()?;
-        result
-    }
-
-    fn run_uncancelled(&mut self) -> Result<Outcome, ExperimentError> {
         let (mech, ss) = self.system()?;
         match self.kind.clone() {
-            Kind::Modes => analysis::modes(&mech, &ss)
+            Kind::Modes => analysis::modes(&mech, &ss, token)
                 .map(Outcome::Modes)
                 .map_err(ExperimentError::from),
-            Kind::Bode(b) => run_bode(&ss, &b).map(Outcome::Bode),
-            Kind::Simulate(s) => self.simulate(&mech, &ss, &s).map(Outcome::Series),
+            Kind::Bode(b) => run_bode(&ss, &b, token).map(Outcome::Bode),
+            Kind::Simulate(s) => self.simulate(&mech, &ss, &s, token).map(Outcome::Series),
         }
     }
 
+    /// A time response in three steps: [`Experiment::plan`] resolves what to solve,
+    /// [`solve_plan`] integrates it, [`report`] turns the solution into the [`Series`].
     fn simulate(
         &mut self,
         mech: &Mechanics,
         ss: &StateSpace,
         s: &Simulation,
+        cancel: &Token,
     ) -> Result<Series, ExperimentError> {
+        let plan = self.plan(ss, mech, s)?;
+        let cache = self
+            .road_cache
+            .as_ref()
+            .ok_or(NumericsError::Internal("the road cache is filled by plan"))?;
+        // one reader for the whole run: rk45 asks twice for each step's end (issue 11)
+        let reader = cache.road.reader();
+        let input = |t: f64, w: &mut DVector<f64>| reader.fill(t, w);
+        // the stretches over which every road input holds its value (the modal exact solver
+        // advances them without reading the road)
+        let until = |t: f64| cache.road.set().constant_until(t);
+        let set = cache.road.set();
+        let road = RoadInputs {
+            input: &input,
+            until: &until,
+            sines: set.sinusoids(),
+            jumps: set.jumps(),
+            breaks: set.breakpoints(),
+        };
+        let solution = solve_plan(&plan, &road, mech, ss, s, cancel)?;
+        Ok(report(&plan, solution, &road, s, &self.model.id))
+    }
+
+    /// The plan step: the outputs asked for (all the model's when none), the sample count
+    /// (checked), the sampled road (cached across slider moves) and the initial state.
+    fn plan(
+        &mut self,
+        ss: &StateSpace,
+        mech: &Mechanics,
+        s: &Simulation,
+    ) -> Result<Plan, ExperimentError> {
         let out_names: Vec<String> = if s.outputs.is_empty() {
             ss.outputs.clone()
         } else {
@@ -233,51 +263,12 @@ impl Experiment {
         }
         // checked: a count from user numbers never overflows (issue 10)
         let count = solve::sample_count(s.dt, s.t_end).map_err(InputError::Samples)?;
-        // road samples (cached across slider moves)
-        let key = (
-            mech.road_x.clone(),
-            mech.road_y.clone(),
-            s.dt.to_bits(),
-            s.t_end.to_bits(),
-            s.roads.iter().map(|r| r.text.clone()).collect::<Vec<_>>(),
-        );
-        let fresh = match &self.road_cache {
-            Some(c) => c.key != key,
-            None => true,
-        };
-        if fresh {
-            let mut set = RoadSet::new(
-                &s.roads,
-                &ss.inputs[..ss.n_road],
-                &mech.road_x,
-                &mech.road_y,
-            )
-            .map_err(InputError::Road)?;
-            // random roads: one table per track over the run (issue 11), with a step of margin
-            // (kept from the previous set when only the wheel positions changed)
-            set.tabulate(
-                -s.dt,
-                s.t_end + s.dt,
-                self.road_cache.as_ref().map(|c| c.road.set()),
-            );
-            self.road_cache = Some(RoadCache {
-                key,
-                road: SampledRoad::new(set, ss.n_road, s.dt, count),
-            });
-        }
-        let cache = self
-            .road_cache
-            .as_ref()
-            .ok_or(NumericsError::Internal("the road cache is filled above"))?;
-        // one reader per solve: rk45 asks twice for each step's end (issue 11)
-        let reader = cache.road.reader();
-        let road = |t: f64, w: &mut DVector<f64>| reader.fill(t, w);
-        // the stretches over which every road input holds its value (the modal exact solver
-        // advances them without reading the road)
-        let until = |t: f64| cache.road.set().constant_until(t);
-        // initial state
-        let n = ss.n_states();
-        let mut x0 = DVector::zeros(n);
+        self.sample_road(ss, mech, s, count)?;
+        // The initial state is the state just before t = 0 (x is continuous across a road
+        // step, so a step at t = 0 is a step from this state, as MATLAB's step(G)). The
+        // initial conditions given are x(0⁻); the solve step adds a random road's stationary
+        // state.
+        let mut x0 = DVector::zeros(ss.n_states());
         for (name, v) in &s.initial {
             let i =
                 ss.states.iter().position(|st| st == name).ok_or_else(|| {
@@ -291,219 +282,352 @@ impl Experiment {
             }
             x0[i] = *v;
         }
-        // The initial state is the state just before t = 0 (x is continuous across a road
-        // step, so a step at t = 0 is a step from this state, as MATLAB's step(G)). The
-        // initial conditions given are x(0⁻); a random road adds its stationary state.
-        let sines = cache.road.set().sinusoids();
-        // the adaptive solver also ends a step where a bump, sine or chirp starts or ends
-        // (`Profile::breakpoints`); the others split at the jumps only
-        let jumps = cache.road.set().jumps();
-        let breaks = cache.road.set().breakpoints();
-        let stops = |m: Method| {
-            if m == Method::Rk45 {
-                breaks.clone()
-            } else {
-                jumps.clone()
-            }
+        Ok(Plan { sel, x0 })
+    }
+
+    /// Fills the road cache for this run unless it already holds this road at these wheel
+    /// positions, `dt` and `t_end`.
+    fn sample_road(
+        &mut self,
+        ss: &StateSpace,
+        mech: &Mechanics,
+        s: &Simulation,
+        count: usize,
+    ) -> Result<(), ExperimentError> {
+        let key = (
+            mech.road_x.clone(),
+            mech.road_y.clone(),
+            s.dt.to_bits(),
+            s.t_end.to_bits(),
+            s.roads.iter().map(|r| r.text.clone()).collect::<Vec<_>>(),
+        );
+        if self.road_cache.as_ref().is_some_and(|c| c.key == key) {
+            return Ok(());
+        }
+        let mut set = RoadSet::new(
+            &s.roads,
+            &ss.inputs[..ss.n_road],
+            &mech.road_x,
+            &mech.road_y,
+        )
+        .map_err(InputError::Road)?;
+        // random roads: one table per track over the run (issue 11), with a step of margin
+        // (kept from the previous set when only the wheel positions changed)
+        set.tabulate(
+            -s.dt,
+            s.t_end + s.dt,
+            self.road_cache.as_ref().map(|c| c.road.set()),
+        );
+        self.road_cache = Some(RoadCache {
+            key,
+            road: SampledRoad::new(set, ss.n_road, s.dt, count),
+        });
+        Ok(())
+    }
+}
+
+/// What a simulation solves, resolved from its [`Simulation`] before any integration.
+struct Plan {
+    /// The state space with the outputs asked for only.
+    sel: StateSpace,
+    /// The initial state `x(0⁻)` as given (a random road's stationary state not yet added).
+    x0: DVector<f64>,
+}
+
+/// The road of one simulation as the solvers see it.
+struct RoadInputs<'a> {
+    /// `w(t)`, roads first (the actuator entries stay 0).
+    input: &'a dyn Fn(f64, &mut DVector<f64>),
+    /// The end of the stretch from `t` over which every road input holds its value.
+    until: &'a dyn Fn(f64) -> f64,
+    /// A random road's sinusoids `(ω, ŵ per road input)`: its stationary state.
+    sines: Vec<(f64, Vec<Complex<f64>>)>,
+    /// The times at which an input jumps.
+    jumps: Vec<f64>,
+    /// The jumps and where a bump, sine or chirp starts or ends.
+    breaks: Vec<f64>,
+}
+
+impl RoadInputs<'_> {
+    /// The times a `method` solve must split at: rk45 also ends a step where a bump, sine or
+    /// chirp starts or ends (`Profile::breakpoints`); the others split at the jumps only.
+    fn stops(&self, method: Method) -> Vec<f64> {
+        if method == Method::Rk45 {
+            self.breaks.clone()
+        } else {
+            self.jumps.clone()
+        }
+    }
+}
+
+/// A plan integrated: the samples, the forces of a controlled run, the matrix whose
+/// eigenvalues set the fixed-step stability limit, the method that produced the samples, and
+/// what the loop had to say.
+struct Solution {
+    solved: Solved,
+    forces: Vec<(String, Vec<f64>)>,
+    a_eff: DMatrix<f64>,
+    method_used: Method,
+    warnings: Vec<Warning>,
+}
+
+/// The solve step: the open loop or the controlled loop (see [`solve_open`],
+/// [`solve_closed`]).
+fn solve_plan(
+    plan: &Plan,
+    road: &RoadInputs,
+    mech: &Mechanics,
+    ss: &StateSpace,
+    s: &Simulation,
+    cancel: &Token,
+) -> Result<Solution, ExperimentError> {
+    match &s.controller {
+        None => solve_open(plan, road, ss, s, cancel),
+        Some(c) => solve_closed(plan, road, mech, ss, s, c, cancel),
+    }
+}
+
+/// The plant alone: the exact method solves the selected outputs in modal form when the basis
+/// is trusted (issue 11; the same samples as the exact solver's `C X + D W`), the others the
+/// states. A random road adds its stationary state to `x(0⁻)`.
+fn solve_open(
+    plan: &Plan,
+    road: &RoadInputs,
+    ss: &StateSpace,
+    s: &Simulation,
+    cancel: &Token,
+) -> Result<Solution, ExperimentError> {
+    let plant = LinearSystem {
+        a: &ss.a,
+        b: &ss.b,
+        input: road.input,
+    };
+    let sys = WithJumps {
+        sys: &plant,
+        jumps: road.stops(s.method),
+    };
+    // the modal form for the exact solver and a random road's stationary state
+    let modal = modal_form(
+        s.method == Method::Exact || !road.sines.is_empty(),
+        &ss.a,
+        cancel,
+    )?;
+    let x0 = &plan.x0 + stationary_state_with(&ss.a, &ss.b, modal.as_ref(), &road.sines, cancel)?;
+    let solved = if s.method == Method::Exact {
+        let held = solve::WithHolds {
+            sys: &sys,
+            until: road.until,
         };
-        let mut warnings = Vec::new();
-        let solver = s.method.solver();
-        let mut method_used = s.method;
-        let (traj, forces, a_eff) = match &s.controller {
+        let run = run_of(&held, &x0, s, cancel);
+        Solved::Outputs(solve::exact_outputs(
+            run,
+            modal.as_ref(),
+            &plan.sel.c,
+            &plan.sel.d,
+        )?)
+    } else {
+        Solved::States(s.method.solver().integrate(run_of(&sys, &x0, s, cancel))?)
+    };
+    Ok(Solution {
+        solved,
+        forces: Vec::new(),
+        a_eff: ss.a.clone(),
+        method_used: s.method,
+        warnings: Vec::new(),
+    })
+}
+
+/// The plant under `c`: the exact method solves the linear loop in modal form (the selected
+/// outputs and the commanded forces, issue 11), kept when no force reaches its limit, else
+/// re-solved with rk45 on the saturated loop (and says so); the other methods solve the
+/// loop's states. A random road adds the stationary state of the loop actually simulated
+/// (controller states too).
+fn solve_closed(
+    plan: &Plan,
+    road: &RoadInputs,
+    mech: &Mechanics,
+    ss: &StateSpace,
+    s: &Simulation,
+    c: &ControllerSpec,
+    cancel: &Token,
+) -> Result<Solution, ExperimentError> {
+    let cl = control::closed_loop(mech, ss, c, road.input).map_err(|e| match e {
+        e @ control::ControlError::Spec(_) => InputError::Controller(e).into(),
+        other => ExperimentError::Unstable {
+            label: None,
+            cause: UnstableCause::Loop(other),
+        },
+    })?;
+    let sys = WithJumps {
+        sys: cl.dynamics(),
+        jumps: road.stops(s.method),
+    };
+    let mut x0 = cl.x0(&plan.x0);
+    let linear = cl.dynamics().linear();
+    let modal = match linear {
+        Some((a, _)) => modal_form(
+            s.method == Method::Exact || !road.sines.is_empty(),
+            a,
+            cancel,
+        )?,
+        None => None,
+    };
+    if let (false, Some((a_cl, b_cl))) = (road.sines.is_empty(), linear) {
+        x0 += stationary_state_with(a_cl, b_cl, modal.as_ref(), &road.sines, cancel)?;
+    }
+    // a solve of the loop's states: the forces from them, then the plant's states
+    let states = |method: Method, sys: &WithJumps| -> Result<_, ExperimentError> {
+        let traj = method.solver().integrate(run_of(sys, &x0, s, cancel))?;
+        let forces = cl.forces(&traj);
+        Ok((Solved::States(cl.plant_trajectory(traj)), forces))
+    };
+    let mut warnings = Vec::new();
+    let (solved, forces, method_used) = if s.method == Method::Exact {
+        let (rows_c, rows_d) = cl.output_rows(&plan.sel.c, &plan.sel.d);
+        let held = solve::WithHolds {
+            sys: &sys,
+            until: road.until,
+        };
+        let run = run_of(&held, &x0, s, cancel);
+        let mut out = solve::exact_outputs(run, modal.as_ref(), &rows_c, &rows_d)?;
+        let cmd = out.y.split_off(plan.sel.c.nrows());
+        match cl.limit_exceeded_in(&out.t, &cmd) {
             None => {
-                let plant = LinearSystem {
-                    a: &ss.a,
-                    b: &ss.b,
-                    input: &road,
-                };
-                let sys = WithJumps {
-                    sys: &plant,
-                    jumps: stops(s.method),
-                };
-                // the modal form for the exact solver and a random road's stationary state
-                let modal = (s.method == Method::Exact || !sines.is_empty())
-                    .then(|| crate::lti::ModalForm::new(&ss.a).ok())
-                    .flatten();
-                let x0 = &x0 + stationary_state_with(&ss.a, &ss.b, modal.as_ref(), &sines)?;
-                if s.method == Method::Exact {
-                    // only the selected outputs, in modal form when the basis is trusted
-                    // (issue 11); the same samples as the exact solver's C X + D W
-                    let held = solve::WithHolds {
-                        sys: &sys,
-                        until: &until,
-                    };
-                    let out = solve::exact_outputs(
-                        &held,
-                        modal.as_ref(),
-                        &sel.c,
-                        &sel.d,
-                        &x0,
-                        s.dt,
-                        s.t_end,
-                    )
-                    .map_err(ExperimentError::from)?;
-                    (Solved::Outputs(out), Vec::new(), ss.a.clone())
-                } else {
-                    let traj = solver
-                        .solve(&sys, &x0, s.dt, s.t_end)
-                        .map_err(ExperimentError::from)?;
-                    (Solved::States(traj), Vec::new(), ss.a.clone())
-                }
+                let forces = cl.actuator_names.iter().cloned().zip(cmd).collect();
+                (Solved::Outputs(out), forces, Method::Exact)
             }
-            Some(c) => {
-                let cl = control::closed_loop(mech, ss, c, &road).map_err(|e| match e {
-                    e @ control::ControlError::Spec(_) => InputError::Controller(e).into(),
-                    other => ExperimentError::Unstable {
-                        label: None,
-                        cause: UnstableCause::Loop(other),
-                    },
-                })?;
+            Some(msg) => {
+                // the exact solver is linear: re-solve the saturated loop with rk45
+                warnings.push(Warning::ForceLimit(msg));
                 let sys = WithJumps {
                     sys: cl.dynamics(),
-                    jumps: stops(s.method),
+                    jumps: road.stops(Method::Rk45),
                 };
-                // the stationary state of the loop actually simulated (controller states too)
-                let mut x0 = cl.x0(&x0);
-                let modal = (s.method == Method::Exact || !sines.is_empty())
-                    .then(|| {
-                        cl.dynamics()
-                            .linear()
-                            .and_then(|(a, _)| crate::lti::ModalForm::new(a).ok())
-                    })
-                    .flatten();
-                if let (false, Some((a_cl, b_cl))) = (sines.is_empty(), cl.dynamics().linear()) {
-                    x0 += stationary_state_with(a_cl, b_cl, modal.as_ref(), &sines)?;
-                }
-                if s.method == Method::Exact {
-                    // the linear loop in modal form, the selected outputs and the commanded
-                    // forces only (issue 11); kept when no force reaches its limit
-                    let (rows_c, rows_d) = cl.output_rows(&sel.c, &sel.d);
-                    let held = solve::WithHolds {
-                        sys: &sys,
-                        until: &until,
-                    };
-                    let mut out = solve::exact_outputs(
-                        &held,
-                        modal.as_ref(),
-                        &rows_c,
-                        &rows_d,
-                        &x0,
-                        s.dt,
-                        s.t_end,
-                    )
-                    .map_err(ExperimentError::from)?;
-                    let cmd = out.y.split_off(sel.c.nrows());
-                    match cl.limit_exceeded_in(&out.t, &cmd) {
-                        None => {
-                            warnings.extend(cl.warnings.clone());
-                            let forces = cl.actuator_names.iter().cloned().zip(cmd).collect();
-                            (Solved::Outputs(out), forces, cl.a_closed.clone())
-                        }
-                        Some(msg) => {
-                            // the exact solver is linear: re-solve the saturated loop with
-                            // rk45 (and say so)
-                            warnings.push(msg);
-                            method_used = Method::Rk45;
-                            let sys = WithJumps {
-                                sys: cl.dynamics(),
-                                jumps: stops(method_used),
-                            };
-                            let traj = method_used
-                                .solver()
-                                .solve(&sys, &x0, s.dt, s.t_end)
-                                .map_err(ExperimentError::from)?;
-                            let forces = cl.forces(&traj);
-                            warnings.extend(cl.warnings.clone());
-                            let traj = cl.plant_trajectory(traj);
-                            (Solved::States(traj), forces, cl.a_closed.clone())
-                        }
-                    }
-                } else {
-                    let traj = solver
-                        .solve(&sys, &x0, s.dt, s.t_end)
-                        .map_err(ExperimentError::from)?;
-                    let forces = cl.forces(&traj);
-                    let traj = cl.plant_trajectory(traj);
-                    warnings.extend(cl.warnings.clone());
-                    (Solved::States(traj), forces, cl.a_closed.clone())
-                }
-            }
-        };
-        // the stability limit matters for the fixed-step methods only (an eigenvalue solve
-        // is not free on a slider move)
-        let eigs = match s.method {
-            Method::Euler | Method::Rk4 => crate::lti::eigenvalues(&a_eff).unwrap_or_default(),
-            _ => Vec::new(),
-        };
-        let stability_limit = solve::stability_limit(s.method, &eigs);
-        // Euler's |1 + hλ| > 1 for every h > 0 when Re λ = 0
-        if s.method == Method::Euler {
-            if let Some(l) = eigs.iter().find(|l| analysis::is_undamped(**l)) {
-                warnings.push(format!(
-                    "no time step is stable for an undamped mode (λ = ±{}j 1/s, {} Hz): Euler multiplies its amplitude by √(1 + h²ω²) > 1 at every step, so any motion of it grows without bound",
-                    crate::fmt_sig(l.im.abs(), 4),
-                    crate::fmt_sig(l.im.abs() / std::f64::consts::TAU, 4)
-                ));
+                let (solved, forces) = states(Method::Rk45, &sys)?;
+                (solved, forces, Method::Rk45)
             }
         }
-        if let Some(lim) = stability_limit {
-            if s.dt > lim {
-                warnings.push(format!(
-                    "dt = {} s is above the {} stability limit {} s: the numerical solution grows without bound",
-                    crate::fmt_num(s.dt),
-                    s.method.name(),
-                    crate::fmt_sig(lim, 3)
-                ));
-            }
+    } else {
+        let (solved, forces) = states(s.method, &sys)?;
+        (solved, forces, s.method)
+    };
+    warnings.extend(cl.warnings.iter().cloned().map(Warning::Controller));
+    Ok(Solution {
+        solved,
+        forces,
+        a_eff: cl.a_closed.clone(),
+        method_used,
+        warnings,
+    })
+}
+
+/// The solve of `sys` from `x0` over the simulation's samples, stopped by `cancel`.
+fn run_of<'a>(
+    sys: &'a dyn solve::Dynamics,
+    x0: &'a DVector<f64>,
+    s: &Simulation,
+    cancel: &'a Token,
+) -> solve::Run<'a> {
+    solve::Run::new(sys, x0, s.dt, s.t_end).cancelled_by(cancel)
+}
+
+/// The modal form of `a` when `wanted` (and computable: else `None`, and the callers use the
+/// matrix-exponential and LU paths); only a cancel is an error.
+fn modal_form(
+    wanted: bool,
+    a: &DMatrix<f64>,
+    cancel: &Token,
+) -> Result<Option<crate::lti::ModalForm>, ExperimentError> {
+    if !wanted {
+        return Ok(None);
+    }
+    match crate::lti::ModalForm::new_cancellable(a, cancel) {
+        Ok(m) => Ok(Some(m)),
+        Err(crate::lti::LtiError::Cancelled(c)) => Err(c.into()),
+        Err(_) => Ok(None),
+    }
+}
+
+/// The report step: the stability warnings of the fixed-step methods, the divergence, the
+/// outputs `Y = C X + D W` (or the modal solver's own) and each output's final value (the DC
+/// gain times the road at `t_end`).
+fn report(
+    plan: &Plan,
+    solution: Solution,
+    road: &RoadInputs,
+    s: &Simulation,
+    model: &str,
+) -> Series {
+    let Solution {
+        solved,
+        forces,
+        a_eff,
+        method_used,
+        mut warnings,
+    } = solution;
+    let sel = &plan.sel;
+    // the stability limit matters for the fixed-step methods only (an eigenvalue solve is
+    // not free on a slider move)
+    let eigs = match s.method {
+        Method::Euler | Method::Rk4 => crate::lti::eigenvalues(&a_eff).unwrap_or_default(),
+        _ => Vec::new(),
+    };
+    let stability_limit = solve::stability_limit(s.method, &eigs);
+    // Euler's |1 + hλ| > 1 for every h > 0 when Re λ = 0
+    if s.method == Method::Euler {
+        if let Some(l) = eigs.iter().find(|l| analysis::is_undamped(**l)) {
+            warnings.push(Warning::EulerUndamped { omega: l.im.abs() });
         }
-        let (t_samples, y_rows, diverged_at) = match traj {
-            Solved::Outputs(o) => (o.t, o.y, o.diverged_at),
-            Solved::States(traj) => {
-                // outputs: Y = C X + D W
-                let y = &sel.c * &traj.x + &sel.d * &traj.w;
-                let rows = (0..y.nrows())
-                    .map(|i| y.row(i).iter().copied().collect())
-                    .collect();
-                (traj.t, rows, traj.diverged_at)
-            }
-        };
-        if let Some(t) = diverged_at {
-            warnings.push(format!(
-                "the {} solution diverged at t = {} s (|x| > {:e}); the samples stop there",
-                s.method.name(),
-                crate::fmt_sig(t, 4),
-                solve::DIVERGENCE_BOUND
-            ));
-        }
-        let dc = analysis::dc_gain(&sel);
-        let w_end = {
-            let mut w = DVector::zeros(ss.inputs.len());
-            road(s.t_end, &mut w);
-            w
-        };
-        let final_values = (0..sel.outputs.len())
-            .map(|i| dc.as_ref().map(|g| (g.row(i) * &w_end)[0]))
-            .collect();
-        let outputs = sel
-            .outputs
-            .iter()
-            .zip(&sel.output_units)
-            .zip(y_rows)
-            .map(|((n, u), y)| (n.clone(), u.clone(), y))
-            .collect();
-        Ok(Series {
-            model: self.model.id.clone(),
+    }
+    if let Some(limit) = stability_limit.filter(|&lim| s.dt > lim) {
+        warnings.push(Warning::AboveStabilityLimit {
             method: s.method,
-            method_used,
-            t: t_samples,
-            outputs,
-            forces,
-            diverged_at,
-            warnings,
-            stability_limit,
-            final_values,
-            event: analysis::InputEvent::of(&s.roads, &s.initial),
-        })
+            dt: s.dt,
+            limit,
+        });
+    }
+    let (t_samples, y_rows, diverged_at) = match solved {
+        Solved::Outputs(o) => (o.t, o.y, o.diverged_at),
+        Solved::States(traj) => {
+            // outputs: Y = C X + D W
+            let y = &sel.c * &traj.x + &sel.d * &traj.w;
+            let rows = (0..y.nrows())
+                .map(|i| y.row(i).iter().copied().collect())
+                .collect();
+            (traj.t, rows, traj.diverged_at)
+        }
+    };
+    if let Some(t) = diverged_at {
+        warnings.push(Warning::Diverged {
+            method: s.method,
+            t,
+        });
+    }
+    let dc = analysis::dc_gain(sel);
+    let mut w_end = DVector::zeros(sel.inputs.len());
+    (road.input)(s.t_end, &mut w_end);
+    let final_values = (0..sel.outputs.len())
+        .map(|i| dc.as_ref().map(|g| (g.row(i) * &w_end)[0]))
+        .collect();
+    let outputs = sel
+        .outputs
+        .iter()
+        .zip(&sel.output_units)
+        .zip(y_rows)
+        .map(|((n, u), y)| (n.clone(), u.clone(), y))
+        .collect();
+    Series {
+        model: model.to_string(),
+        method: s.method,
+        method_used,
+        t: t_samples,
+        outputs,
+        forces,
+        diverged_at,
+        warnings,
+        stability_limit,
+        final_values,
+        event: analysis::InputEvent::of(&s.roads, &s.initial),
     }
 }
 
@@ -514,16 +638,22 @@ enum Solved {
     Outputs(solve::Outputs),
 }
 
+/// The stationary states check their token once every this many sinusoids.
+pub const STATIONARY_CANCEL_INTERVAL: usize = 16;
+
 /// [`stationary_state`] through the modal form of A when it is trusted and A has no undamped
 /// eigenvalue: `x(0) = Re[V Σ_k (jω_k I − Λ)⁻¹ W B ŵ_k]`, O(n·m) a sinusoid after one product
 /// `W B` (a random road has 200 of them; the LU solves cost O(n³) each). Otherwise, or
 /// without `modal`, the LU solves of [`stationary_state`]. The two agree to the modal sums'
 /// round-off (`2e-12·max(κ, 500)`, see [`crate::lti::MODAL_CONDITION_LIMIT`]).
+///
+/// `cancel` is checked every [`STATIONARY_CANCEL_INTERVAL`] sinusoids (in both paths).
 pub fn stationary_state_with(
     a: &DMatrix<f64>,
     b: &DMatrix<f64>,
     modal: Option<&crate::lti::ModalForm>,
     sines: &[(f64, Vec<Complex<f64>>)],
+    cancel: &Token,
 ) -> Result<DVector<f64>, ExperimentError> {
     let n = a.nrows();
     if sines.is_empty() {
@@ -536,11 +666,14 @@ pub fn stationary_state_with(
             && !m.eigenvalues.iter().any(|l| crate::lti::is_undamped(*l))
     });
     let Some(m) = usable else {
-        return stationary_state(a, b, sines);
+        return stationary_state(a, b, sines, cancel);
     };
     let wb = &m.w * b.map(|v| Complex::new(v, 0.0));
     let mut z = vec![Complex::new(0.0, 0.0); n];
-    for (w, amp) in sines {
+    for (k, (w, amp)) in sines.iter().enumerate() {
+        if k.is_multiple_of(STATIONARY_CANCEL_INTERVAL) {
+            cancel.check()?;
+        }
         for (q, zq) in z.iter_mut().enumerate() {
             let u: Complex<f64> = amp
                 .iter()
@@ -564,16 +697,21 @@ pub fn stationary_state_with(
 /// The stationary state at t = 0 of `x' = A x + B w` driven by the sinusoids
 /// `w(t) = Σ Re[ŵ_k e^{jω_k t}]` (road inputs first; missing entries are 0):
 /// `x(0) = Σ Re[(jω_k I − A)⁻¹ B ŵ_k]`, the sum of the steady-state responses (A stable or at
-/// least without eigenvalues at ±jω_k). Zero for no sinusoids.
+/// least without eigenvalues at ±jω_k). Zero for no sinusoids. `cancel` is checked every
+/// [`STATIONARY_CANCEL_INTERVAL`] sinusoids (one O(n³) solve each).
 pub fn stationary_state(
     a: &DMatrix<f64>,
     b: &DMatrix<f64>,
     sines: &[(f64, Vec<Complex<f64>>)],
+    cancel: &Token,
 ) -> Result<DVector<f64>, ExperimentError> {
     let n = a.nrows();
     let mut x = DVector::<f64>::zeros(n);
     let ac = a.map(|v| Complex::new(v, 0.0));
-    for (w, amp) in sines {
+    for (k, (w, amp)) in sines.iter().enumerate() {
+        if k.is_multiple_of(STATIONARY_CANCEL_INTERVAL) {
+            cancel.check()?;
+        }
         let mut bw = DVector::<Complex<f64>>::zeros(n);
         for (j, aj) in amp.iter().enumerate().take(b.ncols()) {
             for i in 0..n {
@@ -600,8 +738,13 @@ pub fn stationary_state(
     }
 }
 
-/// Resolves the input and output of a Bode spec and computes the response.
-pub fn run_bode(ss: &StateSpace, b: &BodeSpec) -> Result<FrequencyResponse, ExperimentError> {
+/// Resolves the input and output of a Bode spec and computes the response (`cancel` as in
+/// [`analysis::bode`]).
+pub fn run_bode(
+    ss: &StateSpace,
+    b: &BodeSpec,
+    cancel: &Token,
+) -> Result<FrequencyResponse, ExperimentError> {
     let input = match &b.from {
         Some(n) => ss
             .input_index(n)
@@ -623,7 +766,8 @@ pub fn run_bode(ss: &StateSpace, b: &BodeSpec) -> Result<FrequencyResponse, Expe
     if !(2..=100_000).contains(&b.points) {
         return Err(InputError::BadPoints(b.points).into());
     }
-    analysis::bode(ss, input, output, b.f_min, b.f_max, b.points).map_err(ExperimentError::from)
+    analysis::bode(ss, input, output, (b.f_min, b.f_max, b.points), cancel)
+        .map_err(ExperimentError::from)
 }
 
 pub use crate::diag::unknown;

@@ -41,18 +41,12 @@ pub fn slider_rerun(model: &Arc<Model>, param: usize, value: f64) -> Result<f64,
     // one eigendecomposition for the time response and the Bode plot
     let modal = crate::lti::ModalForm::new(&ss.a).map_err(ExperimentError::from)?;
     let (c0, d0) = (ss.c.rows(0, 1).into_owned(), ss.d.rows(0, 1).into_owned());
-    let out = solve::exact_outputs(
-        &sys,
-        Some(&modal),
-        &c0,
-        &d0,
-        &DVector::zeros(ss.n_states()),
-        1e-3,
-        5.0,
-    )
-    .map_err(ExperimentError::from)?;
+    let x0 = DVector::zeros(ss.n_states());
+    let run = solve::Run::new(&sys, &x0, 1e-3, 5.0);
+    let out = solve::exact_outputs(run, Some(&modal), &c0, &d0).map_err(ExperimentError::from)?;
     let y_sum: f64 = out.y.iter().flatten().sum();
-    let fr = analysis::bode_with(&ss, &modal, (0, 0), (0.1, 100.0, 400))
+    let never = crate::cancel::Token::never();
+    let fr = analysis::bode_with(&ss, &modal, (0, 0), (0.1, 100.0, 400), &never)
         .map_err(ExperimentError::from)?;
     let modes = analysis::modes_with(&mech, &modal).map_err(ExperimentError::from)?;
     Ok(y_sum + fr.magnitude_db.iter().sum::<f64>() + modes.undamped[0].freq_hz)

@@ -262,7 +262,9 @@ fn run_chart(c: &ChartSpec) -> Vec<(String, bool)> {
                     let why = s
                         .warnings
                         .iter()
-                        .find(|w| w.contains("stability limit"))
+                        .find(|w| {
+                            matches!(w, crate::experiment::Warning::AboveStabilityLimit { .. })
+                        })
                         .map_or(String::new(), |w| format!(" ({w})"));
                     out.push((
                         format!(

@@ -36,6 +36,9 @@ pub enum LtiError {
     NotFinite,
     #[error("the eigenvalue iteration did not converge")]
     NoConvergence,
+    /// The computation's token was cancelled (not a failure: the caller drops the result).
+    #[error(transparent)]
+    Cancelled(#[from] crate::cancel::Cancelled),
 }
 
 impl StateSpace {

@@ -1,6 +1,7 @@
 //! The modal form of A (eigenvectors by inverse iteration) and its trust test.
 
 use super::*;
+use crate::cancel::Token;
 use nalgebra::{Complex, DMatrix};
 
 /// Largest condition number `κ₁(V) = ‖V‖₁‖V⁻¹‖₁` of the eigenvector matrix for which the modal
@@ -14,14 +15,23 @@ pub const MODAL_CONDITION_LIMIT: f64 = 1e4;
 
 /// The modal form of A: `A V = V Λ`, `W = V⁻¹`, so `x = V z`, `z' = Λ z + W B w`.
 ///
-/// Method: eigenvalues from the real Schur form `A = Q T Qᵀ`; each eigenvector by inverse
-/// iteration on the quasi-triangular T, `(T − λI) y_{k+1} = y_k`, with a complex LU of a
-/// Hessenberg matrix (O(n²), pivoting between adjacent rows; three iterations from a seeded
-/// start vector; vectors of a repeated eigenvalue are orthogonalised against the earlier ones
-/// of its cluster, so a semisimple multiple eigenvalue gets a basis of its eigenspace), then
-/// `v = Q y`; `W` by a complex LU inverse of V. Columns have unit 2-norm; a conjugate pair's columns are exact
-/// conjugates and a real eigenvalue's column is real, so `V`'s columns in the order of
-/// [`ModalForm::eigenvalues`] are: each real mode, and each pair as `(v, v̄)`.
+/// Method:
+/// 1. eigenvalues from the real Schur form `A = Q T Qᵀ` (`real_schur`);
+/// 2. each eigenvector by inverse iteration on the quasi-triangular T,
+///    `(T − λI) y_{k+1} = y_k`: three solves from a seeded start vector with one complex LU of
+///    the Hessenberg matrix `T − λI` (pivoting between adjacent rows, O(n²) to factor and to
+///    solve); the vectors of a repeated eigenvalue are orthogonalised against the earlier ones
+///    of its cluster, so a semisimple multiple eigenvalue gets a basis of its eigenspace; then
+///    `v = Q y`, scaled to unit 2-norm with its largest component real and positive;
+/// 3. each vector's residual `max |A v − λ v|` is tested against `1e-10·(1 + max|A|)`: a larger
+///    one (a defective eigenvalue) leaves the form untrusted;
+/// 4. `W = V⁻¹` by Gauss–Jordan elimination with partial pivoting (about 1.5 n³ complex
+///    multiply-adds), and `κ₁(V) = ‖V‖₁‖W‖₁`;
+/// 5. each eigenvalue refined by its two-sided Rayleigh quotient `w A v / (w v)`.
+///
+/// A conjugate pair's columns are exact conjugates and a real eigenvalue's column is real, so
+/// `V`'s columns in the order of [`ModalForm::eigenvalues`] are: each real mode, and each pair
+/// as `(v, v̄)`.
 ///
 /// Requirements: A finite. Whether the basis is trustworthy is [`ModalForm::trusted`]
 /// (`κ₁(V) ≤` [`MODAL_CONDITION_LIMIT`]); a defective A gives a huge or infinite κ.
@@ -41,8 +51,15 @@ pub struct ModalForm {
 }
 
 impl ModalForm {
-    /// The modal form of `a` (see the type's documentation).
+    /// The modal form of `a` (see the type's documentation); nobody can cancel it.
     pub fn new(a: &DMatrix<f64>) -> Result<ModalForm, LtiError> {
+        ModalForm::new_cancellable(a, &Token::never())
+    }
+
+    /// [`ModalForm::new`], with `cancel` checked before each eigenvector (O(n²) each):
+    /// cancelled, `Err(LtiError::Cancelled)`.
+    pub fn new_cancellable(a: &DMatrix<f64>, cancel: &Token) -> Result<ModalForm, LtiError> {
+        cancel.check()?;
         let (q, t, eigs) = real_schur(a)?;
         let n = a.nrows();
         let untrusted = |eigenvalues: Vec<Complex<f64>>| ModalForm {
@@ -82,6 +99,7 @@ impl ModalForm {
         let mut col = 0;
         let mut done: Vec<(Complex<f64>, usize)> = Vec::new();
         while col < n {
+            cancel.check()?;
             let l = ordered[col];
             let lu = HessenbergLu::shifted(&t, l, 1e-15 * scale);
             let mut y: Vec<Complex<f64>> = (0..n)

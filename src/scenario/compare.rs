@@ -79,7 +79,7 @@ pub struct RunMetrics {
     pub lift_off_pct: Option<f64>,
     pub force_peak: f64,
     pub force_rms: f64,
-    pub warnings: Vec<String>,
+    pub warnings: Vec<crate::experiment::Warning>,
 }
 
 /// A comparison: the passive run first, then one run per controller.

@@ -1,7 +1,10 @@
 //! Dormand–Prince 5(4) with error control.
 
 use super::exact::{side, Jumps};
-use super::{samples, Method, Recorder, Run, SolveError, Solver, Trajectory, RK45_STEP_BUDGET};
+use super::{
+    samples, Method, Recorder, Run, SolveError, Solver, Trajectory, CANCEL_INTERVAL,
+    RK45_STEP_BUDGET,
+};
 use nalgebra::DVector;
 
 /// Dormand–Prince 5(4) (the ode45 of MATLAB): fifth-order solution, embedded fourth-order error
@@ -125,10 +128,19 @@ impl Solver for DormandPrince {
     fn method(&self) -> Method {
         Method::Rk45
     }
-    fn integrate(&self, Run { sys, x0, dt, t_end }: Run<'_>) -> Result<Trajectory, SolveError> {
+    fn integrate(
+        &self,
+        Run {
+            sys,
+            x0,
+            dt,
+            t_end,
+            cancel,
+        }: Run<'_>,
+    ) -> Result<Trajectory, SolveError> {
         let count = samples(dt, t_end)?;
         let n = sys.dim();
-        let mut rec = Recorder::new(n, sys.n_inputs(), count);
+        let mut rec = Recorder::new(n, sys.n_inputs(), count, cancel);
         let t_last = (count - 1) as f64 * dt;
         // breakpoints: the input jumps inside (0, t_last), then t_last
         let jumps = Jumps::of(sys, dt, t_end);
@@ -149,7 +161,7 @@ impl Solver for DormandPrince {
         let (mut steps, mut rejected) = (0usize, 0usize);
         let mut next = 1; // the next sample to record
         let near = |a: f64, b: f64| (a - b).abs() <= 1e-9 * dt;
-        rec.push(sys, 0.0, &x);
+        rec.push(sys, 0.0, &x)?;
         let t_start = if jumps.contains(0.0) { side(0.0) } else { 0.0 };
         sys.deriv(t_start, &x, &mut k[0]);
         for (si, &stop) in stops.iter().enumerate() {
@@ -162,6 +174,10 @@ impl Solver for DormandPrince {
                 }
                 if steps + rejected >= count + RK45_STEP_BUDGET {
                     return Err(SolveError::StepBudget { t, h: hh });
+                }
+                // steps between samples (a stiff system takes many): checked as samples are
+                if (steps + rejected).is_multiple_of(CANCEL_INTERVAL) {
+                    cancel.check()?;
                 }
                 for stage in 1..7 {
                     tmp.copy_from(&x);
@@ -203,7 +219,7 @@ impl Solver for DormandPrince {
                         } else {
                             dense(&mut xs, &x, &k, hh, (ts - t) / hh);
                         }
-                        if !rec.push(sys, ts, &xs) {
+                        if !rec.push(sys, ts, &xs)? {
                             return Ok(rec.finish(Some(ts), steps + 1, rejected));
                         }
                         next += 1;

@@ -21,10 +21,10 @@ impl Solver for Exact {
     fn method(&self) -> Method {
         Method::Exact
     }
-    fn integrate(&self, Run { sys, x0, dt, t_end }: Run<'_>) -> Result<Trajectory, SolveError> {
-        let (a, b) = sys.linear().ok_or(SolveError::NotLinear)?;
-        let hold = foh(a, b, dt)?;
-        exact_with(&hold, sys, x0, dt, t_end)
+    fn integrate(&self, run: Run<'_>) -> Result<Trajectory, SolveError> {
+        let (a, b) = run.sys.linear().ok_or(SolveError::NotLinear)?;
+        let hold = foh(a, b, run.dt)?;
+        exact_with(&hold, run)
     }
 }
 
@@ -140,20 +140,23 @@ pub(super) fn side(t: f64) -> f64 {
     1e-12 * t.abs().max(1.0)
 }
 
-/// The first-order-hold recursion with a precomputed [`Foh`] over `dt`; intervals holding an
-/// input jump are split there (see [`Exact`]).
+/// The first-order-hold recursion with a precomputed [`Foh`] over `run.dt`; intervals holding
+/// an input jump are split there (see [`Exact`]).
 pub fn exact_with(
     hold: &Foh,
-    sys: &dyn Dynamics,
-    x0: &DVector<f64>,
-    dt: f64,
-    t_end: f64,
+    Run {
+        sys,
+        x0,
+        dt,
+        t_end,
+        cancel,
+    }: Run<'_>,
 ) -> Result<Trajectory, SolveError> {
     let count = samples(dt, t_end)?;
     let n = sys.dim();
     let m = sys.n_inputs();
     let (a, b) = sys.linear().ok_or(SolveError::NotLinear)?;
-    let mut rec = Recorder::new(n, m, count);
+    let mut rec = Recorder::new(n, m, count, cancel);
     let mut x = x0.clone();
     let mut next = DVector::zeros(n);
     let mut jumps = Jumps::of(sys, dt, t_end);
@@ -180,7 +183,7 @@ pub fn exact_with(
         y.gemv(1.0, &h.g1, wb, 1.0);
         y
     };
-    rec.push(sys, 0.0, &x);
+    rec.push(sys, 0.0, &x)?;
     for k in 0..count - 1 {
         let (t0, t1) = (k as f64 * dt, (k + 1) as f64 * dt);
         let mut t = t0;
@@ -203,7 +206,7 @@ pub fn exact_with(
             next = step(&piece, &x, &wa, &wb);
         }
         std::mem::swap(&mut x, &mut next);
-        if !rec.push(sys, t1, &x) {
+        if !rec.push(sys, t1, &x)? {
             return Ok(rec.finish(Some(t1), k + 1, 0));
         }
     }

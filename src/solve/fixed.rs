@@ -1,6 +1,6 @@
 //! The fixed-step methods (forward Euler, classic RK4) and their stability limits.
 
-use super::{samples, Dynamics, Method, Recorder, Run, SolveError, Solver, Trajectory};
+use super::{samples, Method, Recorder, Run, SolveError, Solver, Trajectory};
 use nalgebra::{Complex, DVector};
 
 /// Forward Euler: `x_{k+1} = x_k + h f(t_k, x_k)`; global error O(h); stable iff
@@ -11,9 +11,10 @@ impl Solver for Euler {
     fn method(&self) -> Method {
         Method::Euler
     }
-    fn integrate(&self, Run { sys, x0, dt, t_end }: Run<'_>) -> Result<Trajectory, SolveError> {
-        let mut dx = DVector::zeros(sys.dim());
-        march(sys, x0, dt, t_end, |t, x| {
+    fn integrate(&self, run: Run<'_>) -> Result<Trajectory, SolveError> {
+        let sys = run.sys;
+        let (dt, mut dx) = (run.dt, DVector::zeros(sys.dim()));
+        march(run, |t, x| {
             sys.deriv(t, x, &mut dx);
             x.axpy(dt, &dx, 1.0);
         })
@@ -27,11 +28,11 @@ impl Solver for Rk4 {
     fn method(&self) -> Method {
         Method::Rk4
     }
-    fn integrate(&self, Run { sys, x0, dt, t_end }: Run<'_>) -> Result<Trajectory, SolveError> {
-        let n = sys.dim();
+    fn integrate(&self, run: Run<'_>) -> Result<Trajectory, SolveError> {
+        let (sys, dt, n) = (run.sys, run.dt, run.sys.dim());
         let mut k: [DVector<f64>; 4] = std::array::from_fn(|_| DVector::zeros(n));
         let mut tmp = DVector::zeros(n);
-        march(sys, x0, dt, t_end, |t, x| {
+        march(run, |t, x| {
             // k₁ = f(t, x), k₂ = f(t + h/2, x + h/2 k₁), k₃ = f(t + h/2, x + h/2 k₂),
             // k₄ = f(t + h, x + h k₃); x ← x + h/6 (k₁ + 2k₂ + 2k₃ + k₄)
             sys.deriv(t, x, &mut k[0]);
@@ -48,22 +49,26 @@ impl Solver for Rk4 {
 }
 
 /// The fixed-step loop shared by [`Euler`] and [`Rk4`]: `step(t_k, x)` advances `x` from `t_k`
-/// to `t_{k+1} = t_k + dt` in place; samples are recorded until the end or a divergence.
+/// to `t_{k+1} = t_k + dt` in place; samples are recorded until the end, a divergence or a
+/// cancel.
 fn march(
-    sys: &dyn Dynamics,
-    x0: &DVector<f64>,
-    dt: f64,
-    t_end: f64,
+    Run {
+        sys,
+        x0,
+        dt,
+        t_end,
+        cancel,
+    }: Run<'_>,
     mut step: impl FnMut(f64, &mut DVector<f64>),
 ) -> Result<Trajectory, SolveError> {
     let count = samples(dt, t_end)?;
-    let mut rec = Recorder::new(sys.dim(), sys.n_inputs(), count);
+    let mut rec = Recorder::new(sys.dim(), sys.n_inputs(), count, cancel);
     let mut x = x0.clone();
-    rec.push(sys, 0.0, &x);
+    rec.push(sys, 0.0, &x)?;
     for k in 0..count - 1 {
         step(k as f64 * dt, &mut x);
         let t1 = (k + 1) as f64 * dt;
-        if !rec.push(sys, t1, &x) {
+        if !rec.push(sys, t1, &x)? {
             return Ok(rec.finish(Some(t1), k + 1, 0));
         }
     }

@@ -8,11 +8,16 @@
 //! A) is [`stability_limit`]. A solution that grows past [`DIVERGENCE_BOUND`] or turns
 //! non-finite stops, and the trajectory says where.
 //!
+//! Every solve takes a [`Token`] ([`Run::cancel`]): it is checked every
+//! [`CANCEL_INTERVAL`] samples (and rk45 steps), and a cancelled solve returns
+//! [`SolveError::Cancelled`], never a divergence.
+//!
 //! Files: this one holds the common types (the [`Dynamics`] and [`Solver`] traits, the sample
 //! count, the recorder); `fixed.rs` Euler, RK4 and their stability limits; `dopri.rs`
 //! Dormand–Prince; `exact.rs` the matrix-exponential (first-order-hold) recursion; `modal.rs`
 //! the same recursion in modal coordinates, for outputs only.
 
+use crate::cancel::{Cancelled, Token};
 use nalgebra::{DMatrix, DVector};
 
 mod dopri;
@@ -28,31 +33,9 @@ pub use modal::{exact_outputs, Outputs};
 /// A state magnitude beyond which a solution is reported as diverged.
 pub const DIVERGENCE_BOUND: f64 = 1e6;
 
-thread_local! {
-    static CANCEL: std::cell::RefCell<Option<std::sync::Arc<std::sync::atomic::AtomicBool>>> =
-        const { std::cell::RefCell::new(None) };
-}
-
-/// Runs `f` with `flag` as this thread's cancel flag: once it is set, a time integration
-/// started inside stops at its next 64th sample as if it had diverged (the caller then drops
-/// the meaningless result). The TUI's solve worker abandons superseded solves with it.
-pub fn with_cancel<R>(
-    flag: std::sync::Arc<std::sync::atomic::AtomicBool>,
-    f: impl FnOnce() -> R,
-) -> R {
-    let previous = CANCEL.with(|c| c.replace(Some(flag)));
-    let r = f();
-    CANCEL.with(|c| *c.borrow_mut() = previous);
-    r
-}
-
-pub(crate) fn cancelled() -> bool {
-    CANCEL.with(|c| {
-        c.borrow()
-            .as_ref()
-            .is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed))
-    })
-}
+/// A solve checks its [`Token`] once every this many samples (and rk45 once every this many
+/// steps): a cancel stops it within 64 samples' work.
+pub const CANCEL_INTERVAL: usize = 64;
 
 /// The right-hand side of an ODE, with inputs `w(t)` exposed for output equations.
 pub trait Dynamics {
@@ -226,6 +209,9 @@ pub enum SolveError {
         .h
     )]
     StepBudget { t: f64, h: f64 },
+    /// The solve's [`Token`] was cancelled (not a failure: the caller drops the run).
+    #[error(transparent)]
+    Cancelled(#[from] Cancelled),
 }
 
 /// The integration methods.
@@ -269,7 +255,7 @@ pub trait Solver {
     fn method(&self) -> Method;
     /// Integrates [`Run`].
     fn integrate(&self, run: Run<'_>) -> Result<Trajectory, SolveError>;
-    /// Integrates from `x0` at t = 0 to `t_end`, sampling every `dt`.
+    /// Integrates from `x0` at t = 0 to `t_end`, sampling every `dt`; nobody can cancel it.
     fn solve(
         &self,
         sys: &dyn Dynamics,
@@ -277,17 +263,42 @@ pub trait Solver {
         dt: f64,
         t_end: f64,
     ) -> Result<Trajectory, SolveError> {
-        self.integrate(Run { sys, x0, dt, t_end })
+        self.integrate(Run::new(sys, x0, dt, t_end))
     }
 }
 
-/// One solve: the system, `x(0)`, the sample interval and the end time.
+/// One solve: the system, `x(0)`, the sample interval, the end time and the token that can
+/// stop it.
 #[derive(Clone, Copy)]
 pub struct Run<'a> {
     pub sys: &'a dyn Dynamics,
     pub x0: &'a DVector<f64>,
     pub dt: f64,
     pub t_end: f64,
+    /// Checked every [`CANCEL_INTERVAL`] samples: cancelled, the solve returns
+    /// [`SolveError::Cancelled`].
+    pub cancel: &'a Token,
+}
+
+/// The token of the runs nobody cancels ([`Run::new`]).
+static NEVER: std::sync::LazyLock<Token> = std::sync::LazyLock::new(Token::never);
+
+impl<'a> Run<'a> {
+    /// A solve of `sys` from `x0` sampled every `dt` up to `t_end` that nobody can cancel.
+    pub fn new(sys: &'a dyn Dynamics, x0: &'a DVector<f64>, dt: f64, t_end: f64) -> Run<'a> {
+        Run {
+            sys,
+            x0,
+            dt,
+            t_end,
+            cancel: &NEVER,
+        }
+    }
+
+    /// The same solve, stopped once `cancel` is cancelled.
+    pub fn cancelled_by(self, cancel: &'a Token) -> Run<'a> {
+        Run { cancel, ..self }
+    }
 }
 
 /// The most samples one solve records (t = 0, dt, …, t_end): 2,000,000.
@@ -324,7 +335,8 @@ pub(crate) fn samples(dt: f64, t_end: f64) -> Result<usize, SolveError> {
     sample_count(dt, t_end)
 }
 
-pub(crate) struct Recorder {
+pub(crate) struct Recorder<'a> {
+    cancel: &'a Token,
     t: Vec<f64>,
     x: DMatrix<f64>,
     w: DMatrix<f64>,
@@ -332,9 +344,10 @@ pub(crate) struct Recorder {
     wbuf: DVector<f64>,
 }
 
-impl Recorder {
-    pub(crate) fn new(n: usize, m: usize, count: usize) -> Recorder {
+impl<'a> Recorder<'a> {
+    pub(crate) fn new(n: usize, m: usize, count: usize, cancel: &'a Token) -> Recorder<'a> {
         Recorder {
+            cancel,
             t: Vec::with_capacity(count),
             x: DMatrix::zeros(n, count),
             w: DMatrix::zeros(m, count),
@@ -342,23 +355,29 @@ impl Recorder {
             wbuf: DVector::zeros(m),
         }
     }
-    /// Stores a sample; false when the state has diverged.
-    pub(crate) fn push(&mut self, sys: &dyn Dynamics, t: f64, x: &DVector<f64>) -> bool {
-        if self.len > 0 && self.len.is_multiple_of(64) && cancelled() {
-            return false;
+    /// Stores a sample; `Ok(false)` when the state has diverged, `Err(Cancelled)` when the
+    /// token was cancelled (checked before every [`CANCEL_INTERVAL`]th sample, the first too).
+    pub(crate) fn push(
+        &mut self,
+        sys: &dyn Dynamics,
+        t: f64,
+        x: &DVector<f64>,
+    ) -> Result<bool, SolveError> {
+        if self.len.is_multiple_of(CANCEL_INTERVAL) {
+            self.cancel.check()?;
         }
         if !x
             .iter()
             .all(|v| v.is_finite() && v.abs() < DIVERGENCE_BOUND)
         {
-            return false;
+            return Ok(false);
         }
         sys.inputs(t, &mut self.wbuf);
         self.x.set_column(self.len, x);
         self.w.set_column(self.len, &self.wbuf);
         self.t.push(t);
         self.len += 1;
-        true
+        Ok(true)
     }
     pub(crate) fn finish(
         mut self,

@@ -1,9 +1,29 @@
-//! The exact (first-order-hold) response of selected outputs in modal coordinates.
+//! The exact (first-order-hold) response of selected outputs in modal coordinates: the same
+//! samples as [`Exact`] followed by `Y = C X + D W`, without forming the states.
+//!
+//! In the modal basis of A ([`ModalForm`]: `x = V z`, `W = V⁻¹`) each mode is a scalar
+//! recursion over a sample interval, `z ← e^{λh} z + g₀ u₀ + g₁ u₁` with `u = W B w` (see
+//! [`exact_outputs`]); an output is `Re Σ (C V)_q z_q + D w`. The parts, in the order of the
+//! file:
+//! - the hold coefficients `e^{λh}`, `g₀`, `g₁` of one mode (`hold_coefficients`, `mode_hold`);
+//! - `ModeArrays`: every mode's coefficients, `C V` and `W B` as flat arrays;
+//! - held stretches, where the road holds its value ([`super::Dynamics::inputs_constant_until`]):
+//!   `z ← e z + k` in two-number lanes (a pair's real and imaginary parts, or two real modes),
+//!   advanced sample by sample without reading the input; with one output row, the modes
+//!   that row cannot see jump to the stretch's end in closed form, `z ← z* + e^m (z − z*)`,
+//!   `z* = k/(1 − e)`;
+//! - `modal_outputs`, the sample loop: jumps inside an interval split it, a constant input
+//!   enters a held stretch, any other interval takes the general recursion.
+//!
+//! No LU or other factorisation happens here: the modal form is computed once by the caller;
+//! when it is untrusted, or the states' bound reaches [`DIVERGENCE_BOUND`], the whole run falls
+//! back to the matrix-exponential recursion of [`Exact`].
 
 use super::{
-    exact::check_finite, exact::side, exact::Jumps, samples, Dynamics, Exact, SolveError, Solver,
-    DIVERGENCE_BOUND,
+    exact::check_finite, exact::side, exact::Jumps, samples, Exact, Run, SolveError, Solver,
+    CANCEL_INTERVAL, DIVERGENCE_BOUND,
 };
+use crate::cancel::Token;
 use crate::lti::ModalForm;
 use nalgebra::{Complex, DMatrix, DVector};
 
@@ -37,23 +57,20 @@ pub struct Outputs {
 /// [`DIVERGENCE_BOUND`] (or the basis be untrusted), the whole run falls back to the
 /// matrix-exponential recursion, so divergence is reported exactly as by [`Exact`].
 pub fn exact_outputs(
-    sys: &dyn Dynamics,
+    run: Run<'_>,
     modal: Option<&ModalForm>,
     c: &DMatrix<f64>,
     d: &DMatrix<f64>,
-    x0: &DVector<f64>,
-    dt: f64,
-    t_end: f64,
 ) -> Result<Outputs, SolveError> {
-    let (a, b) = sys.linear().ok_or(SolveError::NotLinear)?;
-    check_finite(a, b, dt)?;
-    let count = samples(dt, t_end)?;
+    let (a, b) = run.sys.linear().ok_or(SolveError::NotLinear)?;
+    check_finite(a, b, run.dt)?;
+    let count = samples(run.dt, run.t_end)?;
     if let Some(m) = modal.filter(|m| m.trusted() && m.v.nrows() == a.nrows()) {
-        if let Some(out) = modal_outputs(m, sys, b, c, d, x0, dt, t_end, count)? {
+        if let Some(out) = modal_outputs(m, run, b, (c, d), count)? {
             return Ok(out);
         }
     }
-    let traj = Exact.solve(sys, x0, dt, t_end)?;
+    let traj = Exact.integrate(run)?;
     let y = c * &traj.x + d * &traj.w;
     Ok(Outputs {
         y: (0..y.nrows())
@@ -64,6 +81,10 @@ pub fn exact_outputs(
         modal: false,
     })
 }
+
+/// The samples of a held stretch advanced between two checks of the token (one output row:
+/// a few multiply-adds a mode and sample, so 4096 samples are microseconds).
+const HELD_CHUNK: usize = 4096;
 
 /// `(e^μ, E₁(μ), E₂(μ))` of [`exact_outputs`].
 fn hold_coefficients(mu: Complex<f64>) -> (Complex<f64>, Complex<f64>, Complex<f64>) {
@@ -94,6 +115,10 @@ fn mode_hold(l: Complex<f64>, h: f64) -> (Complex<f64>, Complex<f64>, Complex<f6
 /// The modes of [`modal_outputs`] in structure-of-arrays form (one entry per real eigenvalue
 /// and per conjugate pair's upper member), so the per-sample loops vectorise.
 struct ModeArrays {
+    /// The eigenvalue of each mode: the real ones first (`n_real` of them), then each pair's
+    /// upper member.
+    lam: Vec<Complex<f64>>,
+    n_real: usize,
     /// `e^{λ dt}` (real, imaginary parts).
     er: Vec<f64>,
     ei: Vec<f64>,
@@ -113,6 +138,108 @@ struct ModeArrays {
 }
 
 impl ModeArrays {
+    /// The modes of `m` for the inputs `b`, the output rows `c` and the step `dt`, and the
+    /// modal state `z = W x₀` as `(Re z, Im z)`.
+    fn new(
+        m: &ModalForm,
+        b: &DMatrix<f64>,
+        c: &DMatrix<f64>,
+        x0: &DVector<f64>,
+        dt: f64,
+    ) -> (ModeArrays, Vec<f64>, Vec<f64>) {
+        let n = m.v.nrows();
+        let (nin, p) = (b.ncols(), c.nrows());
+        // one mode per real eigenvalue and per pair (its Im λ > 0 member)
+        let modes: Vec<usize> = (0..n).filter(|&k| m.eigenvalues[k].im >= 0.0).collect();
+        let nm = modes.len();
+        let lam: Vec<Complex<f64>> = modes.iter().map(|&k| m.eigenvalues[k]).collect();
+        let hold: Vec<_> = lam.iter().map(|&l| mode_hold(l, dt)).collect();
+        // the real modes come first (see ModalForm)
+        let n_real = lam.iter().take_while(|l| l.im == 0.0).count();
+        let mut ar = ModeArrays {
+            er: hold.iter().map(|h| h.0.re).collect(),
+            ei: hold.iter().map(|h| h.0.im).collect(),
+            g0: hold.iter().map(|h| h.1).collect(),
+            g1: hold.iter().map(|h| h.2).collect(),
+            gs: hold.iter().map(|h| h.1 + h.2).collect(),
+            vmax: vec![0.0; nm],
+            cvr: vec![0.0; p * nm],
+            cvi: vec![0.0; p * nm],
+            wbr: vec![0.0; nin * nm],
+            wbi: vec![0.0; nin * nm],
+            lam,
+            n_real,
+        };
+        let (mut zr, mut zi) = (vec![0.0; nm], vec![0.0; nm]);
+        for (q, &k) in modes.iter().enumerate() {
+            let f = if ar.lam[q].im > 0.0 { 2.0 } else { 1.0 };
+            for j in 0..nin {
+                let wb: Complex<f64> = (0..n).map(|i| m.w[(k, i)] * b[(i, j)]).sum();
+                (ar.wbr[j * nm + q], ar.wbi[j * nm + q]) = (wb.re, wb.im);
+            }
+            for o in 0..p {
+                let cv = (0..n)
+                    .map(|i| m.v[(i, k)] * c[(o, i)])
+                    .sum::<Complex<f64>>()
+                    * f;
+                (ar.cvr[o * nm + q], ar.cvi[o * nm + q]) = (cv.re, cv.im);
+            }
+            ar.vmax[q] = f * (0..n).map(|i| m.v[(i, k)].norm()).fold(0.0, f64::max);
+            let z: Complex<f64> = (0..n).map(|i| m.w[(k, i)] * x0[i]).sum();
+            (zr[q], zi[q]) = (z.re, z.im);
+            if ar.lam[q].im == 0.0 {
+                // a real mode: V's column is real, so only Re z reaches the outputs; its
+                // imaginary part (round-off of W = V⁻¹) is dropped
+                zi[q] = 0.0;
+                for j in 0..nin {
+                    ar.wbi[j * nm + q] = 0.0;
+                }
+            }
+        }
+        (ar, zr, zi)
+    }
+
+    /// Row `o` of `f·(C V)`: its real and imaginary parts (empty past the last row).
+    fn cv_row(&self, o: usize) -> (&[f64], &[f64]) {
+        let rows = o * self.lam.len()..(o + 1) * self.lam.len();
+        (
+            self.cvr.get(rows.clone()).unwrap_or(&[]),
+            self.cvi.get(rows).unwrap_or(&[]),
+        )
+    }
+
+    /// True when the bound of `z` reaches [`DIVERGENCE_BOUND`] (or is NaN).
+    fn diverging(&self, zr: &[f64], zi: &[f64]) -> bool {
+        self.bound(zr, zi).partial_cmp(&DIVERGENCE_BOUND) != Some(std::cmp::Ordering::Less)
+    }
+
+    /// `z ← e^{λh} z + g₀ u₀ + g₁ u₁` over a part `h` of an interval (a jump inside it).
+    fn part(
+        &self,
+        (zr, zi): (&mut [f64], &mut [f64]),
+        h: f64,
+        u0: (&[f64], &[f64]),
+        u1: (&[f64], &[f64]),
+    ) {
+        for q in 0..self.lam.len() {
+            let (e, g0, g1) = mode_hold(self.lam[q], h);
+            let z = e * Complex::new(zr[q], zi[q])
+                + g0 * Complex::new(u0.0[q], u0.1[q])
+                + g1 * Complex::new(u1.0[q], u1.1[q]);
+            (zr[q], zi[q]) = (z.re, z.im);
+        }
+    }
+
+    /// `z ← e^{λ dt} z + g₀ u₀ + g₁ u₁` over a whole interval.
+    fn step(&self, (zr, zi): (&mut [f64], &mut [f64]), u0: (&[f64], &[f64]), u1: (&[f64], &[f64])) {
+        for q in 0..self.lam.len() {
+            let z = Complex::new(self.er[q], self.ei[q]) * Complex::new(zr[q], zi[q])
+                + self.g0[q] * Complex::new(u0.0[q], u0.1[q])
+                + self.g1[q] * Complex::new(u1.0[q], u1.1[q]);
+            (zr[q], zi[q]) = (z.re, z.im);
+        }
+    }
+
     /// `u = W B w` into `(ur, ui)`: only the non-zero inputs enter.
     fn project(&self, w: &DVector<f64>, ur: &mut [f64], ui: &mut [f64]) {
         let nm = ur.len();
@@ -307,69 +434,209 @@ fn read((cr, ci): (&[f64], &[f64]), z: &[[f64; 2]]) -> f64 {
         .sum()
 }
 
-#[allow(clippy::too_many_arguments)]
-fn modal_outputs(
-    m: &ModalForm,
-    sys: &dyn Dynamics,
-    b: &DMatrix<f64>,
-    c: &DMatrix<f64>,
-    d: &DMatrix<f64>,
-    x0: &DVector<f64>,
-    dt: f64,
-    t_end: f64,
-    count: usize,
-) -> Result<Option<Outputs>, SolveError> {
-    let n = m.v.nrows();
-    let (nin, p) = (b.ncols(), c.nrows());
-    // one mode per real eigenvalue and per pair (its Im λ > 0 member)
-    let modes: Vec<usize> = (0..n).filter(|&k| m.eigenvalues[k].im >= 0.0).collect();
-    let nm = modes.len();
-    let lam: Vec<Complex<f64>> = modes.iter().map(|&k| m.eigenvalues[k]).collect();
-    let hold: Vec<_> = lam.iter().map(|&l| mode_hold(l, dt)).collect();
-    let mut ar = ModeArrays {
-        er: hold.iter().map(|h| h.0.re).collect(),
-        ei: hold.iter().map(|h| h.0.im).collect(),
-        g0: hold.iter().map(|h| h.1).collect(),
-        g1: hold.iter().map(|h| h.2).collect(),
-        gs: hold.iter().map(|h| h.1 + h.2).collect(),
-        vmax: vec![0.0; nm],
-        cvr: vec![0.0; p * nm],
-        cvi: vec![0.0; p * nm],
-        wbr: vec![0.0; nin * nm],
-        wbi: vec![0.0; nin * nm],
-    };
-    let (mut zr, mut zi) = (vec![0.0; nm], vec![0.0; nm]);
-    for (q, &k) in modes.iter().enumerate() {
-        let f = if lam[q].im > 0.0 { 2.0 } else { 1.0 };
-        for j in 0..nin {
-            let wb: Complex<f64> = (0..n).map(|i| m.w[(k, i)] * b[(i, j)]).sum();
-            (ar.wbr[j * nm + q], ar.wbi[j * nm + q]) = (wb.re, wb.im);
-        }
-        for o in 0..p {
-            let cv = (0..n)
-                .map(|i| m.v[(i, k)] * c[(o, i)])
-                .sum::<Complex<f64>>()
-                * f;
-            (ar.cvr[o * nm + q], ar.cvi[o * nm + q]) = (cv.re, cv.im);
-        }
-        ar.vmax[q] = f * (0..n).map(|i| m.v[(i, k)].norm()).fold(0.0, f64::max);
-        let z: Complex<f64> = (0..n).map(|i| m.w[(k, i)] * x0[i]).sum();
-        (zr[q], zi[q]) = (z.re, z.im);
-        if lam[q].im == 0.0 {
-            // a real mode: V's column is real, so only Re z reaches the outputs; its
-            // imaginary part (round-off of W = V⁻¹) is dropped
-            zi[q] = 0.0;
-            for j in 0..nin {
-                ar.wbi[j * nm + q] = 0.0;
-            }
+/// A stretch over which the input holds its value `w₀` (projected `u₀ = W B w₀`): every
+/// mode advances as `z ← e z + k`, `k = (g₀ + g₁) u₀`, laid out in [`Lane`]s.
+struct Held {
+    /// `k` of each mode (real, imaginary parts).
+    kr: Vec<f64>,
+    ki: Vec<f64>,
+    /// Whether `|z|` provably stays below [`DIVERGENCE_BOUND`] while the input holds (then no
+    /// sample needs the test).
+    bounded: bool,
+    /// `D w₀` per output row.
+    dw: Vec<f64>,
+    /// Every mode's lane.
+    lanes: Vec<Lane>,
+    /// Each mode's bound on `|z|` over the stretch.
+    mode_bound: Vec<f64>,
+    /// The modes the first output row sees (ascending) and their lanes in [`pack_lanes`]'s
+    /// layout.
+    seen_modes: Vec<usize>,
+    seen_lanes: Vec<Lane>,
+}
+
+impl Held {
+    fn new(nm: usize, p: usize) -> Held {
+        let lane = Lane {
+            e1: [0.0; 2],
+            e2: [0.0; 2],
+            k: [0.0; 2],
+            c: [0.0; 2],
+        };
+        Held {
+            kr: vec![0.0; nm],
+            ki: vec![0.0; nm],
+            bounded: false,
+            dw: vec![0.0; p],
+            lanes: vec![lane; nm],
+            mode_bound: vec![0.0; nm],
+            seen_modes: Vec::with_capacity(nm),
+            seen_lanes: Vec::with_capacity(nm),
         }
     }
-    // the real modes come first (see ModalForm)
-    let n_real = lam.iter().take_while(|l| l.im == 0.0).count();
-    // NaN counts as diverging
-    let diverging = |zr: &[f64], zi: &[f64]| {
-        ar.bound(zr, zi).partial_cmp(&DIVERGENCE_BOUND) != Some(std::cmp::Ordering::Less)
-    };
+
+    /// Starts a stretch of input `w0` (projected `(u0r, u0i)`) from the state `(zr, zi)`.
+    fn start(
+        &mut self,
+        ar: &ModeArrays,
+        (zr, zi): (&[f64], &[f64]),
+        (u0r, u0i): (&[f64], &[f64]),
+        w0: &DVector<f64>,
+        d: &DMatrix<f64>,
+    ) {
+        let nm = ar.lam.len();
+        for q in 0..nm {
+            let g = ar.gs[q] * Complex::new(u0r[q], u0i[q]);
+            (self.kr[q], self.ki[q]) = (g.re, g.im);
+        }
+        // with |e_q| < 1, |z_q| stays below max(|z_q|, |k_q|/(1 − |e_q|)) while the input
+        // stays: below the divergence bound, no sample needs the test
+        for q in 0..nm {
+            let e = ar.er[q].hypot(ar.ei[q]);
+            let z = zr[q].hypot(zi[q]);
+            let k = self.kr[q].hypot(self.ki[q]);
+            self.mode_bound[q] = if e < 1.0 {
+                z.max(k / (1.0 - e))
+            } else {
+                f64::INFINITY
+            };
+        }
+        let stretch_bound: f64 = (0..nm)
+            .map(|q| ar.vmax[q] * std::f64::consts::SQRT_2 * self.mode_bound[q])
+            .sum();
+        // the modes the first output row sees: a mode whose share |c_q|·bound_q is below 1e-11
+        // of the row's whole bound (the roll modes in a heave output, a share of round-off:
+        // two orders below the modal sums' own error bound 2e-12·max(κ, 500) ≥ 1e-9, see
+        // MODAL_CONDITION_LIMIT) is not advanced sample by sample in a held stretch but jumps
+        // to its end in closed form; a mode with e_q near 1 always is advanced (its fixed
+        // point k/(1 − e) would cancel). Without output rows every share is 0 (the seen modes
+        // serve a run of one output row only)
+        let (cr, ci) = ar.cv_row(0);
+        let share = |q: usize| match (cr.get(q), ci.get(q)) {
+            (Some(r), Some(i)) => r.hypot(*i) * self.mode_bound[q],
+            _ => 0.0,
+        };
+        let whole: f64 = (0..nm).map(share).sum();
+        self.seen_modes.clear();
+        for q in 0..nm {
+            let near_one = (1.0 - ar.er[q]).hypot(ar.ei[q]) < 1e-3;
+            let small = share(q) <= 1e-11 * whole; // NaN: not small
+            if !small || near_one {
+                self.seen_modes.push(q);
+            }
+        }
+        self.bounded = stretch_bound < DIVERGENCE_BOUND;
+        // a lane reads the first output row (none: 0)
+        let (cr, ci) = ar.cv_row(0);
+        for q in 0..nm {
+            self.lanes[q] = Lane {
+                e1: [ar.er[q], ar.er[q]],
+                e2: [-ar.ei[q], ar.ei[q]],
+                k: [self.kr[q], self.ki[q]],
+                c: [
+                    cr.get(q).copied().unwrap_or(0.0),
+                    -ci.get(q).copied().unwrap_or(0.0),
+                ],
+            };
+        }
+        pack_lanes(
+            &self.seen_modes,
+            ar.n_real,
+            &self.lanes,
+            &mut self.seen_lanes,
+        );
+        let nin = w0.len();
+        for (o, dwo) in self.dw.iter_mut().enumerate() {
+            *dwo = (0..nin)
+                .filter(|&j| w0[j] != 0.0)
+                .map(|j| d[(o, j)] * w0[j])
+                .sum();
+        }
+    }
+
+    /// Advances the lane states `zp` (every mode) over the samples `k + 1 ..= last`, pushing
+    /// each output and time, with `cancel` checked between bounded pieces of work. With one
+    /// output row only the modes it sees advance sample by sample (in chunks of
+    /// [`HELD_CHUNK`]); the others jump to `last` in closed form.
+    fn advance(
+        &self,
+        ar: &ModeArrays,
+        zp: &mut [[f64; 2]],
+        zs: &mut Vec<[f64; 2]>,
+        (k, last, dt): (usize, usize, f64),
+        (y, t_out): (&mut [Vec<f64>], &mut Vec<f64>),
+        cancel: &Token,
+    ) -> Result<(), SolveError> {
+        let nm = ar.lam.len();
+        if let [y0] = &mut *y {
+            gather_lanes(&self.seen_modes, ar.n_real, zp, zs);
+            // in chunks of samples with the token checked between them (the same
+            // sample-by-sample recursion, so the same numbers)
+            let mut done = k;
+            while done < last {
+                cancel.check()?;
+                let steps = (last - done).min(HELD_CHUNK);
+                advance_held(zs, &self.seen_lanes, 0, steps, self.dw[0], y0);
+                done += steps;
+            }
+            scatter_lanes(&self.seen_modes, ar.n_real, zs, zp);
+            // the unseen modes: z ← z* + e^m (z − z*), z* = k/(1 − e), e^m = e^{λ m dt}
+            let steps = (last - k) as f64;
+            let mut next = self.seen_modes.iter().peekable();
+            for (q, zq) in zp.iter_mut().enumerate().take(nm) {
+                if next.peek() == Some(&&q) {
+                    next.next();
+                    continue;
+                }
+                let one = Complex::new(1.0, 0.0);
+                let kq = Complex::new(self.kr[q], self.ki[q]);
+                let fixed = kq / (one - Complex::new(ar.er[q], ar.ei[q]));
+                let z = fixed
+                    + (ar.lam[q] * (steps * dt)).exp() * (Complex::new(zq[0], zq[1]) - fixed);
+                *zq = [z.re, z.im];
+            }
+            t_out.extend((k + 1..=last).map(|j| j as f64 * dt));
+            return Ok(());
+        }
+        for j in k + 1..=last {
+            if (j - k).is_multiple_of(CANCEL_INTERVAL) {
+                cancel.check()?;
+            }
+            let y0 = advance_constant(zp, &self.lanes, ar.n_real);
+            for (o, yo) in y.iter_mut().enumerate() {
+                let v = if o == 0 { y0 } else { read(ar.cv_row(o), zp) };
+                yo.push(v + self.dw[o]);
+            }
+            t_out.push(j as f64 * dt);
+        }
+        Ok(())
+    }
+}
+
+/// The sample loop of [`exact_outputs`]'s modal path: `Ok(None)` when the states' bound
+/// reaches [`DIVERGENCE_BOUND`] (the caller falls back to [`Exact`]).
+///
+/// Per interval `(t₀, t₁]`: while the input has held over the last interval, a held stretch
+/// ([`Held::advance`]) runs to the last sample before the input changes; a jump strictly
+/// inside the interval splits it (`ModeArrays::part` to the jump, restart from its right
+/// limit); an input equal at both ends enters (or continues) a held stretch; any other
+/// interval takes the first-order-hold step `ModeArrays::step`.
+fn modal_outputs(
+    m: &ModalForm,
+    Run {
+        sys,
+        x0,
+        dt,
+        t_end,
+        cancel,
+    }: Run<'_>,
+    b: &DMatrix<f64>,
+    (c, d): (&DMatrix<f64>, &DMatrix<f64>),
+    count: usize,
+) -> Result<Option<Outputs>, SolveError> {
+    let (nin, p) = (b.ncols(), c.nrows());
+    let (ar, mut zr, mut zi) = ModeArrays::new(m, b, c, x0, dt);
+    let nm = ar.lam.len();
     let mut jumps = Jumps::of(sys, dt, t_end);
     let mut y: Vec<Vec<f64>> = (0..p).map(|_| Vec::with_capacity(count)).collect();
     let mut t_out = Vec::with_capacity(count);
@@ -384,7 +651,7 @@ fn modal_outputs(
         .collect();
     let record = |zr: &[f64], zi: &[f64], w: &DVector<f64>, y: &mut Vec<Vec<f64>>| {
         for ((o, yo), d_row) in y.iter_mut().enumerate().zip(&d_rows) {
-            let (cr, ci) = (&ar.cvr[o * nm..][..nm], &ar.cvi[o * nm..][..nm]);
+            let (cr, ci) = ar.cv_row(o);
             let mut v = 0.0;
             for q in 0..nm {
                 v += cr[q] * zr[q] - ci[q] * zi[q];
@@ -398,7 +665,7 @@ fn modal_outputs(
             yo.push(v);
         }
     };
-    if diverging(&zr, &zi) {
+    if ar.diverging(&zr, &zi) {
         return Ok(None);
     }
     let mut w = DVector::zeros(nin);
@@ -418,87 +685,30 @@ fn modal_outputs(
         w0.as_mut_slice().copy_from_slice(w.as_slice());
     }
     ar.project(&w0, &mut u0r, &mut u0i);
-    // `gs·u0` while the input stays at w0 over whole intervals (`None` until needed)
-    let (mut kr, mut ki) = (vec![0.0; nm], vec![0.0; nm]);
+    // the stretch of constant input w0, once started (`constant_ready`)
+    let mut held = Held::new(nm, p);
     let mut constant_ready = false;
-    // while constant: whether |z| provably stays below the divergence bound, and `D w0`
-    let mut bounded = false;
-    let mut dw = vec![0.0; p];
-    let mut continue_after_record = false;
     // the state in lanes while the input stays constant (`packed`: zr, zi are stale)
-    let mut lanes = vec![
-        Lane {
-            e1: [0.0; 2],
-            e2: [0.0; 2],
-            k: [0.0; 2],
-            c: [0.0; 2],
-        };
-        nm
-    ];
     let mut zp = vec![[0.0f64; 2]; nm];
     let mut packed = false;
-    // per stretch: each mode's |z| bound, the modes the first output sees and their lanes
-    let mut mode_bound = vec![0.0; nm];
-    let mut seen_modes: Vec<usize> = Vec::with_capacity(nm);
-    let mut seen_lanes: Vec<Lane> = Vec::with_capacity(nm);
     let mut zs: Vec<[f64; 2]> = Vec::with_capacity(nm);
-    // z ← e^{λh} z + g0 u0 + g1 u1 over a part `h` of an interval (jumps inside it)
-    let part =
-        |zr: &mut [f64], zi: &mut [f64], h: f64, u0: (&[f64], &[f64]), u1: (&[f64], &[f64])| {
-            for q in 0..nm {
-                let (e, g0, g1) = mode_hold(lam[q], h);
-                let z = e * Complex::new(zr[q], zi[q])
-                    + g0 * Complex::new(u0.0[q], u0.1[q])
-                    + g1 * Complex::new(u1.0[q], u1.1[q]);
-                (zr[q], zi[q]) = (z.re, z.im);
-            }
-        };
     let mut k = 0;
+    // the sample at or after which the token is checked next
+    let mut next_check = 0;
     while k + 1 < count {
+        if k >= next_check {
+            cancel.check()?;
+            next_check = k + CANCEL_INTERVAL;
+        }
         let (t0, t1) = (k as f64 * dt, (k + 1) as f64 * dt);
-        if packed && constant_ready && bounded {
+        if packed && constant_ready && held.bounded {
             // the last interval held the input: advance the samples before the inputs change
             // without reading them (the state stays bounded by the stretch's bound)
             let until = sys.inputs_constant_until(t0);
             let last = last_sample_before(k, count, dt, until);
-            if last > k && p == 1 {
-                let (y0, dw0) = (&mut y[0], dw[0]);
-                gather_lanes(&seen_modes, n_real, &zp, &mut zs);
-                advance_held(&mut zs, &seen_lanes, 0, last - k, dw0, y0);
-                scatter_lanes(&seen_modes, n_real, &zs, &mut zp);
-                // the unseen modes: z ← z* + e^m (z − z*), z* = k/(1 − e), e^m = e^{λ m dt}
-                let steps = (last - k) as f64;
-                let mut next = seen_modes.iter().peekable();
-                for q in 0..nm {
-                    if next.peek() == Some(&&q) {
-                        next.next();
-                        continue;
-                    }
-                    let one = Complex::new(1.0, 0.0);
-                    let kq = Complex::new(kr[q], ki[q]);
-                    let fixed = kq / (one - Complex::new(ar.er[q], ar.ei[q]));
-                    let z = fixed
-                        + (lam[q] * (steps * dt)).exp()
-                            * (Complex::new(zp[q][0], zp[q][1]) - fixed);
-                    zp[q] = [z.re, z.im];
-                }
-                t_out.extend((k + 1..=last).map(|j| j as f64 * dt));
-                k = last;
-                continue;
-            }
             if last > k {
-                for j in k + 1..=last {
-                    let y0 = advance_constant(&mut zp, &lanes, n_real);
-                    for (o, yo) in y.iter_mut().enumerate() {
-                        let v = if o == 0 {
-                            y0
-                        } else {
-                            read((&ar.cvr[o * nm..][..nm], &ar.cvi[o * nm..][..nm]), &zp)
-                        };
-                        yo.push(v + dw[o]);
-                    }
-                    t_out.push(j as f64 * dt);
-                }
+                let out = (y.as_mut_slice(), &mut t_out);
+                held.advance(&ar, &mut zp, &mut zs, (k, last, dt), out, cancel)?;
                 k = last;
                 continue;
             }
@@ -509,7 +719,7 @@ fn modal_outputs(
             // a jump strictly inside (t0, t1): integrate to it, restart from its right limit
             sys.inputs(tj - side(tj), &mut w_side);
             ar.project(&w_side, &mut u1r, &mut u1i);
-            part(&mut zr, &mut zi, tj - t, (&u0r, &u0i), (&u1r, &u1i));
+            ar.part((&mut zr, &mut zi), tj - t, (&u0r, &u0i), (&u1r, &u1i));
             sys.inputs(tj + side(tj), &mut w0);
             ar.project(&w0, &mut u0r, &mut u0i);
             constant_ready = false;
@@ -526,63 +736,12 @@ fn modal_outputs(
         let same = w1.as_slice() == w0.as_slice();
         if t != t0 {
             ar.project(&w1, &mut u1r, &mut u1i);
-            part(&mut zr, &mut zi, t1 - t, (&u0r, &u0i), (&u1r, &u1i));
+            ar.part((&mut zr, &mut zi), t1 - t, (&u0r, &u0i), (&u1r, &u1i));
         } else if same {
-            // the input is constant over the interval: z ← e z + gs u0
+            // the input is constant over the interval: z ← e z + gs u0, in lanes
             if !constant_ready {
                 unpack(&zp, (&mut zr, &mut zi), &mut packed);
-                for q in 0..nm {
-                    let g = ar.gs[q] * Complex::new(u0r[q], u0i[q]);
-                    (kr[q], ki[q]) = (g.re, g.im);
-                }
-                // with |e_q| < 1, |z_q| stays below max(|z_q|, |k_q|/(1 − |e_q|)) while the
-                // input stays: below the divergence bound, no sample needs the test
-                for q in 0..nm {
-                    let e = ar.er[q].hypot(ar.ei[q]);
-                    let z = zr[q].hypot(zi[q]);
-                    let k = kr[q].hypot(ki[q]);
-                    mode_bound[q] = if e < 1.0 {
-                        z.max(k / (1.0 - e))
-                    } else {
-                        f64::INFINITY
-                    };
-                }
-                let stretch_bound: f64 = (0..nm)
-                    .map(|q| ar.vmax[q] * std::f64::consts::SQRT_2 * mode_bound[q])
-                    .sum();
-                // the modes the first output row sees: a mode whose share |c_q|·bound_q is
-                // below 1e-11 of the row's whole bound (the roll modes in a heave output, a
-                // share of round-off: two orders below the modal sums' own error bound
-                // 2e-12·max(κ, 500) ≥ 1e-9, see MODAL_CONDITION_LIMIT) is not advanced
-                // sample by sample in a held stretch
-                // but jumps to its end in closed form; a mode with e_q near 1 always is
-                // advanced (its fixed point k/(1 − e) would cancel)
-                let share = |q: usize| ar.cvr[q].hypot(ar.cvi[q]) * mode_bound[q];
-                let whole: f64 = (0..nm).map(share).sum();
-                seen_modes.clear();
-                for q in 0..nm {
-                    let near_one = (1.0 - ar.er[q]).hypot(ar.ei[q]) < 1e-3;
-                    let small = share(q) <= 1e-11 * whole; // NaN: not small
-                    if !small || near_one {
-                        seen_modes.push(q);
-                    }
-                }
-                bounded = stretch_bound < DIVERGENCE_BOUND;
-                for q in 0..nm {
-                    lanes[q] = Lane {
-                        e1: [ar.er[q], ar.er[q]],
-                        e2: [-ar.ei[q], ar.ei[q]],
-                        k: [kr[q], ki[q]],
-                        c: [ar.cvr[q], -ar.cvi[q]],
-                    };
-                }
-                pack_lanes(&seen_modes, n_real, &lanes, &mut seen_lanes);
-                for (o, dwo) in dw.iter_mut().enumerate() {
-                    *dwo = (0..nin)
-                        .filter(|&j| w0[j] != 0.0)
-                        .map(|j| d[(o, j)] * w0[j])
-                        .sum();
-                }
+                held.start(&ar, (&zr, &zi), (&u0r, &u0i), &w0, d);
                 constant_ready = true;
             }
             if !packed {
@@ -591,8 +750,8 @@ fn modal_outputs(
                 }
                 packed = true;
             }
-            let y0 = advance_constant(&mut zp, &lanes, n_real);
-            if !bounded {
+            let y0 = advance_constant(&mut zp, &held.lanes, ar.n_real);
+            if !held.bounded {
                 let b: f64 = (0..nm)
                     .map(|q| ar.vmax[q] * (zp[q][0].abs() + zp[q][1].abs()))
                     .sum();
@@ -601,41 +760,31 @@ fn modal_outputs(
                 }
             }
             for (o, yo) in y.iter_mut().enumerate() {
-                let v = if o == 0 {
-                    y0
-                } else {
-                    read((&ar.cvr[o * nm..][..nm], &ar.cvi[o * nm..][..nm]), &zp)
-                };
+                let v = if o == 0 { y0 } else { read(ar.cv_row(o), &zp) };
                 let dw = if jump_at_end {
                     (0..nin)
                         .filter(|&j| w[j] != 0.0)
                         .map(|j| d[(o, j)] * w[j])
                         .sum()
                 } else {
-                    dw[o]
+                    held.dw[o]
                 };
                 yo.push(v + dw);
             }
             t_out.push(t1);
-            continue_after_record = true;
         } else {
             unpack(&zp, (&mut zr, &mut zi), &mut packed);
             ar.project(&w1, &mut u1r, &mut u1i);
-            for q in 0..nm {
-                let z = Complex::new(ar.er[q], ar.ei[q]) * Complex::new(zr[q], zi[q])
-                    + ar.g0[q] * Complex::new(u0r[q], u0i[q])
-                    + ar.g1[q] * Complex::new(u1r[q], u1i[q]);
-                (zr[q], zi[q]) = (z.re, z.im);
-            }
+            ar.step((&mut zr, &mut zi), (&u0r, &u0i), (&u1r, &u1i));
         }
-        if !continue_after_record {
-            if diverging(&zr, &zi) {
+        // the held interval recorded its sample above; the others record theirs here
+        if t != t0 || !same {
+            if ar.diverging(&zr, &zi) {
                 return Ok(None);
             }
             record(&zr, &zi, if jump_at_end { &w } else { &w1 }, &mut y);
             t_out.push(t1);
         }
-        continue_after_record = false;
         // the next interval starts from the right limit at t1
         if jump_at_end {
             sys.inputs(t1 + side(t1), &mut w0);

@@ -5,8 +5,8 @@
 //!   `update`, so every frame after a key shows that key's result (deterministic snapshots);
 //! - **background** ([`App::in_background`], the terminal lab): one worker thread runs the
 //!   newest job of each panel. A job that is superseded before or while it runs is abandoned:
-//!   its cancel flag is set, the solvers stop at their next check
-//!   ([`crate::solve::with_cancel`]), and its result is never sent. Results come back on a
+//!   its cancel token is cancelled, the solvers stop at their next check
+//!   ([`Experiment::run_cancellable`]), and its result is never sent. Results come back on a
 //!   channel; [`App::poll_background`] applies a result only if it is the one its panel waits
 //!   for (`Live::pending`), so a late answer to an old slider position is dropped.
 //!
@@ -14,11 +14,11 @@
 //! "solving…".
 
 use std::collections::VecDeque;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::mpsc::{self, Receiver, Sender};
 use std::sync::{Arc, Condvar, Mutex};
 
-use crate::experiment::{Experiment, Outcome, Series};
+use crate::experiment::{Experiment, Outcome, Series, Warning};
 use crate::scenario::compare::RunMetrics;
 
 use super::error::ChartError;
@@ -68,6 +68,11 @@ pub struct Runner {
 
 impl Runner {
     pub fn run(&mut self, job: Job) -> Done {
+        self.run_cancellable(job, &crate::cancel::Token::never())
+    }
+
+    /// [`Runner::run`] until `cancel` is cancelled (the job's result is then dropped).
+    pub fn run_cancellable(&mut self, job: Job, cancel: &crate::cancel::Token) -> Done {
         let at = self.slots.iter().position(|(p, _)| *p == job.panel);
         let mut slot = match at.and_then(|i| self.slots.remove(i)) {
             Some((_, mut runs)) => {
@@ -85,7 +90,7 @@ impl Runner {
             }
             None => job.runs,
         };
-        let (result, comparison) = run_all(&mut slot, job.compare);
+        let (result, comparison) = run_all(&mut slot, job.compare, cancel);
         self.slots.push_front((job.panel, slot));
         self.slots.truncate(SLOTS);
         Done {
@@ -106,17 +111,19 @@ type Comparison = Option<Result<Vec<RunMetrics>, ChartError>>;
 fn run_all(
     runs: &mut [(String, Experiment)],
     compare: bool,
+    cancel: &crate::cancel::Token,
 ) -> (Result<Outcome, ChartError>, Comparison) {
     let Some(((label, experiment), overlays)) = runs.split_first_mut() else {
         return (Err(ChartError::NoExperiment), None);
     };
-    let first = experiment.run().map_err(ChartError::from);
+    let first = experiment.run_cancellable(cancel).map_err(ChartError::from);
     if overlays.is_empty() && !compare {
         return (first, None);
     }
     let mut results = vec![(label.clone(), first)];
     for (label, e) in overlays.iter_mut() {
-        results.push((label.clone(), e.run().map_err(ChartError::from)));
+        let r = e.run_cancellable(cancel).map_err(ChartError::from);
+        results.push((label.clone(), r));
     }
     let comparison = compare.then(|| comparison_rows(experiment, &results));
     let result = if results.len() == 1 {
@@ -184,7 +191,10 @@ fn merge_runs(runs: Vec<(String, Result<Outcome, ChartError>)>) -> Result<Series
     for (label, r) in runs {
         match r {
             Ok(Outcome::Series(s)) => {
-                warnings.extend(s.warnings.iter().map(|w| format!("{label}: {w}")));
+                warnings.extend(s.warnings.iter().map(|w| Warning::Run {
+                    label: label.clone(),
+                    warning: Box::new(w.clone()),
+                }));
                 let m = merged.get_or_insert_with(|| Series {
                     outputs: Vec::new(),
                     forces: Vec::new(),
@@ -213,9 +223,11 @@ fn merge_runs(runs: Vec<(String, Result<Outcome, ChartError>)>) -> Result<Series
                     Err(e) => e,
                     Ok(_) => ChartError::NotTimeResponse,
                 };
-                let f = ChartError::run(&label, why);
-                warnings.push(f.to_string());
-                failed.push(f);
+                warnings.push(Warning::RunFailed {
+                    label: label.clone(),
+                    why: why.to_string(),
+                });
+                failed.push(ChartError::run(&label, why));
             }
         }
     }
@@ -235,7 +247,7 @@ struct Queue {
     /// The newest job of each panel not yet started, oldest first.
     waiting: Vec<Job>,
     /// The panel being solved and its cancel flag.
-    running: Option<(u64, Arc<AtomicBool>)>,
+    running: Option<(u64, crate::cancel::Token)>,
     stop: bool,
 }
 
@@ -268,7 +280,7 @@ impl Worker {
         q.waiting.retain(|j| j.panel != job.panel);
         if let Some((panel, cancel)) = &q.running {
             if *panel == job.panel {
-                cancel.store(true, Ordering::SeqCst);
+                cancel.cancel();
             }
         }
         q.waiting.push(job);
@@ -283,7 +295,7 @@ impl Drop for Worker {
         q.stop = true;
         q.waiting.clear();
         if let Some((_, cancel)) = &q.running {
-            cancel.store(true, Ordering::SeqCst);
+            cancel.cancel();
         }
         wake.notify_one();
     }
@@ -302,22 +314,21 @@ fn work(shared: &Shared, tx: &Sender<Done>, gate: Option<&Receiver<()>>) {
                 return;
             }
             let job = q.waiting.remove(0);
-            let cancel = Arc::new(AtomicBool::new(false));
-            q.running = Some((job.panel, Arc::clone(&cancel)));
+            let cancel = crate::cancel::Token::new();
+            q.running = Some((job.panel, cancel.clone()));
             (job, cancel)
         };
         if let Some(g) = gate {
             // Err: the test dropped the gate, nothing holds the solves any more
             let _ = g.recv();
         }
-        let done = if cancel.load(Ordering::SeqCst) {
+        let done = if cancel.is_cancelled() {
             None
         } else {
-            let flag = Arc::clone(&cancel);
             let (panel, generation) = (job.panel, job.generation);
             let (keep_ghost, clamp_page) = (job.keep_ghost, job.clamp_page);
             let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                crate::solve::with_cancel(flag, || runner.run(job))
+                runner.run_cancellable(job, &cancel)
             }));
             Some(run.unwrap_or_else(|_| {
                 // a panic may leave a slot half-updated: start the cache afresh
@@ -333,7 +344,7 @@ fn work(shared: &Shared, tx: &Sender<Done>, gate: Option<&Receiver<()>>) {
             }))
         };
         lock.lock().unwrap_or_else(|e| e.into_inner()).running = None;
-        let superseded = cancel.load(Ordering::SeqCst);
+        let superseded = cancel.is_cancelled();
         if let Some(d) = done.filter(|_| !superseded) {
             if tx.send(d).is_err() {
                 return;

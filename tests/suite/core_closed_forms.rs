@@ -6,8 +6,11 @@ use std::f64::consts::{PI, TAU};
 use std::path::Path;
 use std::sync::Arc;
 use suspension_lab::analysis;
+use suspension_lab::cancel::Token;
 use suspension_lab::catalog::Catalog;
-use suspension_lab::experiment::{BodeSpec, Experiment, Kind, Outcome, Series, Simulation};
+use suspension_lab::experiment::{
+    BodeSpec, Experiment, Kind, Outcome, Series, Simulation, Warning,
+};
 use suspension_lab::lti::StateSpace;
 use suspension_lab::mechanics;
 use suspension_lab::model::Model;
@@ -45,7 +48,7 @@ fn one_dof_natural_frequency_and_damping_ratio() {
     let m = fixture("one_dof.toml");
     let mech = mechanics::assemble(&m, &m.defaults()).unwrap();
     let ss = StateSpace::from_mechanics(&mech).unwrap();
-    let modes = analysis::modes(&mech, &ss).unwrap();
+    let modes = analysis::modes(&mech, &ss, &Token::never()).unwrap();
     assert!(rel(modes.undamped[0].freq_hz, WN / TAU) < 1e-12);
     // mass-normalised: φ² m = 1
     assert!(rel(modes.undamped[0].shape[0], 0.1) < 1e-12);
@@ -97,7 +100,7 @@ fn one_dof_steady_state_sine_amplitude_and_phase() {
     let m = fixture("one_dof.toml");
     let mech = mechanics::assemble(&m, &m.defaults()).unwrap();
     let ss = StateSpace::from_mechanics(&mech).unwrap();
-    let fr = analysis::bode(&ss, 0, 0, f, f * 1.0001, 2).unwrap();
+    let fr = analysis::bode(&ss, 0, 0, (f, f * 1.0001, 2), &Token::never()).unwrap();
     assert!(rel(10f64.powf(fr.magnitude_db[0] / 20.0), mag) < 1e-10);
     assert!((fr.phase_deg[0].to_radians() - phase).abs() < 1e-10);
     // and from a long simulation (adaptive RK45 so the input is not held): after 30 time
@@ -142,7 +145,7 @@ fn damped_mount_transmissibility_uses_road_velocity() {
     for f in [0.5, 1.59, 3.0, 10.0] {
         let w = TAU * f;
         let t = ((k * k + (c * w).powi(2)) / ((k - mm * w * w).powi(2) + (c * w).powi(2))).sqrt();
-        let fr = analysis::bode(&ss, 0, 0, f, f * 1.001, 2).unwrap();
+        let fr = analysis::bode(&ss, 0, 0, (f, f * 1.001, 2), &Token::never()).unwrap();
         assert!(
             rel(10f64.powf(fr.magnitude_db[0] / 20.0), t) < 1e-10,
             "f = {f}"
@@ -327,7 +330,11 @@ fn euler_blows_up_above_its_stability_limit_and_says_so() {
     let above = run(lim * 1.1);
     assert!(above.diverged_at.is_some());
     assert!(
-        above.warnings.iter().any(|w| w.contains("stability limit")),
+        above
+            .warnings
+            .iter()
+            .any(|w| matches!(w, Warning::AboveStabilityLimit { .. })
+                && w.to_string().contains("stability limit")),
         "{:?}",
         above.warnings
     );
@@ -360,7 +367,7 @@ fn bode_equals_complex_solve_and_steady_state_simulation() {
             .map(|i| x[(i, 0)] * ss.c[(out, i)])
             .sum::<Complex<f64>>()
             + ss.d[(out, inp)];
-        let fr = analysis::bode(&ss, inp, out, f, f * 1.0001, 2).unwrap();
+        let fr = analysis::bode(&ss, inp, out, (f, f * 1.0001, 2), &Token::never()).unwrap();
         assert!(
             rel(10f64.powf(fr.magnitude_db[0] / 20.0), g.norm()) < 1e-9,
             "f = {f}"

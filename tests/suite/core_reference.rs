@@ -4,6 +4,7 @@
 
 use std::sync::Arc;
 use suspension_lab::analysis;
+use suspension_lab::cancel::Token;
 use suspension_lab::catalog::Catalog;
 use suspension_lab::experiment::{BodeSpec, Experiment, Kind, Outcome, Simulation};
 use suspension_lab::lti::StateSpace;
@@ -94,7 +95,7 @@ fn quarter_car_bode() {
         (20.0, -43.10765103202428, -266.3944484343108, body),
         (9.35, 9.916595826758156, -93.3965534056306, wheel),
     ] {
-        let fr = analysis::bode(&ss, 0, out, 0.01, f, 800).unwrap();
+        let fr = analysis::bode(&ss, 0, out, (0.01, f, 800), &Token::never()).unwrap();
         let n = fr.f_hz.len() - 1;
         close(fr.f_hz[n], f, 1e-12, "grid end");
         close(fr.magnitude_db[n], db, 1e-9, "magnitude dB");

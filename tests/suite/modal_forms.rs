@@ -5,6 +5,7 @@
 use nalgebra::{Complex, DMatrix};
 use std::sync::Arc;
 use suspension_lab::analysis;
+use suspension_lab::cancel::Token;
 use suspension_lab::catalog::Catalog;
 use suspension_lab::lti::{
     FrequencyEvaluator, HessenbergEvaluator, ModalEvaluator, ModalForm, StateSpace,
@@ -152,7 +153,7 @@ fn near_defective_quarter_car_falls_back_to_hessenberg() {
     let mut ev = FrequencyEvaluator::new(&ss, &m, 0, body);
     assert!(!ev.is_modal(), "the evaluator must be the fallback");
     // bode() takes the fallback: its magnitudes are the Hessenberg evaluator's
-    let fr = analysis::bode(&ss, 0, body, 0.1, 100.0, 400).expect("bode");
+    let fr = analysis::bode(&ss, 0, body, (0.1, 100.0, 400), &Token::never()).expect("bode");
     let mut he = HessenbergEvaluator::new(&ss, 0, body);
     for (f, db) in fr.f_hz.iter().zip(&fr.magnitude_db) {
         let g = he.eval(std::f64::consts::TAU * f);
@@ -217,7 +218,7 @@ mod time_response {
     use super::*;
     use nalgebra::DVector;
     use suspension_lab::solve::{
-        exact_outputs, Dynamics, Exact, LinearSystem, Solver, WithHolds, WithJumps,
+        exact_outputs, Dynamics, Exact, LinearSystem, Run, Solver, WithHolds, WithJumps,
     };
 
     /// `max |y_modal − y_exact| / max |y_exact|` over every output, and whether the modal path
@@ -237,7 +238,8 @@ mod time_response {
         };
         let sys = WithJumps { sys: &plant, jumps };
         let m = ModalForm::new(&ss.a).expect("modal form");
-        let out = exact_outputs(&sys, Some(&m), &ss.c, &ss.d, x0, dt, t_end).expect("modal");
+        let out =
+            exact_outputs(Run::new(&sys, x0, dt, t_end), Some(&m), &ss.c, &ss.d).expect("modal");
         let traj = Exact.solve(&sys, x0, dt, t_end).expect("exact");
         let y = &ss.c * &traj.x + &ss.d * &traj.w;
         assert_eq!(out.t, traj.t);
@@ -332,8 +334,8 @@ mod time_response {
             with_two_steps(&ss.a, &ss.b, &input, 0.2503, |held, jumped| {
                 let m = ModalForm::new(&ss.a).expect("modal form");
                 let x0 = DVector::zeros(ss.n_states());
-                let out =
-                    exact_outputs(held, Some(&m), &ss.c, &ss.d, &x0, 1e-3, 2.0).expect("modal");
+                let run = Run::new(held, &x0, 1e-3, 2.0);
+                let out = exact_outputs(run, Some(&m), &ss.c, &ss.d).expect("modal");
                 let traj = Exact.solve(jumped, &x0, 1e-3, 2.0).expect("exact");
                 let y = &ss.c * &traj.x + &ss.d * &traj.w;
                 assert!(out.modal, "{id}: modal path");
@@ -350,13 +352,10 @@ mod time_response {
                 // same samples to 1e-9
                 for o in 0..y.nrows() {
                     let one = exact_outputs(
-                        held,
+                        Run::new(held, &x0, 1e-3, 2.0),
                         Some(&m),
                         &ss.c.rows(o, 1).into_owned(),
                         &ss.d.rows(o, 1).into_owned(),
-                        &x0,
-                        1e-3,
-                        2.0,
                     )
                     .expect("modal");
                     let scale = y.row(o).amax().max(1e-300);
@@ -395,7 +394,8 @@ mod time_response {
         assert_eq!(m.n_real(), 3);
         let x0 = DVector::zeros(5);
         let (out, traj) = with_two_steps(&a, &b, &input, 0.7503, |held, jumped| {
-            let out = exact_outputs(held, Some(&m), &c, &d, &x0, 1e-3, 2.0).expect("modal");
+            let out =
+                exact_outputs(Run::new(held, &x0, 1e-3, 2.0), Some(&m), &c, &d).expect("modal");
             (out, Exact.solve(jumped, &x0, 1e-3, 2.0).expect("exact"))
         });
         let y = &c * &traj.x;
@@ -460,22 +460,42 @@ mod time_response {
             input: &step,
         };
         let m = ModalForm::new(&ss.a).expect("modal form");
-        let out = exact_outputs(
-            &plant,
-            Some(&m),
-            &ss.c,
-            &ss.d,
-            &DVector::zeros(4),
-            1e-3,
-            20.0,
-        )
-        .expect("solves");
+        let x0 = DVector::zeros(4);
+        let out = exact_outputs(Run::new(&plant, &x0, 1e-3, 20.0), Some(&m), &ss.c, &ss.d)
+            .expect("solves");
         let traj = Exact
             .solve(&plant, &DVector::zeros(4), 1e-3, 20.0)
             .expect("solves");
         assert!(traj.diverged_at.is_some());
         assert_eq!(out.diverged_at, traj.diverged_at);
         assert!(!out.modal);
+    }
+
+    /// No output rows (a model without `[outputs]`): the modal path, held stretches included,
+    /// gives the sample times and no rows (it indexed the first output row and panicked,
+    /// issue 20 item 5); with one output the same run still takes the modal path.
+    #[test]
+    fn no_output_rows_give_the_times_and_no_rows() {
+        let ss = system("quarter-car", &[]);
+        let input = |t: f64, w: &mut DVector<f64>| {
+            w.fill(0.0);
+            w[0] = if t >= 0.0 { 0.05 } else { 0.0 } + if t >= 0.2503 { 0.01 } else { 0.0 };
+        };
+        let m = ModalForm::new(&ss.a).expect("modal form");
+        let x0 = DVector::zeros(ss.n_states());
+        with_two_steps(&ss.a, &ss.b, &input, 0.2503, |held, _| {
+            for rows in [0, 1] {
+                let (c, d) = (
+                    ss.c.rows(0, rows).into_owned(),
+                    ss.d.rows(0, rows).into_owned(),
+                );
+                let out = exact_outputs(Run::new(held, &x0, 1e-3, 2.0), Some(&m), &c, &d)
+                    .expect("solves");
+                assert!(out.modal, "{rows} rows");
+                assert_eq!(out.t.len(), 2001, "{rows} rows");
+                assert_eq!(out.y.len(), rows);
+            }
+        });
     }
 }
 
@@ -511,8 +531,9 @@ fn stationary_state_in_modal_form_matches_the_lu_solves() {
         let sines = roads.sinusoids();
         assert!(sines.len() >= 200, "{id}: {} sinusoids", sines.len());
         let m = ModalForm::new(&ss.a).expect("modal form");
-        let lu = stationary_state(&ss.a, &ss.b, &sines).expect("LU");
-        let modal = stationary_state_with(&ss.a, &ss.b, Some(&m), &sines).expect("modal");
+        let never = Token::never();
+        let lu = stationary_state(&ss.a, &ss.b, &sines, &never).expect("LU");
+        let modal = stationary_state_with(&ss.a, &ss.b, Some(&m), &sines, &never).expect("modal");
         let scale = lu.amax();
         assert!(scale > 0.0, "{id}");
         let err = (&modal - &lu).amax() / scale;

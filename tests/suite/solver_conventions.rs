@@ -7,6 +7,7 @@ use nalgebra::{Complex, DMatrix, DVector};
 use std::f64::consts::TAU;
 use std::path::Path;
 use std::sync::Arc;
+use suspension_lab::cancel::Token;
 use suspension_lab::catalog::Catalog;
 use suspension_lab::control::{self, ControllerSpec};
 use suspension_lab::experiment::{self, Experiment, Kind, Outcome, Series, Simulation};
@@ -355,7 +356,7 @@ fn stationary_state_of_one_sinusoid_is_the_steady_state_response() {
         let q = Complex::new(k, c * w) / Complex::new(k - m * w * w, c * w) * amp;
         let want_q = q.re;
         let want_v = (Complex::new(0.0, w) * q).re - c / m * amp.re;
-        let x = experiment::stationary_state(&a, &b, &[(w, vec![amp])]).unwrap();
+        let x = experiment::stationary_state(&a, &b, &[(w, vec![amp])], &Token::never()).unwrap();
         assert!((x[0] - want_q).abs() < 1e-15, "q(0) {} vs {want_q}", x[0]);
         assert!((x[1] - want_v).abs() < 1e-14, "x2(0) {} vs {want_v}", x[1]);
         // and the free run from there stays on the sinusoid: |q(t)| amplitude |Q|, phase arg Q

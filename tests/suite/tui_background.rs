@@ -7,7 +7,6 @@
 
 use ratatui::backend::TestBackend;
 use ratatui::Terminal;
-use std::sync::atomic::AtomicBool;
 use std::sync::{mpsc, Arc};
 use suspension_lab::catalog::Catalog;
 use suspension_lab::experiment::{Experiment, Outcome, Series};
@@ -180,19 +179,15 @@ fn a_cancelled_solve_stops_early() {
         Ok(Outcome::Series(s)) => s,
         other => panic!("{other:?}"),
     };
-    let cancelled = suspension_lab::solve::with_cancel(Arc::new(AtomicBool::new(true)), || e.run());
-    let part: Series = match cancelled {
-        Ok(Outcome::Series(s)) => s,
-        other => panic!("{other:?}"),
-    };
-    assert!(
-        part.t.len() <= 64 && part.t.len() < full.t.len(),
-        "{} of {} samples",
-        part.t.len(),
-        full.t.len()
-    );
-    // and the flag is this thread's for the closure only
-    let again = match e.run() {
+    let token = suspension_lab::cancel::Token::new();
+    token.cancel();
+    // cancelled: no series at all (not a partial one reported as a divergence)
+    match e.run_cancellable(&token) {
+        Err(err) => assert!(err.is_cancelled(), "{err:?}"),
+        Ok(o) => panic!("a cancelled run gave {o:?}"),
+    }
+    // and the token is that run's only: the next run is whole
+    let again: Series = match e.run() {
         Ok(Outcome::Series(s)) => s,
         other => panic!("{other:?}"),
     };
