@@ -591,8 +591,8 @@ impl Held {
                 let one = Complex::new(1.0, 0.0);
                 let kq = Complex::new(self.kr[q], self.ki[q]);
                 let fixed = kq / (one - Complex::new(ar.er[q], ar.ei[q]));
-                let z = fixed
-                    + (ar.lam[q] * (steps * dt)).exp() * (Complex::new(zq[0], zq[1]) - fixed);
+                let z =
+                    fixed + (ar.lam[q] * (steps * dt)).exp() * (Complex::new(zq[0], zq[1]) - fixed);
                 *zq = [z.re, z.im];
             }
             t_out.extend((k + 1..=last).map(|j| j as f64 * dt));
