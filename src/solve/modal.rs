@@ -56,6 +56,9 @@ pub struct Outputs {
 /// path also needs a bound on the states: `max |x_i| ≤ Σ_k max_i|V_ik|·|z_k|`; should it reach
 /// [`DIVERGENCE_BOUND`] (or the basis be untrusted), the whole run falls back to the
 /// matrix-exponential recursion, so divergence is reported exactly as by [`Exact`].
+///
+/// `run.cancel` is checked every [`CANCEL_INTERVAL`] samples and between chunks of
+/// `HELD_CHUNK` samples of a held stretch: cancelled, `Err(SolveError::Cancelled)`.
 pub fn exact_outputs(
     run: Run<'_>,
     modal: Option<&ModalForm>,

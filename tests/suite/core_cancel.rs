@@ -175,7 +175,7 @@ fn a_token_cancelled_before_the_run_gives_cancelled() {
     }
 }
 
-/// A cancel from another thread while a long run is under way (400 000 samples of the full
+/// A cancel from another thread while a long run is under way (200 000 samples of the full
 /// car on a random road, seconds of work; the cancel comes after 30 ms) stops it with
 /// `Cancelled`, for a fixed-step method, rk45 and the exact modal path.
 #[test]
@@ -184,7 +184,7 @@ fn a_cancel_during_a_long_run_stops_it() {
         let kind = Kind::Simulate(Simulation {
             roads: vec![RoadSpec::parse(RANDOM).expect("road")],
             method,
-            t_end: 400.0,
+            t_end: 200.0,
             ..Default::default()
         });
         let mut e = Experiment::new(builtin("full-car"), kind);
