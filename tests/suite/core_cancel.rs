@@ -175,24 +175,29 @@ fn a_token_cancelled_before_the_run_gives_cancelled() {
     }
 }
 
-/// A cancel from another thread while a long run is under way (200 000 samples of the full
-/// car on a random road, seconds of work; the cancel comes after 30 ms) stops it with
-/// `Cancelled`, for a fixed-step method, rk45 and the exact modal path.
+/// A cancel from another thread while a long run is under way stops it with `Cancelled`, for
+/// a fixed-step method, rk45 and the exact modal path: 200 000 samples of the full car on a
+/// random road (a second or more of work in a test build), the road sampled by a first run
+/// (cached: the solve starts at once), the cancel 20 ms into the second.
 #[test]
 fn a_cancel_during_a_long_run_stops_it() {
-    for method in [Method::Rk4, Method::Rk45, Method::Exact] {
-        let kind = Kind::Simulate(Simulation {
+    let sim = |method| {
+        Kind::Simulate(Simulation {
             roads: vec![RoadSpec::parse(RANDOM).expect("road")],
             method,
             t_end: 200.0,
             ..Default::default()
-        });
-        let mut e = Experiment::new(builtin("full-car"), kind);
+        })
+    };
+    let mut e = Experiment::new(builtin("full-car"), sim(Method::Euler));
+    e.run().expect("the first run samples the road");
+    for method in [Method::Rk4, Method::Rk45, Method::Exact] {
+        e.kind = sim(method);
         let token = Token::new();
         let canceller = {
             let token = token.clone();
             std::thread::spawn(move || {
-                std::thread::sleep(std::time::Duration::from_millis(30));
+                std::thread::sleep(std::time::Duration::from_millis(20));
                 token.cancel();
             })
         };
@@ -361,6 +366,13 @@ fn bode_modes_and_the_stationary_state_stop_at_a_cancelled_token() {
         analysis::bode_with(&ss, &m, (0, 0), grid, &token).err(),
         Some(LtiError::Cancelled(Cancelled))
     );
+    // below every resonance (no peak to refine): the frequency loop's own check
+    assert_eq!(
+        analysis::bode_with(&ss, &m, (0, 0), (0.01, 0.02, 400), &token).err(),
+        Some(LtiError::Cancelled(Cancelled))
+    );
+    let calm = analysis::bode_with(&ss, &m, (0, 0), (0.01, 0.02, 400), &Token::never());
+    assert!(calm.expect("bode").peaks.is_empty());
     assert!(matches!(
         analysis::modes(&mech, &ss, &token),
         Err(LtiError::Cancelled(_))
