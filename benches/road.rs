@@ -69,7 +69,7 @@ fn road_set(exp: &Experiment, road: &str, tabulated: bool) -> SampledRoad {
         set.tabulate(-DT, T_END + DT, None);
     }
     let count = (T_END / DT).round() as usize + 1;
-    SampledRoad::new(set, ss.n_road, DT, count)
+    SampledRoad::new(set, ss.n_road, DT, count, &Token::never()).expect("never cancelled")
 }
 
 fn road(c: &mut Criterion) {

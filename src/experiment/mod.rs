@@ -211,7 +211,7 @@ impl Experiment {
         s: &Simulation,
         cancel: &Token,
     ) -> Result<Series, ExperimentError> {
-        let plan = self.plan(ss, mech, s)?;
+        let plan = self.plan(ss, mech, s, cancel)?;
         let cache = self
             .road_cache
             .as_ref()
@@ -241,6 +241,7 @@ impl Experiment {
         ss: &StateSpace,
         mech: &Mechanics,
         s: &Simulation,
+        cancel: &Token,
     ) -> Result<Plan, ExperimentError> {
         let out_names: Vec<String> = if s.outputs.is_empty() {
             ss.outputs.clone()
@@ -263,7 +264,7 @@ impl Experiment {
         }
         // checked: a count from user numbers never overflows (issue 10)
         let count = solve::sample_count(s.dt, s.t_end).map_err(InputError::Samples)?;
-        self.sample_road(ss, mech, s, count)?;
+        self.sample_road(ss, mech, s, count, cancel)?;
         // The initial state is the state just before t = 0 (x is continuous across a road
         // step, so a step at t = 0 is a step from this state, as MATLAB's step(G)). The
         // initial conditions given are x(0⁻); the solve step adds a random road's stationary
@@ -286,13 +287,15 @@ impl Experiment {
     }
 
     /// Fills the road cache for this run unless it already holds this road at these wheel
-    /// positions, `dt` and `t_end`.
+    /// positions, `dt` and `t_end` (`cancel` checked before the tables and while sampling;
+    /// a cancelled sampling leaves the cache as it was).
     fn sample_road(
         &mut self,
         ss: &StateSpace,
         mech: &Mechanics,
         s: &Simulation,
         count: usize,
+        cancel: &Token,
     ) -> Result<(), ExperimentError> {
         let key = (
             mech.road_x.clone(),
@@ -313,15 +316,14 @@ impl Experiment {
         .map_err(InputError::Road)?;
         // random roads: one table per track over the run (issue 11), with a step of margin
         // (kept from the previous set when only the wheel positions changed)
+        cancel.check()?;
         set.tabulate(
             -s.dt,
             s.t_end + s.dt,
             self.road_cache.as_ref().map(|c| c.road.set()),
         );
-        self.road_cache = Some(RoadCache {
-            key,
-            road: SampledRoad::new(set, ss.n_road, s.dt, count),
-        });
+        let road = SampledRoad::new(set, ss.n_road, s.dt, count, cancel)?;
+        self.road_cache = Some(RoadCache { key, road });
         Ok(())
     }
 }

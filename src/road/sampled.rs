@@ -2,8 +2,12 @@
 //! computed once per road (and kept across slider moves by the experiment).
 
 use super::RoadSet;
+use crate::cancel::{Cancelled, Token};
 use nalgebra::DVector;
 use std::cell::Cell;
+
+/// [`SampledRoad::new`] checks its token once every this many samples.
+pub const SAMPLE_CANCEL_INTERVAL: usize = 4096;
 
 /// The most road inputs a [`RoadReader`] keeps the last values of.
 const KEPT: usize = 8;
@@ -23,20 +27,30 @@ pub struct SampledRoad {
 }
 
 impl SampledRoad {
-    /// Samples `set` (its `n_road` inputs) at `k·dt` for k = 0..count.
-    pub fn new(set: RoadSet, n_road: usize, dt: f64, count: usize) -> SampledRoad {
+    /// Samples `set` (its `n_road` inputs) at `k·dt` for k = 0..count, with `cancel` checked
+    /// every [`SAMPLE_CANCEL_INTERVAL`] samples.
+    pub fn new(
+        set: RoadSet,
+        n_road: usize,
+        dt: f64,
+        count: usize,
+        cancel: &Token,
+    ) -> Result<SampledRoad, Cancelled> {
         let mut samples = vec![0.0; n_road * count];
         for (k, row) in samples.chunks_exact_mut(n_road.max(1)).enumerate() {
+            if k.is_multiple_of(SAMPLE_CANCEL_INTERVAL) {
+                cancel.check()?;
+            }
             set.eval(k as f64 * dt, row);
         }
-        SampledRoad {
+        Ok(SampledRoad {
             set,
             dt,
             per_dt: 1.0 / dt,
             count,
             n_road,
             samples,
-        }
+        })
     }
 
     /// A reader for one solve (see [`RoadReader`]).

@@ -22,7 +22,7 @@ use suspension_lab::experiment::{
 use suspension_lab::lti::{LtiError, ModalForm, StateSpace};
 use suspension_lab::mechanics;
 use suspension_lab::model::Model;
-use suspension_lab::road::{RoadSet, RoadSpec};
+use suspension_lab::road::{RoadSet, RoadSpec, SampledRoad};
 use suspension_lab::solve::{exact_outputs, LinearSystem, Method, Run, SolveError, WithHolds};
 
 fn builtin(id: &str) -> Arc<Model> {
@@ -344,7 +344,8 @@ fn the_modal_exact_path_stops_at_a_cancel_in_the_middle_and_in_a_held_stretch() 
 }
 
 /// Bode (the modal form's eigenvectors, then the frequencies), the modal form alone, the
-/// modes and both stationary states of a random road check the token themselves.
+/// modes, both stationary states of a random road and the road's sampling check the token
+/// themselves.
 #[test]
 fn bode_modes_and_the_stationary_state_stop_at_a_cancelled_token() {
     let model = builtin("full-car");
@@ -394,8 +395,12 @@ fn bode_modes_and_the_stationary_state_stop_at_a_cancelled_token() {
         stationary_state_with(&ss.a, &ss.b, Some(&m), &sines, &token),
         Err(ExperimentError::Cancelled(_))
     ));
+    // the road sampled at the sample times (before any solve): checked every 4096 samples
+    let sampled = SampledRoad::new(set.clone(), ss.n_road, 1e-3, 100_001, &token);
+    assert_eq!(sampled.err(), Some(Cancelled));
     // and a token nobody cancels gives them all
     let never = Token::never();
+    assert!(SampledRoad::new(set, ss.n_road, 1e-3, 100_001, &never).is_ok());
     assert!(analysis::bode_with(&ss, &m, (0, 0), grid, &never).is_ok());
     assert!(analysis::modes(&mech, &ss, &never).is_ok());
     assert!(stationary_state_with(&ss.a, &ss.b, Some(&m), &sines, &never).is_ok());
