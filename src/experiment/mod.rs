@@ -453,13 +453,15 @@ fn solve_closed(
     c: &ControllerSpec,
     cancel: &Token,
 ) -> Result<Solution, ExperimentError> {
-    let cl = control::closed_loop(mech, ss, c, road.input).map_err(|e| match e {
-        e @ control::ControlError::Spec(_) => InputError::Controller(e).into(),
-        other => ExperimentError::Unstable {
-            label: None,
-            cause: UnstableCause::Loop(other),
-        },
-    })?;
+    let cl =
+        control::closed_loop_cancellable(mech, ss, c, road.input, cancel).map_err(|e| match e {
+            e @ control::ControlError::Spec(_) => InputError::Controller(e).into(),
+            control::ControlError::Cancelled(c) => ExperimentError::Cancelled(c),
+            other => ExperimentError::Unstable {
+                label: None,
+                cause: UnstableCause::Loop(other),
+            },
+        })?;
     let sys = WithJumps {
         sys: cl.dynamics(),
         jumps: road.stops(s.method),
