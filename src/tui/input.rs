@@ -19,10 +19,19 @@
 //! [`Decoder::pending_deadline`]), so the decoder is deterministic and tests need no clock.
 //!
 //! Malformed or unknown sequences (mouse reports, focus events, a CSI broken by a control
-//! byte, invalid UTF-8) are dropped, and only their own bytes: the key after them still
-//! arrives. A sequence longer than [`MAX_SEQUENCE`] is dropped too, so the pending bytes are
-//! bounded whatever a client sends. Window size is not in-band (SSH's window-change request,
-//! SIGWINCH locally): see `Session::resize`.
+//! byte) are dropped, and only their own bytes: the key after them still arrives. Bytes that
+//! are not UTF-8 (a lone 0xff, a cut character, an overlong form) are dropped the same way and
+//! reported ([`Input::Invalid`]) so the lab can say so. A sequence longer than
+//! [`MAX_SEQUENCE`] is dropped too, so the pending bytes are bounded whatever a client sends.
+//! Window size is not in-band (SSH's window-change request, SIGWINCH locally): see
+//! `Session::resize`.
+//!
+//! Bracketed paste (xterm's mode 2004, which the lab turns on): the terminal wraps pasted text
+//! in `ESC [ 200 ~` ... `ESC [ 201 ~`. The text between is no keys (a pasted `q` does not
+//! quit); it arrives as one [`Input::Paste`] of at most [`PASTE_KEPT`] bytes, the rest counted
+//! and dropped as it streams in, so a paste of any length is O(1) memory and O(n) work and the
+//! key after it (Esc) is decoded at once. A paste whose end marker never comes ends
+//! [`PASTE_TIMEOUT`] after its last byte.
 
 use std::time::{Duration, Instant};
 
@@ -36,6 +45,101 @@ pub const ESC_TIMEOUT: Duration = Duration::from_millis(50);
 /// The longest escape sequence kept while waiting for its end, bytes.
 pub const MAX_SEQUENCE: usize = 32;
 
+/// The most bytes of one paste kept (the rest is counted and dropped): far more than any value
+/// or answer the lab takes.
+pub const PASTE_KEPT: usize = 1024;
+
+/// An unterminated paste (its end marker lost) ends this long after its last byte.
+pub const PASTE_TIMEOUT: Duration = Duration::from_millis(500);
+
+/// The end of a bracketed paste.
+const PASTE_END: &[u8] = b"\x1b[201~";
+
+/// What the bytes decode to.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Input {
+    Key(KeyEvent),
+    /// Pasted text (bracketed paste): its first [`PASTE_KEPT`] bytes (whole characters), and
+    /// how many bytes after them were dropped.
+    Paste {
+        text: String,
+        cut: usize,
+    },
+    /// This many bytes that are not UTF-8 text were dropped.
+    Invalid(usize),
+}
+
+/// A bracketed paste being received.
+#[derive(Debug, Clone)]
+struct Paste {
+    kept: Vec<u8>,
+    cut: usize,
+    /// How many bytes of [`PASTE_END`] the last bytes matched.
+    matched: usize,
+    /// When its last bytes arrived.
+    last: Instant,
+}
+
+impl Paste {
+    fn new(now: Instant) -> Paste {
+        Paste {
+            kept: Vec::new(),
+            cut: 0,
+            matched: 0,
+            last: now,
+        }
+    }
+
+    /// Takes the paste's bytes from the front of `bytes` (constant work a byte): how many it
+    /// used, and whether they ended it.
+    fn eat(&mut self, bytes: &[u8], now: Instant) -> (usize, bool) {
+        self.last = now;
+        for (i, &b) in bytes.iter().enumerate() {
+            if b == PASTE_END[self.matched] {
+                self.matched += 1;
+                if self.matched == PASTE_END.len() {
+                    return (i + 1, true);
+                }
+                continue;
+            }
+            // what looked like the end marker was text (it starts with the only ESC in it)
+            let m = std::mem::take(&mut self.matched);
+            self.keep(&PASTE_END[..m]);
+            if b == PASTE_END[0] {
+                self.matched = 1;
+            } else {
+                self.keep(&[b]);
+            }
+        }
+        (bytes.len(), false)
+    }
+
+    fn keep(&mut self, bytes: &[u8]) {
+        let room = PASTE_KEPT.saturating_sub(self.kept.len()).min(bytes.len());
+        self.kept.extend_from_slice(&bytes[..room]);
+        self.cut += bytes.len() - room;
+    }
+
+    /// The paste as text: a character cut by the limit is dropped with the rest, other bytes
+    /// that are not UTF-8 become U+FFFD.
+    fn finish(mut self) -> Input {
+        let m = std::mem::take(&mut self.matched);
+        self.keep(&PASTE_END[..m]);
+        if self.cut > 0 {
+            if let Err(e) = std::str::from_utf8(&self.kept) {
+                if e.error_len().is_none() {
+                    self.cut += self.kept.len() - e.valid_up_to();
+                    self.kept.truncate(e.valid_up_to());
+                }
+            }
+        }
+        Input::Paste {
+            text: String::from_utf8_lossy(&self.kept).into_owned(),
+            cut: self.cut,
+        }
+    }
+}
+
 /// The stateful decoder. Feed it bytes as they arrive; it returns the keys they complete.
 #[derive(Debug, Clone, Default)]
 pub struct Decoder {
@@ -46,6 +150,8 @@ pub struct Decoder {
     /// The last key was a CR, at this time: an LF right after it (within [`ESC_TIMEOUT`]) is
     /// the same Enter (CR LF).
     after_cr: Option<Instant>,
+    /// A bracketed paste being received.
+    paste: Option<Paste>,
 }
 
 /// What the bytes at the front of the buffer are.
@@ -55,6 +161,10 @@ enum Step {
     Key(KeyEvent, usize),
     /// This many bytes that are no key (dropped).
     Skip(usize),
+    /// This many bytes that are not UTF-8 (dropped, and reported).
+    Invalid(usize),
+    /// `ESC [ 200 ~`, this many bytes: a bracketed paste starts.
+    PasteStart(usize),
     /// The start of a key whose rest has not arrived.
     Incomplete,
 }
@@ -64,10 +174,17 @@ impl Decoder {
         Decoder::default()
     }
 
-    /// Decodes newly arrived bytes. Keys still waiting from earlier feeds come first (an ESC
+    /// Decodes newly arrived bytes into keys (pastes and invalid bytes are left out: see
+    /// [`Decoder::feed_input`]). Keys still waiting from earlier feeds come first (an ESC
     /// whose timeout passed before `now` is the Esc key, whatever follows it now).
     pub fn feed(&mut self, bytes: &[u8], now: Instant) -> Vec<KeyEvent> {
-        let mut out = self.flush_timeout(now);
+        keys(self.feed_input(bytes, now))
+    }
+
+    /// Decodes newly arrived bytes: keys, pastes, and how many invalid bytes were dropped.
+    /// What was still waiting from earlier feeds comes first.
+    pub fn feed_input(&mut self, bytes: &[u8], now: Instant) -> Vec<Input> {
+        let mut out = self.flush_input(now);
         let before = self.pending.len();
         self.pending.extend_from_slice(bytes);
         let used = self.drain(false, now, &mut out);
@@ -79,11 +196,26 @@ impl Decoder {
         out
     }
 
-    /// Resolves pending bytes whose wait is over: a lone ESC becomes Esc, an unfinished
-    /// sequence is dropped. Call when [`Decoder::pending_deadline`] has passed.
+    /// Resolves pending bytes whose wait is over into keys: a lone ESC becomes Esc, an
+    /// unfinished sequence is dropped. Call when [`Decoder::pending_deadline`] has passed.
     pub fn flush_timeout(&mut self, now: Instant) -> Vec<KeyEvent> {
+        keys(self.flush_input(now))
+    }
+
+    /// [`Decoder::flush_timeout`] with pastes and invalid bytes: an unterminated paste whose
+    /// wait is over is delivered as it is.
+    pub fn flush_input(&mut self, now: Instant) -> Vec<Input> {
         let mut out = Vec::new();
-        if self.pending_deadline().is_some_and(|d| now >= d) {
+        if self
+            .paste
+            .as_ref()
+            .is_some_and(|p| now >= p.last + PASTE_TIMEOUT)
+        {
+            if let Some(p) = self.paste.take() {
+                out.push(p.finish());
+            }
+        }
+        if self.since.is_some_and(|s| now >= s + ESC_TIMEOUT) {
             self.drain(true, now, &mut out);
             self.pending.clear();
             self.since = None;
@@ -93,14 +225,34 @@ impl Decoder {
 
     /// When the pending bytes stop waiting (None: nothing pending).
     pub fn pending_deadline(&self) -> Option<Instant> {
-        self.since.map(|s| s + ESC_TIMEOUT)
+        let esc = self.since.map(|s| s + ESC_TIMEOUT);
+        let paste = self.paste.as_ref().map(|p| p.last + PASTE_TIMEOUT);
+        match (esc, paste) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        }
+    }
+
+    /// Whether a bracketed paste is being received.
+    pub fn in_paste(&self) -> bool {
+        self.paste.is_some()
     }
 
     /// Decodes from the front of the pending bytes while it can; `last` resolves what would
     /// otherwise wait. Returns the number of bytes used.
-    fn drain(&mut self, last: bool, now: Instant, out: &mut Vec<KeyEvent>) -> usize {
+    fn drain(&mut self, last: bool, now: Instant, out: &mut Vec<Input>) -> usize {
         let mut at = 0;
         while at < self.pending.len() {
+            if let Some(p) = &mut self.paste {
+                let (n, done) = p.eat(&self.pending[at..], now);
+                at += n;
+                if done {
+                    if let Some(p) = self.paste.take() {
+                        out.push(p.finish());
+                    }
+                }
+                continue;
+            }
             let rest = &self.pending[at..];
             let cr_lf = self
                 .after_cr
@@ -113,12 +265,27 @@ impl Decoder {
             match parse(rest, last) {
                 Step::Key(key, n) => {
                     self.after_cr = (n == 1 && rest[0] == b'\r').then_some(now);
-                    out.push(key);
+                    out.push(Input::Key(key));
                     at += n;
                 }
                 Step::Skip(n) => {
                     self.after_cr = None;
                     at += n.max(1);
+                }
+                Step::Invalid(n) => {
+                    self.after_cr = None;
+                    let n = n.max(1);
+                    // a run of invalid bytes is one report
+                    match out.last_mut() {
+                        Some(Input::Invalid(k)) => *k += n,
+                        _ => out.push(Input::Invalid(n)),
+                    }
+                    at += n;
+                }
+                Step::PasteStart(n) => {
+                    self.after_cr = None;
+                    self.paste = Some(Paste::new(now));
+                    at += n;
                 }
                 Step::Incomplete => break,
             }
@@ -127,6 +294,17 @@ impl Decoder {
         self.pending.drain(..at);
         at
     }
+}
+
+/// The keys among decoded input.
+fn keys(input: Vec<Input>) -> Vec<KeyEvent> {
+    input
+        .into_iter()
+        .filter_map(|i| match i {
+            Input::Key(k) => Some(k),
+            _ => None,
+        })
+        .collect()
 }
 
 fn key(code: KeyCode, mods: KeyModifiers) -> KeyEvent {
@@ -156,15 +334,15 @@ fn utf8(buf: &[u8], last: bool) -> Step {
         0xc2..=0xdf => 2,
         0xe0..=0xef => 3,
         0xf0..=0xf4 => 4,
-        _ => return Step::Skip(1),
+        _ => return Step::Invalid(1),
     };
     let have = buf.len().min(width);
     if buf[1..have].iter().any(|b| !(0x80..=0xbf).contains(b)) {
-        return Step::Skip(1);
+        return Step::Invalid(1);
     }
     if have < width {
         return if last {
-            Step::Skip(1)
+            Step::Invalid(1)
         } else {
             Step::Incomplete
         };
@@ -181,7 +359,7 @@ fn utf8(buf: &[u8], last: bool) -> Step {
             };
             Step::Key(key(KeyCode::Char(c), mods), width)
         }
-        None => Step::Skip(1),
+        None => Step::Invalid(1),
     }
 }
 
@@ -199,7 +377,7 @@ fn escape(buf: &[u8], last: bool) -> Step {
             Step::Key(k, n) => Step::Key(key(k.code, k.modifiers | KeyModifiers::ALT), n + 1),
             Step::Incomplete => Step::Incomplete,
             // ESC before a byte that is no key: Esc, and the byte is dropped next
-            Step::Skip(_) => esc,
+            Step::Skip(_) | Step::Invalid(_) | Step::PasteStart(_) => esc,
         },
     }
 }
@@ -291,6 +469,8 @@ fn csi_key(params: &[u8], fin: u8, len: usize) -> Step {
             Some(n @ 11..=15) => KeyCode::F((n - 10) as u8),
             Some(n @ 17..=21) => KeyCode::F((n - 11) as u8),
             Some(n @ 23..=24) => KeyCode::F((n - 12) as u8),
+            // bracketed paste: its text follows (an end marker on its own is dropped)
+            Some(200) if nums.len() == 1 => return Step::PasteStart(len),
             // xterm's modifyOtherKeys: CSI 27 ; m ; code ~
             Some(27) => match nums.get(2).copied().flatten() {
                 Some(c) => return unicode_key(c.into(), mods, len),
@@ -581,6 +761,184 @@ mod tests {
             d.feed(b"1;", t0);
             assert!(d.pending.len() <= MAX_SEQUENCE);
         }
+    }
+
+    /// Everything in one feed, then the timeouts, as [`Input`]s.
+    fn decode_input(bytes: &[u8]) -> Vec<Input> {
+        let t0 = Instant::now();
+        let mut d = Decoder::new();
+        let mut out = d.feed_input(bytes, t0);
+        out.extend(d.flush_input(t0 + PASTE_TIMEOUT));
+        out
+    }
+
+    fn key_in(code: KeyCode, mods: KeyModifiers) -> Input {
+        Input::Key(k(code, mods))
+    }
+
+    /// Issue 20: a lone 0xff ended the local lab 10 s later (crossterm read on after a byte
+    /// that made no event). Bytes that are not UTF-8 are dropped and reported, a run of them
+    /// as one report, and the key after them arrives.
+    #[test]
+    fn invalid_bytes_are_reported_and_the_next_key_still_arrives() {
+        let q = key_in(KeyCode::Char('q'), NONE);
+        assert_eq!(decode_input(b"\xffq"), vec![Input::Invalid(1), q.clone()]);
+        assert_eq!(
+            decode_input(b"\xff\xfe\x80q"),
+            vec![Input::Invalid(3), q.clone()]
+        );
+        // an overlong NUL (C0 80) and a surrogate (ED A0 80): every byte of them invalid
+        assert_eq!(
+            decode_input(b"\xc0\x80q"),
+            vec![Input::Invalid(2), q.clone()]
+        );
+        assert_eq!(
+            decode_input(b"\xed\xa0\x80q"),
+            vec![Input::Invalid(3), q.clone()]
+        );
+        // a character cut off at the end is invalid once no more bytes come
+        assert_eq!(decode_input(b"\xe2\x82"), vec![Input::Invalid(2)]);
+        // ESC before an invalid byte: the Esc key, then the report
+        assert_eq!(
+            decode_input(b"\x1b\xff"),
+            vec![key_in(KeyCode::Esc, NONE), Input::Invalid(1)]
+        );
+        // a character split across feeds is no invalid input
+        let t0 = Instant::now();
+        let mut d = Decoder::new();
+        assert!(d.feed_input(&"é".as_bytes()[..1], t0).is_empty());
+        assert_eq!(
+            d.feed_input(&"é".as_bytes()[1..], t0),
+            vec![key_in(KeyCode::Char('é'), NONE)]
+        );
+    }
+
+    /// Pasted text is no keys: a pasted `q`, arrow or Enter does nothing as a key.
+    #[test]
+    fn a_bracketed_paste_is_one_input() {
+        assert_eq!(
+            decode_input(b"\x1b[200~q\x1b[A\r\x1b[201~x"),
+            vec![
+                Input::Paste {
+                    text: "q\x1b[A\r".into(),
+                    cut: 0
+                },
+                key_in(KeyCode::Char('x'), NONE)
+            ]
+        );
+        // what looks like the start of the end marker is text
+        assert_eq!(
+            decode_input(b"\x1b[200~a\x1b[201b\x1b\x1b[201~"),
+            vec![Input::Paste {
+                text: "a\x1b[201b\x1b".into(),
+                cut: 0
+            }]
+        );
+        // an empty paste
+        assert_eq!(
+            decode_input(b"\x1b[200~\x1b[201~"),
+            vec![Input::Paste {
+                text: String::new(),
+                cut: 0
+            }]
+        );
+        // an end marker alone is dropped
+        assert_eq!(
+            decode_input(b"\x1b[201~q"),
+            vec![key_in(KeyCode::Char('q'), NONE)]
+        );
+    }
+
+    /// The paste's markers split anywhere across feeds give the same input.
+    #[test]
+    fn a_paste_split_anywhere_is_the_same_paste() {
+        let bytes = b"\x1b[200~1.5\x1b[201~\x1b[A";
+        let want = decode_input(bytes);
+        assert_eq!(
+            want,
+            vec![
+                Input::Paste {
+                    text: "1.5".into(),
+                    cut: 0
+                },
+                key_in(KeyCode::Up, NONE)
+            ]
+        );
+        let t0 = Instant::now();
+        for cut in 1..bytes.len() {
+            let mut d = Decoder::new();
+            let mut out = d.feed_input(&bytes[..cut], t0);
+            out.extend(d.feed_input(&bytes[cut..], t0 + ESC_TIMEOUT / 2));
+            out.extend(d.flush_input(t0 + PASTE_TIMEOUT * 3));
+            assert_eq!(out, want, "split at {cut}");
+        }
+    }
+
+    /// Issue 20: a 50 000-character paste kept the lab busy 14.5 s and deaf to Esc (crossterm
+    /// parsed the whole paste again at every byte). Here it streams through: at most
+    /// [`PASTE_KEPT`] bytes are kept while it arrives, the rest counted, and an Esc right
+    /// after it is the Esc key at its timeout.
+    #[test]
+    fn a_big_paste_is_bounded_and_esc_works_right_after_it() {
+        let t0 = Instant::now();
+        let mut d = Decoder::new();
+        let mut out = d.feed_input(b"\x1b[200~", t0);
+        let chunk = [b'7'; 1000];
+        for _ in 0..50 {
+            out.extend(d.feed_input(&chunk, t0));
+            assert!(d.pending.len() <= MAX_SEQUENCE);
+            assert!(d.paste.as_ref().is_some_and(|p| p.kept.len() <= PASTE_KEPT));
+        }
+        assert!(out.is_empty(), "nothing before the paste ends: {out:?}");
+        let out = d.feed_input(b"\x1b[201~\x1b", t0);
+        assert_eq!(
+            out,
+            vec![Input::Paste {
+                text: "7".repeat(PASTE_KEPT),
+                cut: 50_000 - PASTE_KEPT
+            }]
+        );
+        assert!(!d.in_paste());
+        assert_eq!(d.pending_deadline(), Some(t0 + ESC_TIMEOUT));
+        assert_eq!(
+            d.flush_input(t0 + ESC_TIMEOUT),
+            vec![key_in(KeyCode::Esc, NONE)]
+        );
+    }
+
+    /// A character cut by the limit goes with the rest (no U+FFFD at the end).
+    #[test]
+    fn a_paste_cut_mid_character_keeps_whole_characters() {
+        let mut bytes = b"\x1b[200~".to_vec();
+        bytes.extend(std::iter::repeat_n(b'x', PASTE_KEPT - 1));
+        bytes.extend("éé".as_bytes());
+        bytes.extend(b"\x1b[201~");
+        assert_eq!(
+            decode_input(&bytes),
+            vec![Input::Paste {
+                text: "x".repeat(PASTE_KEPT - 1),
+                cut: 4
+            }]
+        );
+    }
+
+    /// A paste whose end marker is lost ends [`PASTE_TIMEOUT`] after its last byte.
+    #[test]
+    fn an_unterminated_paste_ends_after_its_timeout() {
+        let t0 = Instant::now();
+        let mut d = Decoder::new();
+        assert!(d.feed_input(b"\x1b[200~abc\x1b[20", t0).is_empty());
+        assert_eq!(d.pending_deadline(), Some(t0 + PASTE_TIMEOUT));
+        assert!(d.flush_input(t0 + PASTE_TIMEOUT / 2).is_empty());
+        assert_eq!(
+            d.flush_input(t0 + PASTE_TIMEOUT),
+            vec![Input::Paste {
+                text: "abc\x1b[20".into(),
+                cut: 0
+            }]
+        );
+        assert_eq!(d.pending_deadline(), None);
+        assert_eq!(d.feed(b"q", t0 + PASTE_TIMEOUT * 2), vec![c('q')]);
     }
 
     proptest! {

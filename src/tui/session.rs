@@ -24,10 +24,12 @@ use super::app::App;
 use super::input::Decoder;
 use super::{view, Driver};
 
-/// Enter the alternate screen, hide the cursor, clear, cursor home.
-pub const ENTER: &[u8] = b"\x1b[?1049h\x1b[?25l\x1b[0m\x1b[2J\x1b[H";
-/// Reset the colours and attributes, show the cursor, leave the alternate screen.
-pub const LEAVE: &[u8] = b"\x1b[0m\x1b[?25h\x1b[?1049l";
+/// Enter the alternate screen, hide the cursor, clear, cursor home, bracketed paste on
+/// (pasted text comes marked: [`super::input`] makes it one bounded paste, never keys).
+pub const ENTER: &[u8] = b"\x1b[?1049h\x1b[?25l\x1b[0m\x1b[2J\x1b[H\x1b[?2004h";
+/// Bracketed paste off, reset the colours and attributes, show the cursor, leave the
+/// alternate screen.
+pub const LEAVE: &[u8] = b"\x1b[?2004l\x1b[0m\x1b[?25h\x1b[?1049l";
 
 /// The bytes of the frame being drawn (shared with the backend, which owns its writer).
 #[derive(Debug, Clone, Default)]
@@ -178,14 +180,15 @@ impl<W: Write> Session<W> {
         (s.width, s.height)
     }
 
-    /// Bytes from the client: the keys they complete go through the key map and `update`.
-    /// Keys after a quit are ignored.
+    /// Bytes from the client: the keys they complete go through the key map and `update`;
+    /// a paste goes into the value or answer being typed (else it is ignored with a notice);
+    /// invalid bytes are ignored with a notice. Input after a quit is ignored.
     pub fn feed(&mut self, bytes: &[u8], now: Instant) {
-        for key in self.decoder.feed(bytes, now) {
+        for input in self.decoder.feed_input(bytes, now) {
             if self.app.quit {
                 break;
             }
-            self.driver.event(&mut self.app, &Event::Key(key));
+            self.driver.input(&mut self.app, input);
         }
     }
 
@@ -197,13 +200,14 @@ impl<W: Write> Session<W> {
         self.send()
     }
 
-    /// Time passed: a lone Esc whose wait is over, background results, an animation tick.
+    /// Time passed: a lone Esc whose wait is over (or a paste whose end never came),
+    /// background results, an animation tick.
     pub fn tick(&mut self, now: Instant) {
-        for key in self.decoder.flush_timeout(now) {
+        for input in self.decoder.flush_input(now) {
             if self.app.quit {
                 break;
             }
-            self.driver.event(&mut self.app, &Event::Key(key));
+            self.driver.input(&mut self.app, input);
         }
         self.driver.tick(&mut self.app, now);
     }

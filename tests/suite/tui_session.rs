@@ -284,3 +284,100 @@ fn a_session_can_move_between_threads() {
     fn send<T: Send>() {}
     send::<Session<Vec<u8>>>();
 }
+
+/// A pack of one lesson whose first page is `body` (Markdown), in a directory of its own.
+fn one_lesson_pack(tag: &str, body: &str) -> (std::path::PathBuf, suspension_lab::lesson::Pack) {
+    let dir = std::env::temp_dir().join(format!("sl-session-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("dir");
+    std::fs::write(
+        dir.join("pack.toml"),
+        "format_version = 1\nid = \"big\"\ntitle = \"Big\"\nlessons = [\"01-big.md\"]\n",
+    )
+    .expect("pack.toml");
+    std::fs::write(
+        dir.join("01-big.md"),
+        format!(
+            "+++\nid = \"big\"\ntitle = \"Big\"\nmodel = \"quarter-car\"\n+++\n\n# Big\n\n{body}\n"
+        ),
+    )
+    .expect("lesson");
+    let pack = suspension_lab::lesson::Pack::load(&dir).expect("the pack loads");
+    (dir, pack)
+}
+
+/// The layout work of the lesson page on screen.
+fn layout_work(s: &Session<Vec<u8>>) -> suspension_lab::tui::text_layout::Work {
+    match s.app().screen() {
+        Some(suspension_lab::tui::app::Screen::Lesson(v)) => v.layout.work(),
+        _ => panic!("not on a lesson page"),
+    }
+}
+
+/// Issue 20 item 10: a 4 MB line cost 1.3-2.1 s a key and a 100 000-line lesson 0.9-1.5 s:
+/// every frame rendered the Markdown and wrapped all of it. Now the text is laid out once per
+/// content and width: 59 keys and frames through the session driver (scrolls, folds,
+/// sideways, help) add no layout; a resize adds one wrap (at the new width), and going back to
+/// the old size none.
+fn big_lesson_keys_do_bounded_work(tag: &str, body: &str, first_words: &str) {
+    let (dir, pack) = one_lesson_pack(tag, body);
+    let key = pack.progress_key("ann");
+    let app = App::home(
+        std::sync::Arc::new(pack),
+        suspension_lab::progress::Progress::new(key),
+        None,
+        Theme::default(),
+    );
+    let t0 = Instant::now();
+    let mut s = Session::new(app, Vec::new(), 80, 24, t0).expect("session");
+    s.feed(b"\r", t0);
+    s.draw().expect("draw");
+    let opened = layout_work(&s);
+    assert_eq!(opened.renders, 1, "{opened:?}");
+    assert!(
+        opened.wraps <= 2,
+        "the panel's width and the scroll limit's: {opened:?}"
+    );
+    let text = screen(s.writer(), 80, 24).join("\n");
+    assert!(text.contains(first_words), "{text}");
+    let mut t = t0;
+    for k in 0..59 {
+        t += Duration::from_millis(5);
+        let bytes: &[u8] = match k % 6 {
+            0 | 1 => b"j",
+            2 => b"k",
+            3 => b"}",
+            4 => b"{",
+            _ => b"?",
+        };
+        s.feed(bytes, t);
+        s.tick(t);
+        s.draw().expect("draw");
+    }
+    assert_eq!(layout_work(&s), opened, "keys laid the text out again");
+    let after = screen(s.writer(), 80, 24).join("\n");
+    assert!(after.contains("more lines (j)"), "{after}");
+    s.resize(100, 30).expect("resize");
+    s.draw().expect("draw");
+    let wider = layout_work(&s);
+    assert_eq!(wider.renders, 1);
+    assert_eq!(wider.wraps, opened.wraps + 1, "one wrap at the new width");
+    s.resize(80, 24).expect("resize");
+    s.draw().expect("draw");
+    assert_eq!(layout_work(&s), wider, "the old width is still laid out");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_lesson_with_a_1_mb_line_lays_out_once() {
+    // one paragraph of 1.2 MB: 200 000 words on one line
+    let body = "Damping takes energy out. ".repeat(46_000);
+    big_lesson_keys_do_bounded_work("line", &body, "Damping takes energy out.");
+}
+
+#[test]
+fn a_lesson_of_100_000_lines_lays_out_once() {
+    // 100 000 lines, each its own paragraph line (a hard break keeps them apart)
+    let body: String = (0..100_000).map(|i| format!("line {i}  \n")).collect();
+    big_lesson_keys_do_bounded_work("lines", &body, "line 0");
+}

@@ -8,6 +8,7 @@ use ratatui::text::{Line, Span};
 use crate::tui::live::Live;
 use crate::tui::message::Message;
 use crate::tui::state::{App, Screen};
+use crate::tui::text_layout::{self, Rows, TextLayout};
 use crate::tui::theme::Theme;
 use crate::tui::update::update_live;
 use crate::tui::widgets::matrix;
@@ -31,7 +32,7 @@ pub struct QuestionState {
 }
 
 /// A piece of a lesson page's text, kept as data and drawn by [`text_lines`].
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Hash)]
 pub enum TextBlock {
     /// Markdown as written.
     Markdown(String),
@@ -102,29 +103,13 @@ pub fn text_segments(text: &[TextBlock], theme: &Theme) -> Vec<(bool, Vec<Line<'
     segs
 }
 
-/// The rows a page's text takes in a panel `width` columns wide inside its borders: the
-/// wrapped prose and the lines kept whole.
-pub fn text_height(text: &[TextBlock], width: u16) -> u16 {
-    let segments = text_segments(text, &Theme::mono());
-    let rows: usize = segments
-        .iter()
-        .map(|(whole, lines)| {
-            if *whole {
-                lines.len()
-            } else {
-                crate::tui::markdown::wrapped_rows(lines, usize::from(width.max(1)))
-            }
-        })
-        .sum();
-    u16::try_from(rows).unwrap_or(u16::MAX)
-}
-
 /// One lesson, one step (page) at a time.
 #[derive(Debug, Clone)]
 pub struct LessonView {
     pub lesson: usize,
     pub step: usize,
-    pub scroll: u16,
+    /// Rows of text scrolled past (u32: a 100 000-line page has more rows than a u16 counts).
+    pub scroll: u32,
     /// Columns the equations and matrices are scrolled sideways (`{` `}`).
     pub hscroll: u16,
     /// The text of the step (Markdown, equations, matrices), drawn at view time.
@@ -141,6 +126,8 @@ pub struct LessonView {
     /// (position on screen, 1-based; how many) of the questions and of the live directives.
     pub question_pos: (usize, usize),
     pub live_pos: (usize, usize),
+    /// The text laid out for the panel, once per content and width ([`LessonView::text_rows`]).
+    pub layout: TextLayout,
 }
 
 impl LessonView {
@@ -237,6 +224,7 @@ impl LessonView {
             text_folded: false,
             waiting_questions,
             waiting_lives,
+            layout: TextLayout::default(),
         };
         view.snap_to_question();
         view.sync_hidden();
@@ -268,6 +256,26 @@ impl QuestionState {
 }
 
 impl LessonView {
+    /// The page's text as [`LessonView::shown_text`] shows it, in rows `width` columns wide
+    /// (inside the panel's borders): laid out when the text, what its questions hide, the
+    /// theme or the width changed, else the rows laid out before ([`text_layout`]).
+    pub fn text_rows(&self, theme: &Theme, width: u16) -> std::sync::Arc<Rows> {
+        let hidden: Vec<&str> = self
+            .question
+            .iter()
+            .chain(&self.waiting_questions)
+            .filter(|q| !q.revealed)
+            .flat_map(|q| q.question.hides.iter().map(String::as_str))
+            .collect();
+        let key = text_layout::fingerprint(&(&self.text, &hidden));
+        self.layout.rows(key, theme, width, || {
+            text_segments(&self.shown_text(), theme)
+                .into_iter()
+                .flat_map(|(whole, lines)| lines.into_iter().map(move |l| (whole, l)))
+                .collect()
+        })
+    }
+
     /// True while a question of the page (on screen or waiting) hides `what`.
     pub fn hides(&self, what: &str) -> bool {
         self.question
@@ -481,7 +489,8 @@ fn update_page(app: &mut App, msg: Message) {
         // two rows a press: the least a text panel shows, so no line is skipped; never
         // further than the text's rows in the narrowest panel (58 columns at 60x18)
         Message::ScrollDown => {
-            let most = text_height(&view.shown_text(), 58);
+            let most = view.text_rows(&app.theme, 58).rows.len();
+            let most = u32::try_from(most).unwrap_or(u32::MAX);
             view.scroll = view.scroll.saturating_add(2).min(most);
         }
         Message::ScrollUp => view.scroll = view.scroll.saturating_sub(2),

@@ -6,6 +6,7 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Borders, Paragraph, Widget, Wrap};
 
 use crate::tui::app::{App, LessonView, QuestionState};
+use crate::tui::text_layout::Rows;
 use crate::tui::theme::Theme;
 use crate::tui::widgets::slider;
 
@@ -35,7 +36,6 @@ pub(super) fn lesson_view(app: &App, v: &LessonView, header: Rect, body: Rect, b
     ]))
     .render(header, buf);
     let side = v.live.is_some() || v.question.is_some();
-    let segments = crate::tui::screens::lesson::text_segments(&v.shown_text(), theme);
     let live = v.live.as_ref().map(|x| &x.1);
     // beside the experiment only when there is one: a page with a question alone stacks the
     // question (its rows only) under the full-width text
@@ -80,8 +80,10 @@ pub(super) fn lesson_view(app: &App, v: &LessonView, header: Rect, body: Rect, b
         _ if side && !wide => " j/k scroll, z fold ".to_string(),
         _ => " j/k scroll ".to_string(),
     };
+    // laid out once per content and width, not per frame
+    let rows = v.text_rows(theme, text_area.width.saturating_sub(2).max(1));
     if rooms.fold == Fold::TextAuto {
-        let n = text_rows(&segments, text_area.width);
+        let n = rows.rows.len();
         fold_hint(
             &format!("▸ the text ({n} lines) is folded to make room: z shows it"),
             theme,
@@ -89,14 +91,7 @@ pub(super) fn lesson_view(app: &App, v: &LessonView, header: Rect, body: Rect, b
             buf,
         );
     } else {
-        text_panel(
-            &segments,
-            (v.scroll, v.hscroll),
-            &title,
-            theme,
-            text_area,
-            buf,
-        );
+        text_panel(&rows, (v.scroll, v.hscroll), &title, theme, text_area, buf);
     }
     if !side {
         return;
@@ -129,21 +124,6 @@ pub(super) fn lesson_view(app: &App, v: &LessonView, header: Rect, body: Rect, b
 /// A folded panel: one line that says what is folded and how to show it.
 fn fold_hint(text: &str, theme: &Theme, area: Rect, buf: &mut Buffer) {
     Paragraph::new(Line::from(Span::styled(text.to_string(), theme.accent()))).render(area, buf);
-}
-
-/// The rows the page's text takes in a panel `width` wide (borders included in the width).
-fn text_rows(segments: &[(bool, Vec<Line<'static>>)], width: u16) -> usize {
-    let w = width.saturating_sub(2).max(1) as usize;
-    segments
-        .iter()
-        .map(|(whole, lines)| {
-            if *whole {
-                lines.len()
-            } else {
-                wrapped_rows(lines, w)
-            }
-        })
-        .sum()
 }
 
 /// What a stacked page (below 120 columns) folds away.
@@ -285,45 +265,34 @@ impl Rooms {
 
 pub(super) use crate::tui::markdown::wrapped_rows;
 
-/// The page's text, scrolled: prose wraps; equations and matrices stay whole and scroll
-/// sideways by `scroll.1` columns, with `→` where a line goes on past the panel. A
-/// "more below" marker on the bottom border while the text goes on past the panel.
+/// The page's text, scrolled: the rows in view of its layout (prose wrapped; equations and
+/// matrices whole, scrolled sideways by `scroll.1` columns, with `→` where a line goes on past
+/// the panel). A "more below" marker on the bottom border while the text goes on past the
+/// panel. Only the rows on screen are drawn, so a frame costs the same for any length of text.
 fn text_panel(
-    segments: &[(bool, Vec<Line<'static>>)],
-    scroll: (u16, u16),
+    rows: &Rows,
+    scroll: (u32, u16),
     title: &str,
     theme: &Theme,
     area: Rect,
     buf: &mut Buffer,
 ) {
     let inner_w = area.width.saturating_sub(2).max(1);
-    let rows_of = |(whole, lines): &(bool, Vec<Line<'static>>)| -> u16 {
-        if *whole {
-            lines.len() as u16
-        } else {
-            wrapped_rows(lines, inner_w as usize) as u16
-        }
-    };
-    let total: u16 = segments.iter().map(rows_of).sum();
-    let shown = area.height.saturating_sub(2);
+    let total = rows.rows.len();
+    let shown = usize::from(area.height.saturating_sub(2));
     // past the end (a wider panel than the one the scroll was capped for): the last rows
-    let scroll = (scroll.0.min(total.saturating_sub(shown)), scroll.1);
-    let cut = segments.iter().any(|(whole, lines)| {
-        *whole
-            && lines
-                .iter()
-                .any(|l| l.width() > (inner_w + scroll.1) as usize)
-    });
+    let top = (scroll.0 as usize).min(total.saturating_sub(shown));
+    let cut = rows.widest_whole > usize::from(inner_w) + usize::from(scroll.1);
     let mut block = Block::default()
         .borders(Borders::ALL)
         .title(Span::styled(title.to_string(), theme.dim()));
-    if total > scroll.0.saturating_add(shown) && area.height > 2 {
-        let below = total - scroll.0 - shown;
+    if total > top + shown && area.height > 2 {
+        let below = total - top - shown;
         block = block.title_bottom(Line::from(Span::styled(
             format!(" ↓ {below} more lines (j) "),
             theme.accent(),
         )));
-    } else if scroll.0 > 0 && area.height > 2 {
+    } else if top > 0 && area.height > 2 {
         block = block.title_bottom(Line::from(Span::styled(" ↑ k: back up ", theme.dim())));
     }
     if cut || scroll.1 > 0 {
@@ -332,47 +301,30 @@ fn text_panel(
     }
     let inner = block.inner(area);
     block.render(area, buf);
-    let mut skip = scroll.0;
-    let mut y = inner.y;
-    for seg in segments {
-        let rows = rows_of(seg);
-        if skip >= rows {
-            skip -= rows;
-            continue;
-        }
-        let h = (rows - skip).min(inner.bottom().saturating_sub(y));
-        if h == 0 {
-            break;
-        }
+    for (k, row) in rows
+        .rows
+        .iter()
+        .skip(top)
+        .take(usize::from(inner.height))
+        .enumerate()
+    {
+        let y = inner.y + k as u16;
         let r = Rect {
             y,
-            height: h,
+            height: 1,
             ..inner
         };
-        let (whole, lines) = seg;
-        if *whole {
-            Paragraph::new(lines.clone())
-                .scroll((skip, scroll.1))
+        if row.whole {
+            Paragraph::new(row.line.clone())
+                .scroll((0, scroll.1))
                 .render(r, buf);
             // a line that goes on past the panel ends in an arrow
-            for (k, l) in lines
-                .iter()
-                .skip(skip as usize)
-                .take(h as usize)
-                .enumerate()
-            {
-                if l.width() > (inner_w + scroll.1) as usize {
-                    buf.set_string(inner.right() - 1, y + k as u16, "→", theme.accent());
-                }
+            if row.line.width() > usize::from(inner_w) + usize::from(scroll.1) {
+                buf.set_string(inner.right() - 1, y, "→", theme.accent());
             }
         } else {
-            Paragraph::new(lines.clone())
-                .wrap(Wrap { trim: false })
-                .scroll((skip, 0))
-                .render(r, buf);
+            Paragraph::new(row.line.clone()).render(r, buf);
         }
-        skip = 0;
-        y += h;
     }
 }
 
