@@ -98,6 +98,7 @@ impl Paste {
             if b == PASTE_END[self.matched] {
                 self.matched += 1;
                 if self.matched == PASTE_END.len() {
+                    self.matched = 0;
                     return (i + 1, true);
                 }
                 continue;

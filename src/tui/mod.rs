@@ -225,6 +225,8 @@ const READ_CHUNK: usize = 4096;
 
 /// Bracketed paste on (xterm's mode 2004: pasted text comes marked, see [`input`]).
 const PASTE_ON: &[u8] = b"\x1b[?2004h";
+/// Bracketed paste off.
+const PASTE_OFF: &[u8] = b"\x1b[?2004l";
 
 /// The signals the local loop acts on (each a flag the handler sets).
 struct Signals {
@@ -276,6 +278,8 @@ pub fn run(mut app: App) -> io::Result<()> {
     // left to restore
     let hook = std::panic::take_hook();
     std::panic::set_hook(Box::new(move |info| {
+        // ratatui's hook leaves raw mode and the alternate screen; bracketed paste too
+        let _ = write_stdout(PASTE_OFF);
         hook(info);
         restore::disarm();
     }));

@@ -15,7 +15,8 @@ use std::collections::VecDeque;
 use std::hash::{Hash, Hasher};
 use std::sync::{Arc, Mutex, PoisonError};
 
-use ratatui::buffer::CellWidth;
+use ratatui::buffer::{Buffer, CellWidth};
+use ratatui::layout::{Position, Rect};
 use ratatui::style::Style;
 use ratatui::text::{Line, Span, StyledGrapheme};
 
@@ -246,6 +247,30 @@ pub fn wrap(line: &Line<'_>, width: u16) -> Vec<Line<'static>> {
     rows.into_iter().map(|r| row_line(&r)).collect()
 }
 
+/// Draws one row of wrapped prose at the start of `area`'s first line, cell by cell as
+/// ratatui's paragraph draws a wrapped row (a wide character that starts in the last column
+/// is drawn there, as the paragraph does).
+pub fn draw_row(line: &Line<'_>, area: Rect, buf: &mut Buffer) {
+    if area.is_empty() {
+        return;
+    }
+    let mut x = 0u16;
+    for g in line.styled_graphemes(Style::default()) {
+        let w = g.symbol.cell_width();
+        if w == 0 {
+            continue;
+        }
+        if x >= area.width {
+            break;
+        }
+        let pos = Position::new(area.x + x, area.y);
+        if let Some(cell) = buf.cell_mut(pos) {
+            cell.set_symbol(g.symbol).set_style(g.style);
+        }
+        x = x.saturating_add(w);
+    }
+}
+
 /// A row's graphemes as a line: runs of one style as one span.
 fn row_line(graphemes: &[StyledGrapheme]) -> Line<'static> {
     let mut spans: Vec<Span<'static>> = Vec::new();
@@ -270,13 +295,11 @@ fn row_line(graphemes: &[StyledGrapheme]) -> Line<'static> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use ratatui::buffer::Buffer;
-    use ratatui::layout::Rect;
     use ratatui::style::{Color, Modifier};
     use ratatui::widgets::{Paragraph, Widget, Wrap};
 
     /// What ratatui's paragraph draws for `line` wrapped at `width`, and what the rows draw
-    /// one a row: the same cells.
+    /// one a row ([`draw_row`]): the same cells.
     fn same_as_the_paragraph(line: Line<'static>, width: u16) {
         let rows = wrap(&line, width);
         let h = rows.len() as u16 + 2;
@@ -287,7 +310,7 @@ mod tests {
             .render(area, &mut want);
         let mut got = Buffer::empty(area);
         for (y, r) in rows.iter().enumerate() {
-            Paragraph::new(r.clone()).render(Rect::new(0, y as u16, width, 1), &mut got);
+            draw_row(r, Rect::new(0, y as u16, width, 1), &mut got);
         }
         assert_eq!(got, want, "{line:?} at {width}");
     }

@@ -323,7 +323,7 @@ fn text_panel(
                 buf.set_string(inner.right() - 1, y, "→", theme.accent());
             }
         } else {
-            Paragraph::new(row.line.clone()).render(r, buf);
+            crate::tui::text_layout::draw_row(&row.line, r, buf);
         }
     }
 }
