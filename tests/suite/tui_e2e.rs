@@ -182,7 +182,9 @@ fn a_lab_stopped_for_15_s_lives_on_after_sigcont() {
         return;
     }
     let t = Tmux::start("e2e", "sigstop");
-    t.run_lab("");
+    // no job control: the shell must not take the terminal while the lab is stopped (as
+    // nobody does when a laptop sleeps); with it, the continued lab would be in the background
+    t.run_lab("set +m; ");
     t.wait_for("Parameters of quarter-car", 30);
     let pid = t.wait_file("pid", 10).trim().to_string();
     kill("STOP", &pid);
@@ -275,8 +277,9 @@ fn sigtstp_gives_the_terminal_back_and_fg_takes_it_again() {
     let pid = t.wait_file("pid", 10).trim().to_string();
     assert!(pane_modes(&t).contains("-icanon"), "raw mode to begin with");
     kill("TSTP", &pid);
-    // the shell goes on with its line when its job stops: 128 + SIGTSTP, then `stty -a`
-    assert_eq!(t.wait_file("code", 20).trim(), "148");
+    // the shell goes on with its line when its job stops: 128 + the signal that stopped it
+    // (the lab stops itself with SIGSTOP once the terminal is restored), then `stty -a`
+    assert_eq!(t.wait_file("code", 20).trim(), "147");
     let stopped = t.wait_file("after", 10);
     assert_eq!(state(&pid), "T", "the lab is stopped");
     assert_eq!(

@@ -306,8 +306,10 @@ fn one_lesson_pack(tag: &str, body: &str) -> (std::path::PathBuf, suspension_lab
     (dir, pack)
 }
 
+use suspension_lab::tui::text_layout::Work;
+
 /// The layout work of the lesson page on screen.
-fn layout_work(s: &Session<Vec<u8>>) -> suspension_lab::tui::text_layout::Work {
+fn layout_work(s: &Session<Vec<u8>>) -> Work {
     match s.app().screen() {
         Some(suspension_lab::tui::app::Screen::Lesson(v)) => v.layout.work(),
         _ => panic!("not on a lesson page"),
@@ -315,11 +317,13 @@ fn layout_work(s: &Session<Vec<u8>>) -> suspension_lab::tui::text_layout::Work {
 }
 
 /// Issue 20 item 10: a 4 MB line cost 1.3-2.1 s a key and a 100 000-line lesson 0.9-1.5 s:
-/// every frame rendered the Markdown and wrapped all of it. Now the text is laid out once per
-/// content and width: 59 keys and frames through the session driver (scrolls, folds,
-/// sideways, help) add no layout; a resize adds one wrap (at the new width), and going back to
-/// the old size none.
-fn big_lesson_keys_do_bounded_work(tag: &str, body: &str, first_words: &str) {
+/// every frame rendered the Markdown and wrapped all of it (and counted rows and the scroll in
+/// u16, so a page past 65 535 rows could not be scrolled to its end). Now the text is laid out once
+/// per content and width: after the page opened and was scrolled once (the scroll limit is
+/// measured at the narrowest panel's width), 59 keys and frames through the session driver
+/// (scrolls, sideways, help) add no layout; a resize adds one wrap (at the new width), and
+/// going back to the old size none.
+fn big_lesson_keys_do_bounded_work(tag: &str, body: &str, first_words: &str) -> Session<Vec<u8>> {
     let (dir, pack) = one_lesson_pack(tag, body);
     let key = pack.progress_key("ann");
     let app = App::home(
@@ -332,14 +336,27 @@ fn big_lesson_keys_do_bounded_work(tag: &str, body: &str, first_words: &str) {
     let mut s = Session::new(app, Vec::new(), 80, 24, t0).expect("session");
     s.feed(b"\r", t0);
     s.draw().expect("draw");
-    let opened = layout_work(&s);
-    assert_eq!(opened.renders, 1, "{opened:?}");
-    assert!(
-        opened.wraps <= 2,
-        "the panel's width and the scroll limit's: {opened:?}"
-    );
     let text = screen(s.writer(), 80, 24).join("\n");
     assert!(text.contains(first_words), "{text}");
+    assert_eq!(
+        layout_work(&s),
+        Work {
+            renders: 1,
+            wraps: 1
+        },
+        "the page opened: rendered once, wrapped at the panel's width"
+    );
+    // the first scroll measures the text at the narrowest panel's width (its limit)
+    s.feed(b"j", t0);
+    s.draw().expect("draw");
+    let opened = layout_work(&s);
+    assert_eq!(
+        opened,
+        Work {
+            renders: 1,
+            wraps: 2
+        }
+    );
     let mut t = t0;
     for k in 0..59 {
         t += Duration::from_millis(5);
@@ -366,6 +383,7 @@ fn big_lesson_keys_do_bounded_work(tag: &str, body: &str, first_words: &str) {
     s.draw().expect("draw");
     assert_eq!(layout_work(&s), wider, "the old width is still laid out");
     let _ = std::fs::remove_dir_all(&dir);
+    s
 }
 
 #[test]
@@ -379,5 +397,15 @@ fn a_lesson_with_a_1_mb_line_lays_out_once() {
 fn a_lesson_of_100_000_lines_lays_out_once() {
     // 100 000 lines, each its own paragraph line (a hard break keeps them apart)
     let body: String = (0..100_000).map(|i| format!("line {i}  \n")).collect();
-    big_lesson_keys_do_bounded_work("lines", &body, "line 0");
+    let mut s = big_lesson_keys_do_bounded_work("lines", &body, "line 0");
+    // the end of the page is in reach (a u16 scroll stopped at row 65 535): the heading and
+    // its blank line come first, so row 100 001 is the last line
+    if let Some(suspension_lab::tui::app::Screen::Lesson(v)) = s.app_mut().screens.last_mut() {
+        v.scroll = 99_999;
+    }
+    s.repaint().expect("repaint");
+    s.draw().expect("draw");
+    let end = screen(s.writer(), 80, 24).join("\n");
+    assert!(end.contains("line 99999"), "{end}");
+    assert!(!end.contains("more lines (j)"), "{end}");
 }
