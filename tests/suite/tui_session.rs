@@ -409,3 +409,37 @@ fn a_lesson_of_100_000_lines_lays_out_once() {
     assert!(end.contains("line 99999"), "{end}");
     assert!(!end.contains("more lines (j)"), "{end}");
 }
+
+/// The classroom's path (issue 20 item 11): over a byte stream an invalid byte is a notice
+/// and the lab goes on; a 50 000-`q` bracketed paste is no keys (the first `q` would quit)
+/// and is ignored with a notice; an Esc right after it is the Esc key at its timeout (it
+/// quits from the first screen).
+#[test]
+fn invalid_bytes_and_a_big_paste_over_a_byte_stream() {
+    let t0 = Instant::now();
+    let mut s = Session::new(lab(), Vec::new(), 80, 24, t0).expect("session");
+    s.enter().expect("enter");
+    assert!(
+        contains(s.writer(), b"\x1b[?2004h"),
+        "bracketed paste asked for"
+    );
+    s.feed(b"\xff", t0);
+    s.draw().expect("draw");
+    let shown = screen(s.writer(), 80, 24).join("\n");
+    assert!(shown.contains("not UTF-8 text"), "{shown}");
+    assert!(!s.wants_quit());
+    let mut paste = b"\x1b[200~".to_vec();
+    paste.extend(std::iter::repeat_n(b'q', 50_000));
+    paste.extend(b"\x1b[201~\x1b");
+    // as an SSH channel delivers it: in 32 KiB pieces
+    for piece in paste.chunks(32 * 1024) {
+        s.feed(piece, t0);
+    }
+    assert!(!s.wants_quit(), "pasted q's are no keys");
+    s.draw().expect("draw");
+    let shown = screen(s.writer(), 80, 24).join("\n");
+    assert!(shown.contains("a paste is ignored here"), "{shown}");
+    assert_eq!(s.deadline(t0), t0 + ESC_TIMEOUT, "the Esc waits its 50 ms");
+    s.tick(t0 + ESC_TIMEOUT);
+    assert!(s.wants_quit(), "Esc after the paste");
+}
