@@ -284,3 +284,162 @@ fn a_session_can_move_between_threads() {
     fn send<T: Send>() {}
     send::<Session<Vec<u8>>>();
 }
+
+/// A pack of one lesson whose first page is `body` (Markdown), in a directory of its own.
+fn one_lesson_pack(tag: &str, body: &str) -> (std::path::PathBuf, suspension_lab::lesson::Pack) {
+    let dir = std::env::temp_dir().join(format!("sl-session-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("dir");
+    std::fs::write(
+        dir.join("pack.toml"),
+        "format_version = 1\nid = \"big\"\ntitle = \"Big\"\nlessons = [\"01-big.md\"]\n",
+    )
+    .expect("pack.toml");
+    std::fs::write(
+        dir.join("01-big.md"),
+        format!(
+            "+++\nid = \"big\"\ntitle = \"Big\"\nmodel = \"quarter-car\"\n+++\n\n# Big\n\n{body}\n"
+        ),
+    )
+    .expect("lesson");
+    let pack = suspension_lab::lesson::Pack::load(&dir).expect("the pack loads");
+    (dir, pack)
+}
+
+use suspension_lab::tui::text_layout::Work;
+
+/// The layout work of the lesson page on screen.
+fn layout_work(s: &Session<Vec<u8>>) -> Work {
+    match s.app().screen() {
+        Some(suspension_lab::tui::app::Screen::Lesson(v)) => v.layout.work(),
+        _ => panic!("not on a lesson page"),
+    }
+}
+
+/// Issue 20 item 10: a 4 MB line cost 1.3-2.1 s a key and a 100 000-line lesson 0.9-1.5 s:
+/// every frame rendered the Markdown and wrapped all of it (and counted rows and the scroll in
+/// u16, so a page past 65 535 rows could not be scrolled to its end). Now the text is laid out once
+/// per content and width: after the page opened and was scrolled once (the scroll limit is
+/// measured at the narrowest panel's width), 59 keys and frames through the session driver
+/// (scrolls, sideways, help) add no layout; a resize adds one wrap (at the new width), and
+/// going back to the old size none.
+fn big_lesson_keys_do_bounded_work(tag: &str, body: &str, first_words: &str) -> Session<Vec<u8>> {
+    let (dir, pack) = one_lesson_pack(tag, body);
+    let key = pack.progress_key("ann");
+    let app = App::home(
+        std::sync::Arc::new(pack),
+        suspension_lab::progress::Progress::new(key),
+        None,
+        Theme::default(),
+    );
+    let t0 = Instant::now();
+    let mut s = Session::new(app, Vec::new(), 80, 24, t0).expect("session");
+    s.feed(b"\r", t0);
+    s.draw().expect("draw");
+    let text = screen(s.writer(), 80, 24).join("\n");
+    assert!(text.contains(first_words), "{text}");
+    assert_eq!(
+        layout_work(&s),
+        Work {
+            renders: 1,
+            wraps: 1
+        },
+        "the page opened: rendered once, wrapped at the panel's width"
+    );
+    // the first scroll measures the text at the narrowest panel's width (its limit)
+    s.feed(b"j", t0);
+    s.draw().expect("draw");
+    let opened = layout_work(&s);
+    assert_eq!(
+        opened,
+        Work {
+            renders: 1,
+            wraps: 2
+        }
+    );
+    let mut t = t0;
+    for k in 0..59 {
+        t += Duration::from_millis(5);
+        let bytes: &[u8] = match k % 6 {
+            0 | 1 => b"j",
+            2 => b"k",
+            3 => b"}",
+            4 => b"{",
+            _ => b"?",
+        };
+        s.feed(bytes, t);
+        s.tick(t);
+        s.draw().expect("draw");
+    }
+    assert_eq!(layout_work(&s), opened, "keys laid the text out again");
+    let after = screen(s.writer(), 80, 24).join("\n");
+    assert!(after.contains("more lines (j)"), "{after}");
+    s.resize(100, 30).expect("resize");
+    s.draw().expect("draw");
+    let wider = layout_work(&s);
+    assert_eq!(wider.renders, 1);
+    assert_eq!(wider.wraps, opened.wraps + 1, "one wrap at the new width");
+    s.resize(80, 24).expect("resize");
+    s.draw().expect("draw");
+    assert_eq!(layout_work(&s), wider, "the old width is still laid out");
+    let _ = std::fs::remove_dir_all(&dir);
+    s
+}
+
+#[test]
+fn a_lesson_with_a_1_mb_line_lays_out_once() {
+    // one paragraph of 1.2 MB: 200 000 words on one line
+    let body = "Damping takes energy out. ".repeat(46_000);
+    big_lesson_keys_do_bounded_work("line", &body, "Damping takes energy out.");
+}
+
+#[test]
+fn a_lesson_of_100_000_lines_lays_out_once() {
+    // 100 000 lines, each its own paragraph line (a hard break keeps them apart)
+    let body: String = (0..100_000).map(|i| format!("line {i}  \n")).collect();
+    let mut s = big_lesson_keys_do_bounded_work("lines", &body, "line 0");
+    // the end of the page is in reach (a u16 scroll stopped at row 65 535): the heading and
+    // its blank line come first, so row 100 001 is the last line
+    if let Some(suspension_lab::tui::app::Screen::Lesson(v)) = s.app_mut().screens.last_mut() {
+        v.scroll = 99_999;
+    }
+    s.repaint().expect("repaint");
+    s.draw().expect("draw");
+    let end = screen(s.writer(), 80, 24).join("\n");
+    assert!(end.contains("line 99999"), "{end}");
+    assert!(!end.contains("more lines (j)"), "{end}");
+}
+
+/// The classroom's path (issue 20 item 11): over a byte stream an invalid byte is a notice
+/// and the lab goes on; a 50 000-`q` bracketed paste is no keys (the first `q` would quit)
+/// and is ignored with a notice; an Esc right after it is the Esc key at its timeout (it
+/// quits from the first screen).
+#[test]
+fn invalid_bytes_and_a_big_paste_over_a_byte_stream() {
+    let t0 = Instant::now();
+    let mut s = Session::new(lab(), Vec::new(), 80, 24, t0).expect("session");
+    s.enter().expect("enter");
+    assert!(
+        contains(s.writer(), b"\x1b[?2004h"),
+        "bracketed paste asked for"
+    );
+    s.feed(b"\xff", t0);
+    s.draw().expect("draw");
+    let shown = screen(s.writer(), 80, 24).join("\n");
+    assert!(shown.contains("not UTF-8 text"), "{shown}");
+    assert!(!s.wants_quit());
+    let mut paste = b"\x1b[200~".to_vec();
+    paste.extend(std::iter::repeat_n(b'q', 50_000));
+    paste.extend(b"\x1b[201~\x1b");
+    // as an SSH channel delivers it: in 32 KiB pieces
+    for piece in paste.chunks(32 * 1024) {
+        s.feed(piece, t0);
+    }
+    assert!(!s.wants_quit(), "pasted q's are no keys");
+    s.draw().expect("draw");
+    let shown = screen(s.writer(), 80, 24).join("\n");
+    assert!(shown.contains("a paste is ignored here"), "{shown}");
+    assert_eq!(s.deadline(t0), t0 + ESC_TIMEOUT, "the Esc waits its 50 ms");
+    s.tick(t0 + ESC_TIMEOUT);
+    assert!(s.wants_quit(), "Esc after the paste");
+}
