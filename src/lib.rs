@@ -36,6 +36,9 @@ pub mod control;
 pub mod experiment;
 pub mod scenario;
 
+// The jobs service: the one worker pool every front end's computations go through.
+pub mod jobs;
+
 // Student progress (event log, credit, stores), lessons, and plain-text views of results.
 pub mod lesson;
 pub mod progress;

@@ -1,230 +1,83 @@
-//! The solver pool every session shares: a fixed number of worker threads (the class cannot
-//! ask for more CPU than the server has), at most one job in flight per session, and a held
-//! key coalesced: a new job of a panel replaces that panel's waiting job and cancels its
-//! running one, so only the newest slider value is solved. Sessions are served in the order
-//! their jobs arrived, skipping a session whose previous job still runs (one busy student
-//! cannot starve the others).
+//! The solver pool every session shares: the jobs service ([`crate::jobs`]) with a fixed
+//! number of worker threads (the class cannot ask for more CPU than the server has), running
+//! the lab's jobs. The service gives each session at most one job in flight, serves sessions
+//! in turn (one busy student cannot starve the others) and coalesces a held key (a new job of
+//! a panel replaces that panel's waiting job and cancels its running one).
 
-use std::collections::{HashMap, VecDeque};
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::{self, Sender};
-use std::sync::{Arc, Condvar, Mutex, PoisonError};
-
-use crate::tui::background::{Done, Job, Runner, Solver};
-
-struct Waiting {
-    session: u64,
-    job: Job,
-    reply: Sender<Done>,
-}
-
-#[derive(Default)]
-struct Queue {
-    waiting: VecDeque<Waiting>,
-    /// session → (panel, cancel flag) of its job being solved.
-    running: HashMap<u64, (u64, Arc<AtomicBool>)>,
-    stop: bool,
-}
-
-type Shared = Arc<(Mutex<Queue>, Condvar)>;
+use crate::tui::background::{SharedPool, Solver};
 
 /// The pool. Dropping it stops the workers after their current job.
 pub struct Pool {
-    shared: Shared,
-    threads: usize,
+    jobs: SharedPool,
 }
 
 impl Pool {
     /// A pool of `threads` workers (at least one).
     pub fn start(threads: usize) -> std::io::Result<Pool> {
-        let shared: Shared = Arc::default();
-        let threads = threads.max(1);
-        for i in 0..threads {
-            let theirs = Arc::clone(&shared);
-            std::thread::Builder::new()
-                .name(format!("solver-{i}"))
-                .spawn(move || work(&theirs))?;
-        }
-        Ok(Pool { shared, threads })
+        Ok(Pool {
+            jobs: SharedPool::start(threads)?,
+        })
     }
 
     /// How many workers.
     pub fn threads(&self) -> usize {
-        self.threads
-    }
-
-    /// Queues a job of `session`; its results go to `reply`.
-    pub fn submit(&self, session: u64, job: Job, reply: Sender<Done>) {
-        submit(&self.shared, session, job, reply);
+        self.jobs.threads()
     }
 
     /// A [`Solver`] for one session's app: its jobs go to this pool.
     pub fn solver(&self, session: u64) -> Solver {
-        let (tx, rx) = mpsc::channel();
-        let shared = Arc::clone(&self.shared);
-        Solver::Shared {
-            submit: Box::new(move |job| submit(&shared, session, job, tx.clone())),
-            done: rx,
-        }
+        Solver::shared(&self.jobs, session)
     }
 
     /// Jobs waiting (not yet started), for the status view and tests.
     pub fn waiting(&self) -> usize {
-        lock(&self.shared).waiting.len()
+        self.jobs.waiting()
     }
 
     /// Forgets a session's waiting jobs and cancels its running one (the session ended).
     pub fn forget(&self, session: u64) {
-        let mut q = lock(&self.shared);
-        q.waiting.retain(|w| w.session != session);
-        if let Some((_, cancel)) = q.running.get(&session) {
-            cancel.store(true, Ordering::SeqCst);
-        }
-    }
-}
-
-impl Drop for Pool {
-    fn drop(&mut self) {
-        let mut q = lock(&self.shared);
-        q.stop = true;
-        q.waiting.clear();
-        for (_, cancel) in q.running.values() {
-            cancel.store(true, Ordering::SeqCst);
-        }
-        self.shared.1.notify_all();
-    }
-}
-
-fn lock(shared: &Shared) -> std::sync::MutexGuard<'_, Queue> {
-    shared.0.lock().unwrap_or_else(PoisonError::into_inner)
-}
-
-fn submit(shared: &Shared, session: u64, job: Job, reply: Sender<Done>) {
-    let mut q = lock(shared);
-    if q.stop {
-        return;
-    }
-    q.waiting
-        .retain(|w| !(w.session == session && w.job.panel == job.panel));
-    if let Some((panel, cancel)) = q.running.get(&session) {
-        if *panel == job.panel {
-            cancel.store(true, Ordering::SeqCst);
-        }
-    }
-    q.waiting.push_back(Waiting {
-        session,
-        job,
-        reply,
-    });
-    shared.1.notify_one();
-}
-
-fn work(shared: &Shared) {
-    let (_, wake) = &**shared;
-    let mut runner = Runner::default();
-    loop {
-        let (w, cancel) = {
-            let mut q = lock(shared);
-            let next = loop {
-                if q.stop {
-                    return;
-                }
-                let free = q
-                    .waiting
-                    .iter()
-                    .position(|w| !q.running.contains_key(&w.session));
-                if let Some(i) = free {
-                    break i;
-                }
-                q = wake.wait(q).unwrap_or_else(PoisonError::into_inner);
-            };
-            let Some(w) = q.waiting.remove(next) else {
-                continue;
-            };
-            let cancel = Arc::new(AtomicBool::new(false));
-            q.running
-                .insert(w.session, (w.job.panel, Arc::clone(&cancel)));
-            (w, cancel)
-        };
-        let Waiting {
-            session,
-            job,
-            reply,
-        } = w;
-        let (panel, generation) = (job.panel, job.generation);
-        let (keep_ghost, clamp_page) = (job.keep_ghost, job.clamp_page);
-        let flag = Arc::clone(&cancel);
-        let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            crate::solve::with_cancel(flag, || runner.run(job))
-        }));
-        let done = run.unwrap_or_else(|_| {
-            // a panic may leave a cache slot half-updated: start the cache afresh
-            runner = Runner::default();
-            Done {
-                panel,
-                generation,
-                result: Err(crate::tui::error::ChartError::Panicked),
-                comparison: None,
-                keep_ghost,
-                clamp_page,
-            }
-        });
-        {
-            let mut q = lock(shared);
-            q.running.remove(&session);
-            // the session's next job may be waiting for this one
-            wake.notify_all();
-        }
-        if !cancel.load(Ordering::SeqCst) {
-            // Err: the session ended; nobody waits for the result
-            let _ = reply.send(done);
-        }
+        self.jobs.forget(session);
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::tui::background::Job;
+    use crate::tui::state::App;
     use std::time::Duration;
 
-    fn job(panel: u64, generation: u64) -> Job {
-        Job {
-            panel,
-            generation,
-            runs: Vec::new(),
-            compare: false,
-            keep_ghost: false,
-            clamp_page: false,
-        }
-    }
-
-    /// A held key: many jobs of one panel; the newest is always solved and nothing older
-    /// arrives after it. Another session's job is solved too.
+    /// Two sessions' apps on one worker: each gets its own chart solved (the pool routes
+    /// each result to the session that asked), and a forgotten session's app gets nothing.
     #[test]
-    fn coalesces_a_panel_and_serves_every_session() {
+    fn two_sessions_share_one_worker() {
         let pool = Pool::start(1).expect("pool");
-        let (tx, rx) = mpsc::channel();
-        for g in 1..=50 {
-            pool.submit(1, job(7, g), tx.clone());
-        }
-        let (tx2, rx2) = mpsc::channel();
-        pool.submit(2, job(8, 1), tx2);
-        let mut last = 0;
-        loop {
-            let d = rx.recv_timeout(Duration::from_secs(30)).expect("a result");
-            assert!(d.generation > last, "results arrive newest last");
-            last = d.generation;
-            if last == 50 {
-                break;
+        let model = crate::catalog::Catalog::builtin()
+            .expect("models")
+            .get("quarter-car")
+            .expect("quarter car");
+        let open = |session| {
+            crate::tui::state::App::lab(model.clone(), &[], crate::tui::theme::Theme::mono())
+                .expect("lab")
+                .with_solver(pool.solver(session))
+        };
+        let mut a: App = open(1);
+        let mut b: App = open(2);
+        // a new app solved its first chart inline; ask again through the pool
+        for app in [&mut a, &mut b] {
+            if let Some(crate::tui::state::Screen::Lab(l)) = app.screens.last_mut() {
+                l.live.solve();
             }
+            app.dispatch();
+            assert!(app.busy());
         }
-        assert_eq!(
-            rx2.recv_timeout(Duration::from_secs(30))
-                .expect("session 2")
-                .panel,
-            8
-        );
-        assert!(rx.recv_timeout(Duration::from_millis(50)).is_err());
+        a.settle();
+        b.settle();
+        assert!(!a.busy() && !b.busy());
+        assert!(a.live().is_some_and(|l| l.result.is_ok()));
+        assert!(b.live().is_some_and(|l| l.result.is_ok()));
         assert_eq!(pool.waiting(), 0);
+        let _: Option<Job> = None;
+        let _ = Duration::ZERO;
     }
 }

@@ -4,7 +4,9 @@
 
 use super::{Block, ChartKind, ChartSpec, DirectiveKind, Pack};
 use crate::diag::Diagnostic;
+use crate::cancel::{Cancelled, Token};
 use crate::experiment::Outcome;
+use crate::jobs;
 use std::path::Path;
 
 /// The result of checking a pack.
@@ -133,9 +135,33 @@ fn at(file: &str, line: usize, message: String, warning: bool) -> Diagnostic {
 /// non-finite values; answers that do not evaluate; lessons without questions (a warning).
 pub fn check_pack(pack: &Pack) -> Vec<Diagnostic> {
     let mut out = Vec::new();
+    let mut tasks: Vec<Task> = Vec::new();
     for lesson in &pack.lessons {
         let file = pack.file_name(lesson);
         let text = lesson_text(pack, lesson).unwrap_or_default();
+        let shared = std::sync::Arc::new((file.clone(), text.clone()));
+        // every computed number (`{{ }}`) of the lesson's pages and questions computes, at
+        // its `{{`: loading only read them
+        for n in lesson.steps.iter().flat_map(|st| {
+            st.numbers
+                .iter()
+                .chain(st.questions().flat_map(|q| q.numbers.iter()))
+        }) {
+            let (n, shared) = (n.clone(), shared.clone());
+            let (line, _) = crate::diag::Source {
+                file: &shared.0,
+                text: &shared.1,
+            }
+            .line_col(n.offset);
+            tasks.push(Task::new(&file, line, move |token| {
+                let (file, text) = &*shared;
+                let src = crate::diag::Source { file, text };
+                match n.compute(token) {
+                    Ok(_) => Vec::new(),
+                    Err(e) => vec![src.error(n.offset, n.failure(&e))],
+                }
+            }));
+        }
         for (line, word, dname) in near_miss_fences(&text) {
             out.push(at(
                 &file,
@@ -167,9 +193,13 @@ pub fn check_pack(pack: &Pack) -> Vec<Diagnostic> {
                     DirectiveKind::Chart(c)
                     | DirectiveKind::Modes(c)
                     | DirectiveKind::Compare(c) => {
-                        for (msg, warning) in run_chart(c) {
-                            out.push(at(&file, d.line, msg, warning));
-                        }
+                        let (c, f, line) = (c.clone(), file.clone(), d.line);
+                        tasks.push(Task::new(&file, line, move |_| {
+                            run_chart(&c)
+                                .into_iter()
+                                .map(|(msg, warning)| at(&f, line, msg, warning))
+                                .collect()
+                        }));
                     }
                     DirectiveKind::Equations(e) => {
                         let r = e
@@ -211,37 +241,143 @@ pub fn check_pack(pack: &Pack) -> Vec<Diagnostic> {
                             ));
                         }
                     }
-                    DirectiveKind::Question(q) => match q.answer_value() {
-                        Ok(v) if v.is_finite() => {
-                            if let Some(m) = zero_answer_problem(q, v) {
-                                out.push(at(&file, q.answer_line, m, false));
-                            }
-                            if let Some((m, warning)) = unit_problem(q) {
-                                let line = key_line(&text, d.line, "unit").unwrap_or(q.answer_line);
-                                out.push(at(&file, line, m, warning));
-                            }
-                        }
-                        Ok(v) => out.push(at(
-                            &file,
-                            q.answer_line,
-                            format!("question '{}': the answer is not finite ({v})", q.id),
-                            false,
-                        )),
-                        Err(e) => out.push(at(
-                            &file,
-                            q.answer_line,
-                            format!(
-                                "question '{}': answer '{}' does not evaluate: {e}",
-                                q.id, q.answer_text
-                            ),
-                            false,
-                        )),
-                    },
+                    DirectiveKind::Question(q) => {
+                        let (q, shared, line) = (q.clone(), shared.clone(), d.line);
+                        tasks.push(Task::new(&file, q.answer_line, move |token| {
+                            let (file, text) = &*shared;
+                            answer_problems(&q, file, text, line, token)
+                        }));
+                    }
                 }
             }
         }
     }
+    out.extend(run_tasks(tasks));
     out
+}
+
+/// The problems of a question's answer: it does not evaluate (or asks for more work than
+/// [`super::cost::LIMIT`]), is not finite, is zero where that cannot be meant, has a unit
+/// that does not match.
+fn answer_problems(
+    q: &super::Question,
+    file: &str,
+    text: &str,
+    fence: usize,
+    token: &Token,
+) -> Vec<Diagnostic> {
+    let mut out = Vec::new();
+    let value = super::answer::evaluate_cancellable(&q.answer, &q.context, token);
+    match value {
+        Ok(v) if v.is_finite() => {
+            if let Some(m) = zero_answer_problem(q, v) {
+                out.push(at(file, q.answer_line, m, false));
+            }
+            if let Some((m, warning)) = unit_problem(q) {
+                let line = key_line(text, fence, "unit").unwrap_or(q.answer_line);
+                out.push(at(file, line, m, warning));
+            }
+        }
+        Ok(v) => out.push(at(
+            file,
+            q.answer_line,
+            format!("question '{}': the answer is not finite ({v})", q.id),
+            false,
+        )),
+        Err(e) => out.push(at(
+            file,
+            q.answer_line,
+            format!(
+                "question '{}': answer '{}' does not evaluate: {e}",
+                q.id, q.answer_text
+            ),
+            false,
+        )),
+    }
+    out
+}
+
+/// One piece of `check`'s running (a chart, an answer, a number), for the jobs service; its
+/// place, for the message should it panic.
+struct Task {
+    file: String,
+    line: usize,
+    run: Box<dyn FnOnce(&Token) -> Vec<Diagnostic> + Send>,
+}
+
+impl Task {
+    fn new(
+        file: &str,
+        line: usize,
+        run: impl FnOnce(&Token) -> Vec<Diagnostic> + Send + 'static,
+    ) -> Task {
+        Task {
+            file: file.to_string(),
+            line,
+            run: Box::new(run),
+        }
+    }
+}
+
+/// Runs `check`'s tasks.
+#[derive(Default)]
+struct Checker;
+
+impl jobs::Worker for Checker {
+    type Job = Box<dyn FnOnce(&Token) -> Vec<Diagnostic> + Send>;
+    type Output = Vec<Diagnostic>;
+    fn run(&mut self, job: Self::Job, token: &Token) -> Result<Vec<Diagnostic>, Cancelled> {
+        Ok(job(token))
+    }
+}
+
+/// Runs the tasks on the jobs service (up to four workers; each task its own session, so
+/// they all run in parallel), their problems in task order. A task that panics is a problem
+/// at its place.
+fn run_tasks(tasks: Vec<Task>) -> Vec<Diagnostic> {
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get().min(4));
+    let places: Vec<(String, usize)> = tasks.iter().map(|t| (t.file.clone(), t.line)).collect();
+    let mut got: Vec<Option<jobs::Finished<Vec<Diagnostic>>>> = vec![None; tasks.len()];
+    match jobs::Pool::<Checker>::start(threads.min(tasks.len().max(1))) {
+        Ok(pool) => {
+            let (tx, rx) = std::sync::mpsc::channel();
+            for (i, t) in tasks.into_iter().enumerate() {
+                let ticket = jobs::Ticket {
+                    session: i as u64,
+                    panel: 0,
+                    tag: i as u64,
+                    priority: jobs::Priority::Number,
+                    job: t.run,
+                };
+                pool.submit(ticket, &tx);
+            }
+            for _ in 0..got.len() {
+                let Ok(r) = rx.recv() else { break };
+                if let Some(slot) = usize::try_from(r.tag).ok().and_then(|i| got.get_mut(i)) {
+                    *slot = Some(r.outcome);
+                }
+            }
+        }
+        Err(_) => {
+            // no thread to be had: run them here, one after another
+            let mut worker = Checker;
+            for (slot, t) in got.iter_mut().zip(tasks) {
+                *slot = Some(jobs::run_here(&mut worker, t.run, &Token::never()));
+            }
+        }
+    }
+    got.into_iter()
+        .zip(places)
+        .flat_map(|(r, (file, line))| match r {
+            Some(jobs::Finished::Done(d)) => d,
+            _ => vec![at(
+                &file,
+                line,
+                "internal error: checking this failed (a bug; please report it)".to_string(),
+                false,
+            )],
+        })
+        .collect()
 }
 
 /// Runs a chart's experiments at the default slider values: (message, is_warning) problems.

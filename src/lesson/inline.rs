@@ -11,15 +11,102 @@
 //! controller against the passive car, (x_ctrl − x_passive) / |x_passive|. `FORMAT` is `%`
 //! (the value × 100, two significant digits, then " %") or a number of significant digits
 //! (default 3).
+//!
+//! Loading a pack only *reads* each `{{ }}` (a mistake in it is an error at its position and
+//! shows as `?`): the text keeps a marker in its place ([`marker`]) and the [`Number`] ready
+//! to compute. Computing runs an experiment, so the front ends do it off the UI thread (the
+//! TUI's jobs show "computing…" until the number arrives) and `check` computes every one; an
+//! expression whose work is over [`super::cost::LIMIT`] is refused ([`Number::compute`]).
 
 use super::answer;
 use super::directive::Diags;
 use super::ChartSpec;
-use crate::expr;
+use crate::cancel::Token;
+use crate::expr::{self, Expr};
 
-/// Expands every `{{ ... }}` of `text` (which starts at byte `base` of the lesson file).
-/// A value that cannot be computed is an error at its position and shows as `?`.
-pub(crate) fn expand(text: &str, base: usize, spec: Option<&ChartSpec>, d: &mut Diags) -> String {
+/// Where the `i`-th number of a text goes: a private-use character, `i`, another.
+pub fn marker(i: usize) -> String {
+    format!("{MARK_OPEN}{i}{MARK_CLOSE}")
+}
+
+const MARK_OPEN: char = '\u{E000}';
+const MARK_CLOSE: char = '\u{E001}';
+
+/// `text` with each [`marker`] replaced by `value(i)`.
+pub fn fill(text: &str, value: impl Fn(usize) -> String) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    while let Some(open) = rest.find(MARK_OPEN) {
+        out.push_str(&rest[..open]);
+        let after = &rest[open + MARK_OPEN.len_utf8()..];
+        let Some(close) = after.find(MARK_CLOSE) else {
+            out.push_str(&rest[open..]);
+            return out;
+        };
+        match after[..close].parse::<usize>() {
+            Ok(i) => out.push_str(&value(i)),
+            Err(_) => out.push_str(&rest[open..open + MARK_OPEN.len_utf8() + close + MARK_CLOSE.len_utf8()]),
+        }
+        rest = &after[close + MARK_CLOSE.len_utf8()..];
+    }
+    out.push_str(rest);
+    out
+}
+
+/// A computed number of a lesson text, read and ready to compute.
+#[derive(Debug, Clone)]
+pub struct Number {
+    /// What is between the braces, as written.
+    pub text: String,
+    /// Byte offset of its `{{` in the lesson file.
+    pub offset: usize,
+    plan: Plan,
+}
+
+#[derive(Debug, Clone)]
+struct Plan {
+    expr: Expr,
+    spec: ChartSpec,
+    controller: Option<usize>,
+    change: bool,
+    format: String,
+}
+
+impl Number {
+    /// The number as the text shows it ("0.215", "+12 %"), or why it cannot be computed;
+    /// stops early when `token` is cancelled (its error is then meaningless: the caller
+    /// judges the token). Refused at once when its work is over the limit.
+    pub fn compute(&self, token: &Token) -> Result<String, String> {
+        self.cost().within_limit()?;
+        compute(&self.plan, token)
+    }
+
+    /// The work computing it asks for (a `change` runs the expression twice).
+    pub fn cost(&self) -> super::cost::Cost {
+        let c = super::cost::of(&self.plan.expr, &self.plan.spec);
+        if self.plan.change {
+            c.plus(c)
+        } else {
+            c
+        }
+    }
+
+    /// The message of a failure to compute it, as `check` prints it.
+    pub fn failure(&self, why: &str) -> String {
+        format!("computed value `{{{{{}}}}}`: {why}", self.text)
+    }
+}
+
+/// Reads every `{{ ... }}` of `text` (which starts at byte `base` of the lesson file): each
+/// becomes a [`marker`] of the number pushed to `numbers`. A mistake in one is an error at
+/// its position and shows as `?`.
+pub(crate) fn expand(
+    text: &str,
+    base: usize,
+    spec: Option<&ChartSpec>,
+    d: &mut Diags,
+    numbers: &mut Vec<Number>,
+) -> String {
     let mut out = String::with_capacity(text.len());
     let mut rest = text;
     let mut off = base;
@@ -32,8 +119,15 @@ pub(crate) fn expand(text: &str, base: usize, spec: Option<&ChartSpec>, d: &mut 
             return out;
         };
         let inner = &rest[inner_start..inner_start + close];
-        match value(inner, spec) {
-            Ok(s) => out.push_str(&s),
+        match plan(inner, spec) {
+            Ok(plan) => {
+                out.push_str(&marker(numbers.len()));
+                numbers.push(Number {
+                    text: inner.to_string(),
+                    offset: off + open,
+                    plan,
+                });
+            }
             Err(e) => {
                 d.error(off + open, format!("computed value `{{{{{inner}}}}}`: {e}"));
                 out.push('?');
@@ -47,8 +141,8 @@ pub(crate) fn expand(text: &str, base: usize, spec: Option<&ChartSpec>, d: &mut 
     out
 }
 
-/// The formatted value of one `EXPR [with ...] [as FORMAT]`.
-fn value(inner: &str, spec: Option<&ChartSpec>) -> Result<String, String> {
+/// Reads one `EXPR [with ...] [as FORMAT]`: its expression, the spec it runs on, its format.
+fn plan(inner: &str, spec: Option<&ChartSpec>) -> Result<Plan, String> {
     let (body, format) = match inner.rsplit_once(" as ") {
         Some((b, f)) => (b, f.trim()),
         None => (inner, ""),
@@ -124,46 +218,63 @@ fn value(inner: &str, spec: Option<&ChartSpec>) -> Result<String, String> {
         None => (false, expr_text),
     };
     let e = expr::parse(expr_text.trim()).map_err(|e| e.message)?;
+    if change && spec.controllers.is_empty() {
+        return Err("`change` needs a directive with a controller".into());
+    }
+    match format.trim() {
+        "" | "%" => {}
+        n if matches!(n.parse::<usize>(), Ok(1..=8)) => {}
+        n => {
+            return Err(format!(
+                "unknown format '{n}' (use `as %` or `as N`, N significant digits 1..8)"
+            ))
+        }
+    }
+    Ok(Plan {
+        expr: e,
+        spec,
+        controller,
+        change,
+        format: format.to_string(),
+    })
+}
+
+/// Computes a read number and formats it.
+fn compute(p: &Plan, token: &Token) -> Result<String, String> {
+    let (e, spec, change, controller) = (&p.expr, &p.spec, p.change, p.controller);
     let with_controller = |spec: &ChartSpec, n: usize| {
         let mut s = spec.clone();
         s.controllers = match n {
             0 => Vec::new(),
-            n => vec![spec.controllers[n - 1].clone()],
+            n => spec.controllers.get(n - 1).cloned().into_iter().collect(),
         };
         s
     };
+    let eval = |s: &ChartSpec| answer::evaluate_cancellable(e, s, token);
     let v = if change {
-        if spec.controllers.is_empty() {
-            return Err("`change` needs a directive with a controller".into());
-        }
         let n = controller.unwrap_or(1).max(1);
-        let active = answer::evaluate(&e, &with_controller(&spec, n))?;
-        let passive = answer::evaluate(&e, &with_controller(&spec, 0))?;
+        let active = eval(&with_controller(spec, n))?;
+        let passive = eval(&with_controller(spec, 0))?;
         if passive == 0.0 {
             return Err("`change`: the passive value is 0".into());
         }
         (active - passive) / passive.abs()
     } else {
         match controller {
-            Some(n) => answer::evaluate(&e, &with_controller(&spec, n))?,
-            None => answer::evaluate(&e, &spec)?,
+            Some(n) => eval(&with_controller(spec, n))?,
+            None => eval(spec)?,
         }
     };
     if !v.is_finite() {
         return Err(format!("the value is {v}"));
     }
     let sign = if change && v > 0.0 { "+" } else { "" };
-    Ok(match format {
-        "" => format!("{sign}{}", sig_round(v, 3)),
+    Ok(match p.format.as_str() {
         "%" => format!("{sign}{} %", sig_round(100.0 * v, 2)),
-        n => match n.parse::<usize>() {
-            Ok(sig @ 1..=8) => format!("{sign}{}", sig_round(v, sig)),
-            _ => {
-                return Err(format!(
-                    "unknown format '{n}' (use `as %` or `as N`, N significant digits 1..8)"
-                ))
-            }
-        },
+        n => {
+            let sig = n.parse::<usize>().unwrap_or(3);
+            format!("{sign}{}", sig_round(v, sig))
+        }
     })
 }
 

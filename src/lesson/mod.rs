@@ -13,10 +13,11 @@
 
 pub mod answer;
 pub mod check;
+pub mod cost;
 pub mod design;
 mod diagnose;
 mod directive;
-mod inline;
+pub mod inline;
 mod open;
 mod pack;
 pub mod progress;
@@ -168,7 +169,11 @@ impl Lesson {
 pub struct Step {
     /// The step's first heading, if any.
     pub title: Option<String>,
+    /// Its Markdown holds a marker ([`inline::marker`]) where each computed number goes.
     pub blocks: Vec<Block>,
+    /// The computed numbers (`{{ }}`) of its Markdown, by marker (computed by the front ends
+    /// off the UI thread, and by `check`).
+    pub numbers: Vec<inline::Number>,
 }
 
 impl Step {
@@ -357,6 +362,8 @@ pub struct Question {
     pub hides: Vec<String>,
     /// A design challenge (`design`, `reference`): the answer is the student's gains.
     pub design: Option<design::Design>,
+    /// The computed numbers (`{{ }}`) of its prompt, hints and explanation, by marker.
+    pub numbers: Vec<inline::Number>,
 }
 
 /// What a question's `hides` may name besides a matrix of its page's `matrix` directives:
@@ -483,6 +490,7 @@ mod tests {
             answer_line: 1,
             hides: Vec::new(),
             design: None,
+            numbers: Vec::new(),
         };
         assert_eq!(q.grade(1.019, 1.0), Grade::Correct);
         assert_eq!(q.grade(1.03, 1.0), Grade::TooHigh);

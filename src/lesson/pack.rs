@@ -481,6 +481,7 @@ fn parse_lesson(
             .collect();
         let fallback = env.default_model.clone().map(ChartSpec::of_model);
         let mut blocks: Vec<Block> = Vec::new();
+        let mut numbers = Vec::new();
         let mut md = String::new();
         let flush = |md: &mut String, blocks: &mut Vec<Block>| {
             if !md.trim().is_empty() {
@@ -497,7 +498,7 @@ fn parse_lesson(
                         .chain(specs[i..].iter())
                         .find_map(|s| *s)
                         .or(fallback.as_ref());
-                    md.push_str(&inline::expand(t, *off, spec, &mut d));
+                    md.push_str(&inline::expand(t, *off, spec, &mut d, &mut numbers));
                 }
                 Ok(b) => {
                     flush(&mut md, &mut blocks);
@@ -513,7 +514,11 @@ fn parse_lesson(
         if blocks.is_empty() {
             continue;
         }
-        steps.push(Step { title, blocks });
+        steps.push(Step {
+            title,
+            blocks,
+            numbers,
+        });
     }
     if steps.is_empty() {
         d.error(

@@ -3,27 +3,31 @@
 //!
 //! - **inline** (the default, and what the tests drive): the job runs at once inside
 //!   `update`, so every frame after a key shows that key's result (deterministic snapshots);
-//! - **background** ([`App::in_background`], the terminal lab): one worker thread runs the
-//!   newest job of each panel. A job that is superseded before or while it runs is abandoned:
-//!   its cancel flag is set, the solvers stop at their next check
-//!   ([`crate::solve::with_cancel`]), and its result is never sent. Results come back on a
-//!   channel; [`App::poll_background`] applies a result only if it is the one its panel waits
-//!   for (`Live::pending`), so a late answer to an old slider position is dropped.
+//! - **pooled** ([`App::in_background`], the terminal lab; [`Solver::shared`], the
+//!   classroom): the job goes to the jobs service ([`crate::jobs`]), which runs the newest
+//!   job of each panel and cancels a superseded one (its [`crate::cancel::Token`]; the
+//!   solvers stop at their next check). Results come back on the session's channel;
+//!   [`App::poll_background`] applies a result only if it is the one its panel waits for
+//!   (`Live::pending`), so a late answer to an old slider position is dropped, and a
+//!   cancelled job is dropped without a message.
 //!
 //! While a panel waits, keys still move its sliders and the old chart stays, its title marked
-//! "solving…".
+//! "solving…". What the pool runs is a [`Work`]: a chart's solve, or a lesson page's numbers
+//! and answers ([`super::numbers`]).
 
-use std::collections::VecDeque;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::mpsc::{self, Receiver, Sender};
-use std::sync::{Arc, Condvar, Mutex};
+use std::collections::{HashSet, VecDeque};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::mpsc::Receiver;
 
+use crate::cancel::{Cancelled, Token};
 use crate::experiment::{Experiment, Outcome, Series};
+use crate::jobs::{self, Finished, Priority, Report};
 use crate::scenario::compare::RunMetrics;
 
 use super::error::ChartError;
 
 use super::live::{adopt, Live};
+use super::screens::lesson::LessonView;
 use super::state::{App, Screen};
 
 static IDS: AtomicU64 = AtomicU64::new(1);
@@ -67,7 +71,17 @@ pub struct Runner {
 }
 
 impl Runner {
+    /// Runs a job to the end (nobody cancels it).
     pub fn run(&mut self, job: Job) -> Done {
+        match self.solve(job, &Token::never()) {
+            Ok(done) => done,
+            // unreachable with a token nobody can cancel
+            Err(Cancelled) => Done::cancelled(),
+        }
+    }
+
+    /// Runs a job until `token` is cancelled.
+    pub fn solve(&mut self, job: Job, token: &Token) -> Result<Done, Cancelled> {
         let at = self.slots.iter().position(|(p, _)| *p == job.panel);
         let mut slot = match at.and_then(|i| self.slots.remove(i)) {
             Some((_, mut runs)) => {
@@ -85,16 +99,36 @@ impl Runner {
             }
             None => job.runs,
         };
-        let (result, comparison) = run_all(&mut slot, job.compare);
+        let ran = run_all(&mut slot, job.compare, token);
         self.slots.push_front((job.panel, slot));
         self.slots.truncate(SLOTS);
-        Done {
+        let (result, comparison) = ran?;
+        Ok(Done {
             panel: job.panel,
             generation: job.generation,
             result,
             comparison,
             keep_ghost: job.keep_ghost,
             clamp_page: job.clamp_page,
+        })
+    }
+}
+
+impl Done {
+    /// A placeholder for a job that produced nothing (applied by no panel: generation 0).
+    fn cancelled() -> Done {
+        Done::failed(0, 0, ChartError::NotSolved)
+    }
+
+    /// The result of the solve `generation` of `panel` that failed with `why`.
+    fn failed(panel: u64, generation: u64, why: ChartError) -> Done {
+        Done {
+            panel,
+            generation,
+            result: Err(why),
+            comparison: None,
+            keep_ghost: true,
+            clamp_page: false,
         }
     }
 }
@@ -106,17 +140,18 @@ type Comparison = Option<Result<Vec<RunMetrics>, ChartError>>;
 fn run_all(
     runs: &mut [(String, Experiment)],
     compare: bool,
-) -> (Result<Outcome, ChartError>, Comparison) {
+    token: &Token,
+) -> Result<(Result<Outcome, ChartError>, Comparison), Cancelled> {
     let Some(((label, experiment), overlays)) = runs.split_first_mut() else {
-        return (Err(ChartError::NoExperiment), None);
+        return Ok((Err(ChartError::NoExperiment), None));
     };
-    let first = experiment.run().map_err(ChartError::from);
+    let first = run_one(experiment, token)?;
     if overlays.is_empty() && !compare {
-        return (first, None);
+        return Ok((first, None));
     }
     let mut results = vec![(label.clone(), first)];
     for (label, e) in overlays.iter_mut() {
-        results.push((label.clone(), e.run().map_err(ChartError::from)));
+        results.push((label.clone(), run_one(e, token)?));
     }
     let comparison = compare.then(|| comparison_rows(experiment, &results));
     let result = if results.len() == 1 {
@@ -124,7 +159,18 @@ fn run_all(
     } else {
         merge_runs(results).map(Outcome::Series)
     };
-    (result, comparison)
+    Ok((result, comparison))
+}
+
+/// One run; a cancel is `Err(Cancelled)`, never a chart error.
+fn run_one(e: &mut Experiment, token: &Token) -> Result<Result<Outcome, ChartError>, Cancelled> {
+    match e.run_cancellable(token) {
+        Err(err) if err.is_cancelled() => Err(Cancelled),
+        r => {
+            token.check()?;
+            Ok(r.map_err(ChartError::from))
+        }
+    }
 }
 
 /// The metrics of each run of a `compare` directive (passive first).
@@ -229,138 +275,62 @@ fn merge_runs(runs: Vec<(String, Result<Outcome, ChartError>)>) -> Result<Series
     }
 }
 
-/// The queue between the UI thread and the worker.
-#[derive(Default)]
-struct Queue {
-    /// The newest job of each panel not yet started, oldest first.
-    waiting: Vec<Job>,
-    /// The panel being solved and its cancel flag.
-    running: Option<(u64, Arc<AtomicBool>)>,
-    stop: bool,
+/// What the jobs service runs for the lab: a chart's solve, or a lesson's numbers.
+#[derive(Debug, Clone)]
+pub enum Work {
+    Chart(Job),
+    Numbers(super::numbers::NumberJob),
 }
 
-type Shared = Arc<(Mutex<Queue>, Condvar)>;
-
-/// The worker thread: takes jobs, runs them, sends the results back.
-pub struct Worker {
-    shared: Shared,
-    done: Receiver<Done>,
+/// What comes back.
+#[derive(Debug, Clone)]
+pub enum Computed {
+    Chart(Done),
+    Numbers(super::numbers::NumberDone),
 }
 
-impl Worker {
-    /// Starts the worker. With a `gate` (a test hook), every job waits for one `()` on it
-    /// (or for its sender to be dropped) before it runs, so a test can hold a solve in
-    /// flight.
-    pub fn start(gate: Option<Receiver<()>>) -> std::io::Result<Worker> {
-        let shared: Shared = Arc::default();
-        let (tx, rx) = mpsc::channel();
-        let theirs = Arc::clone(&shared);
-        std::thread::Builder::new()
-            .name("solver".into())
-            .spawn(move || work(&theirs, &tx, gate.as_ref()))?;
-        Ok(Worker { shared, done: rx })
-    }
-
-    /// Queues a job; it replaces the panel's waiting job and cancels its running one.
-    pub fn submit(&self, job: Job) {
-        let (lock, wake) = &*self.shared;
-        let mut q = lock.lock().unwrap_or_else(|e| e.into_inner());
-        q.waiting.retain(|j| j.panel != job.panel);
-        if let Some((panel, cancel)) = &q.running {
-            if *panel == job.panel {
-                cancel.store(true, Ordering::SeqCst);
-            }
-        }
-        q.waiting.push(job);
-        wake.notify_one();
-    }
-}
-
-impl Drop for Worker {
-    fn drop(&mut self) {
-        let (lock, wake) = &*self.shared;
-        let mut q = lock.lock().unwrap_or_else(|e| e.into_inner());
-        q.stop = true;
-        q.waiting.clear();
-        if let Some((_, cancel)) = &q.running {
-            cancel.store(true, Ordering::SeqCst);
-        }
-        wake.notify_one();
-    }
-}
-
-fn work(shared: &Shared, tx: &Sender<Done>, gate: Option<&Receiver<()>>) {
-    let (lock, wake) = &**shared;
-    let mut runner = Runner::default();
-    loop {
-        let (job, cancel) = {
-            let mut q = lock.lock().unwrap_or_else(|e| e.into_inner());
-            while q.waiting.is_empty() && !q.stop {
-                q = wake.wait(q).unwrap_or_else(|e| e.into_inner());
-            }
-            if q.stop {
-                return;
-            }
-            let job = q.waiting.remove(0);
-            let cancel = Arc::new(AtomicBool::new(false));
-            q.running = Some((job.panel, Arc::clone(&cancel)));
-            (job, cancel)
-        };
-        if let Some(g) = gate {
-            // Err: the test dropped the gate, nothing holds the solves any more
-            let _ = g.recv();
-        }
-        let done = if cancel.load(Ordering::SeqCst) {
-            None
-        } else {
-            let flag = Arc::clone(&cancel);
-            let (panel, generation) = (job.panel, job.generation);
-            let (keep_ghost, clamp_page) = (job.keep_ghost, job.clamp_page);
-            let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                crate::solve::with_cancel(flag, || runner.run(job))
-            }));
-            Some(run.unwrap_or_else(|_| {
-                // a panic may leave a slot half-updated: start the cache afresh
-                runner = Runner::default();
-                Done {
-                    panel,
-                    generation,
-                    result: Err(ChartError::Panicked),
-                    comparison: None,
-                    keep_ghost,
-                    clamp_page,
-                }
-            }))
-        };
-        lock.lock().unwrap_or_else(|e| e.into_inner()).running = None;
-        let superseded = cancel.load(Ordering::SeqCst);
-        if let Some(d) = done.filter(|_| !superseded) {
-            if tx.send(d).is_err() {
-                return;
-            }
+impl jobs::Worker for Runner {
+    type Job = Work;
+    type Output = Computed;
+    fn run(&mut self, job: Work, token: &Token) -> Result<Computed, Cancelled> {
+        match job {
+            Work::Chart(j) => self.solve(j, token).map(Computed::Chart),
+            Work::Numbers(j) => j.run(token).map(Computed::Numbers),
         }
     }
 }
+
+/// The jobs service's pool as the lab uses it (the classroom's, shared by every session).
+pub type SharedPool = jobs::Pool<Runner>;
 
 /// Where the app's solves run.
 pub enum Solver {
     Inline(Runner),
-    Background(Worker),
-    /// Somewhere outside the app runs the jobs (the classroom's worker pool, shared by every
-    /// session): jobs go to `submit`, results come back on `done`.
-    Shared {
-        submit: Box<dyn Fn(Job) + Send>,
-        done: Receiver<Done>,
+    /// The jobs service: a session's client, and the pool itself when the app owns it (the
+    /// terminal lab) rather than shares it (the classroom).
+    Pooled {
+        client: jobs::Client<Runner>,
+        own: Option<SharedPool>,
+        /// The panels with a job in flight (a panel that leaves the screen is cancelled).
+        in_flight: HashSet<u64>,
     },
 }
 
 impl Solver {
+    /// A solver whose jobs go to `pool` as session `session`.
+    pub fn shared(pool: &SharedPool, session: u64) -> Solver {
+        Solver::Pooled {
+            client: pool.client(session),
+            own: None,
+            in_flight: HashSet::new(),
+        }
+    }
+
     /// Where results arrive (none when solving inline).
-    fn results(&self) -> Option<&Receiver<Done>> {
+    fn results(&self) -> Option<&Receiver<Report<Computed>>> {
         match self {
             Solver::Inline(_) => None,
-            Solver::Background(w) => Some(&w.done),
-            Solver::Shared { done, .. } => Some(done),
+            Solver::Pooled { client, .. } => Some(client.results()),
         }
     }
 }
@@ -375,28 +345,10 @@ impl std::fmt::Debug for Solver {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(match self {
             Solver::Inline(_) => "Solver::Inline",
-            Solver::Background(_) => "Solver::Background",
-            Solver::Shared { .. } => "Solver::Shared",
+            Solver::Pooled { own: Some(_), .. } => "Solver::Pooled (own pool)",
+            Solver::Pooled { own: None, .. } => "Solver::Pooled (shared pool)",
         })
     }
-}
-
-/// Every live experiment on the screen stack (the sandbox's, each lesson page's).
-fn lives_mut(screens: &mut [Screen]) -> impl Iterator<Item = &mut Live> {
-    screens
-        .iter_mut()
-        .flat_map(|s| -> Box<dyn Iterator<Item = &mut Live>> {
-            match s {
-                Screen::Lab(l) => Box::new(std::iter::once(&mut l.live)),
-                Screen::Lesson(v) => Box::new(
-                    v.live
-                        .iter_mut()
-                        .map(|x| &mut x.1)
-                        .chain(v.waiting_lives.iter_mut().map(|x| &mut x.1)),
-                ),
-                Screen::Home(_) => Box::new(std::iter::empty()),
-            }
-        })
 }
 
 impl App {
@@ -406,10 +358,14 @@ impl App {
         self.in_background_gated(None)
     }
 
-    /// [`App::in_background`] with the worker's test hook (see [`Worker::start`]).
+    /// [`App::in_background`] with the worker held by a test gate (see [`jobs::Gate`]).
     pub fn in_background_gated(mut self, gate: Option<Receiver<()>>) -> App {
-        if let Ok(w) = Worker::start(gate) {
-            self.solver = Solver::Background(w);
+        if let Ok(pool) = SharedPool::start_gated(1, gate.map(jobs::Gate::on)) {
+            self.solver = Solver::Pooled {
+                client: pool.client(0),
+                own: Some(pool),
+                in_flight: HashSet::new(),
+            };
         }
         self
     }
@@ -420,83 +376,109 @@ impl App {
         self
     }
 
-    /// Hands every asked-for solve to the solver (inline: runs and applies it now).
+    /// Hands every asked-for solve to the solver (inline: runs and applies it now), and
+    /// cancels the jobs of panels no longer on the screen stack (a page left).
     pub(crate) fn dispatch(&mut self) {
         let App {
-            screens, solver, ..
+            screens,
+            solver,
+            pack,
+            progress,
+            ..
         } = self;
-        for live in lives_mut(screens) {
-            let Some(job) = live.request.take() else {
-                continue;
-            };
-            match solver {
-                Solver::Inline(runner) => {
-                    let done = runner.run(job);
-                    live.apply(done);
-                }
-                Solver::Background(w) => w.submit(job),
-                Solver::Shared { submit, .. } => submit(job),
+        let mut save = false;
+        let mut asked: Vec<(u64, u64, Priority, Work)> = Vec::new();
+        for (live, priority) in lives_mut(screens) {
+            if let Some(job) = live.request.take() {
+                asked.push((job.panel, job.generation, priority, Work::Chart(job)));
             }
+        }
+        for view in lessons_mut(screens) {
+            for job in view.take_number_jobs() {
+                asked.push((job.panel, job.generation, Priority::Number, Work::Numbers(job)));
+            }
+        }
+        match solver {
+            Solver::Inline(runner) => {
+                for (_, _, _, work) in asked {
+                    if let Finished::Done(c) = jobs::run_here(runner, work, &Token::never()) {
+                        save |= apply_to(screens, pack.as_deref(), progress, c).1;
+                    }
+                }
+            }
+            Solver::Pooled {
+                client, in_flight, ..
+            } => {
+                for (panel, tag, priority, work) in asked {
+                    in_flight.insert(panel);
+                    client.submit(panel, tag, priority, work);
+                }
+                let alive = panel_ids(screens);
+                in_flight.retain(|p| {
+                    let keep = alive.contains(p);
+                    if !keep {
+                        client.cancel(*p);
+                    }
+                    keep
+                });
+            }
+        }
+        if save {
+            self.save();
         }
     }
 
-    fn apply(&mut self, done: Done) -> bool {
-        match lives_mut(&mut self.screens).find(|l| l.id == done.panel) {
-            Some(live) => live.apply(done),
-            // the panel is gone (its page was left)
-            None => false,
+    fn apply(&mut self, report: Report<Computed>) -> bool {
+        if let Solver::Pooled { in_flight, .. } = &mut self.solver {
+            in_flight.remove(&report.panel);
         }
+        let c = match report.outcome {
+            Finished::Done(c) => c,
+            // superseded, or its page was left: nothing to show, nothing went wrong
+            Finished::Cancelled => return false,
+            Finished::Panicked => panicked(&self.screens, report.panel, report.tag),
+        };
+        let (taken, save) = apply_to(
+            &mut self.screens,
+            self.pack.as_deref(),
+            &mut self.progress,
+            c,
+        );
+        if save {
+            self.save();
+        }
+        taken
     }
 
     /// Applies the finished solves; true if the screen should be redrawn.
     pub fn poll_background(&mut self) -> bool {
         let mut results = Vec::new();
-        let mut lost = false;
         if let Some(done) = self.solver.results() {
-            loop {
-                match done.try_recv() {
-                    Ok(d) => results.push(d),
-                    Err(mpsc::TryRecvError::Empty) => break,
-                    Err(mpsc::TryRecvError::Disconnected) => {
-                        lost = true;
-                        break;
-                    }
-                }
+            while let Ok(d) = done.try_recv() {
+                results.push(d);
             }
         }
         let mut redraw = false;
         for d in results {
             redraw |= self.apply(d);
         }
-        if lost {
-            redraw |= self.lose_worker();
+        if redraw {
+            self.dispatch();
         }
         redraw
     }
 
-    /// The worker is gone (it cannot be, short of a bug): solve inline from now on.
-    fn lose_worker(&mut self) -> bool {
-        self.solver = Solver::default();
-        let mut waiting = false;
-        for live in lives_mut(&mut self.screens) {
-            if live.pending.is_some() {
-                waiting = true;
-                live.solve();
-            }
-        }
-        self.dispatch();
-        waiting
-    }
-
-    /// A solve is in flight: the run loop should wake within ~10 ms to apply it.
+    /// A solve or a number is in flight: the run loop should wake within ~10 ms to apply it.
     pub fn busy(&self) -> bool {
         self.screens.iter().any(|s| match s {
             Screen::Lab(l) => l.live.pending.is_some(),
-            Screen::Lesson(v) => v
-                .live
-                .iter()
-                .chain(v.waiting_lives.iter())
-                .any(|x| x.1.pending.is_some()),
+            Screen::Lesson(v) => {
+                v.live
+                    .iter()
+                    .chain(v.waiting_lives.iter())
+                    .any(|x| x.1.pending.is_some())
+                    || v.computing()
+            }
             Screen::Home(_) => false,
         })
     }
@@ -505,17 +487,104 @@ impl App {
     pub fn settle(&mut self) {
         while self.busy() {
             let next = match self.solver.results() {
-                Some(done) => done.recv(),
+                Some(done) => done.recv_timeout(std::time::Duration::from_secs(600)),
                 None => return,
             };
             match next {
                 Ok(d) => {
-                    self.apply(d);
+                    if self.apply(d) {
+                        self.dispatch();
+                    }
                 }
-                Err(_) => {
-                    self.lose_worker();
-                }
+                // nothing for ten minutes: the pool is gone (cannot be, short of a bug)
+                Err(_) => return,
             }
         }
+    }
+}
+
+/// Every live experiment on the screen stack (the sandbox's, each lesson page's), with the
+/// priority of its solves: the one on screen is a chart, the others hidden.
+fn lives_mut(screens: &mut [Screen]) -> impl Iterator<Item = (&mut Live, Priority)> {
+    let top = screens.len().saturating_sub(1);
+    screens
+        .iter_mut()
+        .enumerate()
+        .flat_map(move |(i, s)| -> Box<dyn Iterator<Item = (&mut Live, Priority)>> {
+            let shown = if i == top {
+                Priority::Chart
+            } else {
+                Priority::Hidden
+            };
+            match s {
+                Screen::Lab(l) => Box::new(std::iter::once((&mut l.live, shown))),
+                Screen::Lesson(v) => Box::new(
+                    v.live
+                        .iter_mut()
+                        .map(move |x| (&mut x.1, shown))
+                        .chain(v.waiting_lives.iter_mut().map(|x| (&mut x.1, Priority::Hidden))),
+                ),
+                Screen::Home(_) => Box::new(std::iter::empty()),
+            }
+        })
+}
+
+/// Every lesson page on the screen stack.
+fn lessons_mut(screens: &mut [Screen]) -> impl Iterator<Item = &mut LessonView> {
+    screens.iter_mut().filter_map(|s| match s {
+        Screen::Lesson(v) => Some(&mut **v),
+        _ => None,
+    })
+}
+
+/// The panels on the screen stack (charts, pages' numbers, questions).
+fn panel_ids(screens: &mut [Screen]) -> HashSet<u64> {
+    let mut ids: HashSet<u64> = lives_mut(screens).map(|(l, _)| l.id).collect();
+    for v in lessons_mut(screens) {
+        ids.extend(v.number_panels());
+    }
+    ids
+}
+
+/// Hands a result to the panel it belongs to: (a panel took it, the progress record
+/// changed: an answer was graded).
+fn apply_to(
+    screens: &mut [Screen],
+    pack: Option<&crate::lesson::Pack>,
+    progress: &mut crate::lesson::progress::Progress,
+    c: Computed,
+) -> (bool, bool) {
+    match c {
+        Computed::Chart(done) => match lives_mut(screens).find(|(l, _)| l.id == done.panel) {
+            Some((live, _)) => (live.apply(done), false),
+            // the panel is gone (its page was left)
+            None => (false, false),
+        },
+        Computed::Numbers(done) => {
+            for v in lessons_mut(screens) {
+                let id = pack
+                    .and_then(|p| p.lessons.get(v.lesson))
+                    .map(|l| l.id.clone())
+                    .unwrap_or_default();
+                let (taken, save) = v.apply_numbers(&done, &id, progress);
+                if taken {
+                    return (true, save);
+                }
+            }
+            (false, false)
+        }
+    }
+}
+
+/// The result of a job that panicked, for its panel.
+fn panicked(screens: &[Screen], panel: u64, tag: u64) -> Computed {
+    let numbers = screens.iter().any(|s| match s {
+        Screen::Lesson(v) => v.number_panels().any(|p| p == panel),
+        _ => false,
+    });
+    if numbers {
+        Computed::Numbers(super::numbers::NumberDone::panicked(panel, tag))
+    } else {
+        Computed::Chart(Done::failed(panel, tag, ChartError::Panicked))
     }
 }

@@ -22,6 +22,7 @@ pub mod keymap;
 pub mod keys;
 pub mod live;
 pub mod markdown;
+pub mod numbers;
 pub mod message;
 pub mod poles;
 mod restore;

@@ -46,7 +46,7 @@ fn revealing_is_recorded_and_a_later_right_answer_earns_nothing() {
         &format!("{}<Enter>{}", "<Down>".repeat(li), "n".repeat(si)),
     );
     let q = app.question().expect("a question on the page").clone();
-    let answer = q.answer.clone().expect("the answer computes");
+    let answer = q.question.answer_value().expect("the answer computes");
     press(&mut app, &format!("a{}<Enter>", answer * 3.0));
     press(&mut app, "x");
     let typed = suspension_lab::fmt_sig(answer, 6);

@@ -409,7 +409,7 @@ fn answering_a_question_records_progress() {
         .expect("a question");
     let mut app = home(&open_keys(li, si));
     let q = app.question().expect("question on the page").clone();
-    let answer = q.answer.clone().expect("answer computes");
+    let answer = q.question.answer_value().expect("answer computes");
     press(&mut app, "h");
     press(&mut app, &format!("a{}<Enter>", answer * 3.0));
     assert!(

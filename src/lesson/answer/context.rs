@@ -3,6 +3,7 @@
 
 use super::super::ChartSpec;
 use crate::analysis::{FrequencyResponse, Modes};
+use crate::cancel::Token;
 use crate::experiment::{Experiment, Kind, Outcome, Series};
 use crate::expr::{self, Context, Expr};
 use crate::solve::{self, Method};
@@ -11,16 +12,19 @@ use std::cell::RefCell;
 pub(super) struct AnswerContext<'a> {
     spec: &'a ChartSpec,
     params: Vec<f64>,
+    /// Every run stops when it is cancelled (the page was left, a newer answer was asked).
+    token: &'a Token,
     modes: RefCell<Option<Modes>>,
     series: RefCell<Option<Series>>,
     bode: RefCell<Option<FrequencyResponse>>,
 }
 
 impl<'a> AnswerContext<'a> {
-    pub(super) fn new(spec: &'a ChartSpec, params: Vec<f64>) -> AnswerContext<'a> {
+    pub(super) fn new(spec: &'a ChartSpec, params: Vec<f64>, token: &'a Token) -> AnswerContext<'a> {
         AnswerContext {
             spec,
             params,
+            token,
             modes: RefCell::new(None),
             series: RefCell::new(None),
             bode: RefCell::new(None),
@@ -41,7 +45,7 @@ impl AnswerContext<'_> {
         }
         let Outcome::Modes(m) = self
             .experiment(Kind::Modes)
-            .run()
+            .run_cancellable(self.token)
             .map_err(|e| e.to_string())?
         else {
             return Err("internal: modes".into());
@@ -70,7 +74,7 @@ impl AnswerContext<'_> {
         }
         let Outcome::Series(s) = self
             .experiment(Kind::Simulate(sim))
-            .run()
+            .run_cancellable(self.token)
             .map_err(|e| e.to_string())?
         else {
             return Err("internal: simulate".into());
@@ -90,7 +94,7 @@ impl AnswerContext<'_> {
         }
         let Outcome::Bode(b) = self
             .experiment(Kind::Bode(self.spec.bode.clone()))
-            .run()
+            .run_cancellable(self.token)
             .map_err(|e| e.to_string())?
         else {
             return Err("internal: bode".into());

@@ -5,6 +5,7 @@
 //! typed input and units; [`context`]: the answer functions (`mode_freq`, `peak`, ...).
 
 use super::{ChartSpec, Pack, Question, Tolerance};
+use crate::cancel::Token;
 use crate::expr::{self, Expr};
 
 mod context;
@@ -12,7 +13,7 @@ mod values;
 
 pub use context::FUNCTIONS;
 pub use values::{
-    evaluate_at, gain_unit, group_digits, output_unit, parse_input, unit_or_dimensionless, Values,
+    evaluate_at, evaluate_at_cancellable, gain_unit, group_digits, output_unit, parse_input, unit_or_dimensionless, Values,
 };
 
 /// The result of grading one attempt.
@@ -67,7 +68,14 @@ pub fn answer_value(q: &Question, _pack: &Pack) -> Result<f64, String> {
 
 /// Evaluates an answer expression on a chart spec (model, `set`, experiment keys).
 pub fn evaluate(e: &Expr, spec: &ChartSpec) -> Result<f64, String> {
+    evaluate_cancellable(e, spec, &Token::never())
+}
+
+/// [`evaluate`] until `token` is cancelled (then an error the caller drops: it judges the
+/// token), refusing at once an expression whose work is over [`super::cost::LIMIT`].
+pub fn evaluate_cancellable(e: &Expr, spec: &ChartSpec, token: &Token) -> Result<f64, String> {
+    super::cost::of(e, spec).within_limit()?;
     let params = spec.model.params_with(&spec.set)?;
-    let ctx = context::AnswerContext::new(spec, params);
+    let ctx = context::AnswerContext::new(spec, params, token);
     expr::eval(e, &ctx).map_err(|e| e.message)
 }

@@ -52,6 +52,16 @@ pub fn evaluate_at(e: &Expr, spec: &ChartSpec, values: &Values) -> Result<f64, S
     evaluate(e, &spec.at(values)?)
 }
 
+/// [`evaluate_at`] until `token` is cancelled.
+pub fn evaluate_at_cancellable(
+    e: &Expr,
+    spec: &ChartSpec,
+    values: &Values,
+    token: &crate::cancel::Token,
+) -> Result<f64, String> {
+    super::evaluate_cancellable(e, &spec.at(values)?, token)
+}
+
 impl Question {
     /// The values this question states itself, which the page's sliders snap to when the
     /// question opens: its `set` and the gains written in its first controller.
@@ -108,6 +118,15 @@ impl Question {
     /// The answer at `values` (see [`Values`]).
     pub fn answer_at(&self, values: &Values) -> Result<f64, String> {
         evaluate_at(&self.answer, &self.context, values)
+    }
+
+    /// [`Question::answer_at`] until `token` is cancelled (the TUI's jobs).
+    pub fn answer_at_cancellable(
+        &self,
+        values: &Values,
+        token: &crate::cancel::Token,
+    ) -> Result<f64, String> {
+        evaluate_at_cancellable(&self.answer, &self.context, values, token)
     }
 
     /// "c = 2000 N s/m, k = 16 812 N/m": the values an answer was evaluated at, for the
@@ -178,6 +197,19 @@ impl Question {
     /// (text, right) and the grade, or only feedback when it is not a number or the answer
     /// cannot be computed. The feedback names the values used and the tolerance.
     pub fn grade_typed(&self, text: &str, values: &Values) -> ((String, bool), Option<Grade>) {
+        if parse_input(text).is_none() {
+            return self.grade_typed_against(text, Err(String::new()), values);
+        }
+        self.grade_typed_against(text, self.answer_at(values), values)
+    }
+
+    /// [`Question::grade_typed`] with the answer at `values` already computed (by a job).
+    pub fn grade_typed_against(
+        &self,
+        text: &str,
+        answer: Result<f64, String>,
+        values: &Values,
+    ) -> ((String, bool), Option<Grade>) {
         let Some(v) = parse_input(text) else {
             return (
                 (
@@ -187,7 +219,7 @@ impl Question {
                 None,
             );
         };
-        let answer = match self.answer_at(values) {
+        let answer = match answer {
             Ok(a) => a,
             Err(e) => {
                 return (

@@ -101,9 +101,11 @@ pub(super) fn question(
     };
     // computed numbers (`{{ EXPR }}`) in the texts, on the question's own experiment
     let body = d.src.text.get(base..).unwrap_or("").to_string();
-    let expand = |text: &str, key: &str, d: &mut Diags| {
+    let mut numbers = Vec::new();
+    let mut expand = |text: &str, key: &str, d: &mut Diags| {
         if text.contains("{{") {
-            super::super::inline::expand(text, key_offset(&body, base, key), Some(&context), d)
+            let at = key_offset(&body, base, key);
+            super::super::inline::expand(text, at, Some(&context), d, &mut numbers)
         } else {
             text.to_string()
         }
@@ -131,6 +133,7 @@ pub(super) fn question(
         context,
         hides,
         design,
+        numbers,
         answer_line: d
             .src
             .line_col(key_offset(

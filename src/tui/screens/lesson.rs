@@ -7,6 +7,7 @@ use ratatui::text::{Line, Span};
 
 use crate::tui::live::Live;
 use crate::tui::message::Message;
+use crate::tui::numbers::{Asking, Got, Intent, NumberDone, NumberJob, Numbers};
 use crate::tui::state::{App, Screen};
 use crate::tui::theme::Theme;
 use crate::tui::update::update_live;
@@ -15,9 +16,17 @@ use crate::tui::widgets::matrix;
 /// A question being worked on.
 #[derive(Debug, Clone)]
 pub struct QuestionState {
+    /// The question, its prompt, hints and explanation with their computed numbers filled in
+    /// (as far as computed: [`QuestionState::texts`] keeps them as written).
     pub question: Question,
-    /// The right answer, computed on the question's model (or why it cannot be).
-    pub answer: Result<f64, String>,
+    /// The prompt, hints and explanation with the markers of their computed numbers.
+    texts: (String, Vec<String>, String),
+    /// The computed numbers of its texts.
+    pub numbers: Numbers,
+    /// The panel of its answer jobs.
+    answer_panel: u64,
+    /// An answer a key asked for, being computed (its feedback says "checking…").
+    pub asking: Option<Asking>,
     /// The number being typed (None: not typing).
     pub input: Option<String>,
     pub hints: usize,
@@ -141,6 +150,10 @@ pub struct LessonView {
     /// (position on screen, 1-based; how many) of the questions and of the live directives.
     pub question_pos: (usize, usize),
     pub live_pos: (usize, usize),
+    /// The computed numbers of the page's Markdown, and each Markdown block of `text` with
+    /// their markers (index into `text`, as written).
+    pub numbers: Numbers,
+    templates: Vec<(usize, String)>,
 }
 
 impl LessonView {
@@ -153,10 +166,17 @@ impl LessonView {
         let mut question = None;
         let mut waiting_questions = Vec::new();
         let mut waiting_lives = Vec::new();
+        let mut templates = Vec::new();
+        let numbers = Numbers::new(l.steps.get(step).map_or(&[], |s| &s.numbers));
         if let Some(st) = l.steps.get(step) {
             for b in &st.blocks {
                 match b {
-                    Block::Markdown(md) => text.push(TextBlock::Markdown(md.clone())),
+                    Block::Markdown(md) => {
+                        if md.contains('\u{E000}') {
+                            templates.push((text.len(), md.clone()));
+                        }
+                        text.push(TextBlock::Markdown(numbers.fill(md)));
+                    }
                     Block::Directive(d) => match &d.kind {
                         DirectiveKind::Chart(spec)
                         | DirectiveKind::Modes(spec)
@@ -205,15 +225,24 @@ impl LessonView {
                             text.push(TextBlock::Matrix(matrix::matrices(m)));
                         }
                         DirectiveKind::Question(q) => {
-                            let state = QuestionState {
+                            let numbers = Numbers::new(&q.numbers);
+                            let mut state = QuestionState {
                                 question: q.clone(),
-                                answer: q.answer_value(),
+                                texts: (
+                                    q.prompt.clone(),
+                                    q.hints.clone(),
+                                    q.explanation.clone(),
+                                ),
+                                numbers,
+                                answer_panel: crate::tui::background::next_id(),
+                                asking: None,
                                 input: None,
                                 hints: 0,
                                 feedback: None,
                                 revealed: false,
                                 snapped: None,
                             };
+                            state.refill();
                             if question.is_none() {
                                 question = Some(state);
                             } else {
@@ -237,6 +266,8 @@ impl LessonView {
             text_folded: false,
             waiting_questions,
             waiting_lives,
+            numbers,
+            templates,
         };
         view.snap_to_question();
         view.sync_hidden();
@@ -245,6 +276,31 @@ impl LessonView {
 }
 
 impl QuestionState {
+    /// Fills the computed numbers (so far) into the question's texts.
+    fn refill(&mut self) {
+        let n = &self.numbers;
+        self.question.prompt = n.fill(&self.texts.0);
+        self.question.hints = self.texts.1.iter().map(|h| n.fill(h)).collect();
+        self.question.explanation = n.fill(&self.texts.2);
+    }
+
+    /// Asks for the answer (or the design's verdict) at `values`; the feedback says so until
+    /// it arrives.
+    fn ask(&mut self, intent: Intent, values: crate::lesson::answer::Values) {
+        self.feedback = Some(("checking…".to_string(), false));
+        self.asking = Some(Asking::new(
+            self.answer_panel,
+            &self.question,
+            intent,
+            values,
+        ));
+    }
+
+    /// The panels of its jobs.
+    fn panels(&self) -> [u64; 2] {
+        [self.numbers.id, self.answer_panel]
+    }
+
     /// The values this question is evaluated at on this page: the sliders of `live` (the
     /// page's experiment on screen) on the question's model, except what the question states.
     pub fn values(&self, live: Option<&Live>) -> crate::lesson::answer::Values {
@@ -264,6 +320,153 @@ impl QuestionState {
     /// name): until it is answered right or revealed.
     pub fn hides(&self, what: &str) -> bool {
         !self.revealed && self.question.hides.iter().any(|h| h == what)
+    }
+}
+
+impl LessonView {
+    fn questions_mut(&mut self) -> impl Iterator<Item = &mut QuestionState> {
+        self.question.iter_mut().chain(self.waiting_questions.iter_mut())
+    }
+
+    /// The jobs the page asks for now: its numbers, its questions' numbers and answers.
+    pub(crate) fn take_number_jobs(&mut self) -> Vec<NumberJob> {
+        let mut jobs: Vec<NumberJob> = self.numbers.take_request().into_iter().collect();
+        for q in self.questions_mut() {
+            jobs.extend(q.numbers.take_request());
+            if let Some(a) = &mut q.asking {
+                jobs.extend(a.request.take());
+            }
+        }
+        jobs
+    }
+
+    /// True while a number or an answer of the page is being computed.
+    pub fn computing(&self) -> bool {
+        self.numbers.computing()
+            || self
+                .question
+                .iter()
+                .chain(&self.waiting_questions)
+                .any(|q| q.numbers.computing() || q.asking.is_some())
+    }
+
+    /// The panels of the page's numbers and answers.
+    pub(crate) fn number_panels(&self) -> impl Iterator<Item = u64> + '_ {
+        std::iter::once(self.numbers.id).chain(
+            self.question
+                .iter()
+                .chain(&self.waiting_questions)
+                .flat_map(|q| q.panels()),
+        )
+    }
+
+    /// Takes a finished number or answer of this page: fills it in, or grades with it
+    /// (recording the attempt in `progress` under lesson `lesson_id`). (taken, progress
+    /// changed).
+    pub(crate) fn apply_numbers(
+        &mut self,
+        done: &NumberDone,
+        lesson_id: &str,
+        progress: &mut crate::lesson::progress::Progress,
+    ) -> (bool, bool) {
+        if self.numbers.apply(done) {
+            for (i, md) in &self.templates {
+                if let Some(b) = self.text.get_mut(*i) {
+                    *b = TextBlock::Markdown(self.numbers.fill(md));
+                }
+            }
+            return (true, false);
+        }
+        for q in self.questions_mut() {
+            if q.numbers.apply(done) {
+                q.refill();
+                return (true, false);
+            }
+            let mine = q
+                .asking
+                .as_ref()
+                .is_some_and(|a| a.panel == done.panel && a.generation == done.generation);
+            if mine {
+                let Some(asking) = q.asking.take() else {
+                    return (false, false);
+                };
+                let saved = answered(q, asking, &done.got, lesson_id, progress);
+                return (true, saved);
+            }
+        }
+        (false, false)
+    }
+}
+
+/// What an answer a key asked for does when it arrives: grades the typed text, shows the
+/// answer, or judges the design (as the key did at once before answers were jobs). True if
+/// the progress record changed.
+fn answered(
+    q: &mut QuestionState,
+    asking: Asking,
+    got: &Got,
+    lesson_id: &str,
+    progress: &mut crate::lesson::progress::Progress,
+) -> bool {
+    let values = &asking.values;
+    let answer = match got {
+        Got::Answer(a) => a.clone(),
+        Got::Judge(_) | Got::Inline(_) => Err("internal: not an answer".to_string()),
+        Got::Panicked => Err("the computation failed".to_string()),
+    };
+    match (&asking.intent, got) {
+        (Intent::Judge, Got::Judge(verdict)) => {
+            q.feedback = Some(crate::lesson::design::feedback(&q.question, verdict, values));
+            if verdict.passed() {
+                q.revealed = true;
+            }
+            crate::lesson::design::record(progress, &q.question, lesson_id, verdict, values);
+            true
+        }
+        (Intent::Grade(text), _) => {
+            let (fb, grade) = q.question.grade_typed_against(text, answer, values);
+            q.feedback = Some(fb);
+            let Some(grade) = grade else {
+                // the answer cannot be computed: the student may try again
+                q.input = Some(text.clone());
+                return false;
+            };
+            if grade.is_correct() {
+                q.revealed = true;
+            }
+            let g = match grade {
+                crate::lesson::Grade::Correct => "correct",
+                crate::lesson::Grade::TooHigh => "too_high",
+                crate::lesson::Grade::TooLow => "too_low",
+            };
+            let qid = q.question.id.clone();
+            progress.record_answer(lesson_id, &qid, text.trim(), grade.is_correct(), g);
+            true
+        }
+        (Intent::Reveal, _) => match answer {
+            Ok(a) => {
+                q.feedback = Some((
+                    format!(
+                        "the answer: {} {}{}",
+                        crate::fmt_sig(a, 4),
+                        unit_or_dimensionless(&q.question.unit),
+                        q.question.at_values(values)
+                    ),
+                    false,
+                ));
+                let qid = q.question.id.clone();
+                progress.record_reveal(lesson_id, &qid);
+                true
+            }
+            Err(e) => {
+                q.feedback = Some((format!("the answer cannot be computed: {e}"), false));
+                false
+            }
+        },
+        (Intent::Judge, _) => {
+            q.feedback = Some(("the design cannot be judged: the computation failed".into(), false));
+            false
+        }
     }
 }
 
@@ -409,24 +612,16 @@ fn update_page(app: &mut App, msg: Message) {
             Message::Back => q.input = None,
             Message::EditCommit => {
                 let text = q.input.clone().unwrap_or_default();
-                let values = q.values(view.live.as_ref().map(|l| &l.1));
-                let (fb, grade) = q.question.grade_typed(&text, &values);
-                q.feedback = Some(fb);
-                let Some(grade) = grade else { return };
-                q.input = None;
-                if grade.is_correct() {
-                    q.revealed = true;
+                if crate::lesson::answer::parse_input(&text).is_none() {
+                    let values = crate::lesson::answer::Values::none();
+                    let (fb, _) = q.question.grade_typed_against(&text, Err(String::new()), &values);
+                    q.feedback = Some(fb);
+                    return;
                 }
-                let qid = q.question.id.clone();
-                let g = match grade {
-                    crate::lesson::Grade::Correct => "correct",
-                    crate::lesson::Grade::TooHigh => "too_high",
-                    crate::lesson::Grade::TooLow => "too_low",
-                };
-                let typed = text.trim();
-                app.progress
-                    .record_answer(&id, &qid, typed, grade.is_correct(), g);
-                app.save();
+                // the answer at the values on screen is a job; it grades when it arrives
+                let values = q.values(view.live.as_ref().map(|l| &l.1));
+                q.input = None;
+                q.ask(Intent::Grade(text), values);
             }
             _ => {}
         }
@@ -493,25 +688,10 @@ fn update_page(app: &mut App, msg: Message) {
                 .as_ref()
                 .map(|q| q.values(view.live.as_ref().map(|l| &l.1)));
             if let (Some(q), Some(values)) = (&mut view.question, values) {
-                if let Some(design) = &q.question.design {
-                    // a design challenge: the answer is the design on the sliders
-                    let verdict = crate::lesson::design::judge(&q.question, design, &values);
-                    q.feedback = Some(crate::lesson::design::feedback(
-                        &q.question,
-                        &verdict,
-                        &values,
-                    ));
-                    if verdict.passed() {
-                        q.revealed = true;
-                    }
-                    crate::lesson::design::record(
-                        &mut app.progress,
-                        &q.question,
-                        &id,
-                        &verdict,
-                        &values,
-                    );
-                    app.save();
+                if q.question.design.is_some() {
+                    // a design challenge: the answer is the design on the sliders, judged
+                    // by a job
+                    q.ask(Intent::Judge, values);
                 } else {
                     q.input = Some(String::new());
                 }
@@ -540,19 +720,8 @@ fn update_page(app: &mut App, msg: Message) {
                         format!("a design that meets it: {}", q.question.describe_values(&r)),
                         false,
                     ));
-                } else if let Ok(a) = q.question.answer_at(&values) {
-                    q.feedback = Some((
-                        format!(
-                            "the answer: {} {}{}",
-                            crate::fmt_sig(a, 4),
-                            unit_or_dimensionless(&q.question.unit),
-                            q.question.at_values(&values)
-                        ),
-                        false,
-                    ));
-                    let qid = q.question.id.clone();
-                    app.progress.record_reveal(&id, &qid);
-                    app.save();
+                } else {
+                    q.ask(Intent::Reveal, values);
                 }
             }
         }
