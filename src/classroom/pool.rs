@@ -43,12 +43,10 @@ impl Pool {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::tui::background::Job;
     use crate::tui::state::App;
-    use std::time::Duration;
 
     /// Two sessions' apps on one worker: each gets its own chart solved (the pool routes
-    /// each result to the session that asked), and a forgotten session's app gets nothing.
+    /// each result to the session that asked).
     #[test]
     fn two_sessions_share_one_worker() {
         let pool = Pool::start(1).expect("pool");
@@ -77,7 +75,5 @@ mod tests {
         assert!(a.live().is_some_and(|l| l.result.is_ok()));
         assert!(b.live().is_some_and(|l| l.result.is_ok()));
         assert_eq!(pool.waiting(), 0);
-        let _: Option<Job> = None;
-        let _ = Duration::ZERO;
     }
 }

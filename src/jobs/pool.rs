@@ -98,7 +98,11 @@ impl<W: Worker> Drop for Pool<W> {
     }
 }
 
-fn submit<W: Worker>(shared: &Shared<W>, ticket: Ticket<W::Job>, reply: &Sender<Report<W::Output>>) {
+fn submit<W: Worker>(
+    shared: &Shared<W>,
+    ticket: Ticket<W::Job>,
+    reply: &Sender<Report<W::Output>>,
+) {
     shared.lock().push(ticket, reply.clone());
     // every worker: the one that takes it may not be the one a session's order allows
     shared.wake.notify_all();

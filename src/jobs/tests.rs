@@ -86,7 +86,10 @@ fn a_newer_job_of_a_panel_supersedes_the_waiting_and_the_running_one() {
     assert_eq!(done, vec![(50, 50)]);
     cancelled.sort_unstable();
     assert_eq!(cancelled, (1..50).collect::<Vec<u64>>());
-    assert!(rx.recv_timeout(Duration::from_millis(50)).is_err(), "one report a job");
+    assert!(
+        rx.recv_timeout(Duration::from_millis(50)).is_err(),
+        "one report a job"
+    );
 }
 
 /// A running job stops at its next check when its panel is cancelled, and reports
@@ -136,7 +139,10 @@ fn a_flooding_session_takes_turns_with_another() {
     }
     pool.submit(ticket(2, 1, 100, Priority::Chart, Probe::Value(100)), &tx);
     drop(open);
-    let order: Vec<(u64, u64)> = (0..11).map(|_| next(&rx)).map(|r| (r.session, r.tag)).collect();
+    let order: Vec<(u64, u64)> = (0..11)
+        .map(|_| next(&rx))
+        .map(|r| (r.session, r.tag))
+        .collect();
     assert_eq!(order[1], (2, 100), "{order:?}");
     // and session 1's jobs run in their order
     let ones: Vec<u64> = order.iter().filter(|o| o.0 == 1).map(|o| o.1).collect();
@@ -153,7 +159,8 @@ fn a_session_has_one_job_in_flight_even_with_free_workers() {
     let (s2, r2) = mpsc::channel();
     pool.submit(ticket(1, 1, 1, Priority::Chart, Probe::Spin(s1)), &tx);
     pool.submit(ticket(1, 2, 2, Priority::Chart, Probe::Spin(s2)), &tx);
-    r1.recv_timeout(Duration::from_secs(30)).expect("first starts");
+    r1.recv_timeout(Duration::from_secs(30))
+        .expect("first starts");
     assert!(
         r2.recv_timeout(Duration::from_millis(200)).is_err(),
         "the second waits for the first"
@@ -163,7 +170,8 @@ fn a_session_has_one_job_in_flight_even_with_free_workers() {
     let r = next(&rx);
     assert_eq!((r.session, r.outcome), (2, Finished::Done(3)));
     pool.cancel(1, 1);
-    r2.recv_timeout(Duration::from_secs(30)).expect("then the second starts");
+    r2.recv_timeout(Duration::from_secs(30))
+        .expect("then the second starts");
     pool.forget(1);
     let mut tags: Vec<u64> = (0..2).map(|_| next(&rx).tag).collect();
     tags.sort_unstable();

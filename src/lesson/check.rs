@@ -3,8 +3,8 @@
 //! runs once at its default slider values, and every question's answer evaluates.
 
 use super::{Block, ChartKind, ChartSpec, DirectiveKind, Pack};
-use crate::diag::Diagnostic;
 use crate::cancel::{Cancelled, Token};
+use crate::diag::Diagnostic;
 use crate::experiment::Outcome;
 use crate::jobs;
 use std::path::Path;

@@ -45,7 +45,8 @@ pub fn fill(text: &str, value: impl Fn(usize) -> String) -> String {
         };
         match after[..close].parse::<usize>() {
             Ok(i) => out.push_str(&value(i)),
-            Err(_) => out.push_str(&rest[open..open + MARK_OPEN.len_utf8() + close + MARK_CLOSE.len_utf8()]),
+            Err(_) => out
+                .push_str(&rest[open..open + MARK_OPEN.len_utf8() + close + MARK_CLOSE.len_utf8()]),
         }
         rest = &after[close + MARK_CLOSE.len_utf8()..];
     }

@@ -177,6 +177,26 @@ pub struct Step {
 }
 
 impl Step {
+    /// Its Markdown blocks with their computed numbers computed here, one after another
+    /// (tools and tests; the lab computes them as jobs), `?` for one that fails.
+    pub fn computed_markdown(&self) -> Vec<String> {
+        let token = crate::cancel::Token::never();
+        let values: Vec<String> = self
+            .numbers
+            .iter()
+            .map(|n| n.compute(&token).unwrap_or_else(|_| "?".into()))
+            .collect();
+        self.blocks
+            .iter()
+            .filter_map(|b| match b {
+                Block::Markdown(m) => Some(inline::fill(m, |i| {
+                    values.get(i).cloned().unwrap_or_else(|| "?".into())
+                })),
+                _ => None,
+            })
+            .collect()
+    }
+
     /// The questions of this step, in order.
     pub fn questions(&self) -> impl Iterator<Item = &Question> {
         self.blocks.iter().filter_map(|b| match b {

@@ -395,15 +395,23 @@ impl App {
         }
         for view in lessons_mut(screens) {
             for job in view.take_number_jobs() {
-                asked.push((job.panel, job.generation, Priority::Number, Work::Numbers(job)));
+                asked.push((
+                    job.panel,
+                    job.generation,
+                    Priority::Number,
+                    Work::Numbers(job),
+                ));
             }
         }
         match solver {
             Solver::Inline(runner) => {
-                for (_, _, _, work) in asked {
-                    if let Finished::Done(c) = jobs::run_here(runner, work, &Token::never()) {
-                        save |= apply_to(screens, pack.as_deref(), progress, c).1;
-                    }
+                for (panel, tag, _, work) in asked {
+                    let c = match jobs::run_here(runner, work, &Token::never()) {
+                        Finished::Done(c) => c,
+                        Finished::Panicked => panicked(screens, panel, tag),
+                        Finished::Cancelled => continue,
+                    };
+                    save |= apply_to(screens, pack.as_deref(), progress, c).1;
                 }
             }
             Solver::Pooled {
@@ -507,10 +515,8 @@ impl App {
 /// priority of its solves: the one on screen is a chart, the others hidden.
 fn lives_mut(screens: &mut [Screen]) -> impl Iterator<Item = (&mut Live, Priority)> {
     let top = screens.len().saturating_sub(1);
-    screens
-        .iter_mut()
-        .enumerate()
-        .flat_map(move |(i, s)| -> Box<dyn Iterator<Item = (&mut Live, Priority)>> {
+    screens.iter_mut().enumerate().flat_map(
+        move |(i, s)| -> Box<dyn Iterator<Item = (&mut Live, Priority)>> {
             let shown = if i == top {
                 Priority::Chart
             } else {
@@ -519,14 +525,16 @@ fn lives_mut(screens: &mut [Screen]) -> impl Iterator<Item = (&mut Live, Priorit
             match s {
                 Screen::Lab(l) => Box::new(std::iter::once((&mut l.live, shown))),
                 Screen::Lesson(v) => Box::new(
-                    v.live
-                        .iter_mut()
-                        .map(move |x| (&mut x.1, shown))
-                        .chain(v.waiting_lives.iter_mut().map(|x| (&mut x.1, Priority::Hidden))),
+                    v.live.iter_mut().map(move |x| (&mut x.1, shown)).chain(
+                        v.waiting_lives
+                            .iter_mut()
+                            .map(|x| (&mut x.1, Priority::Hidden)),
+                    ),
                 ),
                 Screen::Home(_) => Box::new(std::iter::empty()),
             }
-        })
+        },
+    )
 }
 
 /// Every lesson page on the screen stack.

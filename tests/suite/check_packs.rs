@@ -38,6 +38,7 @@ fixture!(units_that_do_not_match_the_answer, "unit-mismatch");
 fixture!(a_broken_model_is_reported_once, "broken-model");
 fixture!(an_unclosed_fence_at_its_own_line, "unclosed-fence");
 fixture!(errors_at_the_faulty_key, "bad-keys");
+fixture!(answers_and_numbers_over_the_work_limit, "expensive-answer");
 fixture!(
     a_variant_that_makes_a_question_unanswerable,
     "variant-unanswerable"

@@ -222,14 +222,7 @@ fn computed_values_in_prose() {
     assert_eq!(report.errors(), 2, "{errs:?}");
 
     let (pack, _) = suspension_lab::lesson::Pack::load_with_diagnostics(&dir);
-    let text: String = pack.lessons[0].steps[0]
-        .blocks
-        .iter()
-        .filter_map(|b| match b {
-            suspension_lab::lesson::Block::Markdown(m) => Some(m.clone()),
-            _ => None,
-        })
-        .collect();
+    let text: String = pack.lessons[0].steps[0].computed_markdown().concat();
     // closed form: m_s m_u ω⁴ − (m_s (k + k_t) + m_u k) ω² + k k_t = 0, the lower root
     let f1 = |ms: f64| {
         let (mu, k, kt) = (60.0, 16812.0, 190000.0);
@@ -245,14 +238,7 @@ fn computed_values_in_prose() {
     assert!(text.contains(&want), "{text}\nwant:\n{want}");
     // `with controller = N`: a proportional gain on travel (whose static value is 0 after a
     // step) is a spring in parallel with k, exactly: kp = 5000 is k = 16812 + 5000 = 21812
-    let ctrl: String = pack.lessons[0].steps[1]
-        .blocks
-        .iter()
-        .filter_map(|b| match b {
-            suspension_lab::lesson::Block::Markdown(m) => Some(m.clone()),
-            _ => None,
-        })
-        .collect();
+    let ctrl: String = pack.lessons[0].steps[1].computed_markdown().concat();
     let num = |key: &str| -> f64 {
         let i = ctrl.find(key).unwrap() + key.len();
         ctrl[i..]

@@ -37,6 +37,7 @@ mod hostile_io;
 mod hostile_model;
 mod invalid_models;
 mod lesson_check;
+mod lesson_jobs;
 mod lesson_pack;
 mod lesson_progress;
 mod lesson_screen;

@@ -11,7 +11,7 @@ use ratatui::backend::TestBackend;
 use ratatui::Terminal;
 use std::sync::Arc;
 use suspension_lab::lesson::progress::Progress;
-use suspension_lab::lesson::{Block, Pack, SliderTarget};
+use suspension_lab::lesson::{Pack, SliderTarget};
 use suspension_lab::tui::app::{App, Screen};
 use suspension_lab::tui::theme::Theme;
 use suspension_lab::tui::{handle_key, keys, markdown, view};
@@ -102,12 +102,8 @@ fn code_blocks_never_wrap_they_are_cut_with_an_arrow() {
     each_page(|app, li, si| {
         // the lines of the page's Markdown that are kept whole (code blocks, tables)
         let whole: Vec<String> = p.lessons[li].steps[si]
-            .blocks
+            .computed_markdown()
             .iter()
-            .filter_map(|b| match b {
-                Block::Markdown(md) => Some(md),
-                _ => None,
-            })
             .flat_map(|md| markdown::render_marked(md, &Theme::mono()))
             .filter(|(whole, _)| *whole)
             .map(|(_, l)| {

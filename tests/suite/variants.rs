@@ -101,14 +101,7 @@ fn every_answer_and_default_is_the_students_variant() {
         .expect("a slider");
     assert_eq!(slider_value, ms);
     // and the prose says it
-    let prose: String = lesson.steps[0]
-        .blocks
-        .iter()
-        .filter_map(|b| match b {
-            Block::Markdown(m) => Some(m.as_str()),
-            _ => None,
-        })
-        .collect();
+    let prose: String = lesson.steps[0].computed_markdown().concat();
     assert!(
         prose.contains(&format!("{} kg", suspension_lab::fmt_sig(ms, 4))),
         "{prose}"

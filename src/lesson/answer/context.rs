@@ -20,7 +20,11 @@ pub(super) struct AnswerContext<'a> {
 }
 
 impl<'a> AnswerContext<'a> {
-    pub(super) fn new(spec: &'a ChartSpec, params: Vec<f64>, token: &'a Token) -> AnswerContext<'a> {
+    pub(super) fn new(
+        spec: &'a ChartSpec,
+        params: Vec<f64>,
+        token: &'a Token,
+    ) -> AnswerContext<'a> {
         AnswerContext {
             spec,
             params,

@@ -13,7 +13,8 @@ mod values;
 
 pub use context::FUNCTIONS;
 pub use values::{
-    evaluate_at, evaluate_at_cancellable, gain_unit, group_digits, output_unit, parse_input, unit_or_dimensionless, Values,
+    evaluate_at, evaluate_at_cancellable, gain_unit, group_digits, output_unit, parse_input,
+    unit_or_dimensionless, Values,
 };
 
 /// The result of grading one attempt.

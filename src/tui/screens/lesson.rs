@@ -228,11 +228,7 @@ impl LessonView {
                             let numbers = Numbers::new(&q.numbers);
                             let mut state = QuestionState {
                                 question: q.clone(),
-                                texts: (
-                                    q.prompt.clone(),
-                                    q.hints.clone(),
-                                    q.explanation.clone(),
-                                ),
+                                texts: (q.prompt.clone(), q.hints.clone(), q.explanation.clone()),
                                 numbers,
                                 answer_panel: crate::tui::background::next_id(),
                                 asking: None,
@@ -325,7 +321,9 @@ impl QuestionState {
 
 impl LessonView {
     fn questions_mut(&mut self) -> impl Iterator<Item = &mut QuestionState> {
-        self.question.iter_mut().chain(self.waiting_questions.iter_mut())
+        self.question
+            .iter_mut()
+            .chain(self.waiting_questions.iter_mut())
     }
 
     /// The jobs the page asks for now: its numbers, its questions' numbers and answers.
@@ -416,7 +414,11 @@ fn answered(
     };
     match (&asking.intent, got) {
         (Intent::Judge, Got::Judge(verdict)) => {
-            q.feedback = Some(crate::lesson::design::feedback(&q.question, verdict, values));
+            q.feedback = Some(crate::lesson::design::feedback(
+                &q.question,
+                verdict,
+                values,
+            ));
             if verdict.passed() {
                 q.revealed = true;
             }
@@ -464,7 +466,10 @@ fn answered(
             }
         },
         (Intent::Judge, _) => {
-            q.feedback = Some(("the design cannot be judged: the computation failed".into(), false));
+            q.feedback = Some((
+                "the design cannot be judged: the computation failed".into(),
+                false,
+            ));
             false
         }
     }
@@ -614,7 +619,9 @@ fn update_page(app: &mut App, msg: Message) {
                 let text = q.input.clone().unwrap_or_default();
                 if crate::lesson::answer::parse_input(&text).is_none() {
                     let values = crate::lesson::answer::Values::none();
-                    let (fb, _) = q.question.grade_typed_against(&text, Err(String::new()), &values);
+                    let (fb, _) =
+                        q.question
+                            .grade_typed_against(&text, Err(String::new()), &values);
                     q.feedback = Some(fb);
                     return;
                 }
