@@ -302,8 +302,11 @@ fn answer_problems(
 struct Task {
     file: String,
     line: usize,
-    run: Box<dyn FnOnce(&Token) -> Vec<Diagnostic> + Send>,
+    run: Run,
 }
+
+/// What a [`Task`] runs.
+type Run = Box<dyn FnOnce(&Token) -> Vec<Diagnostic> + Send>;
 
 impl Task {
     fn new(
@@ -324,7 +327,7 @@ impl Task {
 struct Checker;
 
 impl jobs::Worker for Checker {
-    type Job = Box<dyn FnOnce(&Token) -> Vec<Diagnostic> + Send>;
+    type Job = Run;
     type Output = Vec<Diagnostic>;
     fn run(&mut self, job: Self::Job, token: &Token) -> Result<Vec<Diagnostic>, Cancelled> {
         Ok(job(token))

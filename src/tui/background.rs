@@ -15,7 +15,7 @@
 //! "solving…". What the pool runs is a [`Work`]: a chart's solve, or a lesson page's numbers
 //! and answers ([`super::numbers`]).
 
-use std::collections::{HashSet, VecDeque};
+use std::collections::{HashMap, HashSet, VecDeque};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::mpsc::Receiver;
 
@@ -285,7 +285,7 @@ pub enum Work {
 /// What comes back.
 #[derive(Debug, Clone)]
 pub enum Computed {
-    Chart(Done),
+    Chart(Box<Done>),
     Numbers(super::numbers::NumberDone),
 }
 
@@ -294,7 +294,7 @@ impl jobs::Worker for Runner {
     type Output = Computed;
     fn run(&mut self, job: Work, token: &Token) -> Result<Computed, Cancelled> {
         match job {
-            Work::Chart(j) => self.solve(j, token).map(Computed::Chart),
+            Work::Chart(j) => self.solve(j, token).map(|d| Computed::Chart(Box::new(d))),
             Work::Numbers(j) => j.run(token).map(Computed::Numbers),
         }
     }
@@ -311,8 +311,9 @@ pub enum Solver {
     Pooled {
         client: jobs::Client<Runner>,
         own: Option<SharedPool>,
-        /// The panels with a job in flight (a panel that leaves the screen is cancelled).
-        in_flight: HashSet<u64>,
+        /// The panels with a job in flight, each with its newest job's tag (a panel that
+        /// leaves the screen is cancelled).
+        in_flight: HashMap<u64, u64>,
     },
 }
 
@@ -322,7 +323,7 @@ impl Solver {
         Solver::Pooled {
             client: pool.client(session),
             own: None,
-            in_flight: HashSet::new(),
+            in_flight: HashMap::new(),
         }
     }
 
@@ -364,7 +365,7 @@ impl App {
             self.solver = Solver::Pooled {
                 client: pool.client(0),
                 own: Some(pool),
-                in_flight: HashSet::new(),
+                in_flight: HashMap::new(),
             };
         }
         self
@@ -418,11 +419,11 @@ impl App {
                 client, in_flight, ..
             } => {
                 for (panel, tag, priority, work) in asked {
-                    in_flight.insert(panel);
+                    in_flight.insert(panel, tag);
                     client.submit(panel, tag, priority, work);
                 }
                 let alive = panel_ids(screens);
-                in_flight.retain(|p| {
+                in_flight.retain(|p, _| {
                     let keep = alive.contains(p);
                     if !keep {
                         client.cancel(*p);
@@ -438,7 +439,10 @@ impl App {
 
     fn apply(&mut self, report: Report<Computed>) -> bool {
         if let Solver::Pooled { in_flight, .. } = &mut self.solver {
-            in_flight.remove(&report.panel);
+            // a superseded job's report leaves its panel's newest job in flight
+            if in_flight.get(&report.panel) == Some(&report.tag) {
+                in_flight.remove(&report.panel);
+            }
         }
         let c = match report.outcome {
             Finished::Done(c) => c,
@@ -564,7 +568,7 @@ fn apply_to(
 ) -> (bool, bool) {
     match c {
         Computed::Chart(done) => match lives_mut(screens).find(|(l, _)| l.id == done.panel) {
-            Some((live, _)) => (live.apply(done), false),
+            Some((live, _)) => (live.apply(*done), false),
             // the panel is gone (its page was left)
             None => (false, false),
         },
@@ -593,6 +597,6 @@ fn panicked(screens: &[Screen], panel: u64, tag: u64) -> Computed {
     if numbers {
         Computed::Numbers(super::numbers::NumberDone::panicked(panel, tag))
     } else {
-        Computed::Chart(Done::failed(panel, tag, ChartError::Panicked))
+        Computed::Chart(Box::new(Done::failed(panel, tag, ChartError::Panicked)))
     }
 }
