@@ -2,7 +2,7 @@
 //! computes: `{{ EXPR [with NAME = VALUE, ...] [as FORMAT] }}`.
 //!
 //! `EXPR` is an answer expression (the functions of `docs/lesson-format.md`), evaluated once
-//! when the pack loads, on the experiment of the nearest directive before it on the same page
+//! (when its page opens), on the experiment of the nearest directive before it on the same page
 //! (chart, compare, modes or question; else the first one after it; else the lesson's model),
 //! with the extra parameter overrides of `with` (also `dt`, `t_end`, `method = NAME` and the
 //! controllers' keys, e.g. `r` or `kp`, as a gain slider changes them).

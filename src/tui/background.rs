@@ -395,13 +395,8 @@ impl App {
             }
         }
         for view in lessons_mut(screens) {
-            for job in view.take_number_jobs() {
-                asked.push((
-                    job.panel,
-                    job.generation,
-                    Priority::Number,
-                    Work::Numbers(job),
-                ));
+            for (job, priority) in view.take_number_jobs() {
+                asked.push((job.panel, job.generation, priority, Work::Numbers(job)));
             }
         }
         match solver {

@@ -120,3 +120,40 @@ fn leaving_the_page_cancels_its_numbers() {
     assert!(!app.busy());
     drop(open);
 }
+
+/// A page of 5 000 questions, each with a computed number in its prompt: it opens with
+/// nothing computed (the worker is held), the question on screen says "computing…", and
+/// every question is there to rotate through.
+#[test]
+fn a_page_of_five_thousand_questions_opens_without_computing() {
+    let dir = std::env::temp_dir().join(format!("suspension-lab-jobs-5000-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    std::fs::write(
+        dir.join("pack.toml"),
+        "format_version = 1\nid = \"many\"\ntitle = \"Many\"\nlessons = [\"a.md\"]\n",
+    )
+    .expect("write");
+    let mut lesson =
+        String::from("+++\nid = \"a\"\ntitle = \"A\"\nmodel = \"quarter-car\"\n+++\n\n# Many\n\n");
+    for i in 0..5000 {
+        lesson.push_str(&format!(
+            "```question\nid = \"q{i}\"\nprompt = \"The peak is {{{{ peak(body) }}}} m; and {i}?\"\nanswer = \"{i}\"\n```\n\n"
+        ));
+    }
+    std::fs::write(dir.join("a.md"), lesson).expect("write");
+    let pack = Arc::new(Pack::load(&dir).expect("loads"));
+    let (open, held) = mpsc::channel::<()>();
+    let mut app =
+        App::home(pack, Default::default(), None, Theme::default()).in_background_gated(Some(held));
+    press(&mut app, "<Enter>");
+    let f = frame(&app);
+    assert!(f.contains("The peak is computing… m; and 0?"), "{f}");
+    match app.screens.last() {
+        Some(suspension_lab::tui::state::Screen::Lesson(v)) => {
+            assert_eq!(v.question_pos, (1, 5000));
+        }
+        other => panic!("a lesson page, got {other:?}"),
+    }
+    drop(open);
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -5,6 +5,7 @@ use crate::experiment::{Experiment, Kind};
 use crate::lesson::{Block, DirectiveKind, Pack, Question};
 use ratatui::text::{Line, Span};
 
+use crate::jobs::Priority;
 use crate::tui::live::Live;
 use crate::tui::message::Message;
 use crate::tui::numbers::{Asking, Got, Intent, NumberDone, NumberJob, Numbers};
@@ -326,13 +327,25 @@ impl LessonView {
             .chain(self.waiting_questions.iter_mut())
     }
 
-    /// The jobs the page asks for now: its numbers, its questions' numbers and answers.
-    pub(crate) fn take_number_jobs(&mut self) -> Vec<NumberJob> {
-        let mut jobs: Vec<NumberJob> = self.numbers.take_request().into_iter().collect();
-        for q in self.questions_mut() {
-            jobs.extend(q.numbers.take_request());
+    /// The jobs the page asks for now, with their priority: its numbers, its questions'
+    /// numbers and answers (the questions not on screen, `w` shows them, last).
+    pub(crate) fn take_number_jobs(&mut self) -> Vec<(NumberJob, Priority)> {
+        let shown = Priority::Number;
+        let mut jobs: Vec<(NumberJob, Priority)> = self
+            .numbers
+            .take_request()
+            .into_iter()
+            .map(|j| (j, shown))
+            .collect();
+        let on_screen = self.question.iter_mut().map(|q| (q, shown));
+        let waiting = self
+            .waiting_questions
+            .iter_mut()
+            .map(|q| (q, Priority::Hidden));
+        for (q, priority) in on_screen.chain(waiting) {
+            jobs.extend(q.numbers.take_request().map(|j| (j, priority)));
             if let Some(a) = &mut q.asking {
-                jobs.extend(a.request.take());
+                jobs.extend(a.request.take().map(|j| (j, shown)));
             }
         }
         jobs
