@@ -139,6 +139,16 @@ impl Verdict {
 /// Judges `design` on the question's experiment at `values` (the student's gains, and the
 /// page's parameters): each requirement's expression evaluated once.
 pub fn judge(q: &Question, design: &Design, values: &Values) -> Verdict {
+    judge_cancellable(q, design, values, &crate::cancel::Token::never())
+}
+
+/// [`judge`] until `token` is cancelled (the TUI's jobs; the verdict is then dropped).
+pub fn judge_cancellable(
+    q: &Question,
+    design: &Design,
+    values: &Values,
+    token: &crate::cancel::Token,
+) -> Verdict {
     let spec = q.context.at(values);
     let checks = design
         .requirements
@@ -147,7 +157,7 @@ pub fn judge(q: &Question, design: &Design, values: &Values) -> Verdict {
             let value = spec
                 .as_ref()
                 .map_err(Clone::clone)
-                .and_then(|s| answer::evaluate(&r.expr, s));
+                .and_then(|s| answer::evaluate_cancellable(&r.expr, s, token));
             let (passed, line) = match &value {
                 Ok(v) => {
                     let ok = if r.below {

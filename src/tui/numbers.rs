@@ -68,7 +68,9 @@ impl NumberJob {
             }
             Ask::Answer(q, values) => Got::Answer(q.answer_at_cancellable(&values, token)),
             Ask::Judge(q, values) => match &q.design {
-                Some(d) => Got::Judge(Box::new(crate::lesson::design::judge(&q, d, &values))),
+                Some(d) => Got::Judge(Box::new(crate::lesson::design::judge_cancellable(
+                    &q, d, &values, token,
+                ))),
                 None => Got::Answer(Err("not a design question".into())),
             },
         };
@@ -223,5 +225,51 @@ impl Asking {
                 ask,
             }),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The first page of the built-in pack with computed numbers.
+    fn numbered_step() -> crate::lesson::Step {
+        let pack = crate::lesson::Pack::builtin().expect("built-in pack");
+        pack.lessons
+            .iter()
+            .flat_map(|l| l.steps.iter())
+            .find(|s| !s.numbers.is_empty())
+            .cloned()
+            .expect("a page with computed numbers")
+    }
+
+    /// A cancelled job reports `Cancelled`, never values or an error; an uncancelled one
+    /// gives the numbers the page's Markdown states when computed on this thread.
+    #[test]
+    fn a_cancelled_number_job_is_cancelled_and_a_finished_one_fills_the_text() {
+        let step = numbered_step();
+        let mut numbers = Numbers::new(&step.numbers);
+        let job = numbers.take_request().expect("a job is asked for");
+        assert!(numbers.take_request().is_none(), "once");
+        let cancelled = Token::new();
+        cancelled.cancel();
+        assert!(matches!(job.clone().run(&cancelled), Err(Cancelled)));
+        let done = job.run(&Token::never()).expect("runs");
+        assert!(numbers.computing());
+        assert!(numbers.apply(&done));
+        assert!(!numbers.computing());
+        let here = step.computed_markdown();
+        let filled: Vec<String> = step
+            .blocks
+            .iter()
+            .filter_map(|b| match b {
+                crate::lesson::Block::Markdown(m) => Some(numbers.fill(m)),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(filled, here);
+        assert!(!filled.concat().contains(COMPUTING));
+        // a late result of the same panel is not taken twice
+        assert!(!numbers.apply(&done));
     }
 }
