@@ -133,6 +133,17 @@ impl Done {
     }
 }
 
+/// One run; a cancel is `Err(Cancelled)`, never a chart error.
+fn run_one(e: &mut Experiment, token: &Token) -> Result<Result<Outcome, ChartError>, Cancelled> {
+    match e.run_cancellable(token) {
+        Err(err) if err.is_cancelled() => Err(Cancelled),
+        r => {
+            token.check()?;
+            Ok(r.map_err(ChartError::from))
+        }
+    }
+}
+
 type Comparison = Option<Result<Vec<RunMetrics>, ChartError>>;
 
 /// Runs the experiment and its overlays: one result (overlays merged into one time response)
@@ -160,17 +171,6 @@ fn run_all(
         merge_runs(results).map(Outcome::Series)
     };
     Ok((result, comparison))
-}
-
-/// One run; a cancel is `Err(Cancelled)`, never a chart error.
-fn run_one(e: &mut Experiment, token: &Token) -> Result<Result<Outcome, ChartError>, Cancelled> {
-    match e.run_cancellable(token) {
-        Err(err) if err.is_cancelled() => Err(Cancelled),
-        r => {
-            token.check()?;
-            Ok(r.map_err(ChartError::from))
-        }
-    }
 }
 
 /// The metrics of each run of a `compare` directive (passive first).
