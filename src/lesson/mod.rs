@@ -13,10 +13,11 @@
 
 pub mod answer;
 pub mod check;
+pub mod cost;
 pub mod design;
 mod diagnose;
 mod directive;
-mod inline;
+pub mod inline;
 mod open;
 mod pack;
 pub mod progress;
@@ -168,10 +169,34 @@ impl Lesson {
 pub struct Step {
     /// The step's first heading, if any.
     pub title: Option<String>,
+    /// Its Markdown holds a marker ([`inline::marker`]) where each computed number goes.
     pub blocks: Vec<Block>,
+    /// The computed numbers (`{{ }}`) of its Markdown, by marker (computed by the front ends
+    /// off the UI thread, and by `check`).
+    pub numbers: Vec<inline::Number>,
 }
 
 impl Step {
+    /// Its Markdown blocks with their computed numbers computed here, one after another
+    /// (tools and tests; the lab computes them as jobs), `?` for one that fails.
+    pub fn computed_markdown(&self) -> Vec<String> {
+        let token = crate::cancel::Token::never();
+        let values: Vec<String> = self
+            .numbers
+            .iter()
+            .map(|n| n.compute(&token).unwrap_or_else(|_| "?".into()))
+            .collect();
+        self.blocks
+            .iter()
+            .filter_map(|b| match b {
+                Block::Markdown(m) => Some(inline::fill(m, |i| {
+                    values.get(i).cloned().unwrap_or_else(|| "?".into())
+                })),
+                _ => None,
+            })
+            .collect()
+    }
+
     /// The questions of this step, in order.
     pub fn questions(&self) -> impl Iterator<Item = &Question> {
         self.blocks.iter().filter_map(|b| match b {
@@ -357,6 +382,8 @@ pub struct Question {
     pub hides: Vec<String>,
     /// A design challenge (`design`, `reference`): the answer is the student's gains.
     pub design: Option<design::Design>,
+    /// The computed numbers (`{{ }}`) of its prompt, hints and explanation, by marker.
+    pub numbers: Vec<inline::Number>,
 }
 
 /// What a question's `hides` may name besides a matrix of its page's `matrix` directives:
@@ -483,6 +510,7 @@ mod tests {
             answer_line: 1,
             hides: Vec::new(),
             design: None,
+            numbers: Vec::new(),
         };
         assert_eq!(q.grade(1.019, 1.0), Grade::Correct);
         assert_eq!(q.grade(1.03, 1.0), Grade::TooHigh);

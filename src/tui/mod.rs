@@ -28,6 +28,7 @@ pub mod keys;
 pub mod live;
 pub mod markdown;
 pub mod message;
+pub mod numbers;
 pub mod poles;
 mod restore;
 pub mod screens;
