@@ -555,6 +555,22 @@ fn w(out: &mut dyn Write, s: &str) -> Result<(), Failure> {
         })
 }
 
+/// A CSV writer on `out` (the `csv` crate: fields quoted when they hold a comma, a quote or a
+/// line break; records end in `\n`), through a 64 KB buffer.
+fn csv_writer(out: &mut dyn Write) -> csv::Writer<&mut dyn Write> {
+    csv::WriterBuilder::new()
+        .buffer_capacity(64 * 1024)
+        .from_writer(out)
+}
+
+/// A CSV write error as a [`Failure`].
+fn csv_fail(e: csv::Error) -> Failure {
+    Failure {
+        message: format!("cannot write output: {e}"),
+        code: 1,
+    }
+}
+
 fn dispatch(
     cmd: &Command,
     catalog: &Catalog,

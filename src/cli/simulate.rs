@@ -146,23 +146,30 @@ fn write_json(
     buf.flush().map_err(io_fail)
 }
 
-/// `simulate --csv`, streamed row by row through a buffer.
+/// `simulate --csv`, streamed row by row through a 64 KB buffer: a header `t,OUTPUT...`, then
+/// one row a sample. Fields go through the `csv` crate, so an output named with a comma, a
+/// quote or a line break is quoted (RFC 4180) and every row has as many fields as the header.
+/// Numbers are written as Rust's `Display` writes an `f64` (the shortest text that reads back
+/// to the same value).
 fn write_csv(out: &mut dyn Write, s: &crate::experiment::Series) -> Result<(), Failure> {
-    let mut buf = std::io::BufWriter::with_capacity(64 * 1024, out);
-    let row = |buf: &mut std::io::BufWriter<&mut dyn Write>| -> std::io::Result<()> {
-        buf.write_all(b"t")?;
+    let mut csv = csv_writer(out);
+    let mut field = String::new();
+    let mut rows = || -> csv::Result<()> {
+        csv.write_field("t")?;
         for (n, _, _) in &s.outputs {
-            write!(buf, ",{n}")?;
+            csv.write_field(n)?;
         }
-        buf.write_all(b"\n")?;
+        csv.write_record(None::<&[u8]>)?;
         for (k, t) in s.t.iter().enumerate() {
-            write!(buf, "{t}")?;
-            for (_, _, y) in &s.outputs {
-                write!(buf, ",{}", y[k])?;
+            for v in std::iter::once(*t).chain(s.outputs.iter().map(|(_, _, y)| y[k])) {
+                field.clear();
+                let _ = std::fmt::Write::write_fmt(&mut field, format_args!("{v}"));
+                csv.write_field(&field)?;
             }
-            buf.write_all(b"\n")?;
+            csv.write_record(None::<&[u8]>)?;
         }
-        buf.flush()
+        csv.flush()?;
+        Ok(())
     };
-    row(&mut buf).map_err(io_fail)
+    rows().map_err(csv_fail)
 }

@@ -26,6 +26,7 @@ mod broken_pack;
 mod check_packs;
 mod classroom;
 mod classroom_postgres;
+mod cli_csv;
 mod cli_snapshots;
 mod control;
 mod control_spec;
