@@ -41,7 +41,8 @@ pub mod lesson;
 pub mod progress;
 pub mod report;
 
-// Front ends.
+// Front ends (the SSH classroom only with the `classroom` feature, on by default).
+#[cfg(feature = "classroom")]
 pub mod classroom;
 pub mod cli;
 pub mod tui;

@@ -55,8 +55,9 @@ pub struct Options {
     pub workers: Option<usize>,
     /// Read a PROXY protocol (v1) header first on every connection (behind HAProxy).
     pub proxy_protocol: bool,
-    /// Test hook: a session that receives exactly these bytes panics (to test that a panic
-    /// ends that session only).
+    /// Test hook (feature `test-hooks` only): a session that receives exactly these bytes
+    /// panics (to test that a panic ends that session only).
+    #[cfg(feature = "test-hooks")]
     pub panic_on: Option<Vec<u8>>,
 }
 
@@ -87,6 +88,7 @@ pub struct Class {
     pub sessions: Mutex<HashMap<u64, Live>>,
     pub stopping: AtomicBool,
     next_id: AtomicU64,
+    #[cfg(feature = "test-hooks")]
     panic_on: Option<Vec<u8>>,
 }
 
@@ -99,10 +101,11 @@ impl Class {
         self.next_id.fetch_add(1, Ordering::Relaxed)
     }
 
-    /// The test hook of [`Options::panic_on`].
+    /// The test hook of `Options::panic_on` (feature `test-hooks`; a no-op without it).
     #[allow(clippy::panic)]
-    fn test_hook(&self, bytes: &[u8]) {
-        if self.panic_on.as_deref() == Some(bytes) {
+    fn test_hook(&self, _bytes: &[u8]) {
+        #[cfg(feature = "test-hooks")]
+        if self.panic_on.as_deref() == Some(_bytes) {
             panic!("the test hook --panic-on fired");
         }
     }
@@ -209,6 +212,7 @@ pub fn serve(opts: Options) -> Result<(), ClassroomError> {
         sessions: Mutex::new(HashMap::new()),
         stopping: AtomicBool::new(false),
         next_id: AtomicU64::new(1),
+        #[cfg(feature = "test-hooks")]
         panic_on: opts.panic_on.clone(),
     });
     let _ = class.store.absent_server(&class.server_id);

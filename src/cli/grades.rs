@@ -150,7 +150,11 @@ pub(super) fn run(
     let (csv, json) = format;
     let (records, errors) = if class.0.is_some() || class.1.is_some() {
         // the classroom server's database (`serve --data DIR` / `--database URL`)
-        (crate::classroom::records(class.0, class.1)?, Vec::new())
+        #[cfg(feature = "classroom")]
+        let records = crate::classroom::records(class.0, class.1)?;
+        #[cfg(not(feature = "classroom"))]
+        let records = needs_classroom("`grades --data DIR` / `--database URL`")?;
+        (records, Vec::new())
     } else {
         if inputs.is_empty() {
             return fail("give the progress files or directories to grade, e.g. `suspension-lab grades submissions/`");

@@ -154,12 +154,15 @@ pub enum Command {
     },
     /// A student's progress: lesson, step, questions right, done (--json for instructors).
     #[command(
-        after_help = "Examples:\n  suspension-lab progress\n  suspension-lab progress --json > alice.json\n  suspension-lab progress reset quarter-car"
+        after_help = "Examples:\n  suspension-lab progress\n  suspension-lab progress --json > alice.json\n  suspension-lab progress --csv > alice.csv\n  suspension-lab progress reset quarter-car"
     )]
     Progress {
         /// Print the progress file as one JSON object.
-        #[arg(long)]
+        #[arg(long, conflicts_with = "csv")]
         json: bool,
+        /// Print the table as CSV: lesson, step, steps, right, questions, revealed, done.
+        #[arg(long)]
+        csv: bool,
         #[command(subcommand)]
         action: Option<ProgressAction>,
     },
@@ -378,9 +381,18 @@ failure_from!(
     crate::scenario::ScenarioError,
     crate::control::ControlError,
     crate::mechanics::MechanicsError,
-    crate::lti::LtiError,
-    crate::classroom::ClassroomError
+    crate::lti::LtiError
 );
+#[cfg(feature = "classroom")]
+failure_from!(crate::classroom::ClassroomError);
+
+/// The message of a command (or option) that needs the SSH classroom in a build without it.
+#[cfg(not(feature = "classroom"))]
+fn needs_classroom<T>(what: &str) -> Result<T, Failure> {
+    fail(format!(
+        "{what} needs the classroom, which this build leaves out; build with the `classroom` feature (on by default: `cargo build --features classroom`)"
+    ))
+}
 
 fn fail<T>(msg: impl Into<String>) -> Result<T, Failure> {
     Err(Failure {
@@ -466,8 +478,8 @@ pub fn run_command_with(
     let r = match cmd {
         Command::Check { dir, answers } if *answers => return check::run_answers(dir, out, err),
         Command::Check { dir, .. } => return run_check(dir, out, err),
-        Command::Progress { json, action } => {
-            run_progress(globals, *json, action.as_ref(), out, err)
+        Command::Progress { json, csv, action } => {
+            run_progress(globals, (*json, *csv), action.as_ref(), out, err)
         }
         Command::Pack {
             action: PackAction::New { dir },
@@ -594,5 +606,31 @@ fn dispatch(
         Command::Lqr { .. } => lqr::run(cmd, catalog, out),
         Command::Compare { .. } => compare::run(cmd, catalog, out, err),
         Command::Bench { .. } => bench::run(cmd, catalog, out),
+    }
+}
+
+#[cfg(all(test, not(feature = "classroom")))]
+mod tests {
+    /// Without the classroom (`cargo test --lib --no-default-features`), `serve` and the
+    /// classroom's gradebook options say what they need and exit 1.
+    #[test]
+    fn the_classroom_commands_say_they_need_the_feature() {
+        use clap::Parser;
+        let catalog = crate::catalog::Catalog::builtin().unwrap();
+        for args in [
+            &["suspension-lab", "serve"][..],
+            &["suspension-lab", "grades", "--data", "/nonexistent"][..],
+        ] {
+            let cli = super::Cli::try_parse_from(args).unwrap();
+            let (mut out, mut err) = (Vec::new(), Vec::new());
+            let code =
+                super::run_command(cli.command.as_ref().unwrap(), &catalog, &mut out, &mut err);
+            let err = String::from_utf8(err).unwrap();
+            assert_eq!(code, 1, "{args:?}: {err}");
+            assert!(
+                err.contains("needs the classroom") && err.contains("`classroom` feature"),
+                "{err}"
+            );
+        }
     }
 }

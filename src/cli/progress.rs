@@ -25,7 +25,7 @@ pub(super) fn file_store(globals: &Globals) -> Result<FileStore, Failure> {
 /// error (exit 1), never replaced.
 pub(super) fn run_progress(
     globals: &Globals,
-    json: bool,
+    (json, csv): (bool, bool),
     action: Option<&ProgressAction>,
     out: &mut dyn Write,
     _err: &mut dyn Write,
@@ -59,8 +59,17 @@ pub(super) fn run_progress(
         );
     }
     if json {
+        // the file's rule: a record holding a checkpoint is version 3
+        let checkpoint = progress
+            .events()
+            .iter()
+            .any(|e| matches!(e.kind, crate::progress::EventKind::Checkpoint { .. }));
         let v = json!({
-            "format_version": crate::progress::PROGRESS_FORMAT_VERSION,
+            "format_version": if checkpoint {
+                crate::progress::CHECKPOINT_FORMAT_VERSION
+            } else {
+                crate::progress::PROGRESS_FORMAT_VERSION
+            },
             "student": key.student,
             "pack": key.pack,
             "version": key.version,
@@ -70,6 +79,9 @@ pub(super) fn run_progress(
         });
         return w(out, &format!("{v}\n"));
     }
+    // (lesson, step, steps, right, questions, revealed, done) per lesson of the pack, then
+    // the lessons of the record the pack does not have (steps and questions unknown: empty)
+    let mut csv_rows: Vec<[String; 7]> = Vec::new();
     let mut rows = Vec::new();
     let revealed =
         |p: &crate::progress::LessonProgress| p.questions.values().filter(|q| q.revealed).count();
@@ -90,6 +102,15 @@ pub(super) fn run_progress(
         } else {
             ""
         };
+        csv_rows.push([
+            l.id.clone(),
+            step.to_string(),
+            steps.to_string(),
+            right.to_string(),
+            total.to_string(),
+            p.map_or(0, revealed).to_string(),
+            yes_no(p.is_some_and(|p| p.completed)),
+        ]);
         rows.push(vec![
             l.id.clone(),
             format!("{step}/{steps}"),
@@ -101,6 +122,15 @@ pub(super) fn run_progress(
     for (id, p) in &progress.lessons {
         if pack.lesson(id).is_none() {
             let right = p.questions.values().filter(|q| q.correct).count();
+            csv_rows.push([
+                id.clone(),
+                (p.step + 1).to_string(),
+                String::new(),
+                right.to_string(),
+                String::new(),
+                revealed(p).to_string(),
+                yes_no(p.completed),
+            ]);
             rows.push(vec![
                 format!("{id} (not in this pack)"),
                 format!("{}", p.step + 1),
@@ -113,6 +143,9 @@ pub(super) fn run_progress(
                 },
             ]);
         }
+    }
+    if csv {
+        return write_csv(out, &csv_rows);
     }
     let mut text = format!(
         "progress of {} in {} ({})\n",
@@ -129,4 +162,32 @@ pub(super) fn run_progress(
         &rows,
     ));
     w(out, &report::sanitize(&text))
+}
+
+fn yes_no(b: bool) -> String {
+    if b { "yes" } else { "no" }.to_string()
+}
+
+/// `progress --csv`: a header, then a row per lesson, through the `csv` crate (a lesson id
+/// with a comma or a quote is one quoted field). No control characters are made visible: the
+/// CSV is data for a spreadsheet, and the `csv` crate quotes a line break.
+fn write_csv(out: &mut dyn Write, rows: &[[String; 7]]) -> Result<(), Failure> {
+    let mut csv = csv_writer(out);
+    let mut all = || -> csv::Result<()> {
+        csv.write_record([
+            "lesson",
+            "step",
+            "steps",
+            "questions_right",
+            "questions",
+            "revealed",
+            "done",
+        ])?;
+        for r in rows {
+            csv.write_record(r)?;
+        }
+        csv.flush()?;
+        Ok(())
+    };
+    all().map_err(csv_fail)
 }

@@ -2,7 +2,6 @@
 
 use super::*;
 use std::net::SocketAddr;
-use std::time::Duration;
 
 pub(super) const HELP: &str = "Students log in with `ssh -p PORT HOST` (a key of the roster; the key decides who they are)
 and get the lessons with their progress; `ssh -p PORT HOST progress` prints their progress as JSON.
@@ -56,11 +55,20 @@ pub struct ServeArgs {
     /// Print who is connected (from DATA's or --database's presence table) and exit.
     #[arg(long)]
     pub status: bool,
-    /// Test hook: a session that receives exactly these bytes panics.
+    /// Test hook (feature `test-hooks` only): a session that receives exactly these bytes
+    /// panics.
+    #[cfg(feature = "test-hooks")]
     #[arg(long, hide = true, value_name = "BYTES")]
     pub panic_on: Option<String>,
 }
 
+/// `serve` in a build without the classroom: the message that says so (exit 1).
+#[cfg(not(feature = "classroom"))]
+pub(super) fn run(_: &ServeArgs, _: &Globals, _: &mut dyn Write) -> Result<(), Failure> {
+    needs_classroom("`serve`")
+}
+
+#[cfg(feature = "classroom")]
 pub(super) fn run(a: &ServeArgs, globals: &Globals, out: &mut dyn Write) -> Result<(), Failure> {
     if a.status {
         let text = crate::classroom::status(a.data.as_deref(), a.database.as_deref())?;
@@ -77,10 +85,11 @@ pub(super) fn run(a: &ServeArgs, globals: &Globals, out: &mut dyn Write) -> Resu
         pack: globals.pack.clone(),
         max_sessions: a.max_sessions,
         max_per_student: a.max_per_student,
-        idle_timeout: Duration::from_secs(a.idle_timeout),
+        idle_timeout: std::time::Duration::from_secs(a.idle_timeout),
         host_key: a.host_key.clone(),
         workers: a.workers,
         proxy_protocol: a.proxy_protocol,
+        #[cfg(feature = "test-hooks")]
         panic_on: a.panic_on.as_ref().map(|s| s.as_bytes().to_vec()),
     };
     crate::classroom::serve(opts)?;

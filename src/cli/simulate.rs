@@ -83,7 +83,7 @@ fn io_fail(e: std::io::Error) -> Failure {
     }
 }
 
-/// `simulate --json`, streamed: the layout of DESIGN.md (one object, keys sorted as serde_json
+/// `simulate --json`, streamed: the layout of docs/contracts.md (one object, keys sorted as serde_json
 /// sorts a map), written sample by sample through a buffer instead of built as one text, so the
 /// output costs a few KB on top of the samples.
 fn write_json(

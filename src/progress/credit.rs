@@ -1,5 +1,6 @@
 //! Credit from a log: what the events add up to, and merging two logs event by event.
 
+use super::checkpoint::{self, FirstCorrect};
 use super::{Event, EventKind};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet};
@@ -43,22 +44,63 @@ pub struct Summary {
     pub variant: BTreeMap<String, f64>,
 }
 
-/// Computes the lessons and credit from a log (sorted by [`merge`] order first).
+/// Computes the lessons and credit from a log: the checkpoints first (what the events they
+/// cover added up to, [`super::checkpoint`]), then every event no checkpoint covers, sorted by
+/// [`merge`] order.
 pub fn derive(events: &[Event]) -> Summary {
-    let mut sorted: Vec<&Event> = events.iter().collect();
-    sorted.sort_by(|a, b| order(a, b));
-    let mut s = Summary::default();
-    for e in sorted {
-        apply(&mut s, e);
+    tally(events).summary
+}
+
+/// What a log adds up to, with the first right answer of each question as it was given (what
+/// a checkpoint keeps of it).
+#[derive(Debug, Default)]
+pub(super) struct Tally {
+    pub summary: Summary,
+    /// By (lesson, question).
+    pub first: BTreeMap<(String, String), FirstCorrect>,
+}
+
+/// [`derive`], keeping the first right answers.
+pub(super) fn tally(events: &[Event]) -> Tally {
+    let covers = checkpoint::covers(events);
+    let mut t = Tally::default();
+    for c in checkpoint::live(events, &covers) {
+        if let EventKind::Checkpoint {
+            lessons, variant, ..
+        } = &c.kind
+        {
+            checkpoint::apply(&mut t.summary, lessons, variant);
+            for (lid, l) in lessons {
+                for (qid, q) in &l.questions {
+                    if let Some(fc) = &q.first_correct {
+                        let slot = t.first.entry((lid.clone(), qid.clone()));
+                        let kept = slot.or_insert_with(|| fc.clone());
+                        if fc.at < kept.at {
+                            *kept = fc.clone();
+                        }
+                    }
+                }
+            }
+        }
     }
-    s
+    let mut sorted: Vec<&Event> = events
+        .iter()
+        .filter(|e| {
+            !checkpoint::is_covered(&covers, e) && !matches!(e.kind, EventKind::Checkpoint { .. })
+        })
+        .collect();
+    sorted.sort_by(|a, b| order(a, b));
+    for e in sorted {
+        apply(&mut t, e);
+    }
+    t
 }
 
 fn order(a: &Event, b: &Event) -> std::cmp::Ordering {
     (&a.at, &a.session, a.seq).cmp(&(&b.at, &b.session, b.seq))
 }
 
-fn apply(s: &mut Summary, e: &Event) {
+fn apply(t: &mut Tally, e: &Event) {
     fn question<'a>(s: &'a mut Summary, l: &str, q: &str) -> &'a mut QuestionProgress {
         s.lessons
             .entry(l.to_string())
@@ -67,6 +109,7 @@ fn apply(s: &mut Summary, e: &Event) {
             .entry(q.to_string())
             .or_default()
     }
+    let s = &mut t.summary;
     match &e.kind {
         EventKind::Opened { lesson, page } => {
             s.lessons.entry(lesson.clone()).or_default().step = *page;
@@ -82,6 +125,14 @@ fn apply(s: &mut Summary, e: &Event) {
             p.attempts += 1;
             p.values.push(value.clone());
             if *correct {
+                if p.first_correct_at.is_none() {
+                    let first = FirstCorrect {
+                        at: e.at.clone(),
+                        value: value.clone(),
+                        design: None,
+                    };
+                    t.first.insert((lesson.clone(), qid.clone()), first);
+                }
                 right(p, &e.at);
             }
         }
@@ -110,6 +161,14 @@ fn apply(s: &mut Summary, e: &Event) {
         } => {
             let p = question(s, lesson, qid);
             p.design = Some(values.clone());
+            if p.first_correct_at.is_none() {
+                let first = FirstCorrect {
+                    at: e.at.clone(),
+                    value: String::new(),
+                    design: Some(values.clone()),
+                };
+                t.first.insert((lesson.clone(), qid.clone()), first);
+            }
             right(p, &e.at);
         }
         EventKind::Completed { lesson } => {
@@ -118,8 +177,14 @@ fn apply(s: &mut Summary, e: &Event) {
         EventKind::Variant { values } => s.variant = values.clone(),
         EventKind::Reset { lesson: Some(l) } => {
             s.lessons.remove(l);
+            t.first.retain(|(lid, _), _| lid != l);
         }
-        EventKind::Reset { lesson: None } => s.lessons.clear(),
+        EventKind::Reset { lesson: None } => {
+            s.lessons.clear();
+            t.first.clear();
+        }
+        // applied first, in `tally`
+        EventKind::Checkpoint { .. } => {}
     }
 }
 

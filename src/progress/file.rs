@@ -21,15 +21,25 @@
 //! Support/suspension-lab/progress.json` on macOS, `%APPDATA%\suspension-lab\progress.json`
 //! on Windows.
 
+use super::checkpoint::{self, CHECKPOINT_SESSION};
 use super::store::{ProgressStore, StoreError};
 use super::v1::{self, V1_PACK};
-use super::{merge, Event, Key, PROGRESS_FORMAT_VERSION};
+use super::{merge, Event, EventKind, Key, CHECKPOINT_FORMAT_VERSION, PROGRESS_FORMAT_VERSION};
+use crate::files::MAX_FILE_BYTES;
 use serde::{Deserialize, Serialize};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-/// How many earlier versions of the file are kept.
+/// How many earlier versions of the file are kept as `<file>.bak.1` ... (the last saves).
 pub const BACKUPS: usize = 3;
+
+/// How many hours of hourly backups are kept (`<file>.bak.hour-YYYY-MM-DDTHH`, the file as it
+/// was before the first save of that hour, UTC): a day.
+pub const HOURLY_BACKUP_HOURS: u64 = 24;
+
+/// A file whose text would reach this size (3 MiB, three quarters of the 4 MiB its reader
+/// accepts) is compacted: each record's log into one checkpoint.
+pub const COMPACT_ABOVE: usize = 3 * 1024 * 1024;
 
 /// How long a write waits for another writer's lock.
 const LOCK_WAIT: std::time::Duration = std::time::Duration::from_secs(10);
@@ -63,6 +73,19 @@ impl Record {
     fn key(&self) -> Key {
         Key::new(&self.student, &self.pack, &self.version)
     }
+
+    fn has_checkpoint(&self) -> bool {
+        self.events
+            .iter()
+            .any(|e| matches!(e.kind, EventKind::Checkpoint { .. }))
+    }
+}
+
+/// [`FileV2`] as written (borrowing the records).
+#[derive(Serialize)]
+struct FileRef<'a> {
+    format_version: u32,
+    records: &'a [Record],
 }
 
 /// What the file holds.
@@ -161,7 +184,7 @@ impl FileStore {
                     from_v1: true,
                 }))
             }
-            2 => {
+            2 | 3 => {
                 let f: FileV2 =
                     serde_json::from_value(value).map_err(|e| corrupt(e.to_string()))?;
                 Ok(Some(Contents {
@@ -172,7 +195,7 @@ impl FileStore {
             found => Err(StoreError::Version {
                 what: self.what(),
                 found,
-                supported: PROGRESS_FORMAT_VERSION,
+                supported: CHECKPOINT_FORMAT_VERSION,
             }),
         }
     }
@@ -233,12 +256,7 @@ impl FileStore {
             }
         }
         change(&mut records);
-        let file = FileV2 {
-            format_version: PROGRESS_FORMAT_VERSION,
-            records,
-        };
-        let json = serde_json::to_string_pretty(&file)
-            .map_err(|e| StoreError::Backend(format!("cannot encode progress: {e}")))?;
+        let json = encode(records, &self.what())?;
         self.replace(&dir, json.as_bytes())
     }
 
@@ -360,6 +378,7 @@ impl FileStore {
             f.sync_all()?;
             drop(f);
             self.rotate_backups();
+            self.keep_hourly_backup(unix_now());
             std::fs::rename(&tmp, &self.path)?;
             #[cfg(unix)]
             if let Ok(d) = std::fs::File::open(dir) {
@@ -374,6 +393,39 @@ impl FileStore {
                 source: e,
             }
         })
+    }
+
+    /// `<file>.bak.hour-YYYY-MM-DDTHH` for the hour (UTC) of `now` (Unix seconds).
+    pub fn hourly_backup_path(&self, now: u64) -> PathBuf {
+        let stamp = super::rfc3339(now);
+        self.sibling(&format!(".bak.hour-{}", &stamp[..13]))
+    }
+
+    /// Before the first save of an hour, keeps the file as it is as that hour's backup (a hard
+    /// link), and removes the hourly backups older than [`HOURLY_BACKUP_HOURS`]: with the last
+    /// [`BACKUPS`] saves, a day of hours to go back to, however often the lab saves.
+    fn keep_hourly_backup(&self, now: u64) {
+        if std::fs::symlink_metadata(&self.path).map_or(true, |m| !m.is_file()) {
+            return;
+        }
+        let this = self.hourly_backup_path(now);
+        if this.symlink_metadata().is_err() && std::fs::hard_link(&self.path, &this).is_err() {
+            let _ = std::fs::copy(&self.path, &this);
+        }
+        // `<file>.bak.hour-` and the hour: names of one length sort by time
+        let prefix = format!("{}.bak.hour-", self.file_name());
+        let oldest = format!(
+            "{prefix}{}",
+            &super::rfc3339(now.saturating_sub((HOURLY_BACKUP_HOURS - 1) * 3600))[..13]
+        );
+        if let Ok(entries) = std::fs::read_dir(self.dir()) {
+            for e in entries.flatten() {
+                let name = e.file_name().to_string_lossy().into_owned();
+                if name.starts_with(&prefix) && name.len() == oldest.len() && name < oldest {
+                    let _ = std::fs::remove_file(e.path());
+                }
+            }
+        }
     }
 
     /// `.bak.2` → `.bak.3`, `.bak.1` → `.bak.2`, the file → `.bak.1` (a hard link, so the
@@ -394,6 +446,54 @@ impl FileStore {
             let _ = std::fs::copy(&self.path, &first);
         }
     }
+}
+
+/// The file's text for `records`, compact (one line; pretty-printing nearly doubles it), never
+/// more than its reader accepts: past [`COMPACT_ABOVE`] every record's log becomes one
+/// checkpoint ([`super::checkpoint`]; a record of one event stays as it is); a file still past [`MAX_FILE_BYTES`] then is an error
+/// (nothing is written, the file on disk stays as it was).
+fn encode(mut records: Vec<Record>, what: &str) -> Result<String, StoreError> {
+    let text = |records: &[Record]| {
+        let format_version = if records.iter().any(Record::has_checkpoint) {
+            CHECKPOINT_FORMAT_VERSION
+        } else {
+            PROGRESS_FORMAT_VERSION
+        };
+        let file = FileRef {
+            format_version,
+            records,
+        };
+        serde_json::to_string(&file)
+            .map_err(|e| StoreError::Backend(format!("cannot encode progress: {e}")))
+    };
+    let json = text(&records)?;
+    // the file is the text and a newline
+    if json.len() < COMPACT_ABOVE {
+        return Ok(json);
+    }
+    let at = super::now_rfc3339_ms();
+    for r in records.iter_mut().filter(|r| r.events.len() > 1) {
+        let session = format!("{CHECKPOINT_SESSION}-{}", super::new_session_id());
+        if let Some(c) = checkpoint::compact(&r.events, &at, &session) {
+            r.events = vec![c];
+        }
+    }
+    let json = text(&records)?;
+    if json.len() as u64 >= MAX_FILE_BYTES {
+        return Err(StoreError::TooLarge {
+            what: what.to_string(),
+            bytes: json.len() as u64 + 1,
+            limit: MAX_FILE_BYTES,
+        });
+    }
+    Ok(json)
+}
+
+/// The time now, Unix seconds (0 before 1970).
+fn unix_now() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs())
 }
 
 /// Creates a directory (and its parents) private to the user (`0700`) when missing.
@@ -461,4 +561,50 @@ pub fn default_path() -> Option<PathBuf> {
             .or_else(|| var("HOME").map(|h| h.join(".local").join("share")))
     };
     base.map(|b| b.join("suspension-lab").join("progress.json"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// 31 hours of saves, three an hour (at :00, :10, :20): a backup per hour for the last
+    /// 24 hours (hours 7..=30), each the file as it was before the hour's first save (the
+    /// last save of the hour before: `h{h-1}m2`).
+    #[test]
+    fn hourly_backups_cover_the_last_day() {
+        let dir =
+            std::env::temp_dir().join(format!("suspension-lab-hourly-unit-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).expect("dir");
+        let store = FileStore::new(dir.join("progress.json"));
+        // 2026-03-01T00:00:00Z
+        let base = 1_772_323_200u64;
+        std::fs::write(&store.path, "start").expect("write");
+        for h in 0..31u64 {
+            for m in 0..3u64 {
+                // as the store saves: a backup of the file as it is, then a new file renamed
+                // over it
+                store.keep_hourly_backup(base + h * 3600 + m * 600);
+                let tmp = dir.join("next");
+                std::fs::write(&tmp, format!("h{h}m{m}")).expect("write");
+                std::fs::rename(&tmp, &store.path).expect("rename");
+            }
+        }
+        let mut kept: Vec<String> = std::fs::read_dir(&dir)
+            .expect("dir")
+            .filter_map(|e| e.ok())
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .filter(|n| n.contains(".bak.hour-"))
+            .collect();
+        kept.sort();
+        assert_eq!(kept.len(), 24, "{kept:?}");
+        assert_eq!(kept[0], "progress.json.bak.hour-2026-03-01T07");
+        assert_eq!(kept[23], "progress.json.bak.hour-2026-03-02T06");
+        for h in 7..31u64 {
+            let text =
+                std::fs::read_to_string(store.hourly_backup_path(base + h * 3600)).expect("backup");
+            assert_eq!(text, format!("h{}m2", h - 1), "hour {h}");
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }

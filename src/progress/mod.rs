@@ -13,6 +13,7 @@
 //! and is marked `correct_after_reveal`. Hints count by the highest hint index shown, so two
 //! sessions that both open hint 1 used one hint.
 
+pub mod checkpoint;
 mod credit;
 mod file;
 pub mod grades;
@@ -21,7 +22,7 @@ mod time;
 mod v1;
 
 pub use credit::{derive, merge, LessonProgress, QuestionProgress, Summary};
-pub use file::{default_path, FileStore, BACKUPS};
+pub use file::{default_path, FileStore, BACKUPS, COMPACT_ABOVE, HOURLY_BACKUP_HOURS};
 pub use store::{MemoryStore, ProgressStore, StoreError};
 pub use time::{now_rfc3339, now_rfc3339_ms, rfc3339, rfc3339_ms};
 pub use v1::V1_PACK;
@@ -32,6 +33,10 @@ use std::collections::BTreeMap;
 /// The `format_version` of progress files written by this build (1: the lesson table of
 /// earlier builds, read and migrated).
 pub const PROGRESS_FORMAT_VERSION: u32 = 2;
+
+/// The `format_version` of a progress file that holds a checkpoint (an event builds reading
+/// version 2 do not know): they refuse it ("update suspension-lab") instead of moving it aside.
+pub const CHECKPOINT_FORMAT_VERSION: u32 = 3;
 
 /// The version recorded for a pack whose `pack.toml` does not load (its id is then the
 /// pack's directory name): marks the record as not tied to a known pack.
@@ -118,6 +123,16 @@ pub enum EventKind {
     Variant { values: BTreeMap<String, f64> },
     /// The student reset one lesson (or everything): credit starts again after it.
     Reset { lesson: Option<String> },
+    /// What the events it covers added up to (for each session, every `seq` up to the one
+    /// given), per lesson and question: written instead of them when a local file nears its
+    /// size limit ([`checkpoint`]).
+    Checkpoint {
+        covers: BTreeMap<String, u64>,
+        #[serde(default)]
+        lessons: BTreeMap<String, checkpoint::LessonCheckpoint>,
+        #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+        variant: BTreeMap<String, f64>,
+    },
 }
 
 impl EventKind {
@@ -131,7 +146,7 @@ impl EventKind {
             | EventKind::DesignPassed { lesson, .. }
             | EventKind::Completed { lesson } => Some(lesson),
             EventKind::Reset { lesson } => lesson.as_deref(),
-            EventKind::Variant { .. } => None,
+            EventKind::Variant { .. } | EventKind::Checkpoint { .. } => None,
         }
     }
 }

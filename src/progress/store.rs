@@ -27,6 +27,14 @@ pub enum StoreError {
         found: u64,
         supported: u32,
     },
+    /// What would be written is larger than its reader accepts (even compacted): nothing
+    /// was written.
+    #[error("{what} would be {bytes} bytes, over the {limit} bytes it may have, even with every log compacted; nothing was written (grade and archive this file, then start a new one with --progress FILE)")]
+    TooLarge {
+        what: String,
+        bytes: u64,
+        limit: u64,
+    },
     /// Another writer holds the store too long.
     #[error("{what} is locked by another session; try again")]
     Locked { what: String },

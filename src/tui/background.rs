@@ -402,11 +402,16 @@ fn lives_mut(screens: &mut [Screen]) -> impl Iterator<Item = &mut Live> {
 impl App {
     /// From now on, solves run on a worker thread (the terminal lab). A failure to start
     /// the thread leaves the app solving inline.
-    pub fn in_background(self) -> App {
-        self.in_background_gated(None)
+    pub fn in_background(mut self) -> App {
+        if let Ok(w) = Worker::start(None) {
+            self.solver = Solver::Background(w);
+        }
+        self
     }
 
-    /// [`App::in_background`] with the worker's test hook (see [`Worker::start`]).
+    /// [`App::in_background`] with the worker's test hook (see [`Worker::start`]); feature
+    /// `test-hooks` only.
+    #[cfg(feature = "test-hooks")]
     pub fn in_background_gated(mut self, gate: Option<Receiver<()>>) -> App {
         if let Ok(w) = Worker::start(gate) {
             self.solver = Solver::Background(w);

@@ -4,7 +4,7 @@ Run: python3 tests/reference/half_car.py   (prints Markdown; run_all.py collects
 
 q = [heave z, pitch th (nose up), front_wheel zf, rear_wheel zr]. Body points: front at x = l1,
 rear at x = -l2, so z_front = z + l1 th, z_rear = z - l2 th (lab convention; the paper works in
-corner coordinates and its A matrix has errors, see DESIGN.md Errata).
+corner coordinates and its A matrix has errors, see docs/errata.md and lessons/10-sources.md).
 Newton, with front deflection df = z + l1 th - zf and rear dr = z - l2 th - zr:
   ms z''   = -kf df - c df' - kr dr - c dr'
   J  th''  = -l1 (kf df + c df') + l2 (kr dr + c dr')

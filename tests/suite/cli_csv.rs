@@ -75,3 +75,61 @@ fn simulate_csv_quotes_an_output_name_with_a_comma_and_a_quote() {
     assert_eq!(&rows[1][0], "0.001");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn progress_csv_is_one_record_per_lesson_with_awkward_ids_quoted() {
+    use suspension_lab::progress::{FileStore, Progress};
+    let dir = temp_dir("progress");
+    let file = dir.join("p.json");
+    let pack = suspension_lab::lesson::Pack::builtin().expect("builtin");
+    let mut p = Progress::new(pack.progress_key("alice"));
+    // page 4 (0-based 3) of quarter-car, one question right of its six
+    p.set_step("quarter-car", 3);
+    p.record_answer("quarter-car", "bounce-frequency", "1.2", true, "correct");
+    // a lesson the pack no longer has, its id with a comma and a quote
+    p.complete("old,\"lesson\"");
+    p.flush(&FileStore::new(file.clone())).expect("save");
+    let out = Command::new(env!("CARGO_BIN_EXE_suspension-lab"))
+        .args(["progress", "--csv", "--student", "alice", "--progress"])
+        .arg(&file)
+        .output()
+        .expect("run");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).expect("utf-8");
+    assert!(
+        text.contains("\n\"old,\"\"lesson\"\"\",1,,0,,0,yes\n"),
+        "{text}"
+    );
+    let mut r = csv::Reader::from_reader(text.as_bytes());
+    let header = r.headers().expect("header").clone();
+    assert_eq!(
+        header.iter().collect::<Vec<_>>(),
+        [
+            "lesson",
+            "step",
+            "steps",
+            "questions_right",
+            "questions",
+            "revealed",
+            "done"
+        ]
+    );
+    let rows: Vec<csv::StringRecord> = r.records().map(|x| x.expect("record")).collect();
+    // every lesson of the built-in pack, then the one it does not have
+    assert_eq!(rows.len(), pack.lessons.len() + 1);
+    assert!(rows.iter().all(|row| row.len() == 7));
+    let qc = rows
+        .iter()
+        .find(|row| &row[0] == "quarter-car")
+        .expect("quarter-car");
+    assert_eq!(
+        qc.iter().collect::<Vec<_>>(),
+        ["quarter-car", "4", "9", "1", "6", "0", "no"]
+    );
+    assert_eq!(&rows[rows.len() - 1][0], "old,\"lesson\"");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -84,7 +84,7 @@ fn bode_default_text() {
 
 #[test]
 fn json_contracts() {
-    // field names of DESIGN.md's JSON contract
+    // field names of the JSON contract (docs/contracts.md)
     let v: serde_json::Value =
         serde_json::from_str(&run(&["modes", "quarter-car", "--json"]).1).unwrap();
     for k in ["model", "undamped", "damped"] {

@@ -70,9 +70,16 @@ fn round_trip_and_reset() {
         back.events().len() > 5,
         "the log keeps what came before the reset"
     );
-    // no temporary files are left behind: the file, its lock and a backup
+    // no temporary files are left behind: the file, its lock, the last save's backup and
+    // the hour's (the same version, as a second hard link)
+    let mut left = names(&dir.join("sub"));
+    let hourly = left
+        .iter()
+        .position(|n| n.starts_with("progress.json.bak.hour-"))
+        .expect("the hour's backup");
+    left.remove(hourly);
     assert_eq!(
-        names(&dir.join("sub")),
+        left,
         ["progress.json", "progress.json.bak.1", "progress.json.lock"]
     );
     let _ = std::fs::remove_dir_all(&dir);
@@ -300,7 +307,10 @@ fn a_version_1_file_is_migrated_not_dropped() {
         v1
     );
     let text = std::fs::read_to_string(&store.path).expect("read");
-    assert!(text.contains("\"format_version\": 2"), "{text}");
+    assert!(
+        text.starts_with("{\"format_version\":2,"),
+        "compact: {text}"
+    );
     let again = Progress::load(&store, key()).expect("load");
     assert_eq!(
         again.lessons["quarter-car"].questions["bounce-frequency"].attempts,

@@ -24,7 +24,10 @@
 
 mod broken_pack;
 mod check_packs;
+// the SSH classroom's tests need the `classroom` feature (on by default)
+#[cfg(feature = "classroom")]
 mod classroom;
+#[cfg(feature = "classroom")]
 mod classroom_postgres;
 mod cli_csv;
 mod cli_snapshots;
@@ -45,6 +48,7 @@ mod modal_closed_loop;
 mod modal_forms;
 mod pack_new;
 mod pack_reading;
+mod progress_limits;
 mod progress_tui;
 mod road_plan;
 mod scenario_api;

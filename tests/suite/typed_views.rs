@@ -199,9 +199,35 @@ fn a_chart_of_two_full_car_outputs_with_two_methods_computes_one_output_per_run_
 
 #[test]
 fn errors_are_typed_with_their_causes_and_keep_their_messages() {
+    use suspension_lab::tui::error::{ChartError, SliderInputError};
+    // overlaid runs that all fail: each run's failure, in order, joined as before
+    let e = ChartError::NoRun(vec![
+        ChartError::run("passive", ChartError::NotTimeResponse),
+        ChartError::run("pid", ChartError::NoExperiment),
+    ]);
+    assert_eq!(
+        e.to_string(),
+        "passive: not a time response; pid: the chart has no experiment"
+    );
+    let e = SliderInputError::OutOfRange {
+        name: "c".into(),
+        min: "0".into(),
+        max: "5000".into(),
+        unit: "N s/m".into(),
+        got: "9000".into(),
+    };
+    assert_eq!(
+        e.to_string(),
+        "c must be between 0 and 5000 N s/m (got 9000)"
+    );
+}
+
+/// The classroom's roster errors (feature `classroom`).
+#[cfg(feature = "classroom")]
+#[test]
+fn roster_errors_are_typed_with_their_causes_and_keep_their_messages() {
     use std::error::Error as _;
     use suspension_lab::classroom::roster::{Roster, RosterError, RosterFileError};
-    use suspension_lab::tui::error::{ChartError, SliderInputError};
     // a roster that is not there: the OS error is the source, the message as before
     let path = std::env::temp_dir().join(format!(
         "suspension-lab-typed-views-no-roster-{}.toml",
@@ -230,24 +256,4 @@ fn errors_are_typed_with_their_causes_and_keep_their_messages() {
         Some(RosterError::NoKeys(id)) if id == "a"
     ));
     let _ = std::fs::remove_file(&path);
-    // overlaid runs that all fail: each run's failure, in order, joined as before
-    let e = ChartError::NoRun(vec![
-        ChartError::run("passive", ChartError::NotTimeResponse),
-        ChartError::run("pid", ChartError::NoExperiment),
-    ]);
-    assert_eq!(
-        e.to_string(),
-        "passive: not a time response; pid: the chart has no experiment"
-    );
-    let e = SliderInputError::OutOfRange {
-        name: "c".into(),
-        min: "0".into(),
-        max: "5000".into(),
-        unit: "N s/m".into(),
-        got: "9000".into(),
-    };
-    assert_eq!(
-        e.to_string(),
-        "c must be between 0 and 5000 N s/m (got 9000)"
-    );
 }
