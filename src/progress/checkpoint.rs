@@ -394,7 +394,7 @@ mod tests {
         assert_eq!(derive(&again).lessons["l"].questions["q"].attempts, 3);
         // two copies of the file compacted apart: the one that covers less is dropped
         let copy = compact(&log[..5], "2026-01-02T00:00:00.000Z", "checkpoint-0").expect("copy");
-        let both = merge(&[c.clone()], &[copy]);
+        let both = merge(std::slice::from_ref(&c), &[copy]);
         assert_eq!(derive(&both).lessons["l"].questions["q"].attempts, 2);
     }
 
