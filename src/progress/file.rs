@@ -8,7 +8,12 @@
 //!   the new events into it event by event, and replaces it atomically (a temporary file
 //!   created `0600`, `O_EXCL | O_NOFOLLOW`, fsync, rename), so two labs on one file both keep
 //!   their events;
-//! - the previous [`BACKUPS`] versions are kept as `<file>.bak.1` (newest) ... `.bak.3`;
+//! - the previous [`BACKUPS`] versions are kept as `<file>.bak.1` (newest) ... `.bak.3`, and
+//!   for each of the last [`HOURLY_BACKUP_HOURS`] hours the file as it was before that hour's
+//!   first save (`<file>.bak.hour-YYYY-MM-DDTHH`, UTC);
+//! - it is written compact and never past what its reader accepts (4 MiB): near the limit
+//!   each record's log becomes one checkpoint ([`super::checkpoint`]), and a file too large
+//!   even so is not written (an error);
 //! - a file that cannot be used is moved aside, never overwritten, as
 //!   `<file>.unreadable-<time>` before a write starts a new one; a version-1 file is migrated
 //!   (its original kept as `<file>.v1`);
@@ -450,8 +455,8 @@ impl FileStore {
 
 /// The file's text for `records`, compact (one line; pretty-printing nearly doubles it), never
 /// more than its reader accepts: past [`COMPACT_ABOVE`] every record's log becomes one
-/// checkpoint ([`super::checkpoint`]; a record of one event stays as it is); a file still past [`MAX_FILE_BYTES`] then is an error
-/// (nothing is written, the file on disk stays as it was).
+/// checkpoint ([`super::checkpoint`]; a record of one event stays as it is); a file still
+/// past [`MAX_FILE_BYTES`] then is an error (nothing is written, the file on disk stays).
 fn encode(mut records: Vec<Record>, what: &str) -> Result<String, StoreError> {
     let text = |records: &[Record]| {
         let format_version = if records.iter().any(Record::has_checkpoint) {
