@@ -46,6 +46,10 @@ pub const HOURLY_BACKUP_HOURS: u64 = 24;
 /// accepts) is compacted: each record's log into one checkpoint.
 pub const COMPACT_ABOVE: usize = 3 * 1024 * 1024;
 
+/// The largest file a write reads back to compact it when it is past the reader's 4 MiB (an
+/// earlier build's pretty-printed log): 32 MiB.
+const RECOVER_BYTES: u64 = 32 * 1024 * 1024;
+
 /// How long a write waits for another writer's lock.
 const LOCK_WAIT: std::time::Duration = std::time::Duration::from_secs(10);
 
@@ -148,7 +152,12 @@ impl FileStore {
 
     /// Reads the file without changing anything. `None`: there is no file.
     fn read(&self) -> Result<Option<Contents>, StoreError> {
-        let text = match crate::files::read_user_file(&self.path) {
+        self.read_up_to(MAX_FILE_BYTES)
+    }
+
+    /// [`FileStore::read`] of a file of at most `limit` bytes.
+    fn read_up_to(&self, limit: u64) -> Result<Option<Contents>, StoreError> {
+        let text = match crate::files::read_limited(&self.path, limit) {
             Ok(t) => t,
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
             Err(e) if e.kind() == std::io::ErrorKind::InvalidData => {
@@ -245,8 +254,15 @@ impl FileStore {
             Ok(Some(c)) => (c.records, c.from_v1),
             Ok(None) => (Vec::new(), false),
             Err(StoreError::Corrupt { .. }) => {
+                // a file past the reader's limit (earlier builds wrote it pretty-printed, 1.8
+                // times its compact size) is read with a larger bound and written back
+                // compacted below; the original is kept aside either way
+                let recovered = match self.read_up_to(RECOVER_BYTES) {
+                    Ok(Some(c)) if !c.from_v1 => c.records,
+                    _ => Vec::new(),
+                };
                 self.move_aside()?;
-                (Vec::new(), false)
+                (recovered, false)
             }
             Err(e) => return Err(e),
         };

@@ -343,3 +343,46 @@ fn backups_are_kept_by_the_hour_as_well_as_by_the_save() {
     assert!(store.backup_path(3).exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_log_an_earlier_build_wrote_past_the_limit_is_recovered_by_the_next_write() {
+    let dir = temp_dir("recover");
+    let file = dir.join("progress.json");
+    let key = Key::new("carol", "class", "1");
+    // what an earlier build's `progress reset` wrote: the log pretty-printed, past 4 MiB
+    let (events, expected) = big_log(MAX_FILE_BYTES as usize - 100_000);
+    let v = serde_json::json!({
+        "format_version": 2,
+        "records": [{"student": key.student, "pack": key.pack, "version": key.version, "events": events}],
+    });
+    let pretty = serde_json::to_string_pretty(&v).expect("encode") + "\n";
+    assert!(
+        pretty.len() as u64 > MAX_FILE_BYTES,
+        "{} bytes",
+        pretty.len()
+    );
+    std::fs::write(&file, &pretty).expect("write");
+    let store = FileStore::new(file.clone());
+    // the reader refuses it, and leaves it as it is
+    assert!(Progress::load(&store, key.clone()).is_err());
+    // the next write keeps the original aside and writes its records back, compacted
+    let mut p = Progress::new(key.clone());
+    p.record_answer("l0", "q0", "1", false, "too_high");
+    p.flush(&store).expect("save");
+    let kept: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .expect("dir")
+        .filter_map(|e| e.ok())
+        .map(|e| e.path())
+        .filter(|p| p.to_string_lossy().contains(".unreadable-"))
+        .collect();
+    assert_eq!(kept.len(), 1, "{kept:?}");
+    assert_eq!(std::fs::read_to_string(&kept[0]).expect("read"), pretty);
+    assert!(std::fs::metadata(&file).expect("meta").len() < 3 * 1024 * 1024);
+    let back = Progress::load(&store, key.clone()).expect("readable again");
+    assert_eq!(
+        back.lessons["l0"].questions["q0"].attempts,
+        expected[0].attempts + 1
+    );
+    check_credit(&store, &key, &expected[1..], "l0");
+    let _ = std::fs::remove_dir_all(&dir);
+}
