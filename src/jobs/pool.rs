@@ -28,11 +28,16 @@ pub struct Pool<W: Worker> {
 impl<W: Worker> Pool<W> {
     /// A pool of `threads` workers (at least one).
     pub fn start(threads: usize) -> std::io::Result<Pool<W>> {
-        Pool::start_gated(threads, None)
+        Pool::start_with(threads, None)
     }
 
-    /// [`Pool::start`] with the workers held by a test [`Gate`].
+    /// [`Pool::start`] with the workers held by a test [`Gate`] (feature `test-hooks`).
+    #[cfg(any(test, feature = "test-hooks"))]
     pub fn start_gated(threads: usize, gate: Option<Gate>) -> std::io::Result<Pool<W>> {
+        Pool::start_with(threads, gate)
+    }
+
+    fn start_with(threads: usize, gate: Option<Gate>) -> std::io::Result<Pool<W>> {
         let shared = Arc::new(Shared {
             queue: Mutex::new(Queue::default()),
             wake: Condvar::new(),
@@ -205,23 +210,26 @@ fn split<J>(t: Ticket<J>) -> (J, Ticket<()>) {
 }
 
 // ---------------------------------------------------------------------------------------
-// Test hook: the worker gate. (The one place it lives; a build for students can leave it
-// out behind the `test-hooks` feature.)
+// Test hook: the worker gate. (The one place it lives; without the `test-hooks` feature
+// nothing can make one, so a student's build never holds a job.)
 // ---------------------------------------------------------------------------------------
 
 /// Holds the workers of a pool: every job, once taken, waits for one `()` on the gate (or
 /// for its sender to be dropped, which opens it for good) before it runs, so a test can keep
 /// a job in flight without timing anything.
+#[cfg_attr(not(any(test, feature = "test-hooks")), allow(dead_code))]
 pub struct Gate(Mutex<Receiver<()>>);
 
 impl Gate {
     /// A gate and the sender that opens it once a `()`.
+    #[cfg(any(test, feature = "test-hooks"))]
     pub fn new() -> (Sender<()>, Gate) {
         let (tx, rx) = mpsc::channel();
         (tx, Gate(Mutex::new(rx)))
     }
 
     /// A gate on an existing receiver.
+    #[cfg(any(test, feature = "test-hooks"))]
     pub fn on(rx: Receiver<()>) -> Gate {
         Gate(Mutex::new(rx))
     }

@@ -352,11 +352,20 @@ impl std::fmt::Debug for Solver {
 impl App {
     /// From now on, solves run on a worker thread (the terminal lab). A failure to start
     /// the thread leaves the app solving inline.
-    pub fn in_background(self) -> App {
-        self.in_background_gated(None)
+    pub fn in_background(mut self) -> App {
+        if let Ok(pool) = SharedPool::start(1) {
+            self.solver = Solver::Pooled {
+                client: pool.client(0),
+                own: Some(pool),
+                in_flight: HashMap::new(),
+            };
+        }
+        self
     }
 
-    /// [`App::in_background`] with the worker held by a test gate (see [`jobs::Gate`]).
+    /// [`App::in_background`] with the worker held by a test gate (see [`jobs::Gate`]);
+    /// feature `test-hooks` only.
+    #[cfg(feature = "test-hooks")]
     pub fn in_background_gated(mut self, gate: Option<Receiver<()>>) -> App {
         if let Ok(pool) = SharedPool::start_gated(1, gate.map(jobs::Gate::on)) {
             self.solver = Solver::Pooled {
