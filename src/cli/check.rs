@@ -2,7 +2,24 @@ use super::*;
 
 /// `check DIR`: prints every problem and a summary line on stdout; 1 on errors.
 pub fn run_check(dir: &std::path::Path, out: &mut dyn Write, err: &mut dyn Write) -> i32 {
-    let report = crate::lesson::check_dir(dir);
+    // after 2 s, one line a second on stderr: which variant the check is at
+    let start = std::time::Instant::now();
+    let mut last = start;
+    let mut progress = |done: usize, total: usize| {
+        let now = std::time::Instant::now();
+        if now - start >= std::time::Duration::from_secs(2)
+            && now - last >= std::time::Duration::from_secs(1)
+        {
+            last = now;
+            let _ = writeln!(
+                err,
+                "check: variant {} of {total} ({} s)…",
+                done + 1,
+                (now - start).as_secs()
+            );
+        }
+    };
+    let report = crate::lesson::check::check_dir_with(dir, &mut progress);
     let mut text = String::new();
     for d in &report.diagnostics {
         text.push_str(&format!("{d}\n"));

@@ -131,6 +131,56 @@ const SUMMARY_HEADER: [&str; 8] = [
     "after_reveal_pct",
 ];
 
+/// A CSV text: the header and the rows, each field quoted where RFC 4180 needs it.
+fn csv_text(header: &[&str], cells: &[Vec<String>]) -> String {
+    let mut t = header.join(",");
+    t.push('\n');
+    for r in cells {
+        t.push_str(&csv_line(r));
+    }
+    t
+}
+
+fn csv_line(r: &[String]) -> String {
+    let mut l = r.iter().map(|c| csv_field(c)).collect::<Vec<_>>().join(",");
+    l.push('\n');
+    l
+}
+
+/// The rows as CSV or as the JSON document `{"errors":[...],"rows":[...]}`, written row by
+/// row.
+fn stream_rows(
+    out: &mut dyn Write,
+    records: Vec<(Key, Vec<Event>)>,
+    known: &BTreeMap<String, Questions>,
+    errors: &[String],
+    json: bool,
+) -> std::io::Result<()> {
+    // as `w` does: control characters made visible, piece by piece (it maps characters)
+    let mut put = |s: &str| out.write_all(report::sanitize(s).as_bytes());
+    if json {
+        let errors = serde_json::Value::from(errors.to_vec());
+        put(&format!("{{\"errors\":{errors},\"rows\":["))?;
+    } else {
+        put(&format!("{}\n", ROW_HEADER.join(",")))?;
+    }
+    let mut first = true;
+    grades::for_each_row(records, known, |r| {
+        if json {
+            let v = serde_json::to_value(&r).map_err(std::io::Error::other)?;
+            put(&format!("{}{v}", if first { "" } else { "," }))?;
+        } else {
+            put(&csv_line(&row_cells(&r)))?;
+        }
+        first = false;
+        Ok::<(), std::io::Error>(())
+    })?;
+    if json {
+        put("]}\n")?;
+    }
+    Ok(())
+}
+
 fn pct(x: f64) -> String {
     format!("{x:.1}")
 }
@@ -157,57 +207,72 @@ pub(super) fn run(
         }
         read_records(inputs)
     };
-    let rows = grades::rows(&records, &known(globals));
-    let (header, cells, value): (Vec<&str>, Vec<Vec<String>>, serde_json::Value) = if summary {
-        let s = grades::summary(&rows);
-        let cells = s
-            .iter()
-            .map(|q| {
-                vec![
-                    q.pack.clone(),
-                    q.lesson.clone(),
-                    q.question.clone(),
-                    q.students.to_string(),
-                    pct(q.right_pct),
-                    q.median_attempts.map_or("–".into(), num),
-                    pct(q.revealed_pct),
-                    pct(q.after_reveal_pct),
-                ]
-            })
-            .collect();
-        (
-            SUMMARY_HEADER.to_vec(),
-            cells,
-            json!({ "summary": s, "errors": errors }),
-        )
-    } else {
-        (
-            ROW_HEADER.to_vec(),
-            rows.iter().map(row_cells).collect(),
-            json!({ "rows": rows, "errors": errors }),
-        )
-    };
-    let text = if json {
-        format!("{value}\n")
-    } else if csv {
-        let mut t = header.join(",");
-        t.push('\n');
-        for r in &cells {
-            t.push_str(&r.iter().map(|c| csv_field(c)).collect::<Vec<_>>().join(","));
-            t.push('\n');
+    let known = known(globals);
+    if summary {
+        let mut b = grades::SummaryBuilder::default();
+        let mut students = std::collections::BTreeSet::new();
+        let mut n_rows = 0;
+        let _ = grades::for_each_row(records, &known, |r| {
+            b.add(&r);
+            n_rows += 1;
+            if !students.contains(&r.student) {
+                students.insert(r.student);
+            }
+            Ok::<(), std::convert::Infallible>(())
+        });
+        let s = b.finish();
+        let text = if json {
+            format!("{}\n", json!({ "summary": s, "errors": errors }))
+        } else {
+            let cells: Vec<Vec<String>> = s
+                .iter()
+                .map(|q| {
+                    vec![
+                        q.pack.clone(),
+                        q.lesson.clone(),
+                        q.question.clone(),
+                        q.students.to_string(),
+                        pct(q.right_pct),
+                        q.median_attempts.map_or("–".into(), num),
+                        pct(q.revealed_pct),
+                        pct(q.after_reveal_pct),
+                    ]
+                })
+                .collect();
+            if csv {
+                csv_text(&SUMMARY_HEADER, &cells)
+            } else {
+                format!(
+                    "{} students, {n_rows} rows\n{}",
+                    students.len(),
+                    report::table(&SUMMARY_HEADER, &cells)
+                )
+            }
+        };
+        w(out, &text)?;
+    } else if json || csv {
+        // streamed: one row at a time through a buffer (issue 20, item 13); the bytes are
+        // those of `json!({"rows": rows, "errors": errors})` (keys sorted, each row's too)
+        let mut buf = std::io::BufWriter::with_capacity(64 * 1024, out);
+        let written = stream_rows(&mut buf, records, &known, &errors, json)
+            .and_then(|()| buf.flush());
+        if let Err(e) = written {
+            return fail(format!("cannot write output: {e}"));
         }
-        t
     } else {
+        // the table for a person: its column widths need every row
+        let rows = grades::rows(&records, &known);
+        let cells: Vec<Vec<String>> = rows.iter().map(row_cells).collect();
         let students: std::collections::BTreeSet<&str> =
             rows.iter().map(|r| r.student.as_str()).collect();
-        format!(
+        let text = format!(
             "{} students, {} rows\n{}",
             students.len(),
             rows.len(),
-            report::table(&header, &cells)
-        )
-    };
-    w(out, &text)?;
+            report::table(&ROW_HEADER, &cells)
+        );
+        w(out, &text)?;
+    }
     if errors.is_empty() {
         Ok(())
     } else {

@@ -44,9 +44,15 @@ impl Report {
 /// Loads and checks a pack directory, and each of its variants that [`check_variants`]
 /// chooses.
 pub fn check_dir(dir: &Path) -> Report {
+    check_dir_with(dir, &mut |_, _| {})
+}
+
+/// [`check_dir`], telling `progress(done, total)` before each variant it checks (the command
+/// line shows it when a check takes long).
+pub fn check_dir_with(dir: &Path, progress: &mut dyn FnMut(usize, usize)) -> Report {
     let (pack, mut diagnostics) = Pack::load_with_diagnostics(dir);
     diagnostics.extend(check_pack(&pack));
-    let (more, how) = check_variants(&pack, &diagnostics);
+    let (more, how) = check_variants_with(&pack, &diagnostics, progress);
     diagnostics.extend(more);
     let mut r = finish(pack.lessons.len(), diagnostics);
     r.variants = how;
@@ -58,12 +64,22 @@ pub fn check_dir(dir: &Path) -> Report {
 /// once, with the first variant that has it and how many do. Returns the problems and which
 /// variants were checked.
 pub fn check_variants(pack: &Pack, base: &[Diagnostic]) -> (Vec<Diagnostic>, Option<String>) {
+    check_variants_with(pack, base, &mut |_, _| {})
+}
+
+/// [`check_variants`], telling `progress(done, total)` before each variant.
+pub fn check_variants_with(
+    pack: &Pack,
+    base: &[Diagnostic],
+    progress: &mut dyn FnMut(usize, usize),
+) -> (Vec<Diagnostic>, Option<String>) {
     let Some(spec) = &pack.variants else {
         return (Vec::new(), None);
     };
     let (variants, how) = spec.to_check();
     let mut found: Vec<(Diagnostic, String, usize)> = Vec::new();
-    for v in &variants {
+    for (i, v) in variants.iter().enumerate() {
+        progress(i, variants.len());
         let (vp, vd) = pack.with_variant(v);
         let mut ds: Vec<Diagnostic> = vd.into_iter().filter(|d| !d.warning).collect();
         ds.extend(check_pack(&vp).into_iter().filter(|d| !d.warning));

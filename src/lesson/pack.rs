@@ -245,6 +245,9 @@ pub(super) fn load_manifest(
         for problem in v.get_ref().problems(&catalog) {
             d.error(v.span().start, problem);
         }
+        if let Some((at, problem)) = super::variant::cap_problem(v.get_ref()) {
+            d.error(at, problem);
+        }
         v.get_ref().clone()
     });
     if let Some(v) = variant {

@@ -20,6 +20,13 @@ use crate::catalog::Catalog;
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::sync::Arc;
+use toml::Spanned;
+
+/// The most variants `check` validates, whatever `cap` says: each one re-checks the whole
+/// pack (every chart, answer and inline number), about a second for the built-in pack, so
+/// 1024 is some minutes; a `cap` of 10⁹ ran for ever. A larger `cap` is an error at its
+/// position in `pack.toml` ([`cap_problem`]), and [`VariantSpec::to_check`] never takes more.
+pub const MAX_CAP: usize = 1024;
 
 /// The `[variants]` table of `pack.toml`.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -27,15 +34,27 @@ use std::sync::Arc;
 pub struct VariantSpec {
     #[serde(default)]
     pub salt: String,
-    /// `check` validates every variant up to this many (default 64); beyond, the corners of
-    /// the ranges plus a seeded sample up to the cap.
+    /// `check` validates every variant up to this many (default 64, at most [`MAX_CAP`]);
+    /// beyond, the corners of the ranges plus a seeded sample up to the cap. Spanned for the
+    /// message at its position.
     #[serde(default = "default_cap")]
-    pub cap: usize,
+    pub cap: Spanned<usize>,
     pub parameters: Vec<VariedParam>,
 }
 
-fn default_cap() -> usize {
-    64
+fn default_cap() -> Spanned<usize> {
+    Spanned::new(0..0, 64)
+}
+
+/// The message for a `cap` past [`MAX_CAP`], with its offset in `pack.toml`.
+pub fn cap_problem(spec: &VariantSpec) -> Option<(usize, String)> {
+    let cap = *spec.cap.get_ref();
+    (cap > MAX_CAP).then(|| {
+        (
+            spec.cap.span().start,
+            format!("variants: cap {cap} is above {MAX_CAP}, the most variants check validates (each one re-checks the whole pack); use a cap of at most {MAX_CAP}"),
+        )
+    })
 }
 
 /// One varied parameter.
@@ -117,10 +136,12 @@ impl VariantSpec {
     }
 
     /// The variants `check` validates, and which they are: every one when there are at most
-    /// `cap`; else the corners of the ranges (every min/max combination) plus variants drawn
-    /// with a generator seeded by the salt, up to `cap` in all.
+    /// `cap`; else the corners of the ranges (every min/max combination of the first ten
+    /// parameters, at most 1024) plus variants drawn with a generator seeded by the salt, up
+    /// to `cap` in all. Never more than [`MAX_CAP`].
     pub fn to_check(&self) -> (Vec<Variant>, String) {
         let total = self.total();
+        let cap = (*self.cap.get_ref()).min(MAX_CAP);
         let make = |idx: &[u64]| -> Variant {
             self.parameters
                 .iter()
@@ -128,7 +149,7 @@ impl VariantSpec {
                 .map(|(p, i)| (p.key(), p.value(*i)))
                 .collect()
         };
-        if total <= self.cap as u128 {
+        if total <= cap as u128 {
             let mut out = Vec::new();
             let mut idx = vec![0u64; self.parameters.len()];
             loop {
@@ -149,7 +170,8 @@ impl VariantSpec {
             }
         }
         let mut out: Vec<Variant> = Vec::new();
-        let k = self.parameters.len().min(16);
+        // 2¹⁰ = MAX_CAP corners at most
+        let k = self.parameters.len().min(10);
         for mask in 0..(1u32 << k) {
             let idx: Vec<u64> = self
                 .parameters
@@ -176,7 +198,7 @@ impl VariantSpec {
             z ^ (z >> 31)
         };
         let mut tries = 0;
-        while out.len() < self.cap.max(corners) && tries < 100 * self.cap.max(1) {
+        while out.len() < cap.max(corners) && tries < 100 * cap.max(1) {
             tries += 1;
             let idx: Vec<u64> = self.parameters.iter().map(|p| next() % p.count()).collect();
             let v = make(&idx);
@@ -275,7 +297,7 @@ mod tests {
     fn spec() -> VariantSpec {
         VariantSpec {
             salt: "s".into(),
-            cap: 64,
+            cap: Spanned::new(0..0, 64),
             parameters: vec![
                 VariedParam {
                     name: "ms".into(),
@@ -332,11 +354,11 @@ mod tests {
     #[test]
     fn check_takes_all_up_to_the_cap_else_corners_and_a_sample() {
         let mut s = spec();
-        s.cap = 200;
+        s.cap = Spanned::new(0..0, 200);
         let (all, how) = s.to_check();
         assert_eq!(all.len(), 121);
         assert!(how.contains("all 121"), "{how}");
-        s.cap = 10;
+        s.cap = Spanned::new(0..0, 10);
         let (some, how) = s.to_check();
         assert_eq!(some.len(), 10);
         for corner in [
@@ -353,5 +375,36 @@ mod tests {
             how.contains("4 corners") && how.contains("6 drawn"),
             "{how}"
         );
+    }
+
+    /// A cap past MAX_CAP is refused with its offset, and to_check never takes more than
+    /// MAX_CAP variants nor more than 1024 corners (12 parameters: 4096 corners before).
+    #[test]
+    fn the_cap_and_the_corners_are_bounded() {
+        let mut s = spec();
+        s.cap = Spanned::new(40..50, 1_000_000_000);
+        let (at, msg) = cap_problem(&s).unwrap();
+        assert_eq!(at, 40);
+        assert!(msg.contains("cap 1000000000 is above 1024"), "{msg}");
+        let (v, how) = s.to_check();
+        // 121 variants in all, below the clamped cap: all of them
+        assert_eq!(v.len(), 121, "{how}");
+        s.cap = Spanned::new(0..0, MAX_CAP);
+        assert!(cap_problem(&s).is_none());
+        let mut wide = spec();
+        wide.cap = Spanned::new(0..0, 1_000_000_000);
+        wide.parameters = (0..12)
+            .map(|i| VariedParam {
+                name: format!("p{i}"),
+                model: None,
+                min: 0.0,
+                max: 10.0,
+                step: 1.0,
+            })
+            .collect();
+        let (v, how) = wide.to_check();
+        // 11¹² variants: 1024 corners (the first ten parameters at min/max) fill MAX_CAP
+        assert_eq!(v.len(), MAX_CAP, "{how}");
+        assert!(how.contains("1024 corners") && how.contains("0 drawn"), "{how}");
     }
 }

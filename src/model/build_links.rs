@@ -200,8 +200,15 @@ impl Builder<'_> {
     }
 
     /// `[outputs]`: named expressions of DOF displacements and velocities, road inputs and
-    /// forces, each checked to be linear in the states (`outputs::check_output`).
+    /// forces, each checked to be linear in the states (`outputs::check_output`). Without the
+    /// table (or with it empty) the model gets the default outputs, the displacement of each
+    /// DOF (`DOF = "x(DOF)"`), so every view has something to show (a model without outputs
+    /// crashed the exact solver, `check` and `lab`).
     pub(super) fn outputs(&mut self, raw: &RawModel, model: &mut Model) {
+        if raw.outputs.0.is_empty() {
+            model.outputs = default_outputs(model);
+            return;
+        }
         for (name, text) in &raw.outputs.0 {
             let n = name.get_ref().clone();
             if model.outputs.iter().any(|o| o.name == n) {
@@ -294,4 +301,25 @@ impl Builder<'_> {
             }
         }
     }
+}
+
+/// The outputs of a model whose file has none: `DOF = "x(DOF)"` for each DOF in matrix order
+/// (offset 0: they are not in the file). A DOF name the expression parser or the output check
+/// cannot take is left out (the builder reports bad names elsewhere).
+fn default_outputs(model: &Model) -> Vec<OutputDef> {
+    model
+        .dofs
+        .iter()
+        .filter_map(|dof| {
+            let text = format!("x({dof})");
+            let expr = expr::parse(&text).ok()?;
+            let out = OutputDef {
+                name: dof.clone(),
+                expr,
+                text,
+                offset: 0,
+            };
+            outputs::check_output(model, &out).ok().map(|()| out)
+        })
+        .collect()
 }

@@ -35,14 +35,36 @@ pub type Questions = Vec<(String, String)>;
 /// student of that pack (others list the questions their log mentions). Records with the
 /// same key (one student's file copied twice) are merged event by event first.
 pub fn rows(records: &[(Key, Vec<Event>)], known: &BTreeMap<String, Questions>) -> Vec<Row> {
+    let mut out = Vec::new();
+    let _ = for_each_row(records.to_vec(), known, |r| {
+        out.push(r);
+        Ok::<(), std::convert::Infallible>(())
+    });
+    out
+}
+
+/// [`rows`] one at a time, in the same order, to `f` (which may stop the walk with an
+/// error): the gradebook of 10 000 students is written as it is made instead of held as
+/// rows, cells and text at once (1.9 GB for `grades --csv` before). Takes the records by
+/// value so that merging copies of one student's log does not clone the others.
+pub fn for_each_row<E>(
+    records: Vec<(Key, Vec<Event>)>,
+    known: &BTreeMap<String, Questions>,
+    mut f: impl FnMut(Row) -> Result<(), E>,
+) -> Result<(), E> {
     let mut merged: BTreeMap<Key, Vec<Event>> = BTreeMap::new();
     for (k, ev) in records {
-        let e = merged.entry(k.clone()).or_default();
-        *e = merge(e, ev);
+        match merged.get_mut(&k) {
+            Some(e) => *e = merge(e, &ev),
+            None => {
+                // one log alone is merged with nothing: sorted and deduplicated as merge does
+                merged.insert(k, merge(&[], &ev));
+            }
+        }
     }
-    let mut out = Vec::new();
-    for (key, events) in &merged {
-        let s = derive(events);
+    while let Some((key, events)) = merged.pop_first() {
+        let s = derive(&events);
+        drop(events);
         let mut questions: Questions = known.get(&key.pack).cloned().unwrap_or_default();
         for (lid, l) in &s.lessons {
             for qid in l.questions.keys() {
@@ -58,7 +80,7 @@ pub fn rows(records: &[(Key, Vec<Event>)], known: &BTreeMap<String, Questions>) 
                 .and_then(|l| l.questions.get(&qid))
                 .cloned()
                 .unwrap_or_default();
-            out.push(Row {
+            f(Row {
                 student: key.student.clone(),
                 pack: key.pack.clone(),
                 lesson: lid,
@@ -71,10 +93,10 @@ pub fn rows(records: &[(Key, Vec<Event>)], known: &BTreeMap<String, Questions>) 
                 version: key.version.clone(),
                 correct_after_reveal: q.correct_after_reveal,
                 variant: s.variant.clone(),
-            });
+            })?;
         }
     }
-    out
+    Ok(())
 }
 
 /// One question across the class.
@@ -97,37 +119,68 @@ pub struct QuestionSummary {
 
 /// The per-question class summary, in the order the rows first name the questions.
 pub fn summary(rows: &[Row]) -> Vec<QuestionSummary> {
-    let mut order: Vec<(String, String, String)> = Vec::new();
-    let mut by: BTreeMap<(String, String, String), Vec<&Row>> = BTreeMap::new();
-    for r in rows {
+    let mut b = SummaryBuilder::default();
+    rows.iter().for_each(|r| b.add(r));
+    b.finish()
+}
+
+/// [`summary`] row by row: counts and attempts per question, not the rows.
+#[derive(Debug, Default)]
+pub struct SummaryBuilder {
+    order: Vec<(String, String, String)>,
+    by: BTreeMap<(String, String, String), Tally>,
+}
+
+/// One question's counts so far.
+#[derive(Debug, Default)]
+struct Tally {
+    students: usize,
+    right: usize,
+    revealed: usize,
+    after_reveal: usize,
+    /// The attempts of those who tried.
+    tried: Vec<u32>,
+}
+
+impl SummaryBuilder {
+    pub fn add(&mut self, r: &Row) {
         let k = (r.pack.clone(), r.lesson.clone(), r.question.clone());
-        if !by.contains_key(&k) {
-            order.push(k.clone());
-        }
-        by.entry(k).or_default().push(r);
-    }
-    order
-        .into_iter()
-        .map(|k| {
-            let rs = &by[&k];
-            let n = rs.len();
-            let pct = |f: &dyn Fn(&Row) -> bool| {
-                100.0 * rs.iter().filter(|r| f(r)).count() as f64 / n.max(1) as f64
-            };
-            let mut tried: Vec<u32> = rs.iter().map(|r| r.attempts).filter(|a| *a > 0).collect();
-            tried.sort_unstable();
-            QuestionSummary {
-                pack: k.0.clone(),
-                lesson: k.1.clone(),
-                question: k.2.clone(),
-                students: n,
-                right_pct: pct(&|r| r.correct),
-                median_attempts: median(&tried),
-                revealed_pct: pct(&|r| r.revealed),
-                after_reveal_pct: pct(&|r| r.correct_after_reveal),
+        let t = match self.by.get_mut(&k) {
+            Some(t) => t,
+            None => {
+                self.order.push(k.clone());
+                self.by.entry(k).or_default()
             }
-        })
-        .collect()
+        };
+        t.students += 1;
+        t.right += usize::from(r.correct);
+        t.revealed += usize::from(r.revealed);
+        t.after_reveal += usize::from(r.correct_after_reveal);
+        if r.attempts > 0 {
+            t.tried.push(r.attempts);
+        }
+    }
+
+    pub fn finish(mut self) -> Vec<QuestionSummary> {
+        self.order
+            .into_iter()
+            .map(|k| {
+                let mut t = self.by.remove(&k).unwrap_or_default();
+                let pct = |c: usize| 100.0 * c as f64 / t.students.max(1) as f64;
+                t.tried.sort_unstable();
+                QuestionSummary {
+                    students: t.students,
+                    right_pct: pct(t.right),
+                    median_attempts: median(&t.tried),
+                    revealed_pct: pct(t.revealed),
+                    after_reveal_pct: pct(t.after_reveal),
+                    pack: k.0,
+                    lesson: k.1,
+                    question: k.2,
+                }
+            })
+            .collect()
+    }
 }
 
 /// The median of sorted values (the mean of the middle two for an even count).

@@ -15,7 +15,7 @@ mod plan;
 mod sampled;
 mod table;
 pub use sampled::{RoadReader, SampledRoad};
-pub use table::{RoadTable, NODES_PER_WAVELENGTH};
+pub use table::{RoadTable, MAX_NODES, NODES_PER_WAVELENGTH};
 
 /// ISO 8608 classes A–H: geometric-mean displacement PSD at n0 = 0.1 cycle/m, in m³.
 pub const ISO8608_GD0: [f64; 8] = [
@@ -476,7 +476,9 @@ impl RoadSet {
     /// the tables (within [`RoadTable::error_bound`] of the cosine sums) and falls back to the
     /// sums outside them. A table of `previous` for the same road (class, speed, seed) that
     /// covers the distances is shared instead of rebuilt; new tables reach 2 m further back and
-    /// 0.5 m further on, so that a change of wheelbase or axle position keeps them.
+    /// 0.5 m further on, so that a change of wheelbase or axle position keeps them. A road
+    /// whose distances need more than [`MAX_NODES`] nodes gets no table (its inputs read the
+    /// sums), so the memory does not grow with speed × t_end.
     pub fn tabulate(&mut self, t_min: f64, t_max: f64, previous: Option<&RoadSet>) {
         let mut roads: Vec<(RandomRoad, f64, f64)> = Vec::new();
         for (i, routes) in self.routes.iter().enumerate() {
@@ -500,6 +502,19 @@ impl RoadSet {
                 };
                 self.table_of[pi][i] = Some(slot);
             }
+        }
+        // a road whose run needs more than `table::MAX_NODES` nodes (a speed of 1e5 m/s) is not
+        // tabulated: its inputs read the cosine sum (issue 20, item 13)
+        let mut kept_slot: Vec<Option<usize>> = Vec::with_capacity(roads.len());
+        let mut kept = 0;
+        for (r, lo, hi) in &roads {
+            let fits = RoadTable::fits(r, lo - 2.0, hi + 0.5);
+            kept_slot.push(fits.then_some(kept));
+            kept += usize::from(fits);
+        }
+        roads.retain(|(r, lo, hi)| RoadTable::fits(r, lo - 2.0, hi + 0.5));
+        for slot in self.table_of.iter_mut().flatten() {
+            *slot = slot.and_then(|k| kept_slot.get(k).copied().flatten());
         }
         let old: &[(RandomRoad, std::sync::Arc<RoadTable>)] =
             previous.map_or(&[], |p| p.tables.as_slice());

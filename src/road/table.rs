@@ -7,6 +7,13 @@ use std::f64::consts::TAU;
 /// Nodes per wavelength of the road's shortest band (`1/n_max`): `Δs = 1/(40·n_max)`.
 pub const NODES_PER_WAVELENGTH: f64 = 40.0;
 
+/// The most nodes one table may hold (8 MiB of `(z, Δs·z')` pairs, about 4.6 km of road at
+/// the 113 nodes a metre of [`NODES_PER_WAVELENGTH`] over the 2.83 cycles/m of the shortest
+/// band). A run that needs more distance (a speed of 10⁵ m/s over 5 s is 500 km, 5.7·10⁷
+/// nodes, 900 MB) gets no table: its road is the cosine sum at each sample, whose cost grows
+/// with the samples, not with the speed ([`RoadTable::fits`]).
+pub const MAX_NODES: usize = 1 << 19;
+
 /// How many nodes the band phases are advanced by rotation before they are recomputed from
 /// `sin`/`cos` (keeps the recurrence's round-off at ~`256·ε`).
 const REANCHOR: usize = 256;
@@ -46,12 +53,35 @@ pub struct RoadTable {
 }
 
 impl RoadTable {
-    /// Tabulates `road` over at least `[s_min, s_max]` m (two nodes of margin each side).
-    pub fn new(road: &RandomRoad, s_min: f64, s_max: f64) -> RoadTable {
+    /// The node spacing of `road`'s table, m: `Δs = 1/(40·n_max)`.
+    fn spacing_of(road: &RandomRoad) -> f64 {
         let n_max = road.bands.iter().map(|b| b.0).fold(0.0, f64::max).max(1e-9);
-        let ds = 1.0 / (NODES_PER_WAVELENGTH * n_max);
-        let s0 = s_min - 2.0 * ds;
-        let nodes = (((s_max - s_min) / ds).ceil().max(0.0) as usize) + 5;
+        1.0 / (NODES_PER_WAVELENGTH * n_max)
+    }
+
+    /// The nodes a table of `road` over `[s_min, s_max]` m needs: `⌈(s_max − s_min)/Δs⌉ + 5`,
+    /// or `None` when the range is not finite or the count is past [`MAX_NODES`].
+    pub fn node_count(road: &RandomRoad, s_min: f64, s_max: f64) -> Option<usize> {
+        let span = ((s_max - s_min) / Self::spacing_of(road)).ceil().max(0.0);
+        // NaN fails the comparison too
+        if !(span <= (MAX_NODES - 5) as f64) {
+            return None;
+        }
+        Some(span as usize + 5)
+    }
+
+    /// True when a table of `road` over `[s_min, s_max]` m stays within [`MAX_NODES`].
+    pub fn fits(road: &RandomRoad, s_min: f64, s_max: f64) -> bool {
+        Self::node_count(road, s_min, s_max).is_some()
+    }
+
+    /// Tabulates `road` over at least `[s_min, s_max]` m (two nodes of margin each side). A
+    /// range past [`MAX_NODES`] (see [`RoadTable::fits`]) is cut to its first `MAX_NODES`
+    /// nodes: the reader finds the rest outside the table and sums the cosines there.
+    pub fn new(road: &RandomRoad, s_min: f64, s_max: f64) -> RoadTable {
+        let ds = Self::spacing_of(road);
+        let s0 = if s_min.is_finite() { s_min } else { 0.0 } - 2.0 * ds;
+        let nodes = Self::node_count(road, s_min, s_max).unwrap_or(MAX_NODES);
         let mut table = vec![[0.0; 2]; nodes];
         let nb = road.bands.len();
         let amp: Vec<f64> = road.bands.iter().map(|b| b.1).collect();
@@ -187,5 +217,29 @@ mod tests {
             assert!(t.at(-3.0 - 3.0 * t.spacing()).is_none());
             assert!(t.at(130.0).is_none());
         }
+    }
+
+    /// The node count is bounded whatever the range (issue 20, item 13: `speed=1e6` asked for
+    /// 8.97 GB): past [`MAX_NODES`] `fits` is false, and a table built anyway holds
+    /// `MAX_NODES` nodes and reads `None` beyond them.
+    #[test]
+    fn a_table_never_holds_more_than_max_nodes() {
+        let r = RandomRoad::new(2, 1e6, 1);
+        // Δs = 1/(40·n_max) with n_max the top band's centre below 2.83 cycles/m
+        let ds = RoadTable::new(&r, 0.0, 1.0).spacing();
+        assert!(ds > 1.0 / (40.0 * 2.83) && ds < 1.0 / (40.0 * 2.8), "{ds}");
+        let edge = (MAX_NODES - 5) as f64 * ds;
+        assert_eq!(
+            RoadTable::node_count(&r, 0.0, edge * (1.0 - 1e-9)),
+            Some(MAX_NODES)
+        );
+        assert!(!RoadTable::fits(&r, 0.0, edge * 1.001));
+        assert!(!RoadTable::fits(&r, 0.0, 5e6));
+        assert!(!RoadTable::fits(&r, 0.0, f64::INFINITY));
+        assert!(!RoadTable::fits(&r, f64::NAN, 1.0));
+        let t = RoadTable::new(&r, 0.0, 5e6);
+        assert_eq!(t.nodes.len(), MAX_NODES);
+        assert!(t.at(1.0).is_some());
+        assert!(t.at(edge * 1.01).is_none());
     }
 }

@@ -48,7 +48,9 @@ pub fn exact_outputs(
     let (a, b) = sys.linear().ok_or(SolveError::NotLinear)?;
     check_finite(a, b, dt)?;
     let count = samples(dt, t_end)?;
-    if let Some(m) = modal.filter(|m| m.trusted() && m.v.nrows() == a.nrows()) {
+    // no output rows: nothing for the modal sums to read (they index the first row)
+    let rows = c.nrows() > 0;
+    if let Some(m) = modal.filter(|m| rows && m.trusted() && m.v.nrows() == a.nrows()) {
         if let Some(out) = modal_outputs(m, sys, b, c, d, x0, dt, t_end, count)? {
             return Ok(out);
         }

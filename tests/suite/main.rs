@@ -32,6 +32,7 @@ mod control_spec;
 mod core_closed_forms;
 mod core_properties;
 mod core_reference;
+mod fuzz;
 mod grades;
 mod hostile_io;
 mod hostile_model;
