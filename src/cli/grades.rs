@@ -254,8 +254,8 @@ pub(super) fn run(
         // streamed: one row at a time through a buffer (issue 20, item 13); the bytes are
         // those of `json!({"rows": rows, "errors": errors})` (keys sorted, each row's too)
         let mut buf = std::io::BufWriter::with_capacity(64 * 1024, out);
-        let written = stream_rows(&mut buf, records, &known, &errors, json)
-            .and_then(|()| buf.flush());
+        let written =
+            stream_rows(&mut buf, records, &known, &errors, json).and_then(|()| buf.flush());
         if let Err(e) = written {
             return fail(format!("cannot write output: {e}"));
         }

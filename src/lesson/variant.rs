@@ -82,12 +82,14 @@ impl VariedParam {
         }
     }
 
-    /// How many values the range holds.
+    /// How many values the range holds, at least 1 (and at most `u64::MAX`: a range of
+    /// 1e300 over a step of 1e-300 saturates instead of overflowing to 0).
     pub fn count(&self) -> u64 {
         if !(self.step > 0.0 && self.max >= self.min) {
             return 1;
         }
-        ((self.max - self.min) / self.step + 1e-9).floor() as u64 + 1
+        // `as` saturates (NaN is 0), the add must too
+        (((self.max - self.min) / self.step + 1e-9).floor() as u64).saturating_add(1)
     }
 
     /// The `i`-th value of the range.
@@ -95,7 +97,13 @@ impl VariedParam {
         // rounded to the step's decimals, so 0.1 steps give 0.3, not 0.30000000000000004
         let v = self.min + i.min(self.count() - 1) as f64 * self.step;
         let scale = 1e9;
-        (v * scale).round() / scale
+        let r = (v * scale).round() / scale;
+        // past 1.8e299 the scaled value is infinite: the value as it is
+        if r.is_finite() {
+            r
+        } else {
+            v
+        }
     }
 }
 
@@ -127,12 +135,12 @@ impl VariantSpec {
             .collect()
     }
 
-    /// How many variants there are.
+    /// How many variants there are (saturating at `u128::MAX`).
     pub fn total(&self) -> u128 {
         self.parameters
             .iter()
             .map(|p| u128::from(p.count()))
-            .product()
+            .fold(1, u128::saturating_mul)
     }
 
     /// The variants `check` validates, and which they are: every one when there are at most
@@ -377,6 +385,28 @@ mod tests {
         );
     }
 
+    /// Found by the fuzzer (tests/suite/fuzz.rs, pack case 24): a range of more than 2⁶⁴
+    /// steps overflowed `count` (a panic in debug, a count of 0 and a division by zero in
+    /// `for_student` in release), and three such ranges overflowed `total`.
+    #[test]
+    fn huge_ranges_saturate_instead_of_overflowing() {
+        let p = VariedParam {
+            name: "k".into(),
+            model: None,
+            min: 0.0,
+            max: 1e300,
+            step: 1e-300,
+        };
+        assert_eq!(p.count(), u64::MAX);
+        let mut s = spec();
+        s.parameters = vec![p.clone(), p.clone(), p];
+        assert_eq!(s.total(), u128::MAX);
+        let v = s.for_student("alice");
+        assert!(v.values().all(|x| (0.0..=1e300).contains(x)), "{v:?}");
+        let (checked, _) = s.to_check();
+        assert!(!checked.is_empty() && checked.len() <= MAX_CAP);
+    }
+
     /// A cap past MAX_CAP is refused with its offset, and to_check never takes more than
     /// MAX_CAP variants nor more than 1024 corners (12 parameters: 4096 corners before).
     #[test]
@@ -405,6 +435,9 @@ mod tests {
         let (v, how) = wide.to_check();
         // 11¹² variants: 1024 corners (the first ten parameters at min/max) fill MAX_CAP
         assert_eq!(v.len(), MAX_CAP, "{how}");
-        assert!(how.contains("1024 corners") && how.contains("0 drawn"), "{how}");
+        assert!(
+            how.contains("1024 corners") && how.contains("0 drawn"),
+            "{how}"
+        );
     }
 }

@@ -78,6 +78,18 @@ fn nodes(v: &Value, prefix: &mut Vec<Step>, out: &mut Vec<Vec<Step>>) {
     }
 }
 
+fn get<'a>(v: &'a Value, path: &[Step]) -> Option<&'a Value> {
+    let mut cur = v;
+    for s in path {
+        cur = match (s, cur) {
+            (Step::Key(k), Value::Table(t)) => t.get(k)?,
+            (Step::Idx(i), Value::Array(a)) => a.get(*i)?,
+            _ => return None,
+        };
+    }
+    Some(cur)
+}
+
 fn get_mut<'a>(v: &'a mut Value, path: &[Step]) -> Option<&'a mut Value> {
     let mut cur = v;
     for s in path {
@@ -149,12 +161,47 @@ fn mutate(doc: &mut Value, rng: &mut Rng) -> String {
     if all.is_empty() {
         return "nothing to mutate".into();
     }
-    let path = rng.pick(&all).clone();
+    let mut path = rng.pick(&all).clone();
     let mut names = Vec::new();
     strings(doc, &mut names);
-    let what = rng.below(8);
+    // weights (of 20): scale a number 5, hostile number 3, the others 1 or 2 each
+    let what = match rng.below(20) {
+        0..=4 => 9,
+        5..=7 => 1,
+        8..=9 => 0,
+        10..=11 => 2,
+        12..=13 => 3,
+        14..=15 => 4,
+        16..=17 => 5,
+        18 => 6,
+        _ => 7,
+    };
+    if what == 9 || what == 1 {
+        // a number node where there is one
+        let numeric: Vec<&Vec<Step>> = all
+            .iter()
+            .filter(|p| {
+                get(doc, p).is_some_and(|v| matches!(v, Value::Integer(_) | Value::Float(_)))
+            })
+            .collect();
+        if !numeric.is_empty() {
+            path = rng.pick(&numeric).to_vec();
+        }
+    }
     let desc = format!("{path:?}");
     match what {
+        9 => {
+            // keep the sign, change the scale: valid models with extreme ratios
+            let f = *rng.pick(&[1e-9, 1e-3, 0.1, 0.5, 2.0, 10.0, 1e3, 1e6, 1e12]);
+            if let Some(v) = get_mut(doc, &path) {
+                *v = match v {
+                    Value::Integer(i) => Value::Float(*i as f64 * f),
+                    Value::Float(x) => Value::Float(*x * f),
+                    _ => Value::Float(f),
+                };
+            }
+            format!("{desc} scaled by {f}")
+        }
         0 => {
             remove(doc, &path);
             format!("delete {desc}")
@@ -273,14 +320,20 @@ fn mutate_text(text: &str, rng: &mut Rng) -> (String, String) {
         }
         2 => {
             let l = &mut lines[i];
-            let cut = l.char_indices().nth(rng.below(l.chars().count().max(1))).map_or(0, |c| c.0);
+            let cut = l
+                .char_indices()
+                .nth(rng.below(l.chars().count().max(1)))
+                .map_or(0, |c| c.0);
             l.truncate(cut);
             format!("cut line {} at byte {cut}", i + 1)
         }
         _ => {
             let l = &mut lines[i];
             let junk = *rng.pick(&["\"", "[", "]", "=", "{", "\u{fffd}", "\\", "#"]);
-            let at = l.char_indices().nth(rng.below(l.chars().count() + 1)).map_or(l.len(), |c| c.0);
+            let at = l
+                .char_indices()
+                .nth(rng.below(l.chars().count() + 1))
+                .map_or(l.len(), |c| c.0);
             l.insert_str(at, junk);
             format!("insert {junk:?} in line {} at byte {at}", i + 1)
         }
@@ -316,7 +369,7 @@ fn mutated_model(base: &str, seed: u64, case: usize) -> (String, String) {
     let Ok(mut doc) = toml::from_str::<toml::Table>(base).map(Value::Table) else {
         return (base.to_string(), "unparsable base".into());
     };
-    let k = 1 + rng.below(3);
+    let k = *rng.pick(&[1, 1, 1, 2, 2, 3]);
     let descs: Vec<String> = (0..k).map(|_| mutate(&mut doc, &mut rng)).collect();
     let text = toml::to_string(&doc).unwrap_or_default();
     (text, descs.join("; "))
@@ -334,7 +387,10 @@ fn check_parse_error(text: &str, err: &suspension_lab::model::ModelError) -> Res
             return Err(format!("an empty message at {}:{}", d.line, d.col));
         }
         if d.line == 0 || d.col == 0 || d.line > lines.len() + 1 {
-            return Err(format!("position {}:{} outside the file: {d}", d.line, d.col));
+            return Err(format!(
+                "position {}:{} outside the file: {d}",
+                d.line, d.col
+            ));
         }
         let len = lines.get(d.line - 1).map_or(0, |l| l.chars().count());
         if d.col > len + 2 {
@@ -393,35 +449,40 @@ fn run_all(model: Arc<Model>) -> Result<(), String> {
     Ok(())
 }
 
-/// Runs `f` for cases `0..n` (or the one `FUZZ_CASE`), catching panics; fails listing the
-/// first cases that panicked or broke a property.
-fn fuzz(n: usize, mut f: impl FnMut(usize) -> (String, String, Result<(), String>)) {
+/// For cases `0..n` (or the one `FUZZ_CASE`): `make` writes the case (its text and what was
+/// mutated), `check` runs it, panics caught; fails listing the first cases that panicked or
+/// broke a property.
+fn fuzz(
+    n: usize,
+    mut make: impl FnMut(usize) -> (String, String),
+    mut check: impl FnMut(usize, &str) -> Result<(), String>,
+) {
     let cases: Vec<usize> = only_case().map_or((0..n).collect(), |c| vec![c]);
     let mut bad = Vec::new();
     for case in cases {
-        let r = catch_unwind(AssertUnwindSafe(|| f(case)));
-        match r {
-            Ok((_, _, Ok(()))) => {}
-            Ok((text, desc, Err(e))) => bad.push((case, desc, e, text)),
+        let (text, desc) = make(case);
+        let r = catch_unwind(AssertUnwindSafe(|| check(case, &text)));
+        let e = match r {
+            Ok(Ok(())) => continue,
+            Ok(Err(e)) => e,
             Err(p) => {
                 let msg = p
                     .downcast_ref::<String>()
                     .cloned()
                     .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
                     .unwrap_or_default();
-                bad.push((case, String::new(), format!("panicked: {msg}"), String::new()));
+                format!("panicked: {msg}")
             }
-        }
+        };
         if only_case().is_some() {
-            if let Some((_, d, e, t)) = bad.last() {
-                eprintln!("{d}\n{e}\n{t}");
-            }
+            eprintln!("{desc}\n{e}\n{text}");
         }
+        bad.push((case, desc, e));
     }
     let report: Vec<String> = bad
         .iter()
         .take(8)
-        .map(|(c, d, e, _)| format!("case {c} ({d}): {e}"))
+        .map(|(c, d, e)| format!("case {c} ({d}): {e}"))
         .collect();
     assert!(
         bad.is_empty(),
@@ -438,17 +499,18 @@ const MODEL_SEED: u64 = 0x5EED_0020;
 #[test]
 fn mutated_models_never_panic_in_the_library() {
     let bases = builtin_models();
-    fuzz(1200, |case| {
-        let (id, base) = &bases[case % bases.len()];
-        let (text, desc) = mutated_model(base, MODEL_SEED, case);
-        let desc = format!("{id}: {desc}");
-        let file = format!("{id}-fuzz.toml");
-        let r = match Model::parse(&text, &file) {
-            Err(e) => check_parse_error(&text, &e),
+    fuzz(
+        1200,
+        |case| {
+            let (id, base) = &bases[case % bases.len()];
+            let (text, desc) = mutated_model(base, MODEL_SEED, case);
+            (text, format!("{id}: {desc}"))
+        },
+        |_, text| match Model::parse(text, "fuzz.toml") {
+            Err(e) => check_parse_error(text, &e),
             Ok(m) => run_all(Arc::new(m)),
-        };
-        (text, desc, r)
-    });
+        },
+    );
 }
 
 /// Mutated models that still parse, opened in the lab (what `lab MODEL` does at start, then
@@ -461,25 +523,30 @@ fn mutated_models_that_parse_open_in_the_lab() {
     use suspension_lab::tui::theme::Theme;
     let bases = builtin_models();
     let mut opened = 0;
-    fuzz(300, |case| {
-        let (id, base) = &bases[case % bases.len()];
-        let (text, desc) = mutated_model(base, MODEL_SEED ^ 0x1AB, case);
-        let r = match Model::parse(&text, "lab-fuzz.toml") {
+    fuzz(
+        300,
+        |case| {
+            let (id, base) = &bases[case % bases.len()];
+            let (text, desc) = mutated_model(base, MODEL_SEED ^ 0x1AB, case);
+            (text, format!("{id}: {desc}"))
+        },
+        |_, text| match Model::parse(text, "lab-fuzz.toml") {
             Err(_) => Ok(()),
             Ok(m) => match App::lab(Arc::new(m), &[], Theme::default()) {
                 Err(e) if e.to_string().trim().is_empty() => Err("an empty error".into()),
                 Err(_) => Ok(()),
                 Ok(app) => {
                     opened += 1;
-                    let mut t = Terminal::new(TestBackend::new(100, 32)).map_err(|e| e.to_string())?;
-                    t.draw(|f| suspension_lab::tui::view::view(&app, f))
-                        .map(|_| ())
+                    Terminal::new(TestBackend::new(100, 32))
+                        .and_then(|mut t| {
+                            t.draw(|f| suspension_lab::tui::view::view(&app, f))
+                                .map(|_| ())
+                        })
                         .map_err(|e| e.to_string())
                 }
             },
-        };
-        (text, format!("{id}: {desc}"), r)
-    });
+        },
+    );
     if only_case().is_none() {
         assert!(opened > 50, "only {opened} of 300 mutated models opened: the mutations are too harsh to test the lab");
     }
@@ -578,21 +645,31 @@ fn mutated_pack(dir: &Path, model: &str, seed: u64, case: usize) -> String {
 fn mutated_packs_never_panic_in_check() {
     let dir = scratch("packs");
     let base = builtin_models().remove(0).1;
-    fuzz(120, |case| {
-        let (model, mdesc) = if case % 5 == 0 {
-            mutated_model(&base, MODEL_SEED ^ 0x9AC, case)
-        } else {
-            (base.clone(), String::new())
-        };
-        let desc = format!("{} {mdesc}", mutated_pack(&dir, &model, 0xFACC, case));
-        let report = suspension_lab::lesson::check::check_dir(&dir);
-        let r = report
-            .diagnostics
-            .iter()
-            .find(|d| d.message.trim().is_empty() || d.line == 0)
-            .map_or(Ok(()), |d| Err(format!("a diagnostic without message or line: {d:?}")));
-        (String::new(), desc, r)
-    });
+    fuzz(
+        120,
+        |case| {
+            let (model, mdesc) = if case % 5 == 0 {
+                mutated_model(&base, MODEL_SEED ^ 0x9AC, case)
+            } else {
+                (base.clone(), String::new())
+            };
+            let desc = format!("{} {mdesc}", mutated_pack(&dir, &model, 0xFACC, case));
+            let text = ["pack.toml", "lesson.md"]
+                .map(|f| std::fs::read_to_string(dir.join(f)).unwrap_or_default())
+                .join("\n----\n");
+            (text, desc)
+        },
+        |_, _| {
+            let report = suspension_lab::lesson::check::check_dir(&dir);
+            report
+                .diagnostics
+                .iter()
+                .find(|d| d.message.trim().is_empty() || d.line == 0)
+                .map_or(Ok(()), |d| {
+                    Err(format!("a diagnostic without message or line: {d:?}"))
+                })
+        },
+    );
 }
 
 /// A sample of mutated models through the real binary: `show`, `modes`, `simulate`, `bode`;
@@ -601,34 +678,39 @@ fn mutated_packs_never_panic_in_check() {
 fn mutated_models_through_the_binary() {
     let dir = scratch("bin");
     let bases = builtin_models();
-    fuzz(24, |case| {
-        let (id, base) = &bases[case % bases.len()];
-        let (text, desc) = mutated_model(base, MODEL_SEED ^ 0xB1, case);
-        let path = dir.join(format!("m{case}.toml"));
-        std::fs::write(&path, &text).unwrap();
-        let p = path.to_str().unwrap();
-        let cmds: [&[&str]; 4] = [
-            &["show", p],
-            &["modes", p],
-            &["simulate", p, "--t-end", "0.2", "--dt", "0.002", "--json"],
-            &["bode", p, "--points", "20"],
-        ];
-        let mut r = Ok(());
-        for args in cmds {
-            let out = Command::new(BIN)
-                .args(args)
-                .env("SUSPENSION_LAB_PROGRESS", dir.join("progress.json"))
-                .output()
-                .unwrap();
-            let code = out.status.code().unwrap_or(-1);
-            let err = String::from_utf8_lossy(&out.stderr);
-            if !(code == 0 || (code == 1 && err.contains("error"))) || err.contains("panicked") {
-                r = Err(format!("{args:?}: exit {code}: {err}"));
-                break;
+    fuzz(
+        24,
+        |case| {
+            let (id, base) = &bases[case % bases.len()];
+            let (text, desc) = mutated_model(base, MODEL_SEED ^ 0xB1, case);
+            (text, format!("{id}: {desc}"))
+        },
+        |case, text| {
+            let path = dir.join(format!("m{case}.toml"));
+            std::fs::write(&path, text).unwrap();
+            let p = path.to_str().unwrap();
+            let cmds: [&[&str]; 4] = [
+                &["show", p],
+                &["modes", p],
+                &["simulate", p, "--t-end", "0.2", "--dt", "0.002", "--json"],
+                &["bode", p, "--points", "20"],
+            ];
+            for args in cmds {
+                let out = Command::new(BIN)
+                    .args(args)
+                    .env("SUSPENSION_LAB_PROGRESS", dir.join("progress.json"))
+                    .output()
+                    .unwrap();
+                let code = out.status.code().unwrap_or(-1);
+                let err = String::from_utf8_lossy(&out.stderr);
+                if !(code == 0 || (code == 1 && err.contains("error"))) || err.contains("panicked")
+                {
+                    return Err(format!("{args:?}: exit {code}: {err}"));
+                }
             }
-        }
-        (text, format!("{id}: {desc}"), r)
-    });
+            Ok(())
+        },
+    );
 }
 
 /// The class the fuzzer found first: a model without `[outputs]` gets one output per DOF
@@ -641,7 +723,11 @@ fn a_model_without_outputs_gets_one_output_per_dof() {
         let text = &base[..cut];
         let m = Model::parse(text, "no-outputs.toml").unwrap();
         let names: Vec<&str> = m.outputs.iter().map(|o| o.name.as_str()).collect();
-        assert_eq!(names, m.dofs.iter().map(String::as_str).collect::<Vec<_>>(), "{id}");
+        assert_eq!(
+            names,
+            m.dofs.iter().map(String::as_str).collect::<Vec<_>>(),
+            "{id}"
+        );
         let model = Arc::new(m);
         // the default output of the first DOF equals the built-in's own "x(DOF)" output where
         // the built-in has one (the quarter car's body = "x(body)")
@@ -675,12 +761,26 @@ fn a_model_without_outputs_gets_one_output_per_dof() {
     let path = dir.join("q.toml");
     std::fs::write(&path, text).unwrap();
     let out = Command::new(BIN)
-        .args(["simulate", path.to_str().unwrap(), "--t-end", "0.5", "--json"])
+        .args([
+            "simulate",
+            path.to_str().unwrap(),
+            "--t-end",
+            "0.5",
+            "--json",
+        ])
         .output()
         .unwrap();
-    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert!(v["outputs"].get("body").is_some() || v.to_string().contains("\"body\""), "{v}");
+    assert!(
+        v["outputs"].get("body").is_some() || v.to_string().contains("\"body\""),
+        "{v}"
+    );
     let pack = scratch("no-outputs-pack");
     mutated_pack(&pack, text, 0, usize::MAX); // case MAX: the generator may mutate; rewrite
     std::fs::write(pack.join("pack.toml"), PACK_TOML).unwrap();

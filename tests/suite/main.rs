@@ -41,6 +41,7 @@ mod lesson_check;
 mod lesson_pack;
 mod lesson_progress;
 mod lesson_screen;
+mod limits;
 mod modal_closed_loop;
 mod modal_forms;
 mod pack_new;
