@@ -63,11 +63,9 @@ impl RoadTable {
     /// or `None` when the range is not finite or the count is past [`MAX_NODES`].
     pub fn node_count(road: &RandomRoad, s_min: f64, s_max: f64) -> Option<usize> {
         let span = ((s_max - s_min) / Self::spacing_of(road)).ceil().max(0.0);
-        // NaN fails the comparison too
-        if !(span <= (MAX_NODES - 5) as f64) {
-            return None;
-        }
-        Some(span as usize + 5)
+        // (NaN.max(0) is 0: the ends themselves must be finite)
+        let finite = s_min.is_finite() && s_max.is_finite() && span.is_finite();
+        (finite && span <= (MAX_NODES - 5) as f64).then(|| span as usize + 5)
     }
 
     /// True when a table of `road` over `[s_min, s_max]` m stays within [`MAX_NODES`].
@@ -225,9 +223,11 @@ mod tests {
     #[test]
     fn a_table_never_holds_more_than_max_nodes() {
         let r = RandomRoad::new(2, 1e6, 1);
-        // Δs = 1/(40·n_max) with n_max the top band's centre below 2.83 cycles/m
+        // Δs = 1/(40·n_max), n_max the top band's geometric centre: 200 log-spaced bands
+        // over 0.011..2.83 cycles/m, so n_max = 2.83·e^(−ln(2.83/0.011)/400) ≈ 2.791
         let ds = RoadTable::new(&r, 0.0, 1.0).spacing();
-        assert!(ds > 1.0 / (40.0 * 2.83) && ds < 1.0 / (40.0 * 2.8), "{ds}");
+        let n_max = 2.83 * (-(2.83f64 / 0.011).ln() / 400.0).exp();
+        assert!((ds * 40.0 * n_max - 1.0).abs() < 1e-12, "{ds}");
         let edge = (MAX_NODES - 5) as f64 * ds;
         assert_eq!(
             RoadTable::node_count(&r, 0.0, edge * (1.0 - 1e-9)),
