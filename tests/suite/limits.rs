@@ -186,3 +186,37 @@ fn grades_on_ten_thousand_files_streams_its_rows() {
     // the same bytes as the document built whole (sorted keys: errors, then rows)
     assert_eq!(String::from_utf8(json).unwrap(), format!("{v}\n"));
 }
+
+/// `check` tells its progress before each variant (the command line prints it on stderr once
+/// a check has taken 2 s): a 3 × 3 grid under the default cap is 9 variants, each told once in
+/// order with the total.
+#[test]
+fn check_reports_its_progress_variant_by_variant() {
+    let d = scratch("progress");
+    std::fs::write(
+        d.join("pack.toml"),
+        "format_version = 1\nid = \"progress\"\nversion = \"1\"\ntitle = \"P\"\nlessons = [\"l.md\"]\n\n\
+         [variants]\nsalt = \"s\"\nparameters = [{ name = \"ms\", min = 250, max = 350, step = 50 }, \
+         { name = \"k\", min = 15000, max = 17000, step = 1000 }]\n",
+    )
+    .unwrap();
+    std::fs::write(
+        d.join("l.md"),
+        "+++\nid = \"l\"\ntitle = \"L\"\nmodel = \"quarter-car\"\n+++\n\n# L\n\nText.\n",
+    )
+    .unwrap();
+    let mut told = Vec::new();
+    let report = suspension_lab::lesson::check::check_dir_with(&d, &mut |done, total| {
+        told.push((done, total))
+    });
+    assert_eq!(report.errors(), 0, "{:?}", report.diagnostics);
+    assert_eq!(told, (0..9).map(|i| (i, 9)).collect::<Vec<_>>());
+    assert!(
+        report
+            .variants
+            .as_deref()
+            .is_some_and(|v| v.contains("all 9")),
+        "{:?}",
+        report.variants
+    );
+}
