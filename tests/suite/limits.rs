@@ -220,3 +220,42 @@ fn check_reports_its_progress_variant_by_variant() {
         report.variants
     );
 }
+
+/// docs/limits.md's worst rows: the quarter car's 1 999 999 samples and the full car's
+/// 657 930 (the sample budget's edge), with rk4, which keeps the most (344 and 346 MiB peak
+/// RSS measured, text or JSON alike). Under 450 MB of address space both run to their last
+/// sample (the text output, whose first line counts them, keeps the test's own memory small):
+/// a regression that grows the peak by a third fails here.
+#[test]
+fn the_documented_edges_run_in_the_documented_memory() {
+    for (model, dt, t_end, road, samples) in [
+        (
+            "quarter-car",
+            "2.5e-6",
+            "4.999995",
+            "step:height=0.05",
+            1_999_999,
+        ),
+        (
+            "full-car",
+            "1e-5",
+            "6.57929",
+            "random:class=C,speed=20,seed=1",
+            657_930,
+        ),
+    ] {
+        let (code, out, err) = run_capped(
+            450_000,
+            &[
+                "simulate", model, "--dt", dt, "--t-end", t_end, "--method", "rk4", "--road", road,
+            ],
+        );
+        assert_eq!(code, 0, "{model}: {err}");
+        let text = String::from_utf8_lossy(&out);
+        let first = text.lines().next().unwrap_or_default();
+        assert!(
+            first.contains(&format!("method rk4, {samples} samples")),
+            "{model}: {first}"
+        );
+    }
+}
