@@ -752,7 +752,17 @@ fn a_model_without_outputs_gets_one_output_per_dof() {
             assert_eq!(s.output("body"), s2.output("body"));
             assert_eq!(s.output("wheel"), s2.output("wheel"));
         }
-        run_all(model).unwrap();
+        run_all(model.clone()).unwrap();
+        // what `lab MODEL` does at start (exit 101 before): open the lab and draw a frame
+        let app = suspension_lab::tui::app::App::lab(
+            model,
+            &[],
+            suspension_lab::tui::theme::Theme::default(),
+        )
+        .unwrap();
+        let mut t = ratatui::Terminal::new(ratatui::backend::TestBackend::new(100, 32)).unwrap();
+        t.draw(|f| suspension_lab::tui::view::view(&app, f))
+            .unwrap();
     }
     // the binary: simulate (exact) and check on a pack using such a model
     let dir = scratch("no-outputs");
