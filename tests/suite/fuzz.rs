@@ -813,3 +813,124 @@ fn a_model_without_outputs_gets_one_output_per_dof() {
     );
     assert_eq!(out.status.code(), Some(0), "{all}");
 }
+
+/// Road and controller specs as a command line or a lesson gives them, built from their own
+/// keys with hostile values (zero, negative, NaN, inf, 1e300, text), through parse and a short
+/// simulate of the quarter car (exact, rk45 and rk4): no panic, every failure a message.
+#[test]
+fn mutated_road_and_controller_specs_never_panic() {
+    use suspension_lab::control::ControllerSpec;
+    let model = Arc::new(Model::parse(&builtin_models().remove(0).1, "quarter-car.toml").unwrap());
+    // a key gets a hostile value one time in four, else a plausible one
+    let hostile = [
+        "0", "-1", "1e300", "-1e300", "1e-300", "nan", "inf", "-inf", "abc", "", "1e9",
+    ];
+    let plausible = ["0.05", "20", "3", "1", "0.5", "100", "1000"];
+    let value = |rng: &mut Rng| -> &'static str {
+        if rng.below(4) == 0 {
+            *rng.pick(&hostile)
+        } else {
+            *rng.pick(&plausible)
+        }
+    };
+    let roads = [
+        ("step", &["height", "at"][..]),
+        ("bump", &["height", "length", "speed", "at"][..]),
+        ("sine", &["amplitude", "freq", "at"][..]),
+        ("chirp", &["amplitude", "f0", "f1", "duration"][..]),
+        ("random", &["class", "speed", "seed"][..]),
+    ];
+    let controllers = [
+        ("pid:output=travel", &["kp", "ki", "kd", "tf", "umax"][..]),
+        (
+            "lqr:weights=travel:1000;body_velocity:1000",
+            &["r", "umax"][..],
+        ),
+    ];
+    let mut ran = 0;
+    fuzz(
+        300,
+        |case| {
+            let mut rng = Rng(0x0AD5 ^ (case as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
+            let (kind, keys) = rng.pick(&roads);
+            let mut road: Vec<String> = Vec::new();
+            for k in keys.iter() {
+                if rng.below(6) != 0 {
+                    let v = value(&mut rng);
+                    road.push(format!("{k}={v}"));
+                }
+            }
+            if kind == &"random" && rng.below(2) == 0 {
+                road.retain(|k| !k.starts_with("class"));
+                road.push(format!(
+                    "class={}",
+                    rng.pick(&["A", "C", "H", "Z", "c", ""])
+                ));
+            }
+            let road = format!("{kind}:{}", road.join(","));
+            let controller = (rng.below(3) == 0).then(|| {
+                let (head, keys) = rng.pick(&controllers);
+                let mut rest: Vec<String> = Vec::new();
+                for k in keys.iter() {
+                    if rng.below(6) != 0 {
+                        let v = value(&mut rng);
+                        rest.push(format!("{k}={v}"));
+                    }
+                }
+                format!("{head},{}", rest.join(","))
+            });
+            let method = *rng.pick(&["exact", "rk45", "rk4"]);
+            let text = format!(
+                "{road}\n{}\n{method}",
+                controller.clone().unwrap_or_default()
+            );
+            (text.clone(), text.replace('\n', " | "))
+        },
+        |_, text| {
+            let mut lines = text.split('\n');
+            let road = lines.next().unwrap_or_default();
+            let controller = lines.next().unwrap_or_default();
+            let method = match lines.next() {
+                Some("rk45") => Method::Rk45,
+                Some("rk4") => Method::Rk4,
+                _ => Method::Exact,
+            };
+            let road = match RoadSpec::parse(road) {
+                Ok(r) => r,
+                Err(e) if e.to_string().trim().is_empty() => return Err("empty road error".into()),
+                Err(_) => return Ok(()),
+            };
+            let controller = if controller.is_empty() {
+                None
+            } else {
+                match ControllerSpec::parse(controller) {
+                    Ok(c) => Some(c),
+                    Err(e) if e.to_string().trim().is_empty() => {
+                        return Err("empty controller error".into())
+                    }
+                    Err(_) => return Ok(()),
+                }
+            };
+            let kind = Kind::Simulate(Simulation {
+                roads: vec![road],
+                method,
+                dt: 2e-3,
+                t_end: 0.3,
+                controller,
+                ..Simulation::default()
+            });
+            ran += 1;
+            match Experiment::new(model.clone(), kind).run() {
+                Err(e) if e.to_string().trim().is_empty() => Err(format!("empty error {e:?}")),
+                _ => Ok(()),
+            }
+        },
+    );
+    if only_case().is_none() {
+        assert!(
+            ran > 60,
+            "only {ran} of 300 specs parsed: the values are too harsh"
+        );
+        eprintln!("{ran} of 300 specs parsed and ran");
+    }
+}
