@@ -3,7 +3,8 @@
 //! by the real binary (a sample). Properties: nothing panics, and every failure is a message
 //! (a parse error names a line and column inside the file). The seed is fixed, so a failure
 //! is a case number that reproduces: `FUZZ_CASE=N cargo test --test suite fuzz::` runs that
-//! one case of each test and prints its text.
+//! one case of each test and prints its text; `FUZZ_SCALE=K` runs K times the cases (new ones
+//! after the usual, for a longer search).
 //!
 //! Mutations (one to three a case): delete a table, a key or an array element; replace a
 //! number by 0, a negative, NaN, ±inf, 1e300 or 1e-300; replace a value by one of the wrong
@@ -457,7 +458,11 @@ fn fuzz(
     mut make: impl FnMut(usize) -> (String, String),
     mut check: impl FnMut(usize, &str) -> Result<(), String>,
 ) {
-    let cases: Vec<usize> = only_case().map_or((0..n).collect(), |c| vec![c]);
+    let scale: usize = std::env::var("FUZZ_SCALE")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1);
+    let cases: Vec<usize> = only_case().map_or((0..n * scale).collect(), |c| vec![c]);
     let mut bad = Vec::new();
     for case in cases {
         let (text, desc) = make(case);
