@@ -939,3 +939,54 @@ fn mutated_road_and_controller_specs_never_panic() {
         eprintln!("{ran} of 300 specs parsed and ran");
     }
 }
+
+/// Mutated packs opened as a student opens them (what can open opens) in the lab's terminal
+/// UI: the home, then the lesson, its pages, its chart and question, a frame drawn after every
+/// key.
+#[test]
+fn mutated_packs_open_in_the_terminal_ui() {
+    use ratatui::backend::TestBackend;
+    use ratatui::Terminal;
+    use suspension_lab::lesson::Pack;
+    use suspension_lab::progress::Progress;
+    use suspension_lab::tui::app::App;
+    use suspension_lab::tui::theme::Theme;
+    use suspension_lab::tui::{handle_key, keys};
+    let dir = scratch("tui-packs");
+    let base = builtin_models().remove(0).1;
+    let keys = keys::parse_keys("<Enter>n<Tab>w<Right>n<Left>0.5<Enter>nn<Esc>").unwrap();
+    let mut questions = 0;
+    fuzz(
+        60,
+        |case| {
+            let (model, mdesc) = if case % 4 == 0 {
+                mutated_model(&base, MODEL_SEED ^ 0x7E1, case)
+            } else {
+                (base.clone(), String::new())
+            };
+            let desc = format!("{} {mdesc}", mutated_pack(&dir, &model, 0x7E11, case));
+            (String::new(), desc)
+        },
+        |_, _| {
+            let (pack, _) = Pack::load_with_diagnostics(&dir);
+            let mut app = App::home(Arc::new(pack), Progress::default(), None, Theme::default());
+            let mut t = Terminal::new(TestBackend::new(100, 32)).map_err(|e| e.to_string())?;
+            let mut asked = false;
+            for k in &keys {
+                handle_key(&mut app, *k);
+                asked |= app.question().is_some();
+                t.draw(|f| suspension_lab::tui::view::view(&app, f))
+                    .map_err(|e| e.to_string())?;
+            }
+            questions += usize::from(asked);
+            Ok(())
+        },
+    );
+    if only_case().is_none() {
+        // the keys reach the question page in the packs that still have it
+        assert!(
+            questions > 20,
+            "the question was on screen in {questions} of 60 packs"
+        );
+    }
+}
