@@ -833,9 +833,9 @@ fn mutated_road_and_controller_specs_never_panic() {
     let plausible = ["0.05", "20", "3", "1", "0.5", "100", "1000"];
     let value = |rng: &mut Rng| -> &'static str {
         if rng.below(4) == 0 {
-            *rng.pick(&hostile)
+            rng.pick::<&str>(&hostile)
         } else {
-            *rng.pick(&plausible)
+            rng.pick::<&str>(&plausible)
         }
     };
     let roads = [
