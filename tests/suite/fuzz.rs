@@ -1,21 +1,28 @@
-//! The fuzzer (issue 20, item 5): random mutations of the built-in models and of a small lesson
-//! pack, run through parse → check → simulate → bode → modes by the library (every case) and
-//! by the real binary (a sample). Properties: nothing panics, and every failure is a message
-//! (a parse error names a line and column inside the file). The seed is fixed, so a failure
-//! is a case number that reproduces: `FUZZ_CASE=N cargo test --test suite fuzz::` runs that
-//! one case of each test and prints its text; `FUZZ_SCALE=K` runs K times the cases (new ones
-//! after the usual, for a longer search).
+//! The fuzzer (issue 20, item 5): random mutations of the built-in models, of a small lesson
+//! pack and of road and controller specs, run through parse → check → simulate → bode →
+//! modes and the terminal UI by the library (every case) and by the real binary (a sample).
+//! Properties: nothing panics, and every failure is a message (a parse error names a line and
+//! column inside the file). The seeds are fixed, so a failure is a case number that
+//! reproduces: `FUZZ_CASE=N cargo test --test suite fuzz::` runs that one case of each test
+//! and prints its text; `FUZZ_SCALE=K` runs K times the cases (new ones after the usual, for a
+//! longer search; K = 8 passed too).
 //!
-//! Mutations (one to three a case): delete a table, a key or an array element; replace a
-//! number by 0, a negative, NaN, ±inf, 1e300 or 1e-300; replace a value by one of the wrong
-//! type; swap two values; duplicate an array element (duplicate ids); replace a name by an
-//! unknown one or by another name of the file; and text edits (delete, duplicate or cut a
-//! line) that the TOML structure cannot express. The mutation counts are chosen so the whole
-//! module runs in about 20 s under `cargo test` (debug build) on one core.
+//! Mutations (one to three a case): scale a number (keeping its sign, 1e-9 to 1e12); delete
+//! a table, a key or an array element; replace a number by 0, a negative, NaN, ±inf, 1e300
+//! or 1e-300; replace a value by one of the wrong type; swap two values; duplicate an array
+//! element (duplicate ids); replace a name by an unknown one or by another name of the file;
+//! empty a table; and text edits (delete, duplicate or cut a line, insert a quote or a
+//! bracket) that the TOML structure cannot express. The counts (1200 models, 300 of them
+//! again in the lab, 120 packs through `check`, 60 in the terminal UI, 24 models through the
+//! binary, 300 specs) keep the module at 6–8 s under `cargo test` (debug build).
 //!
-//! What it found, each fixed with the test named here: a model without `[outputs]` panicked
-//! in the modal exact solver (index out of bounds), in `check` and in `lab` (exit 101):
-//! `a_model_without_outputs_gets_one_output_per_dof`.
+//! What it found, each fixed with a test that fails without the fix:
+//! - a model without `[outputs]` panicked in the modal exact solver (index out of bounds),
+//!   in `check` and in `lab` (exit 101): `a_model_without_outputs_gets_one_output_per_dof`
+//!   (with the fix reverted, `mutated_models_never_panic_in_the_library` fails in 3 of its
+//!   1200 cases);
+//! - a variant range of more than 2⁶⁴ steps overflowed `VariedParam::count` (pack case 24):
+//!   `lesson::variant::tests::huge_ranges_saturate_instead_of_overflowing`.
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
