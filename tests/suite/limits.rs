@@ -222,8 +222,8 @@ fn check_reports_its_progress_variant_by_variant() {
 }
 
 /// docs/limits.md's worst rows: the quarter car's 1 999 999 samples and the full car's
-/// 657 930 (the sample budget's edge), with rk4, which keeps the most (344 and 346 MiB peak
-/// RSS measured, text or JSON alike). Under 450 MB of address space both run to their last
+/// 657 930 (the sample budget's edge), with rk4, which keeps the most (343 and 345 MiB peak
+/// RSS measured in release, the debug build within 2 MiB, text or JSON alike). Under 450 MB of address space both run to their last
 /// sample (the text output, whose first line counts them, keeps the test's own memory small):
 /// a regression that grows the peak by a third fails here.
 #[test]
