@@ -20,6 +20,13 @@ use crate::catalog::Catalog;
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::sync::Arc;
+use toml::Spanned;
+
+/// The most variants `check` validates, whatever `cap` says: each one re-checks the whole
+/// pack (every chart, answer and inline number), about a second for the built-in pack, so
+/// 1024 is some minutes; a `cap` of 10⁹ ran for ever. A larger `cap` is an error at its
+/// position in `pack.toml` ([`cap_problem`]), and [`VariantSpec::to_check`] never takes more.
+pub const MAX_CAP: usize = 1024;
 
 /// The `[variants]` table of `pack.toml`.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -27,15 +34,27 @@ use std::sync::Arc;
 pub struct VariantSpec {
     #[serde(default)]
     pub salt: String,
-    /// `check` validates every variant up to this many (default 64); beyond, the corners of
-    /// the ranges plus a seeded sample up to the cap.
+    /// `check` validates every variant up to this many (default 64, at most [`MAX_CAP`]);
+    /// beyond, the corners of the ranges plus a seeded sample up to the cap. Spanned for the
+    /// message at its position.
     #[serde(default = "default_cap")]
-    pub cap: usize,
+    pub cap: Spanned<usize>,
     pub parameters: Vec<VariedParam>,
 }
 
-fn default_cap() -> usize {
-    64
+fn default_cap() -> Spanned<usize> {
+    Spanned::new(0..0, 64)
+}
+
+/// The message for a `cap` past [`MAX_CAP`], with its offset in `pack.toml`.
+pub fn cap_problem(spec: &VariantSpec) -> Option<(usize, String)> {
+    let cap = *spec.cap.get_ref();
+    (cap > MAX_CAP).then(|| {
+        (
+            spec.cap.span().start,
+            format!("variants: cap {cap} is above {MAX_CAP}, the most variants check validates (each one re-checks the whole pack); use a cap of at most {MAX_CAP}"),
+        )
+    })
 }
 
 /// One varied parameter.
@@ -63,12 +82,14 @@ impl VariedParam {
         }
     }
 
-    /// How many values the range holds.
+    /// How many values the range holds, at least 1 (and at most `u64::MAX`: a range of
+    /// 1e300 over a step of 1e-300 saturates instead of overflowing to 0).
     pub fn count(&self) -> u64 {
         if !(self.step > 0.0 && self.max >= self.min) {
             return 1;
         }
-        ((self.max - self.min) / self.step + 1e-9).floor() as u64 + 1
+        // `as` saturates (NaN is 0), the add must too
+        (((self.max - self.min) / self.step + 1e-9).floor() as u64).saturating_add(1)
     }
 
     /// The `i`-th value of the range.
@@ -76,7 +97,13 @@ impl VariedParam {
         // rounded to the step's decimals, so 0.1 steps give 0.3, not 0.30000000000000004
         let v = self.min + i.min(self.count() - 1) as f64 * self.step;
         let scale = 1e9;
-        (v * scale).round() / scale
+        let r = (v * scale).round() / scale;
+        // past 1.8e299 the scaled value is infinite: the value as it is
+        if r.is_finite() {
+            r
+        } else {
+            v
+        }
     }
 }
 
@@ -108,19 +135,21 @@ impl VariantSpec {
             .collect()
     }
 
-    /// How many variants there are.
+    /// How many variants there are (saturating at `u128::MAX`).
     pub fn total(&self) -> u128 {
         self.parameters
             .iter()
             .map(|p| u128::from(p.count()))
-            .product()
+            .fold(1, u128::saturating_mul)
     }
 
     /// The variants `check` validates, and which they are: every one when there are at most
-    /// `cap`; else the corners of the ranges (every min/max combination) plus variants drawn
-    /// with a generator seeded by the salt, up to `cap` in all.
+    /// `cap`; else the corners of the ranges (every min/max combination of the first ten
+    /// parameters, at most 1024) plus variants drawn with a generator seeded by the salt, up
+    /// to `cap` in all. Never more than [`MAX_CAP`].
     pub fn to_check(&self) -> (Vec<Variant>, String) {
         let total = self.total();
+        let cap = (*self.cap.get_ref()).min(MAX_CAP);
         let make = |idx: &[u64]| -> Variant {
             self.parameters
                 .iter()
@@ -128,7 +157,7 @@ impl VariantSpec {
                 .map(|(p, i)| (p.key(), p.value(*i)))
                 .collect()
         };
-        if total <= self.cap as u128 {
+        if total <= cap as u128 {
             let mut out = Vec::new();
             let mut idx = vec![0u64; self.parameters.len()];
             loop {
@@ -149,7 +178,8 @@ impl VariantSpec {
             }
         }
         let mut out: Vec<Variant> = Vec::new();
-        let k = self.parameters.len().min(16);
+        // 2¹⁰ = MAX_CAP corners at most
+        let k = self.parameters.len().min(10);
         for mask in 0..(1u32 << k) {
             let idx: Vec<u64> = self
                 .parameters
@@ -176,7 +206,7 @@ impl VariantSpec {
             z ^ (z >> 31)
         };
         let mut tries = 0;
-        while out.len() < self.cap.max(corners) && tries < 100 * self.cap.max(1) {
+        while out.len() < cap.max(corners) && tries < 100 * cap.max(1) {
             tries += 1;
             let idx: Vec<u64> = self.parameters.iter().map(|p| next() % p.count()).collect();
             let v = make(&idx);
@@ -275,7 +305,7 @@ mod tests {
     fn spec() -> VariantSpec {
         VariantSpec {
             salt: "s".into(),
-            cap: 64,
+            cap: Spanned::new(0..0, 64),
             parameters: vec![
                 VariedParam {
                     name: "ms".into(),
@@ -332,11 +362,11 @@ mod tests {
     #[test]
     fn check_takes_all_up_to_the_cap_else_corners_and_a_sample() {
         let mut s = spec();
-        s.cap = 200;
+        s.cap = Spanned::new(0..0, 200);
         let (all, how) = s.to_check();
         assert_eq!(all.len(), 121);
         assert!(how.contains("all 121"), "{how}");
-        s.cap = 10;
+        s.cap = Spanned::new(0..0, 10);
         let (some, how) = s.to_check();
         assert_eq!(some.len(), 10);
         for corner in [
@@ -351,6 +381,62 @@ mod tests {
         }
         assert!(
             how.contains("4 corners") && how.contains("6 drawn"),
+            "{how}"
+        );
+    }
+
+    /// Found by the fuzzer (tests/suite/fuzz.rs, pack case 24): a range of more than 2⁶⁴
+    /// steps overflowed `count` (a panic in debug, a count of 0 and a division by zero in
+    /// `for_student` in release), and three such ranges overflowed `total`.
+    #[test]
+    fn huge_ranges_saturate_instead_of_overflowing() {
+        let p = VariedParam {
+            name: "k".into(),
+            model: None,
+            min: 0.0,
+            max: 1e300,
+            step: 1e-300,
+        };
+        assert_eq!(p.count(), u64::MAX);
+        let mut s = spec();
+        s.parameters = vec![p.clone(), p.clone(), p];
+        assert_eq!(s.total(), u128::MAX);
+        let v = s.for_student("alice");
+        assert!(v.values().all(|x| (0.0..=1e300).contains(x)), "{v:?}");
+        let (checked, _) = s.to_check();
+        assert!(!checked.is_empty() && checked.len() <= MAX_CAP);
+    }
+
+    /// A cap past MAX_CAP is refused with its offset, and to_check never takes more than
+    /// MAX_CAP variants nor more than 1024 corners (12 parameters: 4096 corners before).
+    #[test]
+    fn the_cap_and_the_corners_are_bounded() {
+        let mut s = spec();
+        s.cap = Spanned::new(40..50, 1_000_000_000);
+        let (at, msg) = cap_problem(&s).unwrap();
+        assert_eq!(at, 40);
+        assert!(msg.contains("cap 1000000000 is above 1024"), "{msg}");
+        let (v, how) = s.to_check();
+        // 121 variants in all, below the clamped cap: all of them
+        assert_eq!(v.len(), 121, "{how}");
+        s.cap = Spanned::new(0..0, MAX_CAP);
+        assert!(cap_problem(&s).is_none());
+        let mut wide = spec();
+        wide.cap = Spanned::new(0..0, 1_000_000_000);
+        wide.parameters = (0..12)
+            .map(|i| VariedParam {
+                name: format!("p{i}"),
+                model: None,
+                min: 0.0,
+                max: 10.0,
+                step: 1.0,
+            })
+            .collect();
+        let (v, how) = wide.to_check();
+        // 11¹² variants: 1024 corners (the first ten parameters at min/max) fill MAX_CAP
+        assert_eq!(v.len(), MAX_CAP, "{how}");
+        assert!(
+            how.contains("1024 corners") && how.contains("0 drawn"),
             "{how}"
         );
     }
