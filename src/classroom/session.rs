@@ -217,10 +217,7 @@ pub fn run(class: &Arc<Class>, spec: &Spec, input: &Receiver<Input>, out: &Arc<O
         Ok(Ok(end)) => end,
         Ok(Err(e)) => End::Failed(e.to_string()),
         Err(_) => {
-            let msg = "\x1b[0m\x1b[?25h\x1b[?1049l\r\nThe lab hit an internal error and this \
-                       session ended; your progress up to your last change is saved. Please \
-                       tell your instructor.\r\n";
-            out.push_repaint(msg.as_bytes().to_vec());
+            out.push_repaint(crash_message());
             End::Failed("internal error (a panic, caught)".into())
         }
     };
@@ -422,5 +419,33 @@ mod tests {
         assert!(!out.take_dropped());
         assert_eq!(out.pop().0, b"CLEARFULL FRAME");
         assert_eq!(out.dropped_total(), MAX_FRAMES as u64 + 1);
+    }
+}
+
+/// What a session that panicked writes last: the terminal given back as the lab's own leave
+/// sequence does (bracketed paste off, attributes reset, cursor shown, main screen), then the
+/// message.
+fn crash_message() -> Vec<u8> {
+    let mut msg = crate::tui::session::LEAVE.to_vec();
+    msg.extend_from_slice(
+        "\r\nThe lab hit an internal error and this session ended; your progress up to your \
+         last change is saved. Please tell your instructor.\r\n"
+            .as_bytes(),
+    );
+    msg
+}
+
+#[cfg(test)]
+mod crash_tests {
+    /// The crash message leaves the terminal as a clean quit does: before, it did not turn
+    /// bracketed paste off (the lab's ENTER turns it on), so the student's shell got pastes
+    /// wrapped in `ESC[200~ … ESC[201~`.
+    #[test]
+    fn a_crash_gives_the_terminal_back_like_a_quit() {
+        let msg = super::crash_message();
+        let leave = crate::tui::session::LEAVE;
+        assert!(msg.starts_with(leave));
+        assert!(leave.windows(8).any(|w| w == b"\x1b[?2004l"));
+        assert!(String::from_utf8_lossy(&msg).contains("internal error"));
     }
 }
