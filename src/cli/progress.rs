@@ -52,7 +52,7 @@ pub(super) fn run_progress(
         return w(
             out,
             &format!(
-                "{what} of {} (the log keeps what came before) ({})\n",
+                "{what} of {} (the log keeps what came before until it nears its size limit and is compacted) ({})\n",
                 key.student,
                 store.describe()
             ),
