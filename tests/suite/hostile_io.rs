@@ -27,7 +27,7 @@ fn scratch(name: &str) -> PathBuf {
 }
 
 /// Runs `cmd` to its end (killed and failed after 120 s): (code, stdout, stderr).
-fn finish(mut cmd: Command) -> (i32, Vec<u8>, String) {
+pub(crate) fn finish(mut cmd: Command) -> (i32, Vec<u8>, String) {
     let mut child = cmd
         .stdin(Stdio::null())
         .stdout(Stdio::piped())

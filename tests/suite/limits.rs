@@ -4,63 +4,20 @@
 //! the process ends (a guard kills it after 120 s); the timings in docs/limits.md are
 //! measurements, not asserted here.
 
-use std::io::Read;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::process::Command;
 use suspension_lab::progress::{FileStore, Key, Progress};
 
 const BIN: &str = env!("CARGO_BIN_EXE_suspension-lab");
+
+// Runs a command to its end with the hostile-input suite's deadline and empty progress file.
+use super::hostile_io::finish;
 
 fn scratch(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("limits-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
-}
-
-/// Runs `cmd` to its end (killed and failed after 120 s): (code, stdout, stderr).
-fn finish(mut cmd: Command) -> (i32, Vec<u8>, String) {
-    let mut child = cmd
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .env(
-            "SUSPENSION_LAB_PROGRESS",
-            std::env::temp_dir().join("limits-none.json"),
-        )
-        .spawn()
-        .unwrap();
-    let mut out = child.stdout.take().unwrap();
-    let mut err = child.stderr.take().unwrap();
-    let t_out = std::thread::spawn(move || {
-        let mut v = Vec::new();
-        let _ = out.read_to_end(&mut v);
-        v
-    });
-    let t_err = std::thread::spawn(move || {
-        let mut s = String::new();
-        let _ = err.read_to_string(&mut s);
-        s
-    });
-    let start = Instant::now();
-    let status = loop {
-        if let Some(s) = child.try_wait().unwrap() {
-            break s;
-        }
-        if start.elapsed() > Duration::from_secs(120) {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("{cmd:?} did not end: it hangs");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    };
-    let stdout = t_out.join().unwrap();
-    let stderr = t_err.join().unwrap();
-    let code = status.code().unwrap_or(-1);
-    assert_ne!(code, 101, "{cmd:?} panicked: {stderr}");
-    assert!(!stderr.contains("panicked"), "{cmd:?}: {stderr}");
-    (code, stdout, stderr)
 }
 
 /// The binary under an address-space limit of `kb` KB.
