@@ -63,6 +63,7 @@ pub fn simulation(sim: &SimArgs) -> Result<Simulation, Failure> {
         dt: sim.dt,
         t_end: sim.t_end,
         controller,
+        physics: Default::default(),
     })
 }
 

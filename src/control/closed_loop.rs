@@ -392,6 +392,13 @@ pub fn closed_loop_cancellable<'a>(
     let mut states = ss.states.clone();
     let mut warnings = Vec::new();
     let (a_cl, b_cl, f, g, limits, pid, what) = match &spec.controller {
+        Controller::SemiActive(_) => {
+            return Err(ControlError::Spec(format!(
+                "controller '{}' sets a damper's coefficient: it runs in nonlinear physics \
+                 (--physics nonlinear)",
+                spec.text
+            )))
+        }
         Controller::Lqr(l) => {
             let d = lqr(ss, l, model, token)?;
             warnings.extend(d.warnings.iter().cloned());

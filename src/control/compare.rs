@@ -3,7 +3,7 @@
 //!
 //! Tyre loads: a tyre with deflection `δ = z_P − r` (positive = extends) carries the static load
 //! `F_s = −k_t δ_s` (δ_s from the static equilibrium under gravity, `K q_s = −g M u`, `u` = 1 on
-//! every heave DOF, g = 9.81 m/s²) plus the dynamic load `−F_d` with `F_d = k_t δ + c_t δ'`
+//! every heave DOF, g the model's `gravity`, default 9.81 m/s²) plus the dynamic load `−F_d` with `F_d = k_t δ + c_t δ'`
 //! (the unloading). It would lift off when `F_d > F_s`. `δ'` is the sampled derivative of δ
 //! (central differences; exact for the shipped models, whose tyres have no damping).
 
@@ -21,8 +21,8 @@ pub struct MetricOutputs {
     pub tires: Vec<TireLoad>,
 }
 
-/// Standard gravity for static wheel loads, m/s².
-pub const GRAVITY: f64 = 9.81;
+/// Standard gravity for static wheel loads, m/s² (a model's default `gravity`).
+pub const GRAVITY: f64 = crate::model::GRAVITY;
 
 /// A tyre's load data for the road-holding metrics.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -38,23 +38,15 @@ pub struct TireLoad {
     pub static_load: f64,
 }
 
-/// Static equilibrium under gravity: `K q_s = −g M u` (`u` = 1 on heave DOFs, unit "m", 0 on
-/// pitch and roll: the bodies' reference points are their centres of mass), and each tyre's
-/// static load `F_s = −k_t T_P q_s`, N. Quarter car: `F_s = (m_s + m_u) g`.
+/// Each tyre's static load `F_s`, N, from the static equilibrium under the model's gravity
+/// (`K q_s = −g M u`, computed once by [`crate::mechanics::assemble`]). Quarter car:
+/// `F_s = (m_s + m_u) g`.
 pub fn static_tire_loads(mech: &crate::mechanics::Mechanics) -> Option<Vec<(String, f64)>> {
-    let n = mech.dofs.len();
-    let u = nalgebra::DVector::from_iterator(
-        n,
-        mech.dof_units
-            .iter()
-            .map(|d| if *d == "m" { 1.0 } else { 0.0 }),
-    );
-    let f = -GRAVITY * (&mech.m * u);
-    let qs = mech.k.clone().lu().solve(&f)?;
     Some(
-        mech.tyres
+        mech.nonlinear
+            .tyres
             .iter()
-            .map(|t| (t.id.clone(), -t.k * t.point.dot(&qs)))
+            .map(|t| (t.id.clone(), t.static_load))
             .collect(),
     )
 }

@@ -29,10 +29,12 @@ pub mod care;
 pub mod closed_loop;
 pub mod compare;
 pub mod lqr;
+pub mod semi_active;
 pub mod spec;
 
 pub use closed_loop::*;
 pub use lqr::*;
+pub use semi_active::{SemiActiveLaw, SemiActiveSpec};
 pub use spec::*;
 
 use crate::lti::StateSpace;

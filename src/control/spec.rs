@@ -54,6 +54,8 @@ pub struct LqrSpec {
 pub enum Controller {
     Pid(PidSpec),
     Lqr(LqrSpec),
+    /// A semi-active law on a damper (`skyhook:`, `groundhook:`): nonlinear physics only.
+    SemiActive(SemiActiveSpec),
 }
 
 /// A controller as written on the command line.
@@ -146,6 +148,14 @@ impl std::fmt::Display for ControllerSpec {
                     umax(&l.umax)
                 )
             }
+            Controller::SemiActive(s) => match s.law {
+                SemiActiveLaw::Skyhook { c_sky } => {
+                    write!(f, "skyhook:damper={},c_sky={c_sky}", s.damper)
+                }
+                SemiActiveLaw::Groundhook { c_gnd } => {
+                    write!(f, "groundhook:damper={},c_gnd={c_gnd}", s.damper)
+                }
+            },
         }
     }
 }
@@ -336,6 +346,7 @@ impl ControllerSpec {
                 )))
             }
             Controller::Lqr(_) => {}
+            Controller::SemiActive(_) => {}
         }
         Ok(spec)
     }
@@ -383,7 +394,7 @@ impl ControllerSpec {
     pub fn output(&self) -> Option<&str> {
         match &self.controller {
             Controller::Pid(p) => Some(&p.output),
-            Controller::Lqr(_) => None,
+            Controller::Lqr(_) | Controller::SemiActive(_) => None,
         }
     }
 
@@ -392,6 +403,11 @@ impl ControllerSpec {
         match &self.controller {
             Controller::Pid(_) => &["kp", "ki", "kd", "tf", "umax"],
             Controller::Lqr(_) => &["r", "umax"],
+            Controller::SemiActive(SemiActiveSpec {
+                law: SemiActiveLaw::Skyhook { .. },
+                ..
+            }) => &["c_sky"],
+            Controller::SemiActive(_) => &["c_gnd"],
         }
     }
 
@@ -413,6 +429,11 @@ impl ControllerSpec {
                 RWeight::PerActuator(_) => None,
             },
             (Controller::Lqr(l), "umax") => value(&l.umax),
+            (Controller::SemiActive(s), "c_sky" | "c_gnd") => match s.law {
+                SemiActiveLaw::Skyhook { c_sky } if key == "c_sky" => Some(c_sky),
+                SemiActiveLaw::Groundhook { c_gnd } if key == "c_gnd" => Some(c_gnd),
+                _ => None,
+            },
             _ => None,
         }
     }
@@ -443,6 +464,20 @@ impl ControllerSpec {
             (Controller::Pid(p), "umax") => p.umax = limit()?,
             (Controller::Lqr(l), "r") => l.r = RWeight::Scalar(value),
             (Controller::Lqr(l), "umax") => l.umax = limit()?,
+            (
+                Controller::SemiActive(SemiActiveSpec {
+                    law: SemiActiveLaw::Skyhook { c_sky },
+                    ..
+                }),
+                "c_sky",
+            ) if value >= 0.0 => *c_sky = value,
+            (
+                Controller::SemiActive(SemiActiveSpec {
+                    law: SemiActiveLaw::Groundhook { c_gnd },
+                    ..
+                }),
+                "c_gnd",
+            ) if value >= 0.0 => *c_gnd = value,
             _ => {
                 return Err(bad(&format!(
                     "unknown key '{key}' (keys: {})",
@@ -463,6 +498,11 @@ impl ControllerSpec {
         match &self.controller {
             Controller::Pid(_) => "pid".into(),
             Controller::Lqr(_) => "lqr".into(),
+            Controller::SemiActive(SemiActiveSpec {
+                law: SemiActiveLaw::Skyhook { .. },
+                ..
+            }) => "skyhook".into(),
+            Controller::SemiActive(_) => "groundhook".into(),
         }
     }
 }

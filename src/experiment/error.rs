@@ -90,6 +90,11 @@ pub enum InputError {
     /// A value that must be finite (`what`: "parameter 'c'", "initial body", …).
     #[error("{what} must be finite")]
     NotFinite { what: String },
+    /// What the physics asked for cannot do (`exact` in nonlinear physics, a semi-active law
+    /// in linear physics or on a damper without `c_min`/`c_max`): the message says what is
+    /// missing.
+    #[error("{0}")]
+    Physics(String),
     #[error("dt must be > 0, got {0}")]
     BadStep(f64),
     #[error("t_end must be > 0, got {0}")]

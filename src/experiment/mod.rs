@@ -14,6 +14,7 @@ use nalgebra::{Complex, DMatrix, DVector};
 use std::sync::Arc;
 
 mod error;
+mod nonlinear;
 mod rerun;
 mod warning;
 
@@ -40,8 +41,72 @@ pub struct Simulation {
     pub method: Method,
     pub dt: f64,
     pub t_end: f64,
-    /// An optional feedback controller on the model's actuators.
+    /// An optional feedback controller on the model's actuators (or a semi-active law on a
+    /// damper, which runs in nonlinear physics).
     pub controller: Option<ControllerSpec>,
+    /// Which physics integrates the model: the linear model about static equilibrium, or the
+    /// element laws (tyres that only push, stops, curves, asymmetric and semi-active dampers).
+    pub physics: Physics,
+}
+
+/// The physics a time response integrates (`--physics linear|nonlinear`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Physics {
+    /// `M q'' + C q' + K q = K_r r + C_r r' + B_u u` about static equilibrium.
+    #[default]
+    Linear,
+    /// The element laws of [`crate::mechanics::nonlinear`], in the same coordinates and from
+    /// the same initial state, so that the two compare sample by sample.
+    Nonlinear,
+}
+
+impl Physics {
+    pub const ALL: [Physics; 2] = [Physics::Linear, Physics::Nonlinear];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Physics::Linear => "linear",
+            Physics::Nonlinear => "nonlinear",
+        }
+    }
+
+    pub fn parse(s: &str) -> Option<Physics> {
+        Physics::ALL.into_iter().find(|p| p.name() == s)
+    }
+}
+
+/// What a nonlinear run reports (JSON `"nonlinear_events"`: `{"t", "element", "kind"}`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum EventKind {
+    /// A tyre's total compression falls to 0: the wheel leaves the road.
+    LiftOff,
+    /// It rises through 0 again.
+    TouchDown,
+    /// A stop's penetration becomes positive.
+    StopContact,
+    /// It returns to 0.
+    StopRelease,
+}
+
+impl EventKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            EventKind::LiftOff => "lift_off",
+            EventKind::TouchDown => "touch_down",
+            EventKind::StopContact => "stop_contact",
+            EventKind::StopRelease => "stop_release",
+        }
+    }
+}
+
+/// One located switching event of a nonlinear run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NonlinearEvent {
+    /// s, located to the solver's accuracy (no step straddles it).
+    pub t: f64,
+    /// The tyre or stop's id.
+    pub element: String,
+    pub kind: EventKind,
 }
 
 impl Default for Simulation {
@@ -54,6 +119,7 @@ impl Default for Simulation {
             dt: 1e-3,
             t_end: 5.0,
             controller: None,
+            physics: Physics::Linear,
         }
     }
 }
@@ -105,6 +171,14 @@ pub struct Series {
     pub final_values: Vec<Option<f64>>,
     /// The first input event, which `t_peak` and settling are measured from.
     pub event: analysis::InputEvent,
+    /// The physics that produced the samples.
+    pub physics: Physics,
+    /// A nonlinear run's lift-offs, touch-downs and stop contacts, in time order (empty for
+    /// linear physics).
+    pub nonlinear_events: Vec<NonlinearEvent>,
+    /// Mean power `mean |F·v|` of each damper a law drives and each actuator of a controlled
+    /// run, W (`(element, watts)`; empty when nothing is controlled).
+    pub power: Vec<(String, f64)>,
 }
 
 impl Series {
@@ -198,6 +272,9 @@ impl Experiment {
                 .map(Outcome::Modes)
                 .map_err(ExperimentError::from),
             Kind::Bode(b) => run_bode(&ss, &b, token).map(Outcome::Bode),
+            Kind::Simulate(s) if s.physics == Physics::Nonlinear => self
+                .simulate_nonlinear(&mech, &ss, &s, token)
+                .map(Outcome::Series),
             Kind::Simulate(s) => self.simulate(&mech, &ss, &s, token).map(Outcome::Series),
         }
     }
@@ -632,6 +709,9 @@ fn report(
         stability_limit,
         final_values,
         event: analysis::InputEvent::of(&s.roads, &s.initial),
+        physics: Physics::Linear,
+        nonlinear_events: Vec::new(),
+        power: Vec::new(),
     }
 }
 

@@ -58,6 +58,38 @@ fn check_conditioning(entries: &[(f64, What, &str)]) -> Result<(), MechanicsErro
     Ok(())
 }
 
+/// The tyres' laws with their static loads: the static equilibrium under gravity
+/// `K q_s = −g M u` (`u` = 1 on every heave DOF, unit "m", 0 on pitch and roll: the bodies'
+/// reference points are their centres of mass; K is positive definite, checked before), and
+/// each tyre's static load `F_s = −k_t T_P q_s`, N (> 0 presses on the road). Quarter car:
+/// `F_s = (m_s + m_u) g`. A hyperstatic full car shares its weight as its stiffnesses say.
+fn static_tyre_laws(mech: &Mechanics) -> Result<Vec<nonlinear::TyreLaw>, MechanicsError> {
+    let n = mech.dofs.len();
+    let u = DVector::from_iterator(
+        n,
+        mech.dof_units
+            .iter()
+            .map(|d| if *d == "m" { 1.0 } else { 0.0 }),
+    );
+    let f = -mech.nonlinear.gravity * (&mech.m * u);
+    let qs =
+        mech.k.clone().lu().solve(&f).ok_or_else(|| {
+            MechanicsError::Singular("no static equilibrium under gravity".into())
+        })?;
+    Ok(mech
+        .tyres
+        .iter()
+        .map(|t| nonlinear::TyreLaw {
+            id: t.id.clone(),
+            point: t.point.clone(),
+            road: t.road,
+            k: t.k,
+            c: t.c,
+            static_load: -t.k * t.point.dot(&qs),
+        })
+        .collect())
+}
+
 /// Assembles the matrices of `model` at parameter values `params` (aligned with
 /// `model.parameters`).
 pub fn assemble(model: &Model, params: &[f64]) -> Result<Mechanics, MechanicsError> {
@@ -88,18 +120,40 @@ pub fn assemble(model: &Model, params: &[f64]) -> Result<Mechanics, MechanicsErr
     check_conditioning(&entries)?;
     let mut k = DMatrix::zeros(n, n);
     let mut c = DMatrix::zeros(n, n);
+    let mut laws = Nonlinear {
+        gravity: model.gravity,
+        ..Nonlinear::default()
+    };
     for s in &model.springs {
         let what = What("stiffness", "spring", &s.id);
         let kv = check_nonneg(ctx.val(&s.coef, what)?, what, &s.coef.text, false)?;
         let t = ctx.row(&s.from)? - ctx.row(&s.to)?;
         // K += k·t tᵀ (rank-one update in place)
         k.ger(kv, &t, &t, 1.0);
+        laws.springs.push(nonlinear::SpringLaw {
+            id: s.id.clone(),
+            t,
+            k: kv,
+            curve: None,
+        });
     }
     for d in &model.dampers {
         let what = What("damping", "damper", &d.id);
         let cv = check_nonneg(ctx.val(&d.coef, what)?, what, &d.coef.text, false)?;
-        let t = ctx.row(&d.from)? - ctx.row(&d.to)?;
+        let (t_from, t_to) = (ctx.row(&d.from)?, ctx.row(&d.to)?);
+        let t = &t_from - &t_to;
         c.ger(cv, &t, &t, 1.0);
+        laws.dampers.push(nonlinear::DamperLaw {
+            id: d.id.clone(),
+            t,
+            t_from,
+            t_to,
+            c: cv,
+            rebound: cv,
+            compression: cv,
+            curve: None,
+            range: None,
+        });
     }
     let mut kr = DMatrix::zeros(n, nr);
     let mut cr = DMatrix::zeros(n, nr);
@@ -177,7 +231,9 @@ pub fn assemble(model: &Model, params: &[f64]) -> Result<Mechanics, MechanicsErr
         actuator_max,
         params: params.to_vec(),
         tyres,
+        nonlinear: laws,
     };
+    mech.nonlinear.tyres = static_tyre_laws(&mech)?;
     for o in &model.outputs {
         let row =
             outputs::output_row(model, params, o).map_err(|source| MechanicsError::Output {

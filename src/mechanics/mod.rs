@@ -16,10 +16,12 @@ use std::fmt::Write;
 
 mod assemble;
 mod equations;
+pub mod nonlinear;
 
 pub use crate::model::{OutputRow, Quantity};
 pub use assemble::assemble;
 pub use equations::equations;
+pub use nonlinear::Nonlinear;
 
 /// The assembled second-order system at one set of parameter values.
 #[derive(Debug, Clone)]
@@ -46,6 +48,9 @@ pub struct Mechanics {
     pub params: Vec<f64>,
     /// The tyres, in file order (for tyre loads).
     pub tyres: Vec<TyreRow>,
+    /// The element laws nonlinear physics integrates (each element's linear law where the
+    /// file gives no other), the tyres' static loads and gravity.
+    pub nonlinear: Nonlinear,
 }
 
 /// One tyre: deflection `δ = T_P q − r_road` (positive = the tyre extends, i.e. unloads), tyre

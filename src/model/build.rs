@@ -191,6 +191,7 @@ impl Builder<'_> {
             self.err(0, "the model has no [[bodies]]");
         }
         let mut model = Model {
+            gravity: GRAVITY,
             id: raw.id.get_ref().clone(),
             title: raw.title.clone(),
             source: raw.source.clone(),

@@ -133,7 +133,13 @@ pub struct Model {
     pub outputs: Vec<OutputDef>,
     /// DOF names in matrix order.
     pub dofs: Vec<String>,
+    /// Gravitational acceleration, m/s² (the file's top-level `gravity`, default
+    /// [`GRAVITY`]): it sets the static loads (the tyres' static compression).
+    pub gravity: f64,
 }
+
+/// Standard gravity, m/s²: a model's `gravity` unless the file gives one.
+pub const GRAVITY: f64 = 9.81;
 
 /// All the problems found in a model file.
 #[derive(Debug, Clone)]

@@ -283,6 +283,7 @@ pub fn compare(
         dt: spec.dt,
         t_end: spec.t_end,
         controller: None,
+        physics: Default::default(),
     };
     let scenario = Scenario::new(
         Compute::Simulate,

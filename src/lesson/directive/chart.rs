@@ -220,6 +220,7 @@ pub(super) fn chart_spec(
             dt,
             t_end,
             controller: None,
+            physics: Default::default(),
         },
         methods,
         controllers,
