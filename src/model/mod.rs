@@ -4,7 +4,7 @@
 pub mod outputs;
 pub mod points;
 
-pub use outputs::{OutputError, OutputRow, Quantity};
+pub use outputs::{ElementForce, OutputError, OutputRow, Quantity};
 pub use points::PointTerm;
 
 use crate::diag::{did_you_mean, Diagnostic, Source};

@@ -39,6 +39,24 @@ pub struct OutputRow {
     /// Road velocity term; must vanish after elimination (checked in `lti`).
     pub rdot: DVector<f64>,
     pub u: DVector<f64>,
+    /// A constant added to the row (`contact(TYRE)` = `F_static − force(TYRE)` carries the
+    /// static load), in the output's unit; 0 for the other signals. Filled by the assembly,
+    /// which knows the static loads.
+    pub offset: f64,
+    /// The weight of each element force the row contains (`force(E)` terms, `contact(T)`'s
+    /// `−force(T)`), so that nonlinear physics can put each element's own law in place of its
+    /// linear force: `y_nl = y_lin + Σ w_e (F_e,nl − F_e,lin)`.
+    pub element_forces: Vec<(ElementForce, f64)>,
+}
+
+/// An element whose force an output names, by its index in its own list of the model (the
+/// same order as [`crate::mechanics::Nonlinear`]'s laws).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ElementForce {
+    Spring(usize),
+    Damper(usize),
+    Tyre(usize),
+    Stop(usize),
 }
 
 /// Why an output expression is not a linear signal of the model.
@@ -115,6 +133,8 @@ pub fn output_row(model: &Model, params: &[f64], o: &OutputDef) -> Result<Output
         r: lin.r,
         rdot: lin.rdot,
         u: lin.u,
+        offset: 0.0,
+        element_forces: Vec::new(),
     })
 }
 
