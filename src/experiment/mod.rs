@@ -19,6 +19,7 @@ mod rerun;
 mod warning;
 
 pub use error::{ExperimentError, InputError, NumericsError, UnstableCause};
+pub use nonlinear::{NONLINEAR_ATOL, NONLINEAR_RTOL, NONLINEAR_RUN_IN_S};
 pub use rerun::slider_rerun;
 pub use warning::Warning;
 

@@ -1,18 +1,681 @@
 //! Nonlinear physics: the element laws of [`crate::mechanics::nonlinear`] integrated with
 //! every switching point located (tyre contact, stops, damper kinks, semi-active switches),
 //! in the linear model's coordinates and from its initial state.
+//!
+//! The state is the linear model's, `x = [q; x₂]` with `x₂ = q' − G r`, `G = M⁻¹C_r`
+//! ([`StateSpace::from_mechanics`]), so that the two physics start from the same state and
+//! their samples compare one to one. Then `q' = x₂ + G r` and
+//!
+//! `M q'' = − Σ T_sᵀ f_s(δ_s) − Σ T_dᵀ f_d(δ̇_d) + Σ T_Pᵀ (N − F_static) + Σ T_bᵀ f_b`,
+//! `x₂' = q'' − G ṙ`,
+//!
+//! with `δ = T q`, `δ̇ = T q'`, the tyre's total compression `δ_c = δ_static + r − T_P q`,
+//! `δ̇_c = ṙ − T_P q'` and `N = max(0, k δ_c + c δ̇_c)` while `δ_c > 0`, else 0. With every
+//! law linear and every tyre on the road this is the linear model term by term. The road
+//! velocity `ṙ` is needed only when a tyre is damped (`C_r ≠ 0`): while the tyre is in contact
+//! its `c ṙ` cancels against `G ṙ`, airborne it does not. It is taken from the road profile by
+//! a central difference over ±[`ROAD_RATE_STEP`] (one-sided, second order, next to a road
+//! breakpoint), which is exact to ~1e-9 m/s on the lab's roads.
+//!
+//! Switching functions (located by [`crate::solve::EventSolver`]): each tyre's `δ_c`, and for
+//! a damped tyre `k δ_c + c δ̇_c`; each stop's penetrations (and `k p + c ṗ` when damped);
+//! each damper's `δ̇` when asymmetric, `δ̇ − v_k` at each knot of its curve; each spring
+//! curve's `δ − δ_k`; a semi-active law's four ([`crate::control::SemiActiveLaw::switches`]).
+//! Only the tyres' and the stops' crossings are reported (`lift_off`, `touch_down`,
+//! `stop_contact`, `stop_release`).
+//!
+//! Outputs: `y = row.q·q + row.v·q' + row.a·q'' + row.r·r + row.ṙ·ṙ + row.offset
+//! + Σ w_e (F_e,nl − F_e,lin)` (the raw [`crate::model::OutputRow`]s; forces tension
+//! positive: a tyre's `force` is `F_static − N`, a stop's `−f_b`).
 
 use super::*;
+use crate::control::{Controller, SemiActiveLaw};
+use crate::mechanics::nonlinear::Nonlinear;
+use crate::model::{ElementForce, OutputRow};
+use crate::solve::{EventSolver, SwitchedRun};
+use std::cell::RefCell;
+
+/// rk45's relative tolerance in nonlinear physics (the linear path's default is 1e-6): tight
+/// enough that the solution agrees with SciPy's DOP853/Radau references to 1e-6 m and with
+/// the exact linear solution to 1e-8 m.
+pub const NONLINEAR_RTOL: f64 = 1e-9;
+/// rk45's absolute tolerance in nonlinear physics (m, rad, m/s).
+pub const NONLINEAR_ATOL: f64 = 1e-11;
+
+/// The run-in a metric of a nonlinear run on a random road skips, s: the run starts from the
+/// linear model's stationary state, and where the nonlinear mean differs (an asymmetric
+/// damper's jacking) the first second is a transient.
+pub const NONLINEAR_RUN_IN_S: f64 = 1.0;
+
+/// The half-width of the road's central difference for `ṙ`, s.
+pub const ROAD_RATE_STEP: f64 = 1e-6;
+
+/// What a switching function watches (index into the law lists).
+#[derive(Debug, Clone, Copy)]
+enum Watch {
+    /// `δ_c` of tyre i: its crossings are lift-off and touch-down.
+    Contact(usize),
+    /// `k δ_c + c δ̇_c` of a damped tyre.
+    ContactForce(usize),
+    /// Penetration in compression of stop i: stop contact and release.
+    StopCompression(usize),
+    StopRebound(usize),
+    /// `k p + c ṗ` of a damped stop, compression (`true`) or rebound.
+    StopForce(usize, bool),
+    /// `δ̇` of an asymmetric damper.
+    DamperRate(usize),
+    /// `δ̇ − v` at a knot of a damper curve.
+    DamperKnot(usize, f64),
+    /// `δ − d` at a knot of a spring curve.
+    SpringKnot(usize, f64),
+    /// The semi-active law's j-th function.
+    SemiActive(usize),
+}
+
+/// A semi-active damper: its index, law and range.
+#[derive(Debug, Clone, Copy)]
+struct Semi {
+    damper: usize,
+    law: SemiActiveLaw,
+    c_min: f64,
+    c_max: f64,
+}
+
+/// Scratch of one right-hand side evaluation (no allocation per call).
+struct Scratch {
+    /// Inputs `w = [r; u]`.
+    w: DVector<f64>,
+    /// Road rates `ṙ`.
+    rd: Vec<f64>,
+    wp: DVector<f64>,
+    wm: DVector<f64>,
+    qd: DVector<f64>,
+    f: DVector<f64>,
+    qdd: DVector<f64>,
+}
+
+/// The nonlinear plant as the event solver sees it.
+struct Plant<'a> {
+    n: usize,
+    nr: usize,
+    laws: &'a Nonlinear,
+    minv: DMatrix<f64>,
+    /// `G = M⁻¹C_r` when some tyre is damped.
+    g_cr: Option<DMatrix<f64>>,
+    semi: Option<Semi>,
+    watches: Vec<Watch>,
+    input: &'a dyn Fn(f64, &mut DVector<f64>),
+    /// The times the solver splits at (rk45: every road breakpoint; rk4, euler: the jumps).
+    jumps: Vec<f64>,
+    /// The road's breakpoints, sorted (the road rate is one-sided next to them).
+    breaks: Vec<f64>,
+    scratch: RefCell<Scratch>,
+}
+
+/// One evaluation's element quantities, for the outputs and the power.
+#[derive(Debug, Clone, Copy, Default)]
+struct Eval {
+    /// The semi-active damper's force and deflection rate.
+    semi_fv: (f64, f64),
+}
+
+impl Plant<'_> {
+    /// `r`, `ṙ` (when needed), `q'` and `q''` at `(t, x)` into the scratch.
+    fn eval(&self, t: f64, x: &DVector<f64>, s: &mut Scratch) -> Eval {
+        let n = self.n;
+        (self.input)(t, &mut s.w);
+        if let Some(g) = &self.g_cr {
+            self.road_rate(t, s);
+            // q' = x₂ + G r
+            for i in 0..n {
+                let mut v = x[n + i];
+                for j in 0..self.nr {
+                    v += g[(i, j)] * s.w[j];
+                }
+                s.qd[i] = v;
+            }
+        } else {
+            for i in 0..n {
+                s.qd[i] = x[n + i];
+            }
+        }
+        let q = x.rows(0, n);
+        s.f.fill(0.0);
+        for sp in &self.laws.springs {
+            let d = sp.t.dot(&q);
+            let f = sp.force(d);
+            s.f.axpy(-f, &sp.t, 1.0);
+        }
+        let mut ev = Eval::default();
+        for (i, dl) in self.laws.dampers.iter().enumerate() {
+            let v = dl.t.dot(&s.qd);
+            let f = self.damper_force(i, v, &s.qd);
+            if self.semi.is_some_and(|sa| sa.damper == i) {
+                ev.semi_fv = (f, v);
+            }
+            s.f.axpy(-f, &dl.t, 1.0);
+        }
+        for ty in &self.laws.tyres {
+            let (dc, dcd) = self.tyre_state(ty, &q, s);
+            let nf = ty.contact(dc, dcd);
+            s.f.axpy(nf - ty.static_load, &ty.point, 1.0);
+        }
+        for st in &self.laws.stops {
+            let d = st.t.dot(&q);
+            let v = st.t.dot(&s.qd);
+            let fb = st.force(d, v);
+            if fb != 0.0 {
+                s.f.axpy(fb, &st.t, 1.0);
+            }
+        }
+        s.qdd.gemv(1.0, &self.minv, &s.f, 0.0);
+        ev
+    }
+
+    /// `δ_c`, `δ̇_c` of a tyre (`ṙ` only when some tyre is damped).
+    fn tyre_state(
+        &self,
+        ty: &crate::mechanics::nonlinear::TyreLaw,
+        q: &nalgebra::DVectorView<f64>,
+        s: &Scratch,
+    ) -> (f64, f64) {
+        let dc = ty.static_compression() + s.w[ty.road] - ty.point.dot(q);
+        let dcd = if self.g_cr.is_some() {
+            s.rd[ty.road] - ty.point.dot(&s.qd)
+        } else {
+            -ty.point.dot(&s.qd)
+        };
+        (dc, dcd)
+    }
+
+    /// The force of damper `i` at deflection rate `v` (`qd` for a semi-active law's ends).
+    fn damper_force(&self, i: usize, v: f64, qd: &DVector<f64>) -> f64 {
+        let dl = &self.laws.dampers[i];
+        match self.semi {
+            Some(sa) if sa.damper == i => {
+                let (vb, vw) = (dl.t_from.dot(qd), dl.t_to.dot(qd));
+                sa.law.coefficient(vb, vw, sa.c_min, sa.c_max) * v
+            }
+            _ => dl.force(v),
+        }
+    }
+
+    /// `ṙ` at `t` into `s.rd`: the central difference over ±ε, or the one-sided second-order
+    /// difference on the side of `t` next to a breakpoint within ε.
+    fn road_rate(&self, t: f64, s: &mut Scratch) {
+        let e = ROAD_RATE_STEP;
+        let near = self.breaks.iter().find(|&&b| (b - t).abs() < 2.0 * e).copied();
+        match near {
+            Some(b) if t < b => {
+                // backward: (3 r(t) − 4 r(t − ε) + r(t − 2ε)) / 2ε
+                (self.input)(t - e, &mut s.wp);
+                (self.input)(t - 2.0 * e, &mut s.wm);
+                for j in 0..self.nr {
+                    s.rd[j] = (3.0 * s.w[j] - 4.0 * s.wp[j] + s.wm[j]) / (2.0 * e);
+                }
+            }
+            Some(_) => {
+                (self.input)(t + e, &mut s.wp);
+                (self.input)(t + 2.0 * e, &mut s.wm);
+                for j in 0..self.nr {
+                    s.rd[j] = (-3.0 * s.w[j] + 4.0 * s.wp[j] - s.wm[j]) / (2.0 * e);
+                }
+            }
+            None => {
+                (self.input)(t + e, &mut s.wp);
+                (self.input)(t - e, &mut s.wm);
+                for j in 0..self.nr {
+                    s.rd[j] = (s.wp[j] - s.wm[j]) / (2.0 * e);
+                }
+            }
+        }
+    }
+}
+
+impl solve::Dynamics for Plant<'_> {
+    fn dim(&self) -> usize {
+        2 * self.n
+    }
+    fn n_inputs(&self) -> usize {
+        self.scratch.borrow().w.len()
+    }
+    fn inputs(&self, t: f64, w: &mut DVector<f64>) {
+        (self.input)(t, w)
+    }
+    fn deriv(&self, t: f64, x: &DVector<f64>, dx: &mut DVector<f64>) {
+        let mut s = self.scratch.borrow_mut();
+        let s = &mut *s;
+        self.eval(t, x, s);
+        let n = self.n;
+        for i in 0..n {
+            dx[i] = s.qd[i];
+            let mut a = s.qdd[i];
+            if let Some(g) = &self.g_cr {
+                for j in 0..self.nr {
+                    a -= g[(i, j)] * s.rd[j];
+                }
+            }
+            dx[n + i] = a;
+        }
+    }
+    fn input_jumps(&self) -> Vec<f64> {
+        self.jumps.clone()
+    }
+}
+
+impl solve::Switched for Plant<'_> {
+    fn n_switches(&self) -> usize {
+        self.watches.len()
+    }
+    fn switches(&self, t: f64, x: &DVector<f64>, g: &mut [f64]) {
+        let mut s = self.scratch.borrow_mut();
+        let s = &mut *s;
+        let n = self.n;
+        (self.input)(t, &mut s.w);
+        if let Some(gm) = &self.g_cr {
+            self.road_rate(t, s);
+            for i in 0..n {
+                let mut v = x[n + i];
+                for j in 0..self.nr {
+                    v += gm[(i, j)] * s.w[j];
+                }
+                s.qd[i] = v;
+            }
+        } else {
+            for i in 0..n {
+                s.qd[i] = x[n + i];
+            }
+        }
+        let q = x.rows(0, n);
+        let laws = self.laws;
+        for (gi, w) in g.iter_mut().zip(&self.watches) {
+            *gi = match *w {
+                Watch::Contact(i) => self.tyre_state(&laws.tyres[i], &q, s).0,
+                Watch::ContactForce(i) => {
+                    let ty = &laws.tyres[i];
+                    let (dc, dcd) = self.tyre_state(ty, &q, s);
+                    ty.k * dc + ty.c * dcd
+                }
+                Watch::StopCompression(i) => {
+                    let st = &laws.stops[i];
+                    -st.t.dot(&q) - st.compression_gap
+                }
+                Watch::StopRebound(i) => {
+                    let st = &laws.stops[i];
+                    st.t.dot(&q) - st.rebound_gap.unwrap_or(f64::INFINITY)
+                }
+                Watch::StopForce(i, compression) => {
+                    let st = &laws.stops[i];
+                    let (d, v) = (st.t.dot(&q), st.t.dot(&s.qd));
+                    if compression {
+                        st.k * (-d - st.compression_gap) - st.c * v
+                    } else {
+                        st.k * (d - st.rebound_gap.unwrap_or(f64::INFINITY)) + st.c * v
+                    }
+                }
+                Watch::DamperRate(i) => laws.dampers[i].t.dot(&s.qd),
+                Watch::DamperKnot(i, v) => laws.dampers[i].t.dot(&s.qd) - v,
+                Watch::SpringKnot(i, d) => laws.springs[i].t.dot(&q) - d,
+                Watch::SemiActive(j) => match self.semi {
+                    Some(sa) => {
+                        let dl = &laws.dampers[sa.damper];
+                        let (vb, vw) = (dl.t_from.dot(&s.qd), dl.t_to.dot(&s.qd));
+                        sa.law.switches(vb, vw, sa.c_min, sa.c_max)[j]
+                    }
+                    None => 1.0,
+                },
+            };
+        }
+    }
+}
+
+/// The switching functions of `laws` (and of a semi-active law), in a fixed order.
+fn watches(laws: &Nonlinear, semi: Option<Semi>) -> Vec<Watch> {
+    let mut w = Vec::new();
+    for (i, t) in laws.tyres.iter().enumerate() {
+        w.push(Watch::Contact(i));
+        if t.c != 0.0 {
+            w.push(Watch::ContactForce(i));
+        }
+    }
+    for (i, st) in laws.stops.iter().enumerate() {
+        w.push(Watch::StopCompression(i));
+        if st.c != 0.0 {
+            w.push(Watch::StopForce(i, true));
+        }
+        if st.rebound_gap.is_some() {
+            w.push(Watch::StopRebound(i));
+            if st.c != 0.0 {
+                w.push(Watch::StopForce(i, false));
+            }
+        }
+    }
+    for (i, d) in laws.dampers.iter().enumerate() {
+        if semi.is_some_and(|s| s.damper == i) {
+            continue;
+        }
+        match &d.curve {
+            Some(c) => w.extend(c.knots().map(|v| Watch::DamperKnot(i, v))),
+            None if d.rebound != d.compression => w.push(Watch::DamperRate(i)),
+            None => {}
+        }
+    }
+    for (i, s) in laws.springs.iter().enumerate() {
+        if let Some(c) = &s.curve {
+            w.extend(c.knots().map(|d| Watch::SpringKnot(i, d)));
+        }
+    }
+    if semi.is_some() {
+        w.extend((0..4).map(Watch::SemiActive));
+    }
+    w
+}
 
 impl Experiment {
+    /// A nonlinear time response of `mech`, the mechanics of this experiment's model with its
+    /// laws possibly edited (a spring curve, a stop, an asymmetric damper): what the tests and
+    /// a model built in code use before the model format gives those laws. `s.physics` is
+    /// not read (this is nonlinear physics).
+    pub fn simulate_nonlinear_mechanics(
+        &mut self,
+        mech: &Mechanics,
+        s: &Simulation,
+        cancel: &Token,
+    ) -> Result<Series, ExperimentError> {
+        let ss = StateSpace::from_mechanics(mech)?;
+        if !ss.is_finite() {
+            return Err(NumericsError::NotFinite.into());
+        }
+        self.simulate_nonlinear(mech, &ss, s, cancel)
+    }
+
     /// A time response in nonlinear physics (see the module docs).
     pub(super) fn simulate_nonlinear(
         &mut self,
-        _mech: &Mechanics,
-        _ss: &StateSpace,
-        _s: &Simulation,
-        _cancel: &Token,
+        mech: &Mechanics,
+        ss: &StateSpace,
+        s: &Simulation,
+        cancel: &Token,
     ) -> Result<Series, ExperimentError> {
-        Err(InputError::Physics("nonlinear physics is not available yet".into()).into())
+        if s.method == Method::Exact {
+            return Err(InputError::Physics(
+                "exact solves the linear model only; nonlinear physics uses rk45, rk4 or euler"
+                    .into(),
+            )
+            .into());
+        }
+        let semi = semi_active(mech, s)?;
+        let plan = self.plan(ss, mech, s, cancel)?;
+        let cache = self
+            .road_cache
+            .as_ref()
+            .ok_or(NumericsError::Internal("the road cache is filled by plan"))?;
+        let reader = cache.road.reader();
+        let input = |t: f64, w: &mut DVector<f64>| reader.fill(t, w);
+        let set = cache.road.set();
+        let road = RoadInputs {
+            input: &input,
+            until: &|t| t,
+            sines: set.sinusoids(),
+            jumps: set.jumps(),
+            breaks: set.breakpoints(),
+        };
+        let plant = plant(mech, semi, &input, road.stops(s.method), road.breaks.clone())?;
+        // a random road: the linear model's stationary state (as the linear path)
+        let modal = modal_form(!road.sines.is_empty(), &ss.a, cancel)?;
+        let x0 = &plan.x0 + stationary_state_with(&ss.a, &ss.b, modal.as_ref(), &road.sines, cancel)?;
+        let solver = EventSolver {
+            method: s.method,
+            rtol: NONLINEAR_RTOL,
+            atol: NONLINEAR_ATOL,
+        };
+        let out = solver.integrate(SwitchedRun {
+            sys: &plant,
+            x0: &x0,
+            dt: s.dt,
+            t_end: s.t_end,
+            cancel,
+        })?;
+        // the outputs asked for, from the raw rows, with the nonlinear forces and q''
+        let rows: Vec<&OutputRow> = plan
+            .sel
+            .outputs
+            .iter()
+            .filter_map(|name| mech.outputs.iter().find(|o| &o.name == name))
+            .collect();
+        if rows.len() != plan.sel.outputs.len() {
+            return Err(NumericsError::Internal("every selected output has a row").into());
+        }
+        let traj = &out.traj;
+        let samples = traj.t.len();
+        let mut y: Vec<Vec<f64>> = vec![Vec::with_capacity(samples); rows.len()];
+        let mut power = 0.0;
+        let mut x = DVector::zeros(2 * plant.n);
+        {
+            let mut sc = plant.scratch.borrow_mut();
+            let sc = &mut *sc;
+            for (k, &t) in traj.t.iter().enumerate() {
+                if k.is_multiple_of(crate::solve::CANCEL_INTERVAL * 16) {
+                    cancel.check()?;
+                }
+                x.copy_from(&traj.x.column(k));
+                let ev = plant.eval(t, &x, sc);
+                power += (ev.semi_fv.0 * ev.semi_fv.1).abs();
+                for (row, yr) in rows.iter().zip(y.iter_mut()) {
+                    yr.push(output_value(&plant, row, &x, sc));
+                }
+            }
+        }
+        let solution = Solution {
+            solved: Solved::Outputs(solve::Outputs {
+                t: traj.t.clone(),
+                y,
+                diverged_at: traj.diverged_at,
+                modal: false,
+            }),
+            forces: Vec::new(),
+            a_eff: ss.a.clone(),
+            method_used: s.method,
+            warnings: Vec::new(),
+        };
+        let mut series = report(&plan, solution, &road, s, &self.model.id);
+        series.physics = Physics::Nonlinear;
+        series.nonlinear_events = events(&plant, &out.crossings);
+        if let Some(sa) = semi {
+            let mean = if samples > 0 {
+                power / samples as f64
+            } else {
+                0.0
+            };
+            series
+                .power
+                .push((mech.nonlinear.dampers[sa.damper].id.clone(), mean));
+        }
+        Ok(series)
     }
+}
+
+/// The semi-active law of the simulation's controller, checked against the model's dampers;
+/// PID and LQR are refused (they run in linear physics).
+fn semi_active(mech: &Mechanics, s: &Simulation) -> Result<Option<Semi>, ExperimentError> {
+    let Some(spec) = &s.controller else {
+        return Ok(None);
+    };
+    match &spec.controller {
+        Controller::SemiActive(sa) => {
+            let dampers = &mech.nonlinear.dampers;
+            let Some(i) = dampers.iter().position(|d| d.id == sa.damper) else {
+                let ids: Vec<String> = dampers.iter().map(|d| d.id.clone()).collect();
+                return Err(unknown_name("damper", &sa.damper, &ids, &mech.model_id).into());
+            };
+            let Some((c_min, c_max)) = dampers[i].range else {
+                return Err(InputError::Physics(format!(
+                    "controller '{}': damper '{}' of model '{}' has no c_min/c_max: a \
+                     semi-active law needs the damper's range (c_min = ..., c_max = ... in \
+                     its [[dampers]] table)",
+                    spec.text, sa.damper, mech.model_id
+                ))
+                .into());
+            };
+            let gain = match sa.law {
+                SemiActiveLaw::Skyhook { c_sky } => c_sky,
+                SemiActiveLaw::Groundhook { c_gnd } => c_gnd,
+            };
+            if !(gain.is_finite() && c_min.is_finite() && c_max.is_finite() && c_min <= c_max)
+            {
+                return Err(InputError::Physics(format!(
+                    "controller '{}': the gain and the range c_min..c_max must be finite with \
+                     c_min <= c_max",
+                    spec.text
+                ))
+                .into());
+            }
+            Ok(Some(Semi {
+                damper: i,
+                law: sa.law,
+                c_min,
+                c_max,
+            }))
+        }
+        Controller::Pid(_) | Controller::Lqr(_) => Err(InputError::Physics(format!(
+            "controller '{}': PID and LQR run in linear physics only; in nonlinear physics use \
+             a semi-active law (skyhook:damper=ID,c_sky=C or groundhook:damper=ID,c_gnd=C)",
+            spec.text
+        ))
+        .into()),
+    }
+}
+
+/// The plant of `mech`'s laws under `semi`, reading the road from `input`.
+fn plant<'a>(
+    mech: &'a Mechanics,
+    semi: Option<Semi>,
+    input: &'a dyn Fn(f64, &mut DVector<f64>),
+    jumps: Vec<f64>,
+    mut breaks: Vec<f64>,
+) -> Result<Plant<'a>, ExperimentError> {
+    let n = mech.dofs.len();
+    let nr = mech.roads.len();
+    let nw = nr + mech.actuators.len();
+    let laws = &mech.nonlinear;
+    let finite = |v: &DVector<f64>| v.iter().all(|x| x.is_finite());
+    let ok = laws.springs.iter().all(|s| finite(&s.t) && s.k.is_finite())
+        && laws
+            .dampers
+            .iter()
+            .all(|d| finite(&d.t) && d.rebound.is_finite() && d.compression.is_finite())
+        && laws
+            .tyres
+            .iter()
+            .all(|t| finite(&t.point) && t.k > 0.0 && t.k.is_finite() && t.static_load.is_finite())
+        && laws.stops.iter().all(|s| finite(&s.t) && s.k.is_finite() && s.c.is_finite());
+    if !ok {
+        return Err(NumericsError::NotFinite.into());
+    }
+    let minv = mech
+        .m
+        .clone()
+        .cholesky()
+        .ok_or(crate::lti::LtiError::MassNotPositive)?
+        .inverse();
+    let damped = laws.tyres.iter().any(|t| t.c != 0.0);
+    let g_cr = damped.then(|| &minv * &mech.cr);
+    breaks.retain(|b| b.is_finite());
+    breaks.sort_by(f64::total_cmp);
+    breaks.dedup();
+    Ok(Plant {
+        n,
+        nr,
+        laws,
+        minv,
+        g_cr,
+        semi,
+        watches: watches(laws, semi),
+        input,
+        jumps,
+        breaks,
+        scratch: RefCell::new(Scratch {
+            w: DVector::zeros(nw),
+            rd: vec![0.0; nr],
+            wp: DVector::zeros(nw),
+            wm: DVector::zeros(nw),
+            qd: DVector::zeros(n),
+            f: DVector::zeros(n),
+            qdd: DVector::zeros(n),
+        }),
+    })
+}
+
+/// One output's value at a sample evaluated into `s` (see the module docs).
+fn output_value(plant: &Plant, row: &OutputRow, x: &DVector<f64>, s: &Scratch) -> f64 {
+    let n = plant.n;
+    let q = x.rows(0, n);
+    let mut y = row.offset + row.q.dot(&q) + row.v.dot(&s.qd) + row.a.dot(&s.qdd);
+    for j in 0..plant.nr {
+        y += row.r[j] * s.w[j];
+        if plant.g_cr.is_some() {
+            y += row.rdot[j] * s.rd[j];
+        }
+    }
+    for (j, uj) in row.u.iter().enumerate() {
+        y += uj * s.w[plant.nr + j];
+    }
+    let laws = plant.laws;
+    for &(e, wgt) in &row.element_forces {
+        let diff = match e {
+            ElementForce::Spring(i) => laws.springs.get(i).map(|sp| {
+                let d = sp.t.dot(&q);
+                sp.force(d) - sp.k * d
+            }),
+            ElementForce::Damper(i) => laws.dampers.get(i).map(|dl| {
+                let v = dl.t.dot(&s.qd);
+                plant.damper_force(i, v, &s.qd) - dl.c * v
+            }),
+            ElementForce::Tyre(i) => laws.tyres.get(i).map(|ty| {
+                // force(T) = F_static − N (nonlinear), F_static − (k δ_c + c δ̇_c) (linear)
+                let (dc, dcd) = plant.tyre_state(ty, &q, s);
+                (ty.k * dc + ty.c * dcd) - ty.contact(dc, dcd)
+            }),
+            ElementForce::Stop(i) => laws.stops.get(i).map(|st| {
+                let (d, v) = (st.t.dot(&q), st.t.dot(&s.qd));
+                -st.force(d, v)
+            }),
+        };
+        y += wgt * diff.unwrap_or(0.0);
+    }
+    y
+}
+
+/// The reported events: the tyres' and the stops' crossings.
+fn events(plant: &Plant, crossings: &[solve::Crossing]) -> Vec<NonlinearEvent> {
+    let laws = plant.laws;
+    crossings
+        .iter()
+        .filter_map(|c| {
+            let (element, kind) = match plant.watches.get(c.index)? {
+                Watch::Contact(i) => (
+                    &laws.tyres[*i].id,
+                    if c.rising {
+                        EventKind::TouchDown
+                    } else {
+                        EventKind::LiftOff
+                    },
+                ),
+                Watch::StopCompression(i) | Watch::StopRebound(i) => (
+                    &laws.stops[*i].id,
+                    if c.rising {
+                        EventKind::StopContact
+                    } else {
+                        EventKind::StopRelease
+                    },
+                ),
+                _ => return None,
+            };
+            Some(NonlinearEvent {
+                t: c.t,
+                element: element.clone(),
+                kind,
+            })
+        })
+        .collect()
 }

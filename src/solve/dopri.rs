@@ -40,8 +40,8 @@ impl Default for DormandPrince {
     }
 }
 
-const DP_C: [f64; 7] = [0.0, 1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0, 1.0, 1.0];
-const DP_A: [[f64; 6]; 7] = [
+pub(super) const DP_C: [f64; 7] = [0.0, 1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0, 1.0, 1.0];
+pub(super) const DP_A: [[f64; 6]; 7] = [
     [0.0; 6],
     [1.0 / 5.0, 0.0, 0.0, 0.0, 0.0, 0.0],
     [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0],
@@ -72,7 +72,7 @@ const DP_A: [[f64; 6]; 7] = [
     ],
 ];
 /// Fifth-order weights (equal to the last row of A: FSAL) minus fourth-order weights.
-const DP_E: [f64; 7] = [
+pub(super) const DP_E: [f64; 7] = [
     71.0 / 57600.0,
     0.0,
     -71.0 / 16695.0,
@@ -84,7 +84,7 @@ const DP_E: [f64; 7] = [
 
 /// The dense-output matrix: row j gives the weight of `k_j` as a polynomial in θ,
 /// `Σ_m P_jm θ^m` (m = 1..4). Each row sums to the fifth-order weight `b_j`.
-const DP_P: [[f64; 4]; 7] = [
+pub(super) const DP_P: [[f64; 4]; 7] = [
     [
         1.0,
         -8048581381.0 / 2820520608.0,
@@ -253,7 +253,7 @@ impl Solver for DormandPrince {
 }
 
 /// `xs = x + h Σ_j k_j Σ_m P_jm θ^m`, the dense output of [`DormandPrince`] at `t + θh`.
-fn dense(xs: &mut DVector<f64>, x: &DVector<f64>, k: &[DVector<f64>; 7], h: f64, theta: f64) {
+pub(super) fn dense(xs: &mut DVector<f64>, x: &DVector<f64>, k: &[DVector<f64>; 7], h: f64, theta: f64) {
     xs.copy_from(x);
     for (kj, p) in k.iter().zip(&DP_P) {
         let b = theta * (p[0] + theta * (p[1] + theta * (p[2] + theta * p[3])));

@@ -21,11 +21,15 @@ use crate::cancel::{Cancelled, Token};
 use nalgebra::{DMatrix, DVector};
 
 mod dopri;
+mod events;
 mod exact;
 mod fixed;
 mod modal;
 
 pub use dopri::DormandPrince;
+pub use events::{
+    Crossing, EventSolver, Switched, SwitchedRun, SwitchedTrajectory, EVENT_TOL, MAX_CROSSINGS,
+};
 pub use exact::{exact_with, foh, zoh, Exact, Foh};
 pub use fixed::{stability_limit, Euler, Rk4};
 pub use modal::{exact_outputs, Outputs};
@@ -209,6 +213,13 @@ pub enum SolveError {
         .h
     )]
     StepBudget { t: f64, h: f64 },
+    /// A switched solve ([`EventSolver`]) located more than [`MAX_CROSSINGS`] crossings by
+    /// `t` s: the solution chatters on a switch.
+    #[error(
+        "the nonlinear solve located {count} switching events by t = {t:.4} s (the limit): the \
+         solution chatters on a contact or a damper switch; use a smaller dt or a smoother input"
+    )]
+    TooManyEvents { t: f64, count: usize },
     /// The solve's [`Token`] was cancelled (not a failure: the caller drops the run).
     #[error(transparent)]
     Cancelled(#[from] Cancelled),
