@@ -30,7 +30,7 @@
 
 use super::*;
 use crate::control::{Controller, SemiActiveLaw};
-use crate::mechanics::nonlinear::Nonlinear;
+use crate::mechanics::nonlinear::{Curve, Nonlinear};
 use crate::model::{ElementForce, OutputRow};
 use crate::solve::{EventSolver, SwitchedRun};
 use std::cell::RefCell;
@@ -72,6 +72,41 @@ enum Watch {
     SemiActive(usize),
 }
 
+/// The watch indices each law's branch is read from.
+#[derive(Debug, Clone, Default)]
+struct Branches {
+    /// Per tyre: its contact watch and, damped, its force watch.
+    tyres: Vec<(usize, Option<usize>)>,
+    /// Per stop: (compression, its force watch), then (rebound, its force watch).
+    stops: Vec<(usize, Option<usize>, Option<(usize, Option<usize>)>)>,
+    /// Per damper: its rate watch, or its knots' first watch and count.
+    dampers: Vec<DamperBranch>,
+    /// Per spring: its knots' first watch and count.
+    springs: Vec<Option<(usize, usize)>>,
+    /// The semi-active law's first watch (four).
+    semi: usize,
+}
+
+#[derive(Debug, Clone, Copy)]
+enum DamperBranch {
+    Linear,
+    Rate(usize),
+    Knots(usize, usize),
+    Semi,
+}
+
+/// The value on segment `seg` of a piecewise-linear curve (`seg` = how many interior knots
+/// lie below `x`), extended by the segment's line.
+fn curve_on(c: &Curve, seg: usize, x: f64) -> f64 {
+    let p = &c.points;
+    if p.len() < 2 {
+        return 0.0;
+    }
+    let j = seg.min(p.len() - 2);
+    let ((x0, y0), (x1, y1)) = (p[j], p[j + 1]);
+    y0 + (y1 - y0) * (x - x0) / (x1 - x0)
+}
+
 /// A semi-active damper: its index, law and range.
 #[derive(Debug, Clone, Copy)]
 struct Semi {
@@ -104,6 +139,11 @@ struct Plant<'a> {
     g_cr: Option<DMatrix<f64>>,
     semi: Option<Semi>,
     watches: Vec<Watch>,
+    /// Which watches each law's branch reads ([`Branches`]).
+    branches: Branches,
+    /// The side (`g > 0`) of each watch: the branch every law evaluates
+    /// ([`solve::Switched::set_sides`]).
+    sides: RefCell<Vec<bool>>,
     input: &'a dyn Fn(f64, &mut DVector<f64>),
     /// The times the solver splits at (rk45: every road breakpoint; rk4, euler: the jumps).
     jumps: Vec<f64>,
@@ -120,13 +160,50 @@ struct Eval {
 }
 
 impl Plant<'_> {
-    /// `r`, `ṙ` (when needed), `q'` and `q''` at `(t, x)` into the scratch.
+    /// `r`, `ṙ` (when needed), `q'` and `q''` at `(t, x)` into the scratch, every law on the
+    /// branch [`Plant::sides`] holds.
     fn eval(&self, t: f64, x: &DVector<f64>, s: &mut Scratch) -> Eval {
+        let n = self.n;
+        self.velocities(t, x, s);
+        let sides = self.sides.borrow();
+        let q = x.rows(0, n);
+        s.f.fill(0.0);
+        for (i, sp) in self.laws.springs.iter().enumerate() {
+            let d = sp.t.dot(&q);
+            let f = self.spring_force(i, d, &sides);
+            s.f.axpy(-f, &sp.t, 1.0);
+        }
+        let mut ev = Eval::default();
+        for (i, dl) in self.laws.dampers.iter().enumerate() {
+            let v = dl.t.dot(&s.qd);
+            let f = self.damper_force(i, v, &s.qd, &sides);
+            if self.semi.is_some_and(|sa| sa.damper == i) {
+                ev.semi_fv = (f, v);
+            }
+            s.f.axpy(-f, &dl.t, 1.0);
+        }
+        for (i, ty) in self.laws.tyres.iter().enumerate() {
+            let (dc, dcd) = self.tyre_state(ty, &q, s);
+            let nf = self.contact(i, dc, dcd, &sides);
+            s.f.axpy(nf - ty.static_load, &ty.point, 1.0);
+        }
+        for (i, st) in self.laws.stops.iter().enumerate() {
+            let (d, v) = (st.t.dot(&q), st.t.dot(&s.qd));
+            let fb = self.stop_force(i, d, v, &sides);
+            if fb != 0.0 {
+                s.f.axpy(fb, &st.t, 1.0);
+            }
+        }
+        s.qdd.gemv(1.0, &self.minv, &s.f, 0.0);
+        ev
+    }
+
+    /// `r` (and `ṙ` when some tyre is damped) and `q' = x₂ + G r` into the scratch.
+    fn velocities(&self, t: f64, x: &DVector<f64>, s: &mut Scratch) {
         let n = self.n;
         (self.input)(t, &mut s.w);
         if let Some(g) = &self.g_cr {
             self.road_rate(t, s);
-            // q' = x₂ + G r
             for i in 0..n {
                 let mut v = x[n + i];
                 for j in 0..self.nr {
@@ -139,37 +216,46 @@ impl Plant<'_> {
                 s.qd[i] = x[n + i];
             }
         }
-        let q = x.rows(0, n);
-        s.f.fill(0.0);
-        for sp in &self.laws.springs {
-            let d = sp.t.dot(&q);
-            let f = sp.force(d);
-            s.f.axpy(-f, &sp.t, 1.0);
+    }
+
+    /// Spring `i`'s force at deflection `d` on its branch, N.
+    fn spring_force(&self, i: usize, d: f64, sides: &[bool]) -> f64 {
+        let sp = &self.laws.springs[i];
+        match (&sp.curve, self.branches.springs[i]) {
+            (Some(c), Some((first, count))) => curve_on(
+                c,
+                sides[first..first + count].iter().filter(|b| **b).count(),
+                d,
+            ),
+            _ => sp.force(d),
         }
-        let mut ev = Eval::default();
-        for (i, dl) in self.laws.dampers.iter().enumerate() {
-            let v = dl.t.dot(&s.qd);
-            let f = self.damper_force(i, v, &s.qd);
-            if self.semi.is_some_and(|sa| sa.damper == i) {
-                ev.semi_fv = (f, v);
+    }
+
+    /// Tyre `i`'s contact force `N` on its branch (in contact and, damped, pushing), N.
+    fn contact(&self, i: usize, dc: f64, dcd: f64, sides: &[bool]) -> f64 {
+        let ty = &self.laws.tyres[i];
+        let (on, pushing) = self.branches.tyres[i];
+        if !sides[on] || pushing.is_some_and(|p| !sides[p]) {
+            0.0
+        } else {
+            ty.k * dc + ty.c * dcd
+        }
+    }
+
+    /// Stop `i`'s push along its deflection on its branch (see [`crate::mechanics::nonlinear::StopLaw::force`]), N.
+    fn stop_force(&self, i: usize, d: f64, v: f64, sides: &[bool]) -> f64 {
+        let st = &self.laws.stops[i];
+        let (comp, comp_push, reb) = self.branches.stops[i];
+        let mut f = 0.0;
+        if sides[comp] && comp_push.is_none_or(|p| sides[p]) {
+            f += st.k * (-d - st.compression_gap) - st.c * v;
+        }
+        if let (Some((r, r_push)), Some(gap)) = (reb, st.rebound_gap) {
+            if sides[r] && r_push.is_none_or(|p| sides[p]) {
+                f -= st.k * (d - gap) + st.c * v;
             }
-            s.f.axpy(-f, &dl.t, 1.0);
         }
-        for ty in &self.laws.tyres {
-            let (dc, dcd) = self.tyre_state(ty, &q, s);
-            let nf = ty.contact(dc, dcd);
-            s.f.axpy(nf - ty.static_load, &ty.point, 1.0);
-        }
-        for st in &self.laws.stops {
-            let d = st.t.dot(&q);
-            let v = st.t.dot(&s.qd);
-            let fb = st.force(d, v);
-            if fb != 0.0 {
-                s.f.axpy(fb, &st.t, 1.0);
-            }
-        }
-        s.qdd.gemv(1.0, &self.minv, &s.f, 0.0);
-        ev
+        f
     }
 
     /// `δ_c`, `δ̇_c` of a tyre (`ṙ` only when some tyre is damped).
@@ -188,15 +274,48 @@ impl Plant<'_> {
         (dc, dcd)
     }
 
-    /// The force of damper `i` at deflection rate `v` (`qd` for a semi-active law's ends).
-    fn damper_force(&self, i: usize, v: f64, qd: &DVector<f64>) -> f64 {
+    /// The force of damper `i` at deflection rate `v` on its branch (`qd` for a semi-active
+    /// law's ends), N.
+    fn damper_force(&self, i: usize, v: f64, qd: &DVector<f64>, sides: &[bool]) -> f64 {
         let dl = &self.laws.dampers[i];
-        match self.semi {
-            Some(sa) if sa.damper == i => {
-                let (vb, vw) = (dl.t_from.dot(qd), dl.t_to.dot(qd));
-                sa.law.coefficient(vb, vw, sa.c_min, sa.c_max) * v
+        match self.branches.dampers[i] {
+            DamperBranch::Linear => dl.force(v),
+            DamperBranch::Rate(w) => {
+                if sides[w] {
+                    dl.rebound * v
+                } else {
+                    dl.compression * v
+                }
             }
-            _ => dl.force(v),
+            DamperBranch::Knots(first, count) => match &dl.curve {
+                Some(c) => curve_on(
+                    c,
+                    sides[first..first + count].iter().filter(|b| **b).count(),
+                    v,
+                ),
+                None => dl.force(v),
+            },
+            DamperBranch::Semi => match self.semi {
+                Some(sa) => {
+                    let m = &sides[self.branches.semi..self.branches.semi + 4];
+                    let (vb, vw) = (dl.t_from.dot(qd), dl.t_to.dot(qd));
+                    // the law's force where it is active and within the range (Karnopp):
+                    // c_sky v_b, or −c_gnd v_w; the switches are [v_own, v_r, c > c_min,
+                    // c > c_max] (semi_active::SemiActiveLaw::switches)
+                    let (active, f) = match sa.law {
+                        SemiActiveLaw::Skyhook { c_sky } => (m[0] == m[1], c_sky * vb),
+                        SemiActiveLaw::Groundhook { c_gnd } => (m[0] != m[1], -c_gnd * vw),
+                    };
+                    if !active || !m[2] {
+                        sa.c_min * v
+                    } else if m[3] {
+                        sa.c_max * v
+                    } else {
+                        f
+                    }
+                }
+                None => dl.force(v),
+            },
         }
     }
 
@@ -204,7 +323,11 @@ impl Plant<'_> {
     /// difference on the side of `t` next to a breakpoint within ε.
     fn road_rate(&self, t: f64, s: &mut Scratch) {
         let e = ROAD_RATE_STEP;
-        let near = self.breaks.iter().find(|&&b| (b - t).abs() < 2.0 * e).copied();
+        let near = self
+            .breaks
+            .iter()
+            .find(|&&b| (b - t).abs() < 2.0 * e)
+            .copied();
         match near {
             Some(b) if t < b => {
                 // backward: (3 r(t) − 4 r(t − ε) + r(t − 2ε)) / 2ε
@@ -271,21 +394,7 @@ impl solve::Switched for Plant<'_> {
         let mut s = self.scratch.borrow_mut();
         let s = &mut *s;
         let n = self.n;
-        (self.input)(t, &mut s.w);
-        if let Some(gm) = &self.g_cr {
-            self.road_rate(t, s);
-            for i in 0..n {
-                let mut v = x[n + i];
-                for j in 0..self.nr {
-                    v += gm[(i, j)] * s.w[j];
-                }
-                s.qd[i] = v;
-            }
-        } else {
-            for i in 0..n {
-                s.qd[i] = x[n + i];
-            }
-        }
+        self.velocities(t, x, s);
         let q = x.rows(0, n);
         let laws = self.laws;
         for (gi, w) in g.iter_mut().zip(&self.watches) {
@@ -327,48 +436,77 @@ impl solve::Switched for Plant<'_> {
             };
         }
     }
+    fn set_sides(&self, g: &[f64]) {
+        let mut sides = self.sides.borrow_mut();
+        for (s, v) in sides.iter_mut().zip(g) {
+            *s = *v > 0.0;
+        }
+    }
 }
 
-/// The switching functions of `laws` (and of a semi-active law), in a fixed order.
-fn watches(laws: &Nonlinear, semi: Option<Semi>) -> Vec<Watch> {
+/// The switching functions of `laws` (and of a semi-active law), in a fixed order, and which
+/// of them each law's branch reads.
+fn watches(laws: &Nonlinear, semi: Option<Semi>) -> (Vec<Watch>, Branches) {
     let mut w = Vec::new();
+    let mut br = Branches::default();
     for (i, t) in laws.tyres.iter().enumerate() {
+        let on = w.len();
         w.push(Watch::Contact(i));
-        if t.c != 0.0 {
+        let push = (t.c != 0.0).then(|| {
             w.push(Watch::ContactForce(i));
-        }
+            w.len() - 1
+        });
+        br.tyres.push((on, push));
     }
     for (i, st) in laws.stops.iter().enumerate() {
+        let comp = w.len();
         w.push(Watch::StopCompression(i));
-        if st.c != 0.0 {
+        let comp_push = (st.c != 0.0).then(|| {
             w.push(Watch::StopForce(i, true));
-        }
-        if st.rebound_gap.is_some() {
+            w.len() - 1
+        });
+        let reb = st.rebound_gap.map(|_| {
+            let r = w.len();
             w.push(Watch::StopRebound(i));
-            if st.c != 0.0 {
+            let push = (st.c != 0.0).then(|| {
                 w.push(Watch::StopForce(i, false));
-            }
-        }
+                w.len() - 1
+            });
+            (r, push)
+        });
+        br.stops.push((comp, comp_push, reb));
     }
     for (i, d) in laws.dampers.iter().enumerate() {
-        if semi.is_some_and(|s| s.damper == i) {
-            continue;
-        }
-        match &d.curve {
-            Some(c) => w.extend(c.knots().map(|v| Watch::DamperKnot(i, v))),
-            None if d.rebound != d.compression => w.push(Watch::DamperRate(i)),
-            None => {}
-        }
+        let b = if semi.is_some_and(|s| s.damper == i) {
+            DamperBranch::Semi
+        } else {
+            match &d.curve {
+                Some(c) => {
+                    let first = w.len();
+                    w.extend(c.knots().map(|v| Watch::DamperKnot(i, v)));
+                    DamperBranch::Knots(first, w.len() - first)
+                }
+                None if d.rebound != d.compression => {
+                    w.push(Watch::DamperRate(i));
+                    DamperBranch::Rate(w.len() - 1)
+                }
+                None => DamperBranch::Linear,
+            }
+        };
+        br.dampers.push(b);
     }
     for (i, s) in laws.springs.iter().enumerate() {
-        if let Some(c) = &s.curve {
+        br.springs.push(s.curve.as_ref().map(|c| {
+            let first = w.len();
             w.extend(c.knots().map(|d| Watch::SpringKnot(i, d)));
-        }
+            (first, w.len() - first)
+        }));
     }
+    br.semi = w.len();
     if semi.is_some() {
         w.extend((0..4).map(Watch::SemiActive));
     }
-    w
+    (w, br)
 }
 
 impl Experiment {
@@ -420,10 +558,17 @@ impl Experiment {
             jumps: set.jumps(),
             breaks: set.breakpoints(),
         };
-        let plant = plant(mech, semi, &input, road.stops(s.method), road.breaks.clone())?;
+        let plant = plant(
+            mech,
+            semi,
+            &input,
+            road.stops(s.method),
+            road.breaks.clone(),
+        )?;
         // a random road: the linear model's stationary state (as the linear path)
         let modal = modal_form(!road.sines.is_empty(), &ss.a, cancel)?;
-        let x0 = &plan.x0 + stationary_state_with(&ss.a, &ss.b, modal.as_ref(), &road.sines, cancel)?;
+        let x0 =
+            &plan.x0 + stationary_state_with(&ss.a, &ss.b, modal.as_ref(), &road.sines, cancel)?;
         let solver = EventSolver {
             method: s.method,
             rtol: NONLINEAR_RTOL,
@@ -451,14 +596,18 @@ impl Experiment {
         let mut y: Vec<Vec<f64>> = vec![Vec::with_capacity(samples); rows.len()];
         let mut power = 0.0;
         let mut x = DVector::zeros(2 * plant.n);
-        {
-            let mut sc = plant.scratch.borrow_mut();
-            let sc = &mut *sc;
-            for (k, &t) in traj.t.iter().enumerate() {
-                if k.is_multiple_of(crate::solve::CANCEL_INTERVAL * 16) {
-                    cancel.check()?;
-                }
-                x.copy_from(&traj.x.column(k));
+        let mut g = vec![0.0; plant.watches.len()];
+        for (k, &t) in traj.t.iter().enumerate() {
+            if k.is_multiple_of(crate::solve::CANCEL_INTERVAL * 16) {
+                cancel.check()?;
+            }
+            x.copy_from(&traj.x.column(k));
+            // each sample on the branch its own state is on
+            solve::Switched::switches(&plant, t, &x, &mut g);
+            solve::Switched::set_sides(&plant, &g);
+            {
+                let mut sc = plant.scratch.borrow_mut();
+                let sc = &mut *sc;
                 let ev = plant.eval(t, &x, sc);
                 power += (ev.semi_fv.0 * ev.semi_fv.1).abs();
                 for (row, yr) in rows.iter().zip(y.iter_mut()) {
@@ -521,8 +670,7 @@ fn semi_active(mech: &Mechanics, s: &Simulation) -> Result<Option<Semi>, Experim
                 SemiActiveLaw::Skyhook { c_sky } => c_sky,
                 SemiActiveLaw::Groundhook { c_gnd } => c_gnd,
             };
-            if !(gain.is_finite() && c_min.is_finite() && c_max.is_finite() && c_min <= c_max)
-            {
+            if !(gain.is_finite() && c_min.is_finite() && c_max.is_finite() && c_min <= c_max) {
                 return Err(InputError::Physics(format!(
                     "controller '{}': the gain and the range c_min..c_max must be finite with \
                      c_min <= c_max",
@@ -568,7 +716,10 @@ fn plant<'a>(
             .tyres
             .iter()
             .all(|t| finite(&t.point) && t.k > 0.0 && t.k.is_finite() && t.static_load.is_finite())
-        && laws.stops.iter().all(|s| finite(&s.t) && s.k.is_finite() && s.c.is_finite());
+        && laws
+            .stops
+            .iter()
+            .all(|s| finite(&s.t) && s.k.is_finite() && s.c.is_finite());
     if !ok {
         return Err(NumericsError::NotFinite.into());
     }
@@ -583,6 +734,8 @@ fn plant<'a>(
     breaks.retain(|b| b.is_finite());
     breaks.sort_by(f64::total_cmp);
     breaks.dedup();
+    let (watches, branches) = watches(laws, semi);
+    let sides = RefCell::new(vec![false; watches.len()]);
     Ok(Plant {
         n,
         nr,
@@ -590,7 +743,9 @@ fn plant<'a>(
         minv,
         g_cr,
         semi,
-        watches: watches(laws, semi),
+        watches,
+        branches,
+        sides,
         input,
         jumps,
         breaks,
@@ -621,24 +776,25 @@ fn output_value(plant: &Plant, row: &OutputRow, x: &DVector<f64>, s: &Scratch) -
         y += uj * s.w[plant.nr + j];
     }
     let laws = plant.laws;
+    let sides = plant.sides.borrow();
     for &(e, wgt) in &row.element_forces {
         let diff = match e {
             ElementForce::Spring(i) => laws.springs.get(i).map(|sp| {
                 let d = sp.t.dot(&q);
-                sp.force(d) - sp.k * d
+                plant.spring_force(i, d, &sides) - sp.k * d
             }),
             ElementForce::Damper(i) => laws.dampers.get(i).map(|dl| {
                 let v = dl.t.dot(&s.qd);
-                plant.damper_force(i, v, &s.qd) - dl.c * v
+                plant.damper_force(i, v, &s.qd, &sides) - dl.c * v
             }),
             ElementForce::Tyre(i) => laws.tyres.get(i).map(|ty| {
                 // force(T) = F_static − N (nonlinear), F_static − (k δ_c + c δ̇_c) (linear)
                 let (dc, dcd) = plant.tyre_state(ty, &q, s);
-                (ty.k * dc + ty.c * dcd) - ty.contact(dc, dcd)
+                (ty.k * dc + ty.c * dcd) - plant.contact(i, dc, dcd, &sides)
             }),
             ElementForce::Stop(i) => laws.stops.get(i).map(|st| {
                 let (d, v) = (st.t.dot(&q), st.t.dot(&s.qd));
-                -st.force(d, v)
+                -plant.stop_force(i, d, v, &sides)
             }),
         };
         y += wgt * diff.unwrap_or(0.0);

@@ -28,8 +28,7 @@
 use super::dopri::{dense, DP_A, DP_C, DP_E};
 use super::exact::{side, Jumps};
 use super::{
-    samples, Dynamics, Method, Recorder, SolveError, Trajectory, CANCEL_INTERVAL,
-    RK45_STEP_BUDGET,
+    samples, Dynamics, Method, Recorder, SolveError, Trajectory, CANCEL_INTERVAL, RK45_STEP_BUDGET,
 };
 use crate::cancel::Token;
 use nalgebra::DVector;
@@ -41,6 +40,13 @@ pub trait Switched: Dynamics {
     fn n_switches(&self) -> usize;
     /// `g_i(t, x)` into `g` (`g.len() == n_switches()`).
     fn switches(&self, t: f64, x: &DVector<f64>, g: &mut [f64]);
+    /// Fixes the branch of every law for the evaluations of `deriv` that follow: the side
+    /// (`g_i > 0`) of each switching function as `g` gives them. The solver sets the sides at
+    /// each step's start, so that a stage whose state is past a switch still uses the branch
+    /// the step started on (the step integrates one smooth right-hand side, and its end meets
+    /// the switch to the method's accuracy); after a crossing it sets the new sides. Default:
+    /// nothing (`deriv` decides by `x`).
+    fn set_sides(&self, _g: &[f64]) {}
 }
 
 /// One located sign change of a switching function.
@@ -143,8 +149,9 @@ impl EventSolver {
         let near = |a: f64, b: f64| (a - b).abs() <= 1e-9 * dt;
         rec.push(dynamics, 0.0, &x)?;
         let t_start = if jumps.contains(0.0) { side(0.0) } else { 0.0 };
-        sys.deriv(t_start, &x, &mut k[0]);
         sys.switches(t_start, &x, &mut g_prev);
+        sys.set_sides(&g_prev);
+        sys.deriv(t_start, &x, &mut k[0]);
         for (si, &stop) in stops.iter().enumerate() {
             let at_jump = si + 1 < stops.len();
             while t < stop - 1e-12 * stop.max(1.0) {
@@ -182,9 +189,10 @@ impl EventSolver {
                 let mut t_new = if landing { stop } else { t + hh };
                 let mut h_used = hh;
                 sys.switches(t_end_stage, &tmp, &mut g_new);
-                if let Some(first) = earliest_dense(
-                    sys, t, &x, &k, hh, &g_prev, &g_new, &mut xs, &mut g_try,
-                ) {
+                let mut crossed = false;
+                if let Some(first) =
+                    earliest_dense(sys, t, &x, &k, hh, &g_prev, &g_new, &mut xs, &mut g_try)
+                {
                     if crossings.len() >= MAX_CROSSINGS {
                         return Err(SolveError::TooManyEvents {
                             t,
@@ -192,6 +200,8 @@ impl EventSolver {
                         });
                     }
                     let guess = first.1 * hh;
+                    // the trial steps start from the same f(t, x)
+                    kt[0].copy_from(&k[0]);
                     let mut attempt = |s: f64, g: &mut [f64]| {
                         let te = if s == hh { t_end_stage } else { t + s };
                         dp_step(dynamics, t, &x, s, te, &mut kt, &mut xt);
@@ -212,6 +222,7 @@ impl EventSolver {
                         h_used = b;
                     }
                     record(&mut crossings, t, &located, &g_prev, &g_new);
+                    crossed = true;
                 }
                 // the samples inside (t, t_new]: dense output, the step's end exactly
                 while next < count {
@@ -235,9 +246,15 @@ impl EventSolver {
                 }
                 t = t_new;
                 x.copy_from(&tmp);
-                let (first, rest) = k.split_at_mut(6);
-                first[0].copy_from(&rest[0]);
                 g_prev.copy_from_slice(&g_new);
+                if crossed {
+                    // the new branch from here: its right-hand side at the landing
+                    sys.set_sides(&g_prev);
+                    sys.deriv(t, &x, &mut k[0]);
+                } else {
+                    let (first, rest) = k.split_at_mut(6);
+                    first[0].copy_from(&rest[0]);
+                }
                 steps += 1;
                 let fac = if err == 0.0 {
                     5.0
@@ -250,11 +267,12 @@ impl EventSolver {
                 // restart after the jump: the right-hand side just after it; a switching
                 // function that reads the input may change side at the jump itself
                 let ta = stop + side(stop);
-                sys.deriv(ta, &x, &mut k[0]);
                 sys.switches(ta, &x, &mut g_new);
                 let at = [];
                 record(&mut crossings, stop, &at, &g_prev, &g_new);
                 g_prev.copy_from_slice(&g_new);
+                sys.set_sides(&g_prev);
+                sys.deriv(ta, &x, &mut k[0]);
                 h = h0;
             }
         }
@@ -315,6 +333,7 @@ impl EventSolver {
         let rk4 = self.method == Method::Rk4;
         rec.push(dynamics, 0.0, &x)?;
         sys.switches(0.0, &x, &mut g_prev);
+        sys.set_sides(&g_prev);
         let mut substeps = 0usize;
         for step in 0..count - 1 {
             let t1 = (step + 1) as f64 * dt;
@@ -362,6 +381,7 @@ impl EventSolver {
                 record(&mut crossings, tc, &located, &g_prev, &g_new);
                 x.copy_from(&tmp);
                 g_prev.copy_from_slice(&g_new);
+                sys.set_sides(&g_prev);
                 if b >= hrem {
                     break;
                 }
@@ -647,6 +667,8 @@ mod tests {
     /// (`x < 0`); one switch `g = x`.
     struct Ball {
         w2: f64,
+        /// The branch: in the air (`x > 0`).
+        air: std::cell::Cell<bool>,
     }
     impl Dynamics for Ball {
         fn dim(&self) -> usize {
@@ -658,7 +680,7 @@ mod tests {
         fn inputs(&self, _t: f64, _w: &mut DVector<f64>) {}
         fn deriv(&self, _t: f64, x: &DVector<f64>, dx: &mut DVector<f64>) {
             dx[0] = x[1];
-            dx[1] = -9.81 - if x[0] < 0.0 { self.w2 * x[0] } else { 0.0 };
+            dx[1] = -9.81 - if self.air.get() { 0.0 } else { self.w2 * x[0] };
         }
     }
     impl Switched for Ball {
@@ -668,13 +690,19 @@ mod tests {
         fn switches(&self, _t: f64, x: &DVector<f64>, g: &mut [f64]) {
             g[0] = x[0];
         }
+        fn set_sides(&self, g: &[f64]) {
+            self.air.set(g[0] > 0.0);
+        }
     }
 
     /// Dropped from 1 m at rest: it reaches the floor at `√(2/9.81)` s (hand formula), for
     /// every method; after the floor it is on the spring (`x < 0`).
     #[test]
     fn free_fall_lands_at_the_closed_form_time() {
-        let ball = Ball { w2: 1e4 };
+        let ball = Ball {
+            w2: 1e4,
+            air: std::cell::Cell::new(true),
+        };
         let x0 = DVector::from_vec(vec![1.0, 0.0]);
         let never = Token::never();
         let t_hit = (2.0f64 / 9.81).sqrt();
