@@ -38,9 +38,9 @@ use std::cell::RefCell;
 /// rk45's relative tolerance in nonlinear physics (the linear path's default is 1e-6): tight
 /// enough that the solution agrees with SciPy's DOP853/Radau references to 1e-6 m and with
 /// the exact linear solution to 1e-8 m.
-pub const NONLINEAR_RTOL: f64 = 1e-9;
+pub const NONLINEAR_RTOL: f64 = 1e-8;
 /// rk45's absolute tolerance in nonlinear physics (m, rad, m/s).
-pub const NONLINEAR_ATOL: f64 = 1e-11;
+pub const NONLINEAR_ATOL: f64 = 1e-10;
 
 /// The run-in a metric of a nonlinear run on a random road skips, s: the run starts from the
 /// linear model's stationary state, and where the nonlinear mean differs (an asymmetric
@@ -78,7 +78,7 @@ struct Branches {
     /// Per tyre: its contact watch and, damped, its force watch.
     tyres: Vec<(usize, Option<usize>)>,
     /// Per stop: (compression, its force watch), then (rebound, its force watch).
-    stops: Vec<(usize, Option<usize>, Option<(usize, Option<usize>)>)>,
+    stops: Vec<(usize, Option<usize>, Option<Side>)>,
     /// Per damper: its rate watch, or its knots' first watch and count.
     dampers: Vec<DamperBranch>,
     /// Per spring: its knots' first watch and count.
@@ -87,12 +87,29 @@ struct Branches {
     semi: usize,
 }
 
+/// A contact's watch and, when the contact is damped, the watch of its force's sign.
+type Side = (usize, Option<usize>);
+
 #[derive(Debug, Clone, Copy)]
 enum DamperBranch {
     Linear,
     Rate(usize),
     Knots(usize, usize),
     Semi,
+}
+
+/// `a·b` over slices (the laws' rows are short: a tight loop, no generic dispatch).
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// `y += a·x` over slices.
+#[inline]
+fn axpy(y: &mut [f64], a: f64, x: &[f64]) {
+    for (yi, xi) in y.iter_mut().zip(x) {
+        *yi += a * xi;
+    }
 }
 
 /// The value on segment `seg` of a piecewise-linear curve (`seg` = how many interior knots
@@ -166,35 +183,43 @@ impl Plant<'_> {
         let n = self.n;
         self.velocities(t, x, s);
         let sides = self.sides.borrow();
-        let q = x.rows(0, n);
+        let q = &x.as_slice()[..n];
         s.f.fill(0.0);
         for (i, sp) in self.laws.springs.iter().enumerate() {
-            let d = sp.t.dot(&q);
+            let d = dot(sp.t.as_slice(), q);
             let f = self.spring_force(i, d, &sides);
-            s.f.axpy(-f, &sp.t, 1.0);
+            axpy(s.f.as_mut_slice(), -f, sp.t.as_slice());
         }
         let mut ev = Eval::default();
         for (i, dl) in self.laws.dampers.iter().enumerate() {
-            let v = dl.t.dot(&s.qd);
+            let v = dot(dl.t.as_slice(), s.qd.as_slice());
             let f = self.damper_force(i, v, &s.qd, &sides);
             if self.semi.is_some_and(|sa| sa.damper == i) {
                 ev.semi_fv = (f, v);
             }
-            s.f.axpy(-f, &dl.t, 1.0);
+            axpy(s.f.as_mut_slice(), -f, dl.t.as_slice());
         }
         for (i, ty) in self.laws.tyres.iter().enumerate() {
-            let (dc, dcd) = self.tyre_state(ty, &q, s);
+            let (dc, dcd) = self.tyre_state(ty, q, s);
             let nf = self.contact(i, dc, dcd, &sides);
-            s.f.axpy(nf - ty.static_load, &ty.point, 1.0);
+            axpy(s.f.as_mut_slice(), nf - ty.static_load, ty.point.as_slice());
         }
         for (i, st) in self.laws.stops.iter().enumerate() {
-            let (d, v) = (st.t.dot(&q), st.t.dot(&s.qd));
+            let (d, v) = (
+                dot(st.t.as_slice(), q),
+                dot(st.t.as_slice(), s.qd.as_slice()),
+            );
             let fb = self.stop_force(i, d, v, &sides);
             if fb != 0.0 {
-                s.f.axpy(fb, &st.t, 1.0);
+                axpy(s.f.as_mut_slice(), fb, st.t.as_slice());
             }
         }
-        s.qdd.gemv(1.0, &self.minv, &s.f, 0.0);
+        // q'' = M⁻¹ F (column-major, as the matrix is stored)
+        let (m, f, qdd) = (self.minv.as_slice(), s.f.as_slice(), s.qdd.as_mut_slice());
+        qdd.fill(0.0);
+        for (j, fj) in f.iter().enumerate() {
+            axpy(qdd, *fj, &m[j * n..(j + 1) * n]);
+        }
         ev
     }
 
@@ -262,14 +287,14 @@ impl Plant<'_> {
     fn tyre_state(
         &self,
         ty: &crate::mechanics::nonlinear::TyreLaw,
-        q: &nalgebra::DVectorView<f64>,
+        q: &[f64],
         s: &Scratch,
     ) -> (f64, f64) {
-        let dc = ty.static_compression() + s.w[ty.road] - ty.point.dot(q);
+        let dc = ty.static_compression() + s.w[ty.road] - dot(ty.point.as_slice(), q);
         let dcd = if self.g_cr.is_some() {
-            s.rd[ty.road] - ty.point.dot(&s.qd)
+            s.rd[ty.road] - dot(ty.point.as_slice(), s.qd.as_slice())
         } else {
-            -ty.point.dot(&s.qd)
+            -dot(ty.point.as_slice(), s.qd.as_slice())
         };
         (dc, dcd)
     }
@@ -298,7 +323,10 @@ impl Plant<'_> {
             DamperBranch::Semi => match self.semi {
                 Some(sa) => {
                     let m = &sides[self.branches.semi..self.branches.semi + 4];
-                    let (vb, vw) = (dl.t_from.dot(qd), dl.t_to.dot(qd));
+                    let (vb, vw) = (
+                        dot(dl.t_from.as_slice(), qd.as_slice()),
+                        dot(dl.t_to.as_slice(), qd.as_slice()),
+                    );
                     // the law's force where it is active and within the range (Karnopp):
                     // c_sky v_b, or −c_gnd v_w; the switches are [v_own, v_r, c > c_min,
                     // c > c_max] (semi_active::SemiActiveLaw::switches)
@@ -395,40 +423,46 @@ impl solve::Switched for Plant<'_> {
         let s = &mut *s;
         let n = self.n;
         self.velocities(t, x, s);
-        let q = x.rows(0, n);
+        let q = &x.as_slice()[..n];
         let laws = self.laws;
         for (gi, w) in g.iter_mut().zip(&self.watches) {
             *gi = match *w {
-                Watch::Contact(i) => self.tyre_state(&laws.tyres[i], &q, s).0,
+                Watch::Contact(i) => self.tyre_state(&laws.tyres[i], q, s).0,
                 Watch::ContactForce(i) => {
                     let ty = &laws.tyres[i];
-                    let (dc, dcd) = self.tyre_state(ty, &q, s);
+                    let (dc, dcd) = self.tyre_state(ty, q, s);
                     ty.k * dc + ty.c * dcd
                 }
                 Watch::StopCompression(i) => {
                     let st = &laws.stops[i];
-                    -st.t.dot(&q) - st.compression_gap
+                    -dot(st.t.as_slice(), q) - st.compression_gap
                 }
                 Watch::StopRebound(i) => {
                     let st = &laws.stops[i];
-                    st.t.dot(&q) - st.rebound_gap.unwrap_or(f64::INFINITY)
+                    dot(st.t.as_slice(), q) - st.rebound_gap.unwrap_or(f64::INFINITY)
                 }
                 Watch::StopForce(i, compression) => {
                     let st = &laws.stops[i];
-                    let (d, v) = (st.t.dot(&q), st.t.dot(&s.qd));
+                    let (d, v) = (
+                        dot(st.t.as_slice(), q),
+                        dot(st.t.as_slice(), s.qd.as_slice()),
+                    );
                     if compression {
                         st.k * (-d - st.compression_gap) - st.c * v
                     } else {
                         st.k * (d - st.rebound_gap.unwrap_or(f64::INFINITY)) + st.c * v
                     }
                 }
-                Watch::DamperRate(i) => laws.dampers[i].t.dot(&s.qd),
-                Watch::DamperKnot(i, v) => laws.dampers[i].t.dot(&s.qd) - v,
-                Watch::SpringKnot(i, d) => laws.springs[i].t.dot(&q) - d,
+                Watch::DamperRate(i) => dot(laws.dampers[i].t.as_slice(), s.qd.as_slice()),
+                Watch::DamperKnot(i, v) => dot(laws.dampers[i].t.as_slice(), s.qd.as_slice()) - v,
+                Watch::SpringKnot(i, d) => dot(laws.springs[i].t.as_slice(), q) - d,
                 Watch::SemiActive(j) => match self.semi {
                     Some(sa) => {
                         let dl = &laws.dampers[sa.damper];
-                        let (vb, vw) = (dl.t_from.dot(&s.qd), dl.t_to.dot(&s.qd));
+                        let (vb, vw) = (
+                            dot(dl.t_from.as_slice(), s.qd.as_slice()),
+                            dot(dl.t_to.as_slice(), s.qd.as_slice()),
+                        );
                         sa.law.switches(vb, vw, sa.c_min, sa.c_max)[j]
                     }
                     None => 1.0,
@@ -514,17 +548,28 @@ impl Experiment {
     /// laws possibly edited (a spring curve, a stop, an asymmetric damper): what the tests and
     /// a model built in code use before the model format gives those laws. `s.physics` is
     /// not read (this is nonlinear physics).
+    ///
+    /// `tolerances`: rk45's `(rtol, atol)` instead of [`NONLINEAR_RTOL`], [`NONLINEAR_ATOL`]
+    /// (a conservation test asks for more digits than a lesson needs).
     pub fn simulate_nonlinear_mechanics(
         &mut self,
         mech: &Mechanics,
         s: &Simulation,
+        tolerances: Option<(f64, f64)>,
         cancel: &Token,
     ) -> Result<Series, ExperimentError> {
         let ss = StateSpace::from_mechanics(mech)?;
         if !ss.is_finite() {
             return Err(NumericsError::NotFinite.into());
         }
-        self.simulate_nonlinear(mech, &ss, s, cancel)
+        let (rtol, atol) = tolerances.unwrap_or((NONLINEAR_RTOL, NONLINEAR_ATOL));
+        if !(rtol > 0.0 && atol > 0.0 && rtol.is_finite() && atol.is_finite()) {
+            return Err(InputError::Physics(format!(
+                "rk45 tolerances must be > 0 and finite, got rtol {rtol}, atol {atol}"
+            ))
+            .into());
+        }
+        self.simulate_nonlinear_with(mech, &ss, s, (rtol, atol), cancel)
     }
 
     /// A time response in nonlinear physics (see the module docs).
@@ -533,6 +578,18 @@ impl Experiment {
         mech: &Mechanics,
         ss: &StateSpace,
         s: &Simulation,
+        cancel: &Token,
+    ) -> Result<Series, ExperimentError> {
+        self.simulate_nonlinear_with(mech, ss, s, (NONLINEAR_RTOL, NONLINEAR_ATOL), cancel)
+    }
+
+    /// [`Experiment::simulate_nonlinear`] with rk45's `(rtol, atol)`.
+    fn simulate_nonlinear_with(
+        &mut self,
+        mech: &Mechanics,
+        ss: &StateSpace,
+        s: &Simulation,
+        (rtol, atol): (f64, f64),
         cancel: &Token,
     ) -> Result<Series, ExperimentError> {
         if s.method == Method::Exact {
@@ -571,8 +628,8 @@ impl Experiment {
             &plan.x0 + stationary_state_with(&ss.a, &ss.b, modal.as_ref(), &road.sines, cancel)?;
         let solver = EventSolver {
             method: s.method,
-            rtol: NONLINEAR_RTOL,
-            atol: NONLINEAR_ATOL,
+            rtol,
+            atol,
         };
         let out = solver.integrate(SwitchedRun {
             sys: &plant,
@@ -597,6 +654,9 @@ impl Experiment {
         let mut power = 0.0;
         let mut x = DVector::zeros(2 * plant.n);
         let mut g = vec![0.0; plant.watches.len()];
+        // each row's linear part as one dense row over z = [q; q'; q''; r; ṙ; u]
+        let coefs: Vec<Vec<f64>> = rows.iter().map(|r| row_coefficients(r)).collect();
+        let mut z = vec![0.0; coefs.first().map_or(0, Vec::len)];
         for (k, &t) in traj.t.iter().enumerate() {
             if k.is_multiple_of(crate::solve::CANCEL_INTERVAL * 16) {
                 cancel.check()?;
@@ -610,8 +670,13 @@ impl Experiment {
                 let sc = &mut *sc;
                 let ev = plant.eval(t, &x, sc);
                 power += (ev.semi_fv.0 * ev.semi_fv.1).abs();
-                for (row, yr) in rows.iter().zip(y.iter_mut()) {
-                    yr.push(output_value(&plant, row, &x, sc));
+                sample_vector(&plant, &x, sc, &mut z);
+                for ((row, c), yr) in rows.iter().zip(&coefs).zip(y.iter_mut()) {
+                    let mut v = row.offset + dot(c, &z);
+                    if !row.element_forces.is_empty() {
+                        v += element_correction(&plant, row, &x, sc);
+                    }
+                    yr.push(v);
                 }
             }
         }
@@ -761,39 +826,71 @@ fn plant<'a>(
     })
 }
 
-/// One output's value at a sample evaluated into `s` (see the module docs).
-fn output_value(plant: &Plant, row: &OutputRow, x: &DVector<f64>, s: &Scratch) -> f64 {
-    let n = plant.n;
-    let q = x.rows(0, n);
-    let mut y = row.offset + row.q.dot(&q) + row.v.dot(&s.qd) + row.a.dot(&s.qdd);
-    for j in 0..plant.nr {
-        y += row.r[j] * s.w[j];
-        if plant.g_cr.is_some() {
-            y += row.rdot[j] * s.rd[j];
+/// An output row's linear part as one row over `z = [q; q'; q''; r; ṙ; u]` (see
+/// [`sample_vector`]).
+fn row_coefficients(row: &OutputRow) -> Vec<f64> {
+    [&row.q, &row.v, &row.a, &row.r, &row.rdot, &row.u]
+        .iter()
+        .flat_map(|v| v.iter().copied())
+        .collect()
+}
+
+/// `z = [q; q'; q''; r; ṙ; u]` at a sample evaluated into `s` (`ṙ` 0 when no tyre is damped:
+/// then no row's linear part reads it).
+fn sample_vector(plant: &Plant, x: &DVector<f64>, s: &Scratch, z: &mut [f64]) {
+    let (n, nr) = (plant.n, plant.nr);
+    let parts: [&[f64]; 3] = [&x.as_slice()[..n], s.qd.as_slice(), s.qdd.as_slice()];
+    let mut i = 0;
+    for p in parts {
+        for v in p {
+            if let Some(zi) = z.get_mut(i) {
+                *zi = *v;
+            }
+            i += 1;
         }
     }
-    for (j, uj) in row.u.iter().enumerate() {
-        y += uj * s.w[plant.nr + j];
+    for j in 0..nr {
+        if let Some(zi) = z.get_mut(i + j) {
+            *zi = s.w[j];
+        }
+        if let Some(zi) = z.get_mut(i + nr + j) {
+            *zi = if plant.g_cr.is_some() { s.rd[j] } else { 0.0 };
+        }
     }
+    i += 2 * nr;
+    for (j, wj) in s.w.iter().skip(nr).enumerate() {
+        if let Some(zi) = z.get_mut(i + j) {
+            *zi = *wj;
+        }
+    }
+}
+
+/// `Σ w_e (F_e,nl − F_e,lin)` of an output row at a sample evaluated into `s`.
+fn element_correction(plant: &Plant, row: &OutputRow, x: &DVector<f64>, s: &Scratch) -> f64 {
+    let q = &x.as_slice()[..plant.n];
+    let mut y = 0.0;
     let laws = plant.laws;
     let sides = plant.sides.borrow();
     for &(e, wgt) in &row.element_forces {
         let diff = match e {
             ElementForce::Spring(i) => laws.springs.get(i).map(|sp| {
-                let d = sp.t.dot(&q);
+                let d = dot(sp.t.as_slice(), q);
                 plant.spring_force(i, d, &sides) - sp.k * d
             }),
             ElementForce::Damper(i) => laws.dampers.get(i).map(|dl| {
-                let v = dl.t.dot(&s.qd);
+                let v = dot(dl.t.as_slice(), s.qd.as_slice());
                 plant.damper_force(i, v, &s.qd, &sides) - dl.c * v
             }),
             ElementForce::Tyre(i) => laws.tyres.get(i).map(|ty| {
                 // force(T) = F_static − N (nonlinear), F_static − (k δ_c + c δ̇_c) (linear)
-                let (dc, dcd) = plant.tyre_state(ty, &q, s);
+                let (dc, dcd) = plant.tyre_state(ty, q, s);
                 (ty.k * dc + ty.c * dcd) - plant.contact(i, dc, dcd, &sides)
             }),
             ElementForce::Stop(i) => laws.stops.get(i).map(|st| {
-                let (d, v) = (st.t.dot(&q), st.t.dot(&s.qd));
+                let (d, v) = (
+                    dot(st.t.as_slice(), q),
+                    dot(st.t.as_slice(), s.qd.as_slice()),
+                );
                 -plant.stop_force(i, d, v, &sides)
             }),
         };

@@ -13,10 +13,10 @@
 //! - An undamped model keeps its energy: kinetic `½ q'ᵀ M q'` plus the potentials, the spring
 //!   curve's `∫ f dδ` by the hand formula for a piecewise-linear curve (trapezoids).
 
-use nalgebra::DVector;
 use std::sync::Arc;
 use suspension_lab::cancel::Token;
 use suspension_lab::catalog::{self, Catalog};
+use suspension_lab::control::{Controller, ControllerSpec, SemiActiveLaw, SemiActiveSpec};
 use suspension_lab::experiment::{
     EventKind, Experiment, ExperimentError, InputError, Kind, Outcome, Physics, Series, Simulation,
 };
@@ -55,7 +55,7 @@ fn run(model: &Arc<Model>, s: Simulation, physics: Physics) -> Series {
 /// The nonlinear run of `mech` (the model's mechanics with edited laws).
 fn run_mech(model: &Arc<Model>, mech: &Mechanics, s: Simulation) -> Series {
     let mut e = Experiment::new(model.clone(), Kind::Simulate(s.clone()));
-    e.simulate_nonlinear_mechanics(mech, &s, &Token::never())
+    e.simulate_nonlinear_mechanics(mech, &s, None, &Token::never())
         .expect("nonlinear run")
 }
 
@@ -358,7 +358,9 @@ fn curve_potential(c: &Curve, d: f64) -> f64 {
     e
 }
 
-/// The undamped quarter car with a progressive suspension spring (slope 16 812 N/m within
+/// The undamped quarter car with a progressive suspension spring (rk45 at rtol 1e-11, atol
+/// 1e-13: the drift is the integrator's, 1.3e-8 at the default rtol 1e-9 and 1.3e-9 at 1e-10,
+/// so it scales with the tolerance and the located knots add none; slope 16 812 N/m within
 /// ±4 cm, 3x beyond; a 6 cm initial compression crosses the knots) keeps its energy over 10 s to 1e-9 relative.
 #[test]
 fn undamped_progressive_spring_keeps_its_energy() {
@@ -389,7 +391,7 @@ fn undamped_progressive_spring_keeps_its_energy() {
         10.0,
     );
     let out = e
-        .simulate_nonlinear_mechanics(&mech, &s, &Token::never())
+        .simulate_nonlinear_mechanics(&mech, &s, Some((1e-11, 1e-13)), &Token::never())
         .expect("run");
     assert!(
         out.nonlinear_events.is_empty(),
@@ -464,5 +466,105 @@ fn bump_stop_on_a_step() {
     );
     assert!((stop_events[0].t - t_lin).abs() < 1e-6);
     assert!(min_nl > min_lin && min_nl < -0.08);
-    let _ = DVector::<f64>::zeros(0);
+}
+
+fn skyhook(c_sky: f64) -> ControllerSpec {
+    ControllerSpec {
+        text: format!("skyhook:damper=damper,c_sky={c_sky}"),
+        controller: Controller::SemiActive(SemiActiveSpec {
+            damper: "damper".into(),
+            law: SemiActiveLaw::Skyhook { c_sky },
+        }),
+    }
+}
+
+/// Clipped skyhook with `c_sky = 0` asks for c = 0 everywhere, clipped to `c_min`: the
+/// passive linear model with `c = c_min` = 300 N s/m, so the exact linear solution at that
+/// parameter is the reference (1e-8 m), and the power is its mean `c_min (v_b − v_w)²` from
+/// the exact solution's velocity outputs (1e-6 relative). A real `c_sky` switches and lowers
+/// the body's peak below the passive one at c_min.
+#[test]
+fn clipped_skyhook_reduces_to_c_min_and_reports_its_power() {
+    let model = builtin("quarter-car");
+    let mut mech = mechanics::assemble(&model, &model.defaults()).expect("assemble");
+    mech.nonlinear.dampers[0].range = Some((300.0, 4000.0));
+    // a step: the exact solver is exact there (on a bump its first-order hold is O(dt²))
+    let road = "step:height=0.01,at=0.1";
+    let controlled = |c_sky: f64| Simulation {
+        controller: Some(skyhook(c_sky)),
+        ..sim(&[road], &[], Method::Rk45, 1e-3, 2.0)
+    };
+    let nl = run_mech(&model, &mech, controlled(0.0));
+    let mut e = Experiment::new(
+        model.clone(),
+        Kind::Simulate(sim(&[road], &[], Method::Exact, 1e-3, 2.0)),
+    );
+    e.set("c", 300.0).expect("c");
+    let Outcome::Series(lin) = e.run().expect("linear") else {
+        panic!("not a series")
+    };
+    let d = max_diff_m(&lin, &nl);
+    assert!(d < 1e-8, "{d:e}");
+    let (vb, vw) = (
+        lin.output("body_velocity").expect("v"),
+        lin.output("wheel_velocity").expect("v"),
+    );
+    let want = vb
+        .iter()
+        .zip(vw)
+        .map(|(b, w)| 300.0 * (b - w) * (b - w))
+        .sum::<f64>()
+        / vb.len() as f64;
+    assert_eq!(nl.power.len(), 1);
+    assert_eq!(nl.power[0].0, "damper");
+    assert!(
+        (nl.power[0].1 - want).abs() < 1e-6 * want,
+        "{} vs {want}",
+        nl.power[0].1
+    );
+    let sky = run_mech(&model, &mech, controlled(2500.0));
+    let peak = |s: &Series| {
+        s.output("body")
+            .expect("body")
+            .iter()
+            .fold(0.0f64, |m, v| m.max(*v))
+    };
+    eprintln!(
+        "skyhook body peak {:.3} mm, c_min passive {:.3} mm, power {:.2} W",
+        peak(&sky) * 1e3,
+        peak(&nl) * 1e3,
+        sky.power[0].1
+    );
+    assert!(peak(&sky) < peak(&nl));
+}
+
+/// A semi-active law on a damper without a range, or on no damper, is refused with a
+/// message naming what is missing.
+#[test]
+fn semi_active_needs_a_damper_with_a_range() {
+    let model = builtin("quarter-car");
+    let mech = mechanics::assemble(&model, &model.defaults()).expect("assemble");
+    let mut no_range = mech.clone();
+    no_range.nonlinear.dampers[0].range = None;
+    let s = Simulation {
+        controller: Some(skyhook(1000.0)),
+        ..sim(&["step:height=0.01,at=0"], &[], Method::Rk45, 1e-3, 1.0)
+    };
+    let mut e = Experiment::new(model.clone(), Kind::Simulate(s.clone()));
+    let err = e
+        .simulate_nonlinear_mechanics(&no_range, &s, None, &Token::never())
+        .expect_err("refused");
+    assert!(err.to_string().contains("has no c_min/c_max"), "{err}");
+    let mut other = s.clone();
+    other.controller = Some(ControllerSpec {
+        text: "skyhook:damper=nope,c_sky=1".into(),
+        controller: Controller::SemiActive(SemiActiveSpec {
+            damper: "nope".into(),
+            law: SemiActiveLaw::Skyhook { c_sky: 1.0 },
+        }),
+    });
+    let err = e
+        .simulate_nonlinear_mechanics(&mech, &other, None, &Token::never())
+        .expect_err("unknown damper");
+    assert!(err.to_string().contains("nope"), "{err}");
 }
