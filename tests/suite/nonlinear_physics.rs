@@ -359,8 +359,8 @@ fn curve_potential(c: &Curve, d: f64) -> f64 {
 }
 
 /// The undamped quarter car with a progressive suspension spring (rk45 at rtol 1e-11, atol
-/// 1e-13: the drift is the integrator's, 1.3e-8 at the default rtol 1e-9 and 1.3e-9 at 1e-10,
-/// so it scales with the tolerance and the located knots add none; slope 16 812 N/m within
+/// 1e-13: the drift is the integrator's, 1.3e-8 at rtol 1e-9 and 1.3e-9 at 1e-10, so it
+/// scales with the tolerance and the located knots add none; slope 16 812 N/m within
 /// ±4 cm, 3x beyond; a 6 cm initial compression crosses the knots) keeps its energy over 10 s to 1e-9 relative.
 #[test]
 fn undamped_progressive_spring_keeps_its_energy() {
@@ -567,4 +567,89 @@ fn semi_active_needs_a_damper_with_a_range() {
         .simulate_nonlinear_mechanics(&mech, &other, None, &Token::never())
         .expect_err("unknown damper");
     assert!(err.to_string().contains("nope"), "{err}");
+}
+
+/// The quarter car with a damped tyre (c = 500 N s/m): the state `[q; q' − M⁻¹C_r r]` keeps
+/// the road velocity out while the tyre is on the road, so small inputs still equal the exact
+/// linear solution (1e-8 m: a step, whose road velocity is an impulse, and a bump at
+/// dt = 1e-5 s); on the 5 cm bump the wheel lifts off and lands again. The tyre stops pushing
+/// where the linear contact force `k δ_c + c δ̇_c` reaches 0 (t_f, from the exact linear
+/// solution and the bump's own rate `ṙ = (h/2)(2πV/L) sin(2πV(t − at)/L)`); until then the two
+/// physics are one, and after it the wheel is no longer pulled down, so the located lift-off
+/// (`δ_c = 0`) lies after t_f and before the linear `δ_c = 0`.
+#[test]
+fn damped_tyre_matches_the_linear_model_and_lifts_off() {
+    let text = include_str!("../../models/quarter-car.toml").replace(
+        "# c = 0          # optional tyre damping",
+        "c = 500          # optional tyre damping",
+    );
+    let model = Arc::new(Model::parse(&text, "quarter-car-damped-tyre.toml").expect("model"));
+    let mech = mechanics::assemble(&model, &model.defaults()).expect("assemble");
+    assert_eq!(mech.nonlinear.tyres[0].c, 500.0);
+    for (road, dt, t_end) in [
+        ("step:height=0.001,at=0.1", 1e-3, 2.0),
+        ("bump:height=0.001,length=0.5,speed=10,at=0.05", 1e-5, 0.6),
+    ] {
+        let lin = run(
+            &model,
+            sim(&[road], &[], Method::Exact, dt, t_end),
+            Physics::Linear,
+        );
+        let nl = run(
+            &model,
+            sim(&[road], &[], Method::Rk45, dt, t_end),
+            Physics::Nonlinear,
+        );
+        let d = max_diff_m(&lin, &nl);
+        eprintln!("damped tyre {road}: {d:.3e} m");
+        assert!(d < 1e-8, "{road}: {d:e}");
+    }
+    let road = "bump:height=0.05,length=0.5,speed=10,at=0.5";
+    let nl = run(
+        &model,
+        sim(&[road], &[], Method::Rk45, 1e-3, 3.0),
+        Physics::Nonlinear,
+    );
+    let kinds: Vec<EventKind> = nl.nonlinear_events.iter().map(|e| e.kind).collect();
+    assert_eq!(
+        kinds,
+        vec![EventKind::LiftOff, EventKind::TouchDown],
+        "{:?}",
+        nl.nonlinear_events
+    );
+    let fine = run(
+        &model,
+        sim(&[road], &[], Method::Exact, 1e-5, 0.7),
+        Physics::Linear,
+    );
+    let static_compression = 350.0 * 9.81 / 190000.0;
+    let t_lin = first_crossing(
+        &fine.t,
+        fine.output("tire_deflection").expect("defl"),
+        static_compression,
+    );
+    let (defl, vw) = (
+        fine.output("tire_deflection").expect("defl"),
+        fine.output("wheel_velocity").expect("v"),
+    );
+    let w = std::f64::consts::TAU * 10.0 / 0.5;
+    let force: Vec<f64> = fine
+        .t
+        .iter()
+        .zip(defl.iter().zip(vw))
+        .map(|(&t, (&d, &v))| {
+            let rdot = if (0.5..0.55).contains(&t) {
+                0.025 * w * (w * (t - 0.5)).sin()
+            } else {
+                0.0
+            };
+            190000.0 * (static_compression - d) + 500.0 * (rdot - v)
+        })
+        .collect();
+    let t_f = first_crossing(&fine.t, &force, 0.0);
+    let t_off = nl.nonlinear_events[0].t;
+    eprintln!(
+        "damped tyre: force 0 at {t_f:.6} s, lift-off {t_off:.6} s, linear δ_c = 0 at {t_lin:.6} s"
+    );
+    assert!(t_f < t_off && t_off < t_lin);
 }
