@@ -38,9 +38,9 @@ use std::cell::RefCell;
 /// rk45's relative tolerance in nonlinear physics (the linear path's default is 1e-6): tight
 /// enough that the solution agrees with SciPy's DOP853/Radau references to 1e-6 m and with
 /// the exact linear solution to 1e-8 m.
-pub const NONLINEAR_RTOL: f64 = 1e-8;
+pub const NONLINEAR_RTOL: f64 = 1e-9;
 /// rk45's absolute tolerance in nonlinear physics (m, rad, m/s).
-pub const NONLINEAR_ATOL: f64 = 1e-10;
+pub const NONLINEAR_ATOL: f64 = 1e-11;
 
 /// The run-in a metric of a nonlinear run on a random road skips, s: the run starts from the
 /// linear model's stationary state, and where the nonlinear mean differs (an asymmetric
