@@ -90,8 +90,17 @@ fn static_tyre_laws(mech: &Mechanics) -> Result<Vec<nonlinear::TyreLaw>, Mechani
         .collect())
 }
 
+/// A model's curve as the law nonlinear physics evaluates (the parser validated it).
+fn curve(c: &crate::model::CurveDef) -> nonlinear::Curve {
+    nonlinear::Curve {
+        points: c.points.clone(),
+    }
+}
+
 /// Assembles the matrices of `model` at parameter values `params` (aligned with
-/// `model.parameters`).
+/// `model.parameters`), and the element laws of nonlinear physics ([`Mechanics::nonlinear`]:
+/// curves, rebound/compression, semi-active ranges, stops with `t = T_from − T_to`, the tyres'
+/// static loads). The matrices use the scalar `k`/`c` only; stops do not enter them.
 pub fn assemble(model: &Model, params: &[f64]) -> Result<Mechanics, MechanicsError> {
     let ctx = Ctx { model, params };
     let n = model.dofs.len();
@@ -134,7 +143,7 @@ pub fn assemble(model: &Model, params: &[f64]) -> Result<Mechanics, MechanicsErr
             id: s.id.clone(),
             t,
             k: kv,
-            curve: None,
+            curve: s.curve.as_ref().map(curve),
         });
     }
     for d in &model.dampers {
@@ -143,16 +152,41 @@ pub fn assemble(model: &Model, params: &[f64]) -> Result<Mechanics, MechanicsErr
         let (t_from, t_to) = (ctx.row(&d.from)?, ctx.row(&d.to)?);
         let t = &t_from - &t_to;
         c.ger(cv, &t, &t, 1.0);
+        // the law's coefficients (the scalar where the file gives none), each >= 0 here too:
+        // a parameter expression can go negative away from the defaults
+        let coef = |v: &Option<Value>, q: &'static str| -> Result<Option<f64>, MechanicsError> {
+            match v {
+                None => Ok(None),
+                Some(v) => {
+                    let what = What(q, "damper", &d.id);
+                    Ok(Some(check_nonneg(ctx.val(v, what)?, what, &v.text, false)?))
+                }
+            }
+        };
+        let rebound = coef(&d.rebound, "rebound")?.unwrap_or(cv);
+        let compression = coef(&d.compression, "compression")?.unwrap_or(cv);
+        let range = match (coef(&d.c_min, "c_min")?, coef(&d.c_max, "c_max")?) {
+            (Some(lo), Some(hi)) if lo <= hi => Some((lo, hi)),
+            (Some(lo), Some(hi)) => {
+                return Err(MechanicsError::BadValue(format!(
+                    "damper '{}': c_max = {} N s/m is below c_min = {} N s/m",
+                    d.id,
+                    crate::fmt_num(hi),
+                    crate::fmt_num(lo)
+                )))
+            }
+            _ => None,
+        };
         laws.dampers.push(nonlinear::DamperLaw {
             id: d.id.clone(),
             t,
             t_from,
             t_to,
             c: cv,
-            rebound: cv,
-            compression: cv,
-            curve: None,
-            range: None,
+            rebound,
+            compression,
+            curve: d.curve.as_ref().map(curve),
+            range,
         });
     }
     let mut kr = DMatrix::zeros(n, nr);
@@ -207,6 +241,29 @@ pub fn assemble(model: &Model, params: &[f64]) -> Result<Mechanics, MechanicsErr
             "the springs leave a free rigid-body motion (e.g. a body that can pitch on a single spring)".into(),
         ));
     }
+    for s in &model.stops {
+        let t = ctx.row(&s.from)? - ctx.row(&s.to)?;
+        let pos = |v: &Value, q: &'static str, strict| -> Result<f64, MechanicsError> {
+            let what = What(q, "stop", &s.id);
+            check_nonneg(ctx.val(v, what)?, what, &v.text, strict)
+        };
+        let rebound_gap = match &s.rebound_gap {
+            Some(g) => Some(pos(g, "rebound_gap", true)?),
+            None => None,
+        };
+        let c = match &s.c {
+            Some(c) => pos(c, "damping", false)?,
+            None => 0.0,
+        };
+        laws.stops.push(nonlinear::StopLaw {
+            id: s.id.clone(),
+            t,
+            compression_gap: pos(&s.compression_gap, "compression_gap", true)?,
+            rebound_gap,
+            k: pos(&s.k, "stiffness", true)?,
+            c,
+        });
+    }
     let mut road_x = Vec::new();
     let mut road_y = Vec::new();
     for r in &model.roads {
@@ -234,12 +291,15 @@ pub fn assemble(model: &Model, params: &[f64]) -> Result<Mechanics, MechanicsErr
         nonlinear: laws,
     };
     mech.nonlinear.tyres = static_tyre_laws(&mech)?;
+    // `contact(TYRE)`'s offset is the tyre's static load, known only now
+    let static_loads: Vec<f64> = mech.nonlinear.tyres.iter().map(|t| t.static_load).collect();
     for o in &model.outputs {
-        let row =
-            outputs::output_row(model, params, o).map_err(|source| MechanicsError::Output {
+        let row = outputs::output_row(model, params, o, &static_loads).map_err(|source| {
+            MechanicsError::Output {
                 name: o.name.clone(),
                 source,
-            })?;
+            }
+        })?;
         mech.outputs.push(row);
     }
     Ok(mech)

@@ -17,11 +17,26 @@ pub(super) fn short(text: &str) -> String {
 pub(super) struct Builder<'a> {
     pub(super) src: Source<'a>,
     pub(super) errors: Vec<Diagnostic>,
+    /// Problems that do not stop the model loading ([`Model::warnings`]).
+    pub(super) warnings: Vec<Diagnostic>,
 }
 
 impl Builder<'_> {
     pub(super) fn err(&mut self, offset: usize, msg: impl Into<String>) {
         self.errors.push(self.src.error(offset, msg));
+    }
+
+    pub(super) fn warn(&mut self, offset: usize, msg: impl Into<String>) {
+        let mut d = self.src.error(offset, msg);
+        d.warning = true;
+        self.warnings.push(d);
+    }
+
+    /// The value of `v` at the default parameters (`None` when it does not evaluate: that
+    /// error is reported where the value was read).
+    pub(super) fn default_value(&self, v: &Value, params: &[Parameter]) -> Option<f64> {
+        let lookup = |n: &str| params.iter().find(|p| p.name == n).map(|p| p.value);
+        expr::eval(&v.expr, &expr::Table(&lookup)).ok()
     }
 
     pub(super) fn value(&mut self, raw: &SNum, params: &[Parameter], what: &str) -> Value {
@@ -138,11 +153,12 @@ impl Builder<'_> {
             .map(|e| e.span().start)
             .chain(raw.dampers.iter().map(|e| e.span().start))
             .chain(raw.tyres.iter().map(|e| e.span().start))
-            .chain(raw.actuators.iter().map(|e| e.span().start));
+            .chain(raw.actuators.iter().map(|e| e.span().start))
+            .chain(raw.stops.iter().map(|e| e.span().start));
         if let Some(off) = spans.clone().nth(MAX_ELEMENTS) {
             self.err(
                 off,
-                format!("the model has {} elements (springs, dampers, tyres and actuators); the lab takes at most {MAX_ELEMENTS}", spans.count()),
+                format!("the model has {} elements (springs, dampers, tyres, actuators and stops); the lab takes at most {MAX_ELEMENTS}", spans.count()),
             );
             return false;
         }
@@ -190,8 +206,24 @@ impl Builder<'_> {
         if raw.bodies.is_empty() {
             self.err(0, "the model has no [[bodies]]");
         }
+        let gravity = match &raw.gravity {
+            None => GRAVITY,
+            Some(g) => {
+                let gv = *g.get_ref();
+                if !(gv.is_finite() && gv > 0.0) {
+                    self.err(
+                        g.span().start,
+                        format!(
+                            "gravity is {}; it must be a finite number > 0 (m/s², default {GRAVITY})",
+                            crate::fmt_num(gv)
+                        ),
+                    );
+                }
+                gv
+            }
+        };
         let mut model = Model {
-            gravity: GRAVITY,
+            gravity,
             id: raw.id.get_ref().clone(),
             title: raw.title.clone(),
             source: raw.source.clone(),

@@ -33,8 +33,9 @@ impl Builder<'_> {
         }
     }
 
-    /// Springs, dampers, tyres and actuators: ids unique across all four, ends resolved to
-    /// points, coefficients ≥ 0 (tyre stiffness and max_force > 0).
+    /// Springs, dampers, tyres, actuators and stops: ids unique across all five, ends resolved
+    /// to points, coefficients ≥ 0 (tyre and stop stiffness, gaps and max_force > 0); the
+    /// nonlinear laws are checked in `build_laws`.
     pub(super) fn elements(&mut self, raw: &RawModel, params: &[Parameter], model: &mut Model) {
         let mut el_seen = HashSet::new();
         for s in &raw.springs {
@@ -45,8 +46,33 @@ impl Builder<'_> {
             let to = self.point(model, &s.to);
             let coef = self.value(&s.k, params, &format!("stiffness of spring '{id}'"));
             self.check_sign(&coef, params, &format!("stiffness of spring '{id}'"), false);
+            let what = format!("curve of spring '{id}'");
+            let curve = s
+                .curve
+                .as_ref()
+                .and_then(|c| self.curve(c, &what, "[deflection m, force N]"));
+            if let Some(c) = &curve {
+                self.one_percent(
+                    &coef,
+                    params,
+                    c.slope_at_zero(),
+                    &format!("spring '{id}': k"),
+                    "N/m",
+                    "its curve's slope at 0",
+                );
+            }
             if let (Some(from), Some(to)) = (from, to) {
-                model.springs.push(Link { id, from, to, coef });
+                model.springs.push(Link {
+                    id,
+                    from,
+                    to,
+                    coef,
+                    curve,
+                    rebound: None,
+                    compression: None,
+                    c_min: None,
+                    c_max: None,
+                });
             }
         }
         for s in &raw.dampers {
@@ -57,8 +83,59 @@ impl Builder<'_> {
             let to = self.point(model, &s.to);
             let coef = self.value(&s.c, params, &format!("damping of damper '{id}'"));
             self.check_sign(&coef, params, &format!("damping of damper '{id}'"), false);
+            let (rebound, compression) = self.damper_asymmetry(s, &id, params);
+            let curve = match (&s.curve, &s.rebound, &s.compression) {
+                (Some(c), Some(_), _) | (Some(c), _, Some(_)) => {
+                    self.err(
+                        c.span().start,
+                        format!("damper '{id}' has both a curve and rebound/compression: give one law (a curve, or the two coefficients)"),
+                    );
+                    None
+                }
+                (Some(c), None, None) => self.curve(
+                    c,
+                    &format!("curve of damper '{id}'"),
+                    "[velocity m/s, force N]",
+                ),
+                _ => None,
+            };
+            if let Some(c) = &curve {
+                self.one_percent(
+                    &coef,
+                    params,
+                    c.slope_at_zero(),
+                    &format!("damper '{id}': c"),
+                    "N s/m",
+                    "its curve's slope at 0",
+                );
+            }
+            if let (Some(r), Some(c)) = (&rebound, &compression) {
+                if let (Some(rv), Some(cv)) =
+                    (self.default_value(r, params), self.default_value(c, params))
+                {
+                    self.one_percent(
+                        &coef,
+                        params,
+                        0.5 * (rv + cv),
+                        &format!("damper '{id}': c"),
+                        "N s/m",
+                        "the mean of rebound and compression",
+                    );
+                }
+            }
+            let (c_min, c_max) = self.damper_range(s, &id, &coef, params);
             if let (Some(from), Some(to)) = (from, to) {
-                model.dampers.push(Link { id, from, to, coef });
+                model.dampers.push(Link {
+                    id,
+                    from,
+                    to,
+                    coef,
+                    curve,
+                    rebound,
+                    compression,
+                    c_min,
+                    c_max,
+                });
             }
         }
         for t in &raw.tyres {
@@ -111,6 +188,43 @@ impl Builder<'_> {
                     from,
                     to,
                     max_force,
+                });
+            }
+        }
+        for st in &raw.stops {
+            let st = st.get_ref();
+            let id = self.id(&st.id, &mut el_seen, "element");
+            self.check_not_self(&format!("stop '{id}'"), &st.from, &st.to);
+            let from = self.point(model, &st.from);
+            let to = self.point(model, &st.to);
+            let positive = |b: &mut Self, raw: &super::raw::SNum, what: String, strict| {
+                let v = b.value(raw, params, &what);
+                b.check_sign(&v, params, &what, strict);
+                v
+            };
+            let compression_gap = positive(
+                self,
+                &st.compression_gap,
+                format!("compression_gap of stop '{id}'"),
+                true,
+            );
+            let rebound_gap = st
+                .rebound_gap
+                .as_ref()
+                .map(|g| positive(self, g, format!("rebound_gap of stop '{id}'"), true));
+            let k = positive(self, &st.k, format!("stiffness of stop '{id}'"), true);
+            let c =
+                st.c.as_ref()
+                    .map(|c| positive(self, c, format!("damping of stop '{id}'"), false));
+            if let (Some(from), Some(to)) = (from, to) {
+                model.stops.push(Stop {
+                    id,
+                    from,
+                    to,
+                    compression_gap,
+                    rebound_gap,
+                    k,
+                    c,
                 });
             }
         }

@@ -76,13 +76,67 @@ pub struct RoadDef {
     pub y: Value,
 }
 
-/// A spring (coef = k, N/m) or damper (coef = c, N s/m) between two points.
+/// A spring (coef = k, N/m) or damper (coef = c, N s/m) between two points. `coef` is the
+/// linear model's value; the other fields describe the nonlinear law (all `None` for a linear
+/// element), at deflection `δ = z_from − z_to` (rebound = δ growing).
 #[derive(Debug, Clone)]
 pub struct Link {
     pub id: String,
     pub from: PointRef,
     pub to: PointRef,
     pub coef: Value,
+    /// `curve = [[x, F], ...]`: a spring's force against its deflection from static (m → N),
+    /// a damper's against its deflection rate (m/s → N).
+    pub curve: Option<CurveDef>,
+    /// Dampers only: N s/m while δ grows (rebound) and shrinks (compression); the file gives
+    /// both or neither, never with a curve.
+    pub rebound: Option<Value>,
+    pub compression: Option<Value>,
+    /// Dampers only: the semi-active range `c_min ≤ c ≤ c_max`, N s/m (both or neither).
+    pub c_min: Option<Value>,
+    pub c_max: Option<Value>,
+}
+
+/// A piecewise-linear law as the file gives it, validated: at least two points `(x, F)`, all
+/// finite, x and F strictly increasing, and a knot at exactly (0, 0) (the static position,
+/// where an element's force is its preload); beyond its ends extended by the end slopes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CurveDef {
+    pub points: Vec<(f64, f64)>,
+    /// Byte offset of the `curve` table in the file (for warnings).
+    pub offset: usize,
+}
+
+impl CurveDef {
+    /// The slope at the knot (0, 0): the mean of the two adjacent segments' slopes, or the one
+    /// segment's at an end (the law's linear coefficient at static equilibrium).
+    pub fn slope_at_zero(&self) -> f64 {
+        let p = &self.points;
+        let slope = |i: usize| (p[i + 1].1 - p[i].1) / (p[i + 1].0 - p[i].0);
+        match p.iter().position(|&(x, _)| x == 0.0) {
+            _ if p.len() < 2 => 0.0,
+            Some(0) | None => slope(0),
+            Some(j) if j + 1 == p.len() => slope(j - 1),
+            Some(j) => 0.5 * (slope(j - 1) + slope(j)),
+        }
+    }
+}
+
+/// A bump or rebound stop between two points (nonlinear physics only: the linear model has
+/// none): free while `−compression_gap ≤ δ ≤ rebound_gap` (`δ = z_from − z_to`); beyond a gap,
+/// with penetration `p > 0`, it pushes back with `max(0, k p + c ṗ)`.
+#[derive(Debug, Clone)]
+pub struct Stop {
+    pub id: String,
+    pub from: PointRef,
+    pub to: PointRef,
+    /// Free travel in compression, m (> 0).
+    pub compression_gap: Value,
+    /// Free travel in extension, m (> 0); `None`: no rebound stop.
+    pub rebound_gap: Option<Value>,
+    /// N/m (> 0) and N s/m (≥ 0; `None` is 0).
+    pub k: Value,
+    pub c: Option<Value>,
 }
 
 /// A tyre: a spring (and optional damper) from a point to a road input.
@@ -130,12 +184,17 @@ pub struct Model {
     pub dampers: Vec<Link>,
     pub tyres: Vec<Tyre>,
     pub actuators: Vec<Actuator>,
+    /// Bump and rebound stops (nonlinear physics only).
+    pub stops: Vec<Stop>,
     pub outputs: Vec<OutputDef>,
     /// DOF names in matrix order.
     pub dofs: Vec<String>,
     /// Gravitational acceleration, m/s² (the file's top-level `gravity`, default
     /// [`GRAVITY`]): it sets the static loads (the tyres' static compression).
     pub gravity: f64,
+    /// What the file should look at but that does not stop it loading (a scalar `k`/`c` more
+    /// than 1 % from its law's value at static equilibrium), `FILE:LINE:COL`, `warning: true`.
+    pub warnings: Vec<Diagnostic>,
 }
 
 /// Standard gravity, m/s²: a model's `gravity` unless the file gives one.
@@ -192,14 +251,16 @@ impl From<ValueError> for String {
 /// states (2 per DOF): 60 DOFs take milliseconds a solve in release; a 1000-body model took
 /// minutes for `modes` before this limit.
 pub const MAX_DOFS: usize = 60;
-/// The most elements (springs, dampers, tyres and actuators together) a model may have.
+/// The most elements (springs, dampers, tyres, actuators and stops together) a model may have.
 pub const MAX_ELEMENTS: usize = 200;
 
 mod build;
+mod build_laws;
 mod build_links;
 mod raw;
 
 use build::Builder;
+pub use build_laws::SCALAR_TOLERANCE;
 use raw::RawModel;
 
 // ---------------------------------------------------------------- loading
@@ -228,9 +289,11 @@ impl Model {
         let mut b = Builder {
             src,
             errors: Vec::new(),
+            warnings: Vec::new(),
         };
-        let model = b.build(raw);
+        let mut model = b.build(raw);
         if b.errors.is_empty() {
+            model.warnings = b.warnings;
             Ok(model)
         } else {
             Err(ModelError(b.errors))

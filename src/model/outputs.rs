@@ -7,7 +7,10 @@
 //! through the equations of motion when the state space is built, in [`crate::lti`]). Points
 //! move by `T_P q` ([`super::points`]); a spring's deflection is `(T_from − T_to) q`, its force
 //! `k` times that, a damper's force `c (T_from − T_to) q'`, a tyre's deflection `T_P q − r` and
-//! its force `k (T_P q − r) + c (T_P q' − ṙ)`.
+//! its force `k (T_P q − r) + c (T_P q' − ṙ)` (forces tension-positive). A stop's deflection is
+//! `(T_from − T_to) q` and its linear force 0 (the linear model has no stops). `contact(TYRE)`
+//! is the tyre's total contact force `F_static − force(TYRE)`, N (> 0 presses on the road): the
+//! row of `−force(TYRE)` plus the constant `F_static` in [`OutputRow::offset`].
 //!
 //! The model parser checks every output at the default parameters with [`check_output`]; the
 //! assembly in [`crate::mechanics`] builds the rows at the current parameters with
@@ -63,7 +66,7 @@ pub enum ElementForce {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum OutputError {
-    #[error("it has no signal; use x(), v(), a(), r(), deflection() or force()")]
+    #[error("it has no signal; use x(), v(), a(), r(), deflection(), force() or contact()")]
     NoSignal,
     #[error("it adds a {0:?} to a {1:?}; the terms of an output must have one kind")]
     MixedKinds(Quantity, Quantity),
@@ -87,8 +90,11 @@ pub enum OutputError {
     },
     #[error("actuator '{0}' has no deflection; use x() of its points")]
     NoDeflection(String),
-    #[error("unknown signal '{0}()'; use x(), v(), a(), r(), deflection() or force()")]
+    #[error("unknown signal '{0}()'; use x(), v(), a(), r(), deflection(), force() or contact()")]
     UnknownSignal(String),
+    /// `contact()` of an element that is not a tyre.
+    #[error("contact() takes a tyre; '{name}' is not one{hint}")]
+    NotATyre { name: String, hint: String },
     #[error(transparent)]
     Value(#[from] ValueError),
 }
@@ -101,13 +107,21 @@ fn hint(name: &str, known: &[&str], label: &str) -> String {
     }
 }
 
-/// Validates an output definition at the default parameters (called while parsing a model).
+/// Validates an output definition at the default parameters (called while parsing a model;
+/// the static loads do not matter there).
 pub fn check_output(model: &Model, o: &OutputDef) -> Result<(), OutputError> {
-    output_row(model, &model.defaults(), o).map(|_| ())
+    output_row(model, &model.defaults(), o, &[]).map(|_| ())
 }
 
-/// The linear row of output `o` at parameter values `params`.
-pub fn output_row(model: &Model, params: &[f64], o: &OutputDef) -> Result<OutputRow, OutputError> {
+/// The linear row of output `o` at parameter values `params`; `static_loads` are the tyres'
+/// static loads `F_static`, N, in file order (what `contact(TYRE)` adds as the row's offset;
+/// a missing entry counts 0).
+pub fn output_row(
+    model: &Model,
+    params: &[f64],
+    o: &OutputDef,
+    static_loads: &[f64],
+) -> Result<OutputRow, OutputError> {
     let ctx = Ctx {
         model,
         params,
@@ -133,8 +147,12 @@ pub fn output_row(model: &Model, params: &[f64], o: &OutputDef) -> Result<Output
         r: lin.r,
         rdot: lin.rdot,
         u: lin.u,
-        offset: 0.0,
-        element_forces: Vec::new(),
+        offset: lin
+            .contacts
+            .iter()
+            .map(|&(i, w)| w * static_loads.get(i).copied().unwrap_or(0.0))
+            .sum(),
+        element_forces: lin.forces,
     })
 }
 
@@ -150,6 +168,24 @@ struct Lin {
     u: DVector<f64>,
     kind: Option<Quantity>,
     angular_only: bool,
+    /// The weight of each element force in the combination (merged per element).
+    forces: Vec<(ElementForce, f64)>,
+    /// The weight of each tyre's `contact()` (its static load is the row's offset).
+    contacts: Vec<(usize, f64)>,
+}
+
+/// Adds `w` to `key`'s weight in `list` (one entry per key, dropped when the sum is 0).
+fn merge<K: PartialEq + Copy>(list: &mut Vec<(K, f64)>, key: K, w: f64) {
+    match list.iter().position(|(k, _)| *k == key) {
+        Some(i) => {
+            list[i].1 += w;
+            if list[i].1 == 0.0 {
+                list.remove(i);
+            }
+        }
+        None if w != 0.0 => list.push((key, w)),
+        None => {}
+    }
 }
 
 impl Lin {
@@ -161,6 +197,14 @@ impl Lin {
         self.r *= s;
         self.rdot *= s;
         self.u *= s;
+        for (_, w) in self.forces.iter_mut() {
+            *w *= s;
+        }
+        for (_, w) in self.contacts.iter_mut() {
+            *w *= s;
+        }
+        self.forces.retain(|(_, w)| *w != 0.0);
+        self.contacts.retain(|(_, w)| *w != 0.0);
         self
     }
 
@@ -182,6 +226,12 @@ impl Lin {
         self.r.axpy(sign, &o.r, 1.0);
         self.rdot.axpy(sign, &o.rdot, 1.0);
         self.u.axpy(sign, &o.u, 1.0);
+        for &(e, w) in &o.forces {
+            merge(&mut self.forces, e, sign * w);
+        }
+        for &(t, w) in &o.contacts {
+            merge(&mut self.contacts, t, sign * w);
+        }
         self.kind = self.kind.or(o.kind);
         self.angular_only &= o.angular_only;
         Ok(self)
@@ -191,10 +241,15 @@ impl Lin {
 /// What an element name stands for in `deflection()` and `force()`: its `T_from − T_to`
 /// (or `T_P` and road index for a tyre) and its coefficients.
 enum ElementSignal {
-    Spring(DVector<f64>, f64),
-    Damper(DVector<f64>, f64),
-    Tyre(DVector<f64>, usize, f64, f64),
+    /// `T_from − T_to`, k, index
+    Spring(DVector<f64>, f64, usize),
+    /// `T_from − T_to`, c, index
+    Damper(DVector<f64>, f64, usize),
+    /// `T_P`, road, k, c, index
+    Tyre(DVector<f64>, usize, f64, f64, usize),
     Actuator(usize),
+    /// `T_from − T_to`, index
+    Stop(DVector<f64>, usize),
 }
 
 struct Ctx<'a> {
@@ -217,6 +272,8 @@ impl Ctx<'_> {
             u: DVector::zeros(na),
             kind: None,
             angular_only: true,
+            forces: Vec::new(),
+            contacts: Vec::new(),
         }
     }
 
@@ -335,7 +392,9 @@ impl Ctx<'_> {
                 l.angular_only = false;
                 if f == "deflection" {
                     let (t, road) = match es {
-                        ElementSignal::Spring(t, _) | ElementSignal::Damper(t, _) => (t, None),
+                        ElementSignal::Spring(t, ..)
+                        | ElementSignal::Damper(t, ..)
+                        | ElementSignal::Stop(t, _) => (t, None),
                         ElementSignal::Tyre(t, r, ..) => (t, Some(r)),
                         ElementSignal::Actuator(_) => {
                             return Err(OutputError::NoDeflection(name.to_string()))
@@ -349,43 +408,81 @@ impl Ctx<'_> {
                 } else {
                     l.kind = Some(Quantity::Force);
                     match es {
-                        ElementSignal::Spring(t, k) => l.q = t * k,
-                        ElementSignal::Damper(t, c) => l.v = t * c,
-                        ElementSignal::Tyre(t, ri, k, c) => {
-                            l.q = &t * k;
-                            l.r[ri] = -k;
+                        ElementSignal::Spring(t, k, i) => {
+                            l.q = t * k;
+                            l.forces.push((ElementForce::Spring(i), 1.0));
+                        }
+                        ElementSignal::Damper(t, c, i) => {
                             l.v = t * c;
-                            l.rdot[ri] = -c;
+                            l.forces.push((ElementForce::Damper(i), 1.0));
+                        }
+                        ElementSignal::Tyre(t, ri, k, c, i) => {
+                            self.tyre_force(&mut l, t, ri, k, c);
+                            l.forces.push((ElementForce::Tyre(i), 1.0));
                         }
                         ElementSignal::Actuator(j) => l.u[j] = 1.0,
+                        // the linear model has no stops: no terms, the weight for nonlinear physics
+                        ElementSignal::Stop(_, i) => l.forces.push((ElementForce::Stop(i), 1.0)),
                     }
                 }
+            }
+            "contact" => {
+                let ElementSignal::Tyre(t, ri, k, c, i) = self.element(name)? else {
+                    let tyres: Vec<&str> = self.model.tyres.iter().map(|t| t.id.as_str()).collect();
+                    return Err(OutputError::NotATyre {
+                        name: name.to_string(),
+                        hint: hint(name, &tyres, "tyres"),
+                    });
+                };
+                l.angular_only = false;
+                l.kind = Some(Quantity::Force);
+                // F_static − force(T): the force's row negated, the static load as the offset
+                self.tyre_force(&mut l, t, ri, k, c);
+                l = l.scale(-1.0);
+                l.forces.push((ElementForce::Tyre(i), -1.0));
+                l.contacts.push((i, 1.0));
             }
             other => return Err(OutputError::UnknownSignal(other.to_string())),
         }
         Ok(l)
     }
 
+    /// `force(TYRE)`'s terms: `k (T_P q − r) + c (T_P q' − ṙ)`.
+    fn tyre_force(&self, l: &mut Lin, t: DVector<f64>, ri: usize, k: f64, c: f64) {
+        l.q = &t * k;
+        l.r[ri] = -k;
+        l.v = t * c;
+        l.rdot[ri] = -c;
+    }
+
     fn element(&self, name: &str) -> Result<ElementSignal, OutputError> {
         let m = self.model;
-        if let Some(s) = m.springs.iter().find(|s| s.id == name) {
+        if let Some(i) = m.springs.iter().position(|s| s.id == name) {
+            let s = &m.springs[i];
             let t = self.row(&s.from)? - self.row(&s.to)?;
-            return Ok(ElementSignal::Spring(t, self.value(&s.coef)?));
+            return Ok(ElementSignal::Spring(t, self.value(&s.coef)?, i));
         }
-        if let Some(s) = m.dampers.iter().find(|s| s.id == name) {
+        if let Some(i) = m.dampers.iter().position(|s| s.id == name) {
+            let s = &m.dampers[i];
             let t = self.row(&s.from)? - self.row(&s.to)?;
-            return Ok(ElementSignal::Damper(t, self.value(&s.coef)?));
+            return Ok(ElementSignal::Damper(t, self.value(&s.coef)?, i));
         }
-        if let Some(t) = m.tyres.iter().find(|t| t.id == name) {
+        if let Some(i) = m.tyres.iter().position(|t| t.id == name) {
+            let t = &m.tyres[i];
             let row = self.row(&t.point)?;
             let c = match &t.c {
                 Some(c) => self.value(c)?,
                 None => 0.0,
             };
-            return Ok(ElementSignal::Tyre(row, t.road, self.value(&t.k)?, c));
+            return Ok(ElementSignal::Tyre(row, t.road, self.value(&t.k)?, c, i));
         }
         if let Some(j) = m.actuators.iter().position(|a| a.id == name) {
             return Ok(ElementSignal::Actuator(j));
+        }
+        if let Some(i) = m.stops.iter().position(|s| s.id == name) {
+            let s = &m.stops[i];
+            let t = self.row(&s.from)? - self.row(&s.to)?;
+            return Ok(ElementSignal::Stop(t, i));
         }
         let mut names: Vec<&str> = m
             .springs
@@ -395,6 +492,7 @@ impl Ctx<'_> {
             .collect();
         names.extend(m.tyres.iter().map(|t| t.id.as_str()));
         names.extend(m.actuators.iter().map(|a| a.id.as_str()));
+        names.extend(m.stops.iter().map(|s| s.id.as_str()));
         Err(OutputError::Unknown {
             what: "element",
             name: name.to_string(),

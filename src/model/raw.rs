@@ -26,6 +26,8 @@ pub(super) struct RawModel {
     #[serde(default)]
     pub(super) description: String,
     pub(super) dof_order: Option<Vec<Spanned<String>>>,
+    /// m/s², > 0 (default [`super::GRAVITY`]).
+    pub(super) gravity: Option<Spanned<f64>>,
     #[serde(default)]
     pub(super) parameters: Ordered<Spanned<RawParam>>,
     #[serde(default)]
@@ -40,6 +42,8 @@ pub(super) struct RawModel {
     pub(super) tyres: Vec<Spanned<RawTyre>>,
     #[serde(default)]
     pub(super) actuators: Vec<Spanned<RawActuator>>,
+    #[serde(default)]
+    pub(super) stops: Vec<Spanned<RawStop>>,
     #[serde(default)]
     pub(super) outputs: Ordered<Spanned<String>>,
 }
@@ -91,7 +95,11 @@ pub(super) struct RawSpring {
     pub(super) from: Spanned<String>,
     pub(super) to: Spanned<String>,
     pub(super) k: SNum,
+    pub(super) curve: Option<RawCurve>,
 }
+
+/// `curve = [[x, F], ...]`: the table and each point with its span.
+pub(super) type RawCurve = Spanned<Vec<Spanned<Vec<Spanned<f64>>>>>;
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -100,6 +108,11 @@ pub(super) struct RawDamper {
     pub(super) from: Spanned<String>,
     pub(super) to: Spanned<String>,
     pub(super) c: SNum,
+    pub(super) rebound: Option<SNum>,
+    pub(super) compression: Option<SNum>,
+    pub(super) curve: Option<RawCurve>,
+    pub(super) c_min: Option<SNum>,
+    pub(super) c_max: Option<SNum>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -119,4 +132,16 @@ pub(super) struct RawActuator {
     pub(super) from: Spanned<String>,
     pub(super) to: Spanned<String>,
     pub(super) max_force: Option<SNum>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawStop {
+    pub(super) id: Spanned<String>,
+    pub(super) from: Spanned<String>,
+    pub(super) to: Spanned<String>,
+    pub(super) compression_gap: SNum,
+    pub(super) rebound_gap: Option<SNum>,
+    pub(super) k: SNum,
+    pub(super) c: Option<SNum>,
 }

@@ -41,7 +41,7 @@ fn every_fixture_gives_its_message_at_its_position() {
         );
         assert_eq!(err.0.len(), 1, "{name}: one mistake, one message: {err}");
     }
-    assert!(n >= 18, "only {n} fixtures");
+    assert!(n >= 38, "only {n} fixtures");
 }
 
 #[test]
