@@ -47,7 +47,9 @@ impl Catalog {
         Ok(Catalog { models: builtin()? })
     }
 
-    /// Adds every `*.toml` in `dir` (sorted by name); errors are collected, not fatal.
+    /// Adds every `*.toml` in `dir` (sorted by name); errors are collected, not fatal, and so
+    /// are the warnings of the models that load ([`Model::warnings`], `warning: true`: a
+    /// returned `ModelError` of warnings only did not stop its model).
     pub fn add_dir(&mut self, dir: &Path) -> Vec<ModelError> {
         let mut errors = Vec::new();
         let mut files: Vec<PathBuf> = match std::fs::read_dir(dir) {
@@ -69,7 +71,12 @@ impl Catalog {
         files.sort();
         for f in files {
             match Model::load(&f) {
-                Ok(m) => self.insert(Arc::new(m)),
+                Ok(m) => {
+                    if !m.warnings.is_empty() {
+                        errors.push(ModelError(m.warnings.clone()));
+                    }
+                    self.insert(Arc::new(m))
+                }
                 Err(e) => errors.push(e),
             }
         }

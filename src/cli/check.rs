@@ -1,7 +1,38 @@
 use super::*;
 
-/// `check DIR`: prints every problem and a summary line on stdout; 1 on errors.
+/// `check MODEL.toml`: the model file's errors, or its warnings (the 1 % rule), as
+/// `FILE:LINE:COL: message`, and a summary line on stdout; 1 on errors.
+pub fn run_check_model(path: &std::path::Path, out: &mut dyn Write, err: &mut dyn Write) -> i32 {
+    let (diagnostics, id) = match crate::model::Model::load(path) {
+        Ok(m) => (m.warnings.clone(), Some(m.id.clone())),
+        Err(e) => (e.0, None),
+    };
+    let errors = diagnostics.iter().filter(|d| !d.warning).count();
+    let warnings = diagnostics.len() - errors;
+    let plural = |n: usize, w: &str| format!("{n} {w}{}", if n == 1 { "" } else { "s" });
+    let mut text = String::new();
+    for d in &diagnostics {
+        text.push_str(&format!("{d}\n"));
+    }
+    text.push_str(&format!(
+        "model {}: {}, {}\n",
+        id.map_or_else(|| format!("'{}'", path.display()), |i| format!("'{i}'")),
+        plural(errors, "error"),
+        plural(warnings, "warning")
+    ));
+    if let Err(e) = out.write_all(report::sanitize(&text).as_bytes()) {
+        let _ = writeln!(err, "error: cannot write output: {e}");
+        return 1;
+    }
+    i32::from(errors > 0)
+}
+
+/// `check DIR`: prints every problem and a summary line on stdout; 1 on errors. A `.toml`
+/// file instead of a directory is checked as a model ([`run_check_model`]).
 pub fn run_check(dir: &std::path::Path, out: &mut dyn Write, err: &mut dyn Write) -> i32 {
+    if dir.extension().is_some_and(|e| e == "toml") && !dir.is_dir() {
+        return run_check_model(dir, out, err);
+    }
     // after 2 s, one line a second on stderr: which variant the check is at
     let start = std::time::Instant::now();
     let mut last = start;

@@ -142,10 +142,10 @@ pub enum Command {
     },
     /// Validate a lesson pack: every problem as FILE:LINE:COL: message; exit 1 on errors.
     #[command(
-        after_help = "Checks pack.toml and every lesson (TOML, unknown keys, ids, models, parameters, outputs,\nroads, sliders), runs every chart once at its default slider values and evaluates every\nquestion's answer. Warnings do not fail the check.\nExample: suspension-lab check lessons"
+        after_help = "Checks pack.toml and every lesson (TOML, unknown keys, ids, models, parameters, outputs,\nroads, sliders), runs every chart once at its default slider values and evaluates every\nquestion's answer. Given a model file, checks the model (its errors, and its warnings: a\nscalar k or c more than 1 % from its nonlinear law). Warnings do not fail the check.\nExamples:\n  suspension-lab check lessons\n  suspension-lab check models/quarter-car.toml"
     )]
     Check {
-        /// The pack directory (holding pack.toml).
+        /// The pack directory (holding pack.toml), or a model file (.toml).
         dir: PathBuf,
         /// List every question with its computed answer, tolerance and unit (for each
         /// variant checked), to read them all before class.

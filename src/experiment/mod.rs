@@ -630,8 +630,8 @@ fn modal_form(
 }
 
 /// The report step: the stability warnings of the fixed-step methods, the divergence, the
-/// outputs `Y = C X + D W` (or the modal solver's own) and each output's final value (the DC
-/// gain times the road at `t_end`).
+/// outputs `Y = C X + D W + y0` (or the modal solver's own plus `y0`) and each output's final
+/// value (the DC gain times the road at `t_end`, plus `y0`).
 fn report(
     plan: &Plan,
     solution: Solution,
@@ -667,7 +667,7 @@ fn report(
             limit,
         });
     }
-    let (t_samples, y_rows, diverged_at) = match solved {
+    let (t_samples, mut y_rows, diverged_at) = match solved {
         Solved::Outputs(o) => (o.t, o.y, o.diverged_at),
         Solved::States(traj) => {
             // outputs: Y = C X + D W
@@ -678,6 +678,13 @@ fn report(
             (traj.t, rows, traj.diverged_at)
         }
     };
+    // each output's constant (`contact(TYRE)`'s static load): the solvers work about the
+    // static equilibrium, the samples are the output itself
+    for (row, &y0) in y_rows.iter_mut().zip(sel.y0.iter()) {
+        if y0 != 0.0 {
+            row.iter_mut().for_each(|y| *y += y0);
+        }
+    }
     if let Some(t) = diverged_at {
         warnings.push(Warning::Diverged {
             method: s.method,
@@ -688,7 +695,7 @@ fn report(
     let mut w_end = DVector::zeros(sel.inputs.len());
     (road.input)(s.t_end, &mut w_end);
     let final_values = (0..sel.outputs.len())
-        .map(|i| dc.as_ref().map(|g| (g.row(i) * &w_end)[0]))
+        .map(|i| dc.as_ref().map(|g| (g.row(i) * &w_end)[0] + sel.y0[i]))
         .collect();
     let outputs = sel
         .outputs

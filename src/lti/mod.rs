@@ -7,7 +7,7 @@
 //! with inputs `w = [r; u]` (roads first, then actuators).
 
 use crate::mechanics::Mechanics;
-use nalgebra::{Complex, DMatrix};
+use nalgebra::{Complex, DMatrix, DVector};
 
 /// A state-space model with names.
 #[derive(Debug, Clone)]
@@ -16,6 +16,10 @@ pub struct StateSpace {
     pub b: DMatrix<f64>,
     pub c: DMatrix<f64>,
     pub d: DMatrix<f64>,
+    /// The constant of each output, `y = C x + D u + y0` (`contact(TYRE)`'s static load,
+    /// N; 0 for the other outputs): [`crate::mechanics::OutputRow::offset`]. The dynamics,
+    /// gains and frequency responses ignore it (a constant has no gain).
+    pub y0: DVector<f64>,
     pub states: Vec<String>,
     pub inputs: Vec<String>,
     pub outputs: Vec<String>,
@@ -94,6 +98,7 @@ impl StateSpace {
             b,
             c,
             d,
+            y0: DVector::from_iterator(p, mech.outputs.iter().map(|o| o.offset)),
             states,
             inputs,
             outputs: mech.outputs.iter().map(|o| o.name.clone()).collect(),
@@ -133,6 +138,7 @@ impl StateSpace {
         let mut s = self.clone();
         s.c = self.c.select_rows(idx.iter());
         s.d = self.d.select_rows(idx.iter());
+        s.y0 = DVector::from_iterator(idx.len(), idx.iter().map(|&i| self.y0[i]));
         s.outputs = idx.iter().map(|&i| self.outputs[i].clone()).collect();
         s.output_units = idx.iter().map(|&i| self.output_units[i].clone()).collect();
         Some(s)
