@@ -316,10 +316,10 @@ fn simulate(model: Arc<Model>, sim: Simulation) -> Series {
 
 /// The built-in quarter car's `contact(tyre)` at rest is its static load (290 + 60)·9.81 = 3433.5 N
 /// (hand calculation), also as the final value; under the lessons' 5 cm, 0.5 m cosine bump at
-/// 10 m/s (at t = 0.5 s) the linear contact force goes negative. Reference: SciPy 1.x
-/// `solve_ivp` of the same linear quarter car, DOP853 and Radau at rtol 1e-12 (agreeing to
-/// 1e-10 N), sampled every 0.1 ms: min contact −5726.2958562 N at t = 0.5506 s, i.e. the tyre
-/// unloads by 9159.8 N (the issue's 9160 N).
+/// 10 m/s (at t = 0.5 s) the linear contact force goes negative. Reference:
+/// `scripts/contact_bump_reference.py`, SciPy `solve_ivp` of the same linear quarter car,
+/// DOP853 and Radau at rtol 1e-12 (agreeing to 1e-10 N), sampled every 0.1 ms: min contact
+/// −5726.2958562 N at t = 0.5506 s, i.e. the tyre unloads by 9159.8 N = 2.67 × its static load.
 #[test]
 fn quarter_car_contact_at_rest_and_over_the_bump() {
     // the built-in quarter car with a contact output (the built-ins do not list one: every
@@ -371,7 +371,9 @@ fn quarter_car_contact_at_rest_and_over_the_bump() {
             .enumerate()
             .min_by(|a, b| a.1.total_cmp(&b.1))
             .unwrap();
-        assert!((min + 5726.2958562).abs() < 0.05, "{method:?}: {min}");
+        // the exact solver's first-order hold of the road is O(dt²): 0.026 N here; rk45 0.002 N
+        let tol = if method == Method::Exact { 0.03 } else { 0.005 };
+        assert!((min + 5726.2958562).abs() < tol, "{method:?}: {min}");
         assert!(
             (bump.t[i] - 0.5506).abs() < 1e-9,
             "{method:?}: {}",
@@ -404,4 +406,81 @@ fn the_documented_example_parses_without_warnings() {
     );
     assert_eq!(nl.stops[0].compression_gap, 0.08);
     assert!(nl.springs[0].curve.is_some());
+}
+
+/// A damped tyre's `contact()` follows the rule of its `force()`: both contain `c ṙ`, which is
+/// not finite for a road step, and both are refused with the same message.
+#[test]
+fn a_damped_tyres_contact_is_refused_like_its_force() {
+    let damped = LAWS.replace("k = 190000\n", "k = 190000\nc = 100\n");
+    let run = |out: &str| {
+        let m = Arc::new(Model::parse(&damped, "laws.toml").unwrap());
+        let sim = Simulation {
+            roads: vec![RoadSpec::parse("step:height=0.01").unwrap()],
+            outputs: vec![out.to_string()],
+            dt: 1e-3,
+            t_end: 0.1,
+            ..Default::default()
+        };
+        Experiment::new(m, Kind::Simulate(sim))
+            .run()
+            .unwrap_err()
+            .to_string()
+    };
+    let contact = run("contact");
+    assert!(contact.contains("road velocity"), "{contact}");
+    let damped_force = damped.replace(r#"body = "x(body)""#, r#"body = "force(tyre)""#);
+    let m = Arc::new(Model::parse(&damped_force, "laws.toml").unwrap());
+    let sim = Simulation {
+        roads: vec![RoadSpec::parse("step:height=0.01").unwrap()],
+        outputs: vec!["body".into()],
+        dt: 1e-3,
+        t_end: 0.1,
+        ..Default::default()
+    };
+    let force = Experiment::new(m, Kind::Simulate(sim))
+        .run()
+        .unwrap_err()
+        .to_string();
+    assert_eq!(contact.replace("'contact'", "'body'"), force);
+}
+
+fn copy_dir(from: &std::path::Path, to: &std::path::Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap() {
+        let p = e.unwrap().path();
+        let dest = to.join(p.file_name().unwrap());
+        if p.is_dir() {
+            copy_dir(&p, &dest);
+        } else {
+            std::fs::copy(&p, &dest).unwrap();
+        }
+    }
+}
+
+/// `check DIR` reports the 1 % warnings of a pack's own models at FILE:LINE:COL, and they do
+/// not fail the check (the example pack with one more model).
+#[test]
+fn a_packs_model_warnings_reach_check() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = std::env::temp_dir().join(format!("model_laws_pack_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    copy_dir(&root.join("examples/pack"), &dir);
+    let before = suspension_lab::lesson::check_dir(&dir);
+    let file = dir.join("models/laws.toml");
+    std::fs::write(&file, LAWS.replace("k = \"k\"", "k = 17171")).unwrap();
+    let after = suspension_lab::lesson::check_dir(&dir);
+    let _ = std::fs::remove_dir_all(&dir);
+    assert_eq!(after.exit_code(), before.exit_code());
+    assert_eq!(after.errors(), before.errors());
+    assert_eq!(after.warnings(), before.warnings() + 1);
+    let w = after
+        .diagnostics
+        .iter()
+        .find(|d| d.warning && d.message.contains("spring 'suspension': k = 17171"))
+        .unwrap_or_else(|| panic!("{:?}", after.diagnostics));
+    assert_eq!(
+        (w.file.as_str(), w.line, w.col),
+        (file.to_str().unwrap(), 26, 5)
+    );
 }
