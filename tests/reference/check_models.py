@@ -35,7 +35,7 @@ class ModelError(Exception):
 
 TOKEN = re.compile(r"\s*(?:(?P<num>(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)|(?P<name>[A-Za-z_][A-Za-z0-9_]*(?:\.[A-Za-z_][A-Za-z0-9_]*)?)|(?P<op>[-+*/^(),]))")
 FUNCS = {"sqrt": 1, "abs": 1, "min": 2, "max": 2}
-SIGNALS = {"x", "v", "a", "r", "deflection", "force"}
+SIGNALS = {"x", "v", "a", "r", "deflection", "force", "contact"}
 
 
 def tokenize(s):
@@ -173,10 +173,36 @@ def value(v, params, what):
 # ---------------------------------------------------------------- validation and assembly
 
 TOP = {"format_version", "id", "title", "source", "description", "dof_order", "parameters", "bodies",
-       "roads", "springs", "dampers", "tyres", "actuators", "outputs"}
+       "roads", "springs", "dampers", "tyres", "actuators", "stops", "outputs", "gravity"}
 KEYS = {"bodies": {"id", "mass", "pitch_inertia", "roll_inertia", "dofs", "points"},
-        "roads": {"id", "x", "y"}, "springs": {"id", "from", "to", "k"}, "dampers": {"id", "from", "to", "c"},
-        "tyres": {"id", "point", "road", "k", "c"}, "actuators": {"id", "from", "to", "max_force"}}
+        "roads": {"id", "x", "y"}, "springs": {"id", "from", "to", "k", "curve"},
+        "dampers": {"id", "from", "to", "c", "rebound", "compression", "curve", "c_min", "c_max"},
+        "tyres": {"id", "point", "road", "k", "c"}, "actuators": {"id", "from", "to", "max_force"},
+        "stops": {"id", "from", "to", "compression_gap", "rebound_gap", "k", "c"}}
+
+
+def curve_error(pts, what):
+    """The first problem of a `curve = [[x, F], ...]` table (None when valid): at least two
+    points of two finite numbers, x and F strictly increasing, a knot at exactly (0, 0)."""
+    if len(pts) < 2:
+        return f"{what} needs at least two points"
+    prev = None
+    for i, p in enumerate(pts, 1):
+        if not isinstance(p, list) or len(p) != 2:
+            return f"{what}: point {i} needs two numbers"
+        x, f = float(p[0]), float(p[1])
+        if not (np.isfinite(x) and np.isfinite(f)):
+            return f"{what}: point {i} must be finite"
+        if prev is not None and x <= prev[0]:
+            return f"{what}: point {i}: sort the points by x"
+        if prev is not None and f <= prev[1]:
+            return f"{what}: point {i}: the force must increase"
+        if x == 0 and f != 0:
+            return f"{what}: the force at x = 0 must be 0"
+        prev = (x, f)
+    if not any(float(p[0]) == 0 for p in pts):
+        return f"{what} does not pass through (0, 0) at a knot"
+    return None
 PARAM_KEYS = {"value", "unit", "label", "min", "max", "step"}
 
 
@@ -209,6 +235,8 @@ def load(path):
 
     if doc["format_version"] != 1:
         errs.append(f"format_version {doc['format_version']} is not supported (this lab reads format_version 1)")
+    if "gravity" in doc and not (np.isfinite(doc["gravity"]) and doc["gravity"] > 0):
+        errs.append(f"gravity = {doc['gravity']}; it must be finite and > 0")
     if not re.fullmatch(r"[a-z0-9-]+", doc["id"]):
         errs.append(f"model id {doc['id']!r} must use [a-z0-9-]")
     params = {}
@@ -301,6 +329,30 @@ def load(path):
                 errs.append(f"{what}: {coef} = {v}; {'stiffness' if coef == 'k' else 'damping'} must be >= 0")
             if g1 is None or g2 is None or v is None:
                 continue
+            if "curve" in e and ("rebound" in e or "compression" in e):
+                errs.append(f"{what} has both a curve and rebound/compression")
+            elif "curve" in e:
+                ce = curve_error(e["curve"], f"{what} curve")
+                if ce:
+                    errs.append(ce)
+            for a, b in (("rebound", "compression"), ("compression", "rebound"), ("c_min", "c_max"),
+                         ("c_max", "c_min")):
+                if a in e and b not in e:
+                    errs.append(f"{what} gives {a} but not {b}")
+            law = {}
+            for key in ("rebound", "compression", "c_min", "c_max"):
+                if key in e:
+                    law[key] = guard(value, e[key], params, f"{what} {key}")
+                    if law[key] is not None and law[key] < 0:
+                        errs.append(f"{key} of {what} is {law[key]}; it must be >= 0")
+            lo, hi = law.get("c_min"), law.get("c_max")
+            if lo is not None and hi is not None and v is not None:
+                if lo > hi:
+                    errs.append(f"{what}: c_max = {hi} is below c_min = {lo}")
+                elif v < lo:
+                    errs.append(f"{what}: c_min = {lo} is above c = {v}")
+                elif v > hi:
+                    errs.append(f"{what}: c_max = {hi} is below c = {v}")
             g = g1[0] - g2[0]
             elem[e["id"]] = (sec, g, None, v)
             (K if coef == "k" else C)[:] += v * np.outer(g, g)
@@ -343,6 +395,20 @@ def load(path):
         acts.append(e["id"])
         Bu.append(g1[0] - g2[0])
         elem[e["id"]] = ("actuators", g1[0] - g2[0], None, None)
+    for e in doc.get("stops", []):
+        what = f"stop '{e['id']}'"
+        if e["id"] in elem:
+            errs.append(f"duplicate element id '{e['id']}'")
+        g1 = guard(gvec, e["from"], what)
+        g2 = guard(gvec, e["to"], what)
+        for key, strict in (("compression_gap", True), ("rebound_gap", True), ("k", True), ("c", False)):
+            if key in e:
+                x = guard(value, e[key], params, f"{what} {key}")
+                if x is not None and (x <= 0 if strict else x < 0):
+                    errs.append(f"{key} of {what} is {x}; it must be {'> 0' if strict else '>= 0'}")
+        if g1 is None or g2 is None:
+            continue
+        elem[e["id"]] = ("stops", g1[0] - g2[0], None, None)
     # connectivity through springs and tyres (None = road/ground); like positive definiteness,
     # checked only once every element is valid (so one mistake gives one error)
     reach, changed = {None} | (set(bodies) if errs else set()), True
@@ -417,6 +483,8 @@ def output_row(ex, params, points, bodies, dofs, roads, elem, gvec, n, nr):
             else:
                 if arg not in elem:
                     raise ModelError(f"output {ex!r}: '{arg}' is not an element")
+                if fn == "contact" and elem[arg][0] != "tyres":
+                    raise ModelError(f"output {ex!r}: contact() takes a tyre")
                 sec, g, j, coef = elem[arg]
                 z["x"] += g
                 if j is not None:
@@ -529,6 +597,15 @@ def main():
         "non_finite_inf": "inf", "non_finite_nan": "nan", "unknown_parameter": '"m_s"',
         "malformed_expression": '"2 * * k"', "unsupported_format_version": "2", "point_without_pitch": "0.5",
         "output_unknown_body": '"x(chassis)"', "parameter_out_of_range": "700", "duplicate_dof": '"body"]',
+        # the nonlinear laws
+        "gravity_not_positive": "-9.81", "curve_one_point": "[[0, 0]]", "curve_unsorted": "[0, 0]]",
+        "curve_not_increasing": "[0.02, -5]", "curve_not_through_origin": "[[-0.01, -100]",
+        "curve_origin_force": "[0, 5]", "curve_not_finite": "inf", "curve_point_shape": "[0.02]",
+        "damper_curve_and_rebound": "[[-1, -500]", "damper_rebound_only": "1500",
+        "damper_negative_rebound": "-1500", "damper_c_below_c_min": "1200", "damper_c_max_below_c_min": "200",
+        "damper_c_max_only": "4000", "stop_zero_gap": "0", "stop_negative_rebound_gap": "-0.05",
+        "stop_duplicate_id": '"damper"', "stop_unknown_body": '"axle"',
+        "output_contact_not_tyre": '"contact(suspension)"',
     }
     fixtures = sorted((ROOT / "tests" / "invalid_models").glob("*.toml"))
     for path in fixtures:
