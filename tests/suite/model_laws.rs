@@ -484,3 +484,53 @@ fn a_packs_model_warnings_reach_check() {
         (file.to_str().unwrap(), 26, 5)
     );
 }
+
+/// `contact(tyre)` = 3433.5 N − k_t·tire_deflection sample by sample (`tire_deflection` =
+/// `x(wheel) − r(road)` has no constant), open loop and under a PID, on every path that turns
+/// states into outputs: the modal exact solver (open and closed loop) and the state solvers.
+#[test]
+fn contact_is_the_static_load_minus_the_tyre_force_on_every_solver_path() {
+    let text = suspension_lab::catalog::BUILTIN
+        .iter()
+        .find(|(f, _)| f.ends_with("quarter-car.toml"))
+        .unwrap()
+        .1;
+    let qc =
+        Arc::new(Model::parse(&format!("{text}contact = \"contact(tyre)\"\n"), "qc.toml").unwrap());
+    for controller in [
+        None,
+        Some("pid:output=travel,kp=2000,ki=20000,kd=300,umax=none"),
+    ] {
+        for method in [Method::Exact, Method::Rk45, Method::Rk4] {
+            let s = simulate(
+                qc.clone(),
+                Simulation {
+                    roads: vec![RoadSpec::parse("step:height=0.01,at=0.1").unwrap()],
+                    outputs: vec!["contact".into(), "tire_deflection".into()],
+                    method,
+                    dt: 1e-4,
+                    t_end: 1.0,
+                    controller: controller
+                        .map(|c| suspension_lab::control::ControllerSpec::parse(c).unwrap()),
+                    ..Default::default()
+                },
+            );
+            let (c, d) = (
+                s.output("contact").unwrap(),
+                s.output("tire_deflection").unwrap(),
+            );
+            let worst = c
+                .iter()
+                .zip(d)
+                .map(|(c, d)| (c - (3433.5 - 190000.0 * d)).abs())
+                .fold(0.0, f64::max);
+            assert!(worst < 1e-6, "{controller:?} {method:?}: {worst}");
+            // the step moves the wheel but not, at rest again, the load it carries
+            let fin = s.final_values[0].unwrap();
+            assert!(
+                (fin - 3433.5).abs() < 1e-6,
+                "{controller:?} {method:?}: {fin}"
+            );
+        }
+    }
+}
