@@ -679,9 +679,10 @@ fn report(
         }
     };
     // each output's constant (`contact(TYRE)`'s static load): the solvers work about the
-    // static equilibrium, the samples are the output itself
+    // static equilibrium, the samples are the output itself (nonlinear physics computes its
+    // outputs from the rows with their offsets already)
     for (row, &y0) in y_rows.iter_mut().zip(sel.y0.iter()) {
-        if y0 != 0.0 {
+        if y0 != 0.0 && s.physics == Physics::Linear {
             row.iter_mut().for_each(|y| *y += y0);
         }
     }
