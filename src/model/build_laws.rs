@@ -10,8 +10,13 @@ use super::*;
 /// `check` warns: 1 %.
 pub const SCALAR_TOLERANCE: f64 = 0.01;
 
+/// The most points a curve may have: a measured damper table has tens; nonlinear physics looks
+/// a curve up at every force evaluation, and a hostile file could hold 100 000 points.
+pub const MAX_CURVE_POINTS: usize = 1000;
+
 impl Builder<'_> {
-    /// A `curve = [[x, F], ...]` table: at least two points of two finite numbers, x strictly
+    /// A `curve = [[x, F], ...]` table: at least two and at most [`MAX_CURVE_POINTS`] points of
+    /// two finite numbers, x strictly
     /// increasing (sorted, each x once), F strictly increasing, and a knot at exactly (0, 0).
     /// `what` names it ("curve of spring 's'"), `pair` says the point's units. Each problem is
     /// reported at its point (the table for the missing origin); `None` after an error.
@@ -25,6 +30,16 @@ impl Builder<'_> {
                     "{what} has {} point{}; it needs at least two points {pair}",
                     rows.len(),
                     if rows.len() == 1 { "" } else { "s" }
+                ),
+            );
+            return None;
+        }
+        if let Some(extra) = rows.get(MAX_CURVE_POINTS) {
+            self.err(
+                extra.span().start,
+                format!(
+                    "{what} has {} points; a curve takes at most {MAX_CURVE_POINTS}",
+                    rows.len()
                 ),
             );
             return None;

@@ -260,7 +260,7 @@ mod build_links;
 mod raw;
 
 use build::Builder;
-pub use build_laws::SCALAR_TOLERANCE;
+pub use build_laws::{MAX_CURVE_POINTS, SCALAR_TOLERANCE};
 use raw::RawModel;
 
 // ---------------------------------------------------------------- loading

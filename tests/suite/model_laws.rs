@@ -534,3 +534,32 @@ fn contact_is_the_static_load_minus_the_tyre_force_on_every_solver_path() {
         }
     }
 }
+
+/// A curve past `MAX_CURVE_POINTS` is refused at the first point too many (a hostile file could
+/// hold 100 000); exactly the limit loads.
+#[test]
+fn a_curve_past_the_point_limit_is_refused_at_the_extra_point() {
+    use suspension_lab::model::MAX_CURVE_POINTS;
+    let table = |n: usize| {
+        let pts: Vec<String> = (0..n).map(|i| format!("[{i}, {i}]")).collect();
+        format!("curve = [{}]", pts.join(", "))
+    };
+    let old = "curve = [[-0.05, -800], [0, 0], [0.05, 900], [0.1, 2500]]";
+    let ok = LAWS.replace(old, &table(MAX_CURVE_POINTS));
+    assert!(Model::parse(&ok, "big.toml").is_ok());
+    let big = LAWS.replace(old, &table(MAX_CURVE_POINTS + 1));
+    let e = Model::parse(&big, "big.toml").unwrap_err();
+    assert_eq!(e.0.len(), 1, "{e}");
+    let d = &e.0[0];
+    assert!(
+        d.message
+            .contains("has 1001 points; a curve takes at most 1000"),
+        "{d}"
+    );
+    // line 27 of LAWS, the column of "[1000, 1000]"
+    let line = big.lines().nth(26).unwrap();
+    assert_eq!(
+        (d.line, d.col),
+        (27, line.find("[1000, 1000]").unwrap() + 1)
+    );
+}
