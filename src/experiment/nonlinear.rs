@@ -692,7 +692,13 @@ impl Experiment {
             method_used: s.method,
             warnings: Vec::new(),
         };
-        let mut series = report(&plan, solution, &road, s, &self.model.id);
+        // report adds the rows' constant offsets to linear runs only (the nonlinear outputs
+        // carry them already)
+        let s_nl = Simulation {
+            physics: Physics::Nonlinear,
+            ..s.clone()
+        };
+        let mut series = report(&plan, solution, &road, &s_nl, &self.model.id);
         series.physics = Physics::Nonlinear;
         series.nonlinear_events = events(&plant, &out.crossings);
         if let Some(sa) = semi {

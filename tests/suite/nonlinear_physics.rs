@@ -653,3 +653,50 @@ fn damped_tyre_matches_the_linear_model_and_lifts_off() {
     );
     assert!(t_f < t_off && t_off < t_lin);
 }
+
+/// `contact(tyre)` in nonlinear physics is the force of a tyre that only pushes: the static
+/// load (m_s + m_u)·g = 350·9.81 = 3433.5 N at rest, `3433.5 − k_t·(x(wheel) − r)` sample by
+/// sample while on the road (the linear law, from the run's own deflection, 1e-6 N), 0 (to
+/// 1e-9 N) between the located lift-off and touch-down, never below. The linear run's contact
+/// goes negative on the same bump (the lesson).
+#[test]
+fn contact_output_is_the_tyre_force_that_only_pushes() {
+    let text = include_str!("../../models/quarter-car.toml")
+        .replace("[outputs]\n", "[outputs]\ncontact = \"contact(tyre)\"\n");
+    let model = Arc::new(Model::parse(&text, "quarter-car-contact.toml").expect("model"));
+    let road = "bump:height=0.05,length=0.5,speed=10,at=0.5";
+    let nl = run(
+        &model,
+        sim(&[road], &[], Method::Rk45, 1e-3, 1.5),
+        Physics::Nonlinear,
+    );
+    let lin = run(
+        &model,
+        sim(&[road], &[], Method::Exact, 1e-3, 1.5),
+        Physics::Linear,
+    );
+    let contact = nl.output("contact").expect("contact");
+    let defl = nl.output("tire_deflection").expect("defl");
+    let (t_off, t_on) = (nl.nonlinear_events[0].t, nl.nonlinear_events[1].t);
+    let load = 350.0 * 9.81;
+    assert!((contact[0] - load).abs() < 1e-6, "{}", contact[0]);
+    let mut airborne = 0;
+    for ((&t, &c), &d) in nl.t.iter().zip(contact).zip(defl) {
+        // the output is y_lin + (N − (k δ_c + c δ̇_c)): 0 to the round-off of the 3433.5 N
+        // terms it cancels (a few 1e-13 N), never below it
+        assert!(c >= -1e-9, "t {t}: {c}");
+        if t > t_off && t < t_on {
+            assert!(c.abs() < 1e-9, "t {t}: {c}");
+            airborne += 1;
+        } else {
+            assert!((c - (load - 190000.0 * d)).abs() < 1e-6, "t {t}: {c}");
+        }
+    }
+    assert!(airborne > 40, "{airborne} samples airborne");
+    let lin_min = lin
+        .output("contact")
+        .expect("contact")
+        .iter()
+        .fold(f64::INFINITY, |m, v| m.min(*v));
+    assert!(lin_min < -1000.0, "linear contact min {lin_min}");
+}
