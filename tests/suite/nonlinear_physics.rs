@@ -700,3 +700,39 @@ fn contact_output_is_the_tyre_force_that_only_pushes() {
         .fold(f64::INFINITY, |m, v| m.min(*v));
     assert!(lin_min < -1000.0, "linear contact min {lin_min}");
 }
+
+/// An asymmetric damper (1500 N s/m in rebound, 500 in compression, mean 1000: the linear
+/// model's c) on a class C road jacks the body down: after the stated run-in
+/// (`NONLINEAR_RUN_IN_S`) the nonlinear body's mean is more than 1 mm below the static
+/// position (the issue measured 7.7 mm with its SciPy model; this run gives 7.82 mm over
+/// 1..20 s, seed 1), while the linear run's mean (-0.34 mm)
+/// stays within 1 mm of it (a zero-mean road through a linear model).
+#[test]
+fn asymmetric_damper_jacks_the_body_down_on_a_random_road() {
+    let model = builtin("quarter-car");
+    let mut mech = mechanics::assemble(&model, &model.defaults()).expect("assemble");
+    mech.nonlinear.dampers[0].rebound = 1500.0;
+    mech.nonlinear.dampers[0].compression = 500.0;
+    let road = "random:class=C,speed=20,seed=1";
+    let s = sim(&[road], &[], Method::Rk45, 1e-3, 20.0);
+    let nl = run_mech(&model, &mech, s.clone());
+    let lin = run(&model, s, Physics::Linear);
+    let mean_after_run_in = |x: &Series| {
+        let b = x.output("body").expect("body");
+        let kept: Vec<f64> =
+            x.t.iter()
+                .zip(b)
+                .filter(|(t, _)| **t >= suspension_lab::experiment::NONLINEAR_RUN_IN_S)
+                .map(|(_, v)| *v)
+                .collect();
+        kept.iter().sum::<f64>() / kept.len() as f64
+    };
+    let (m_nl, m_lin) = (mean_after_run_in(&nl), mean_after_run_in(&lin));
+    eprintln!(
+        "body mean after the run-in: nonlinear {:.2} mm, linear {:.2} mm",
+        m_nl * 1e3,
+        m_lin * 1e3
+    );
+    assert!(m_nl < -1e-3, "{m_nl}");
+    assert!(m_lin.abs() < 1e-3, "{m_lin}");
+}
