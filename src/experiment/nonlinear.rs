@@ -24,6 +24,12 @@
 //! Only the tyres' and the stops' crossings are reported (`lift_off`, `touch_down`,
 //! `stop_contact`, `stop_release`).
 //!
+//! Methods: rk45 (rtol [`NONLINEAR_RTOL`], atol [`NONLINEAR_ATOL`]), rk4, euler; `exact` is
+//! refused. Controllers: a semi-active law (`skyhook:`/`groundhook:`) on a damper with a range
+//! `c_min..c_max` (its mean `|F·v|` is [`Series::power`]); PID and LQR are refused with a
+//! message (they run in linear physics). A random road starts from the linear model's
+//! stationary state; metrics skip [`NONLINEAR_RUN_IN_S`].
+//!
 //! Outputs: `y = row.q·q + row.v·q' + row.a·q'' + row.r·r + row.ṙ·ṙ + row.offset
 //! + Σ w_e (F_e,nl − F_e,lin)` (the raw [`crate::model::OutputRow`]s; forces tension
 //! positive: a tyre's `force` is `F_static − N`, a stop's `−f_b`).
