@@ -50,6 +50,7 @@ mod lesson_screen;
 mod limits;
 mod modal_closed_loop;
 mod modal_forms;
+mod nonlinear_reference;
 mod pack_new;
 mod pack_reading;
 mod progress_limits;
