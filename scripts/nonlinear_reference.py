@@ -100,6 +100,19 @@ class Sine:
         return 1 if t > self.at else 0
 
 
+class Zero:
+    """No road (an input a targeted profile does not reach)."""
+
+    def value(self, t, piece):
+        return 0.0
+
+    def edges(self):
+        return []
+
+    def piece(self, t):
+        return 0
+
+
 class Delayed:
     """A profile seen `delay` s later (a rear wheel)."""
 
@@ -251,14 +264,14 @@ class HalfCar:
     x = -l2 over wheels mf, mr; springs kf, kr and dampers c at both axles, tyres ktf, ktr
     (only push); a stop at the front suspension. y = [z, th, zf, zr, z', th', zf', zr']."""
 
-    def __init__(self, road, stop, ms=600.0, J=730.0, mf=45.0, mr=45.0, l1=1.29, l2=1.26,
+    def __init__(self, road, stop, front_only=False, ms=600.0, J=730.0, mf=45.0, mr=45.0, l1=1.29, l2=1.26,
                  kf=18000.0, kr=18000.0, ktf=180000.0, ktr=180000.0, c=1500.0):
         self.__dict__.update(ms=ms, J=J, mf=mf, mr=mr, l1=l1, l2=l2, kf=kf, kr=kr,
                              ktf=ktf, ktr=ktr, c=c)
         self.stop = stop  # dict(gap_c, gap_r, k, c)
         speed = road.v if isinstance(road, Bump) else None
         delay = (l1 + l2) / speed if speed else 0.0
-        self.inputs = [road, Delayed(road, delay)]
+        self.inputs = [road, Zero() if front_only else Delayed(road, delay)]
         # statics (moments about the CG): the springs carry the body, the tyres body + wheel
         self.Pf = ms * G * l2 / (l1 + l2)
         self.Pr = ms * G * l1 / (l1 + l2)
@@ -392,6 +405,34 @@ def integrate(sys_, t_end, dt, method, rtol=RTOL, atol=ATOL):
     return ts, out, events, located
 
 
+def brute_force(sys_, t_end, dt, rtol=1e-12, atol=1e-14):
+    """The check of the hybrid machinery: no events, every law's branch taken from the state
+    at each call (the right-hand side as a student writes it, max(0, ...) and all), DOP853 at
+    rtol 1e-12 split only at the road's edges. Its error control alone has to resolve the
+    kinks, so it is less accurate and slower, but it shares no mode bookkeeping."""
+    n = int(round(t_end / dt))
+    ts = np.arange(n + 1) * dt
+    out = np.zeros((len(sys_.outputs), n + 1))
+    edges = sorted({e for inp in sys_.inputs for e in inp.edges() if 0.0 < e < t_end})
+    bounds = [0.0] + edges + [t_end]
+    y = sys_.y0()
+    for a_, b_ in zip(bounds[:-1], bounds[1:]):
+        pieces = [inp.piece(0.5 * (a_ + b_)) for inp in sys_.inputs]
+        if a_ == 0.0 and all(inp.value(0.5 * b_, p) == 0.0 for inp, p in zip(sys_.inputs, pieces)):
+            continue  # at rest before the first edge
+
+        def f(tt, yy):
+            mode = [1 if g >= 0 else -1 for g in sys_.switches(tt, yy, pieces)]
+            return sys_.rhs(tt, yy, pieces, mode)
+        sol = solve_ivp(f, (a_, b_), y, method="DOP853", rtol=rtol, atol=atol,
+                        dense_output=True)
+        sel = (ts >= a_ - 1e-12) & (ts <= b_ + 1e-12)
+        vals = sol.sol(np.clip(ts[sel], a_, b_))
+        out[:, sel] = np.array([sys_.output(vals[:, j]) for j in range(vals.shape[1])]).T
+        y = sol.y[:, -1].copy()
+    return out
+
+
 def report(sys_, i, new_sign, t, events):
     elem, what = sys_.names[i]
     if what in REPORT:
@@ -455,11 +496,13 @@ def run_case(name, spec, dt=1e-3):
     ts, dop, ev_d, n_d = integrate(sys_, spec["t_end"], dt, "DOP853")
     _, rad, ev_r, n_r = integrate(sys_, spec["t_end"], dt, "Radau")
     diff = float(np.max(np.abs(dop - rad)))
+    brute = float(np.max(np.abs(dop - brute_force(sys_, spec["t_end"], dt))))
     if [(e[1], e[2]) for e in ev_d] != [(e[1], e[2]) for e in ev_r]:
         raise RuntimeError(f"{name}: DOP853 and Radau events differ: {ev_d} vs {ev_r}")
     ev_diff = max([abs(a[0] - b[0]) for a, b in zip(ev_d, ev_r)], default=0.0)
     print(f"{name}: max |DOP853 - Radau| = {diff:.3e} m, events {len(ev_d)} "
-          f"(max time difference {ev_diff:.3e} s), switching points located {n_d} / {n_r}")
+          f"(max time difference {ev_diff:.3e} s), switching points located {n_d} / {n_r}; "
+          f"max |hybrid - brute force (no events, rtol 1e-12)| = {brute:.3e} m")
     for e in ev_d:
         print(f"    {e[0]:.9f} s  {e[1]}  {e[2]}")
     summary = {}
@@ -486,6 +529,7 @@ def run_case(name, spec, dt=1e-3):
             "max_abs_diff_dop853_radau": diff,
             "max_event_time_diff_dop853_radau_s": ev_diff,
             "switching_points_located": n_d,
+            "max_abs_diff_brute_force_no_events_rtol_1e-12": brute,
         },
         "model": spec["model"],
         "road": spec["road"],
@@ -522,6 +566,19 @@ def self_check():
           f"events {events}")
     if err > 1e-9 or events:
         raise RuntimeError("the quarter car's equations do not reproduce the linear model")
+    # the half car likewise: "Half car: step response of front_body to a unit step on
+    # `front`" at c = 1500 N s/m, scaled to a 1 cm step (the stop's gaps not reached)
+    exact = {0.25: 1.3664355944602349, 0.5: 1.1612273162662317, 1.0: 1.002406813374959,
+             2.0: 1.0045720788410166}
+    sys_ = HalfCar(parse_road("step:height=0.01,at=0"),
+                   stop=dict(gap_c=0.05, gap_r=0.06, k=80000.0, c=400.0), front_only=True)
+    ts, out, events, _ = integrate(sys_, 2.0, 1e-3, "DOP853")
+    front_body = out[0] + sys_.l1 * out[1]
+    err = max(abs(front_body[int(round(t / 1e-3))] - 0.01 * v) for t, v in exact.items())
+    print(f"self-check: linear half car, 1 cm step on the front: max |front_body - exact| = "
+          f"{err:.3e} m, events {events}")
+    if err > 1e-9 or events:
+        raise RuntimeError("the half car's equations do not reproduce the linear model")
 
 
 def main(argv):
