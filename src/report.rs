@@ -457,8 +457,19 @@ pub fn comparison_text(c: &crate::scenario::compare::Comparison, road: &str) -> 
                 .join(", ")
         }
     );
+    if c.physics != "linear" || c.run_in.is_some() {
+        let _ = writeln!(
+            out,
+            "(physics {}{})",
+            c.physics,
+            c.run_in.map_or(String::new(), |t| format!(
+                "; metrics from t = {} s: the nonlinear run-in on a random road is skipped",
+                fmt_sig(t, 3)
+            ))
+        );
+    }
     type Metric = (&'static str, &'static str, fn(&RunMetrics) -> Option<f64>);
-    let metrics: [Metric; 12] = [
+    let metrics: [Metric; 13] = [
         ("accel peak |y|", "m/s²", |r| Some(r.body_accel_peak)),
         ("accel RMS", "m/s²", |r| Some(r.body_accel_rms)),
         ("body peak |y|", "m", |r| Some(r.body_peak)),
@@ -471,6 +482,7 @@ pub fn comparison_text(c: &crate::scenario::compare::Comparison, road: &str) -> 
         ("tyre lift-off", "% of time", |r| r.lift_off_pct),
         ("force peak |y|", "N", |r| Some(r.force_peak)),
         ("force RMS", "N", |r| Some(r.force_rms)),
+        ("power mean |F·v|", "W", |r| r.power),
     ];
     let mut header: Vec<String> = vec!["metric".into(), "unit".into()];
     header.extend(c.runs.iter().map(|r| r.label.clone()));
@@ -491,20 +503,46 @@ pub fn comparison_text(c: &crate::scenario::compare::Comparison, road: &str) -> 
                     continue;
                 };
                 let p = base.and_then(f).unwrap_or(0.0);
-                let cell =
-                    if i > 0 && p != 0.0 && !name.starts_with("force") && !unit.starts_with('%') {
-                        let pct = ((v - p) / p * 100.0).round();
-                        let pct = if pct == 0.0 { 0.0 } else { pct };
-                        format!("{} ({:+}%)", fmt_sig(v, 4), pct)
-                    } else {
-                        fmt_sig(v, 4)
-                    };
+                let relative = !name.starts_with("force") && !name.starts_with("power");
+                let mut cell = if i > 0 && p != 0.0 && relative && !unit.starts_with('%') {
+                    let pct = ((v - p) / p * 100.0).round();
+                    let pct = if pct == 0.0 { 0.0 } else { pct };
+                    format!("{} ({:+}%)", fmt_sig(v, 4), pct)
+                } else {
+                    fmt_sig(v, 4)
+                };
+                // a linear tyre that pulls: not a number to read as the car's (issue 21)
+                if *name == "tyre lift-off" && r.lift_off && r.physics == "linear" {
+                    cell.push_str(" !");
+                }
                 row.push(cell);
             }
             row
         })
         .collect();
     out.push_str(&table(&hdr, &rows));
+    let lifted = |physics: bool| {
+        c.runs
+            .iter()
+            .filter(|r| r.lift_off && (r.physics == "linear") == physics)
+            .map(|r| r.label.as_str())
+            .collect::<Vec<_>>()
+    };
+    let (linear, nonlinear) = (lifted(true), lifted(false));
+    if !linear.is_empty() {
+        let _ = writeln!(
+            out,
+            "! {}: a tyre's linear contact force goes below 0 (it would have to pull the road): the linear model is out of its validity and these numbers are not the car's; try --physics nonlinear",
+            linear.join(", ")
+        );
+    }
+    if !nonlinear.is_empty() {
+        let _ = writeln!(
+            out,
+            "lift-off (a wheel left the road): {}",
+            nonlinear.join(", ")
+        );
+    }
     for r in c.runs.iter().skip(1) {
         let _ = writeln!(
             out,

@@ -1,7 +1,12 @@
 use super::*;
 
 /// `suspension-lab bode`.
-pub(super) fn run(cmd: &Command, catalog: &Catalog, out: &mut dyn Write) -> Result<(), Failure> {
+pub(super) fn run(
+    cmd: &Command,
+    catalog: &Catalog,
+    out: &mut dyn Write,
+    err: &mut dyn Write,
+) -> Result<(), Failure> {
     let Command::Bode {
         model,
         common,
@@ -23,6 +28,7 @@ pub(super) fn run(cmd: &Command, catalog: &Catalog, out: &mut dyn Write) -> Resu
         points: *points,
     };
     let mut e = experiment(model.clone(), params, Kind::Bode(spec));
+    let note = linearisation_note(&e, "bode", err)?;
     let Outcome::Bode(fr) = e.run()? else {
         return fail("internal: bode");
     };
@@ -40,6 +46,10 @@ pub(super) fn run(cmd: &Command, catalog: &Catalog, out: &mut dyn Write) -> Resu
             })
             .collect();
         let v = json!({"model": model.id, "from": fr.from, "to": fr.to, "unit": fr.unit, "f_hz": fr.f_hz, "magnitude_db": fr.magnitude_db, "phase_deg": fr.phase_deg, "peaks": peaks});
+        let mut v = v;
+        if let Some(n) = note {
+            v["warnings"] = json!([n]);
+        }
         return w(out, &format!("{v}\n"));
     }
     if common.csv {

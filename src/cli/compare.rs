@@ -13,6 +13,7 @@ pub(super) fn run(
         road,
         controller,
         method,
+        physics,
         dt,
         t_end,
     } = cmd
@@ -20,12 +21,6 @@ pub(super) fn run(
         return fail("internal: not compare");
     };
     let (model, params) = load(catalog, model, common)?;
-    let method = Method::parse(method).ok_or_else(|| {
-        format!(
-            "unknown method '{method}'; methods: {}",
-            crate::experiment::method_names()
-        )
-    })?;
     let roads: Result<Vec<RoadSpec>, _> = road.iter().map(|r| RoadSpec::parse(r)).collect();
     let roads = roads.map_err(|e| format!("--road: {e}"))?;
     if roads.is_empty() {
@@ -36,12 +31,18 @@ pub(super) fn run(
         .map(|c| ControllerSpec::parse(c))
         .collect();
     let controllers = controllers?;
+    let (physics, method, _) = super::simulate::physics_and_method(
+        physics.as_deref(),
+        method.as_deref(),
+        &controllers.iter().collect::<Vec<_>>(),
+    )?;
     let spec = crate::scenario::compare::CompareSpec {
         roads,
         controllers,
         method,
         dt: *dt,
         t_end: *t_end,
+        physics,
     };
     {
         let e = experiment(model.clone(), params.clone(), Kind::Modes);
@@ -50,6 +51,9 @@ pub(super) fn run(
         check_budget(*dt, *t_end, &ss, ss.outputs.len(), runs)?;
     }
     let cmp = crate::scenario::compare::compare(&model, &params, &spec)?;
+    if let Some(n) = &cmp.physics_note {
+        let _ = writeln!(err, "note: {}", report::sanitize(n));
+    }
     for r in &cmp.runs {
         for wn in &r.warnings {
             let _ = writeln!(
@@ -60,16 +64,19 @@ pub(super) fn run(
         }
     }
     if common.json {
-        let v = json!({"model": cmp.model, "road": road, "t_end": t_end, "dt": dt, "outputs": cmp.outputs, "event": cmp.event, "runs": cmp.runs});
+        let mut v = json!({"model": cmp.model, "road": road, "t_end": t_end, "dt": dt, "outputs": cmp.outputs, "event": cmp.event, "runs": cmp.runs, "physics": cmp.physics, "run_in": cmp.run_in});
+        if let Some(n) = &cmp.physics_note {
+            v["warnings"] = json!([n]);
+        }
         return w(out, &format!("{v}\n"));
     }
     if common.csv {
-        let mut s = String::from("label,controller,method,body_accel_peak,body_accel_rms,body_peak,body_settling_time,travel_peak,travel_rms,tire_deflection_peak,force_peak,force_rms,body_settling,tire_load_rms,tire_load_rms_pct,lift_off_pct\n");
+        let mut s = String::from("label,controller,method,body_accel_peak,body_accel_rms,body_peak,body_settling_time,travel_peak,travel_rms,tire_deflection_peak,force_peak,force_rms,body_settling,tire_load_rms,tire_load_rms_pct,lift_off_pct,physics,power,lift_off\n");
         // empty cell: not settled / not applicable (see body_settling), or no tyre load
         let opt = |v: Option<f64>| v.map(|x| x.to_string()).unwrap_or_default();
         for r in &cmp.runs {
             s.push_str(&format!(
-                "{},\"{}\",{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+                "{},\"{}\",{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
                 r.label,
                 r.controller.clone().unwrap_or_default(),
                 r.method,
@@ -85,7 +92,10 @@ pub(super) fn run(
                 r.body_settling,
                 opt(r.tire_load_rms),
                 opt(r.tire_load_rms_pct),
-                opt(r.lift_off_pct)
+                opt(r.lift_off_pct),
+                r.physics,
+                opt(r.power),
+                r.lift_off
             ));
         }
         return w(out, &s);

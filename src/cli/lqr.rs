@@ -19,6 +19,7 @@ pub(super) fn run(
     let (model, params) = load(catalog, model, common)?;
     let e = experiment(model.clone(), params, Kind::Modes);
     let (_, ss) = e.system()?;
+    let note = linearisation_note(&e, "lqr", err)?;
     let weights = parse_assignments(weight, "--weight")?;
     if weights.is_empty() {
         return fail("lqr needs at least one --weight NAME=VALUE, e.g. --weight travel=1000");
@@ -55,7 +56,7 @@ pub(super) fn run(
             "closed_loop_eigenvalues": ev(&d.closed_loop_eigenvalues),
             "open_loop_eigenvalues": ev(&d.open_loop_eigenvalues),
             "riccati_residual": d.riccati_residual, "weights": wts, "r": r,
-            "warnings": d.warnings,
+            "warnings": note.iter().map(|n| n.to_string()).chain(d.warnings.iter().map(|w| w.to_string())).collect::<Vec<_>>(),
         });
         return w(out, &format!("{v}\n"));
     }

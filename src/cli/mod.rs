@@ -228,9 +228,14 @@ pub enum Command {
         /// A controller to compare with the passive suspension (repeatable; syntax below).
         #[arg(long = "controller", value_name = "SPEC")]
         controller: Vec<String>,
-        /// Integration method: exact, rk45, rk4, euler.
-        #[arg(long, default_value = "exact")]
-        method: String,
+        /// Integration method: exact, rk45, rk4, euler (default: exact in linear physics,
+        /// rk45 in nonlinear physics, which refuses exact).
+        #[arg(long)]
+        method: Option<String>,
+        /// The physics of every run: linear (default) or nonlinear; a semi-active controller
+        /// selects nonlinear for all the runs.
+        #[arg(long, value_name = "linear|nonlinear")]
+        physics: Option<String>,
         /// Time step (sample interval), s.
         #[arg(long, default_value_t = 0.001)]
         dt: f64,
@@ -240,7 +245,7 @@ pub enum Command {
     },
     /// In-process time of one slider re-run (median), to size a lab server.
     #[command(
-        after_help = "The work timed: re-assemble the model with one parameter changed, an exact step response over 5 s at 1 kHz, a 400-point Bode plot, and the modes.\nExample: suspension-lab bench full-car --json"
+        after_help = "The work timed: re-assemble the model with one parameter changed, an exact step response over 5 s at 1 kHz, a 400-point Bode plot, and the modes.\nWith --road (and --physics nonlinear): one simulation of that road instead, 1 kHz samples over --t-end.\nExamples:\n  suspension-lab bench full-car --json\n  suspension-lab bench full-car --physics nonlinear --road bump:height=0.05,length=0.5,speed=10,at=0.5 --json"
     )]
     Bench {
         /// Model id or path (default: full-car).
@@ -250,6 +255,16 @@ pub enum Command {
         runs: usize,
         #[arg(long)]
         json: bool,
+        /// Time one simulation in this physics instead (linear or nonlinear; nonlinear needs
+        /// --road): rk45 for nonlinear, exact for linear, 1 kHz samples.
+        #[arg(long, value_name = "linear|nonlinear")]
+        physics: Option<String>,
+        /// The road of that simulation (repeatable; see `simulate --help`).
+        #[arg(long = "road", value_name = "SPEC")]
+        road: Vec<String>,
+        /// Its end time, s.
+        #[arg(long = "t-end", default_value_t = 5.0)]
+        t_end: f64,
     },
 }
 
@@ -301,8 +316,22 @@ Controllers (--controller SPEC):
   lqr:weights=NAME:Q;NAME:Q...,r=R[,umax=N|none]
       u = -K (x - x_ss(road)), K minimises ∫ Σ Q·NAME² + R·u² dt (NAME: any output or state);
       r=R for every actuator, or r=ACT:R;ACT:R... per actuator.
+  skyhook:damper=ID,c_sky=C   groundhook:damper=ID,c_gnd=C
+      semi-active damper ID (it needs c_min and c_max in the model): Karnopp's clipped
+      skyhook c = clip(C·v_b/(v_b − v_w), c_min, c_max) when v_b·(v_b − v_w) > 0, else c_min
+      (v_b, v_w: the velocities of the damper's from and to ends); groundhook
+      c = clip(−C·v_w/(v_b − v_w), c_min, c_max) when v_w·(v_b − v_w) < 0, else c_min; C in
+      N s/m. They run in nonlinear physics (selected, with a note, without --physics). The
+      ideal, active skyhook is pid:output=body_velocity.
   In a shell, quote a spec that contains ';'. With a force limit the exact solver switches to
-  rk45 when the limit is reached (a warning says so). See docs/control.md.";
+  rk45 when the limit is reached (a warning says so). See docs/control.md.
+
+Physics (--physics linear|nonlinear, default linear):
+  linear     the model about static equilibrium; it warns where a tyre would have to pull
+             (lift-off) or a stop's gap is passed: there the linear answer is not the car's
+  nonlinear  tyres that only push, stops, spring curves, asymmetric and semi-active dampers;
+             methods rk45 (default), rk4, euler (exact is linear only)
+  suspension-lab simulate quarter-car --road bump:height=0.05,length=0.5,speed=10,at=0.5 --physics nonlinear";
 
 const LQR_HELP: &str = "Prints K (u = -K x, one row per actuator, one column per state), the relative Riccati
 residual ‖AᵀP + PA − (PB+N)K + Q‖ / (‖Q‖ + ‖AᵀP + PA‖ + ‖(PB+N)K‖) (a solve above 1e-8 fails)
@@ -318,11 +347,15 @@ Examples:
 const COMPARE_HELP: &str =
     "Runs the passive suspension and each controller on the same road and tabulates peak/RMS body
 acceleration, peak body displacement and its 2 % settling time, peak/RMS suspension travel, peak
-tyre deflection and peak/RMS actuator force (percentages: change against passive).
+tyre deflection, peak/RMS actuator force and the mean power |F·v| of the actuator or
+semi-active damper (percentages: change against passive). Every run uses one physics
+(--physics; a semi-active controller makes it nonlinear for all); a run whose linear tyre
+would lift off is flagged (!): there the linear model is out of its validity.
 
 Controllers (--controller SPEC, repeatable):
   pid:output=NAME[,actuator=NAME],kp=KP,ki=KI,kd=KD[,tf=TF][,umax=N|none]
   lqr:weights=NAME:Q;NAME:Q...,r=R[,umax=N|none]
+  skyhook:damper=ID,c_sky=C    groundhook:damper=ID,c_gnd=C
 (see `simulate --help`; quote specs containing ';')
 
 Example (recommended weights, see docs/control.md):
@@ -336,9 +369,15 @@ pub struct SimArgs {
     /// Road input, [INPUT=]KIND:key=value,... (repeatable; see below).
     #[arg(long = "road", value_name = "SPEC")]
     pub road: Vec<String>,
-    /// Integration method: exact (matrix exponential), rk45 (adaptive), rk4, euler.
-    #[arg(long, default_value = "exact")]
-    pub method: String,
+    /// Integration method: exact (matrix exponential), rk45 (adaptive), rk4, euler (default:
+    /// exact in linear physics, rk45 in nonlinear physics, which refuses exact).
+    #[arg(long)]
+    pub method: Option<String>,
+    /// The physics: linear (the model about static equilibrium, default) or nonlinear (tyres
+    /// that only push, stops, curves, asymmetric and semi-active dampers). A semi-active
+    /// controller (skyhook:, groundhook:) selects nonlinear.
+    #[arg(long, value_name = "linear|nonlinear")]
+    pub physics: Option<String>,
     /// Time step (sample interval), s.
     #[arg(long, default_value_t = 0.001)]
     pub dt: f64,
@@ -351,7 +390,8 @@ pub struct SimArgs {
     /// Initial displacement of a DOF (or any state), e.g. --initial front_wheel=0.05.
     #[arg(long = "initial", value_name = "DOF=VALUE")]
     pub initial: Vec<String>,
-    /// Feedback controller: pid:output=NAME,kp=..,ki=..,kd=.. or lqr:weights=NAME:Q;..,r=R (see below).
+    /// Feedback controller: pid:output=NAME,kp=..,ki=..,kd=.., lqr:weights=NAME:Q;..,r=R,
+    /// skyhook:damper=ID,c_sky=C or groundhook:damper=ID,c_gnd=C (see below).
     #[arg(long)]
     pub controller: Option<String>,
 }
@@ -521,6 +561,25 @@ fn load(catalog: &Catalog, id: &str, common: &Common) -> Result<(Arc<Model>, Vec
     Ok((model, params))
 }
 
+/// The note of `modes`, `bode` and `lqr` (`what`) on a model with nonlinear elements (a
+/// curve, an asymmetric or semi-active damper, a stop): they use its linearisation. Printed
+/// once on stderr; the caller adds it to its JSON `warnings`. `None` for a linear model.
+fn linearisation_note(
+    e: &Experiment,
+    what: &str,
+    err: &mut dyn Write,
+) -> Result<Option<crate::experiment::Warning>, Failure> {
+    let (mech, _) = e.system()?;
+    if !mech.nonlinear.has_nonlinear_elements() {
+        return Ok(None);
+    }
+    let note = crate::experiment::Warning::Linearisation {
+        what: what.to_string(),
+    };
+    let _ = writeln!(err, "note: {}", report::sanitize(&note.to_string()));
+    Ok(Some(note))
+}
+
 fn experiment(model: Arc<Model>, params: Vec<f64>, kind: Kind) -> Experiment {
     let mut e = Experiment::new(model, kind);
     e.params = params;
@@ -596,9 +655,9 @@ fn dispatch(
     match cmd {
         Command::Models { .. } => models::run(cmd, catalog, out),
         Command::Show { .. } => show::run(cmd, catalog, out),
-        Command::Modes { .. } => modes::run(cmd, catalog, out),
+        Command::Modes { .. } => modes::run(cmd, catalog, out, err),
         Command::Simulate { .. } => simulate::run(cmd, catalog, out, err),
-        Command::Bode { .. } => bode::run(cmd, catalog, out),
+        Command::Bode { .. } => bode::run(cmd, catalog, out, err),
         Command::Lab { .. } => {
             fail("the lab needs a terminal; run it from `suspension-lab lab MODEL`")
         }

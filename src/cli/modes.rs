@@ -1,12 +1,18 @@
 use super::*;
 
 /// `suspension-lab modes`.
-pub(super) fn run(cmd: &Command, catalog: &Catalog, out: &mut dyn Write) -> Result<(), Failure> {
+pub(super) fn run(
+    cmd: &Command,
+    catalog: &Catalog,
+    out: &mut dyn Write,
+    err: &mut dyn Write,
+) -> Result<(), Failure> {
     let Command::Modes { model, common } = cmd else {
         return fail("internal: not modes");
     };
     let (model, params) = load(catalog, model, common)?;
     let mut e = experiment(model.clone(), params, Kind::Modes);
+    let note = linearisation_note(&e, "modes", err)?;
     let Outcome::Modes(m) = e.run()? else {
         return fail("internal: modes");
     };
@@ -42,13 +48,11 @@ pub(super) fn run(cmd: &Command, catalog: &Catalog, out: &mut dyn Write) -> Resu
                 v
             })
             .collect();
-        return w(
-            out,
-            &format!(
-                "{}\n",
-                json!({"model": model.id, "dofs": m.dofs, "undamped": und, "damped": dam})
-            ),
-        );
+        let mut v = json!({"model": model.id, "dofs": m.dofs, "undamped": und, "damped": dam});
+        if let Some(n) = note {
+            v["warnings"] = json!([n]);
+        }
+        return w(out, &format!("{v}\n"));
     }
     if common.csv {
         let mut s = String::from("kind,mode,freq_hz,damping_ratio");

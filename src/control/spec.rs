@@ -161,7 +161,7 @@ impl std::fmt::Display for ControllerSpec {
 }
 
 /// The controller syntax, for `--help` and error messages.
-pub const SYNTAX: &str = "pid:output=NAME[,actuator=NAME],kp=N,ki=N,kd=N[,tf=S][,umax=N|none]  or  lqr:weights=NAME:Q;NAME:Q...,r=R|ACT:R;ACT:R...[,umax=N|none]";
+pub const SYNTAX: &str = "pid:output=NAME[,actuator=NAME],kp=N,ki=N,kd=N[,tf=S][,umax=N|none]  or  lqr:weights=NAME:Q;NAME:Q...,r=R|ACT:R;ACT:R...[,umax=N|none]  or  skyhook:damper=ID,c_sky=C  or  groundhook:damper=ID,c_gnd=C";
 
 pub(super) fn number(key: &str, v: &str, text: &str) -> Result<f64, ControlError> {
     let x: f64 = v.trim().parse().map_err(|_| {
@@ -230,12 +230,14 @@ fn pair(key: &str, item: &str, text: &str) -> Result<(String, f64), ControlError
 }
 
 impl ControllerSpec {
-    /// Parses `pid:key=value,...` or `lqr:key=value,...` (see [`SYNTAX`]).
+    /// Parses `pid:key=value,...`, `lqr:key=value,...`, `skyhook:damper=ID,c_sky=C` or
+    /// `groundhook:damper=ID,c_gnd=C` (see [`SYNTAX`]; the semi-active gains in N s/m, finite,
+    /// >= 0).
     pub fn parse(text: &str) -> Result<ControllerSpec, ControlError> {
         let t = text.trim();
         let (kind, rest) = t.split_once(':').ok_or_else(|| {
             ControlError::Spec(format!(
-                "controller '{t}' should start with 'pid:' or 'lqr:'; syntax: {SYNTAX}"
+                "controller '{t}' should start with 'pid:', 'lqr:', 'skyhook:' or 'groundhook:'; syntax: {SYNTAX}"
             ))
         })?;
         let mut kv = Vec::new();
@@ -316,9 +318,51 @@ impl ControllerSpec {
                 })?;
                 Controller::Lqr(LqrSpec { weights, r, umax })
             }
+            kind @ ("skyhook" | "groundhook") => {
+                let gain = if kind == "skyhook" { "c_sky" } else { "c_gnd" };
+                let known = ["damper", gain];
+                let mut damper = None;
+                let mut c = None;
+                for (k, v) in &kv {
+                    match k.as_str() {
+                        "damper" if !v.is_empty() => damper = Some(v.clone()),
+                        "damper" => {
+                            return Err(ControlError::Spec(format!(
+                                "controller '{t}': damper= needs the id of a damper"
+                            )))
+                        }
+                        g if g == gain => {
+                            let x = number(k, v, t)?;
+                            if x < 0.0 {
+                                return Err(ControlError::Spec(format!(
+                                    "controller '{t}': {gain} must be >= 0 N s/m, got {v}"
+                                )));
+                            }
+                            c = Some(x);
+                        }
+                        _ => return Err(unknown(k, &known)),
+                    }
+                }
+                let damper = damper.ok_or_else(|| {
+                    ControlError::Spec(format!(
+                        "controller '{t}': {kind} needs damper=ID (a damper with c_min and c_max)"
+                    ))
+                })?;
+                let c = c.ok_or_else(|| {
+                    ControlError::Spec(format!(
+                        "controller '{t}': {kind} needs {gain}=C (N s/m, e.g. {gain}=2500)"
+                    ))
+                })?;
+                let law = if kind == "skyhook" {
+                    SemiActiveLaw::Skyhook { c_sky: c }
+                } else {
+                    SemiActiveLaw::Groundhook { c_gnd: c }
+                };
+                Controller::SemiActive(SemiActiveSpec { damper, law })
+            }
             other => {
                 return Err(ControlError::Spec(format!(
-                    "controller '{t}': unknown kind '{other}'; use pid or lqr. Syntax: {SYNTAX}"
+                    "controller '{t}': unknown kind '{other}'; use pid, lqr, skyhook or groundhook. Syntax: {SYNTAX}"
                 )))
             }
         };

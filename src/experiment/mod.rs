@@ -308,7 +308,7 @@ impl Experiment {
             breaks: set.breakpoints(),
         };
         let solution = solve_plan(&plan, &road, mech, ss, s, cancel)?;
-        Ok(report(&plan, solution, &road, s, &self.model.id))
+        Ok(report(&plan, solution, &road, s, mech))
     }
 
     /// The plan step: the outputs asked for (all the model's when none), the sample count
@@ -330,9 +330,10 @@ impl Experiment {
                 return Err(unknown_name("output", o, &ss.outputs, &self.model.id).into());
             }
         }
-        let sel = ss
+        let mut sel = ss
             .select_outputs(&out_names)
             .ok_or(NumericsError::Internal("outputs checked above"))?;
+        let validity = Validity::rows(&mut sel, ss, mech, s.controller.is_some());
         if !(s.dt > 0.0 && s.dt.is_finite()) {
             return Err(InputError::BadStep(s.dt).into());
         }
@@ -360,7 +361,7 @@ impl Experiment {
             }
             x0[i] = *v;
         }
-        Ok(Plan { sel, x0 })
+        Ok(Plan { sel, x0, validity })
     }
 
     /// Fills the road cache for this run unless it already holds this road at these wheel
@@ -407,10 +408,165 @@ impl Experiment {
 
 /// What a simulation solves, resolved from its [`Simulation`] before any integration.
 struct Plan {
-    /// The state space with the outputs asked for only.
+    /// The state space with the outputs asked for, then the rows of [`Validity`].
     sel: StateSpace,
     /// The initial state `x(0⁻)` as given (a random road's stationary state not yet added).
     x0: DVector<f64>,
+    /// What the rows after the outputs asked for are.
+    validity: Validity,
+}
+
+/// The extra output rows a linear run solves with its outputs (the modal exact solver too),
+/// so that the report can say where the linear model leaves its validity and what the
+/// actuators' power is, at the cost of a few rows:
+/// - per tyre `j` (of `mech.nonlinear.tyres`): its dynamic compression `y = r − T_P q` (m),
+///   from which the linear contact force `N = F_static + k y + c ẏ` (ẏ by central
+///   differences, as the comparison's tyre loads);
+/// - per stop: the deflection `δ = T q` of its ends (m);
+/// - with a controller, per actuator `a`: the rate `v = B_u,aᵀ q̇` at which its force works
+///   (its ends' relative velocity), `q̇ = x₂ + M⁻¹C_r r` in the state of [`crate::lti`].
+#[derive(Debug, Clone, Default)]
+struct Validity {
+    /// The outputs asked for (the rows before these).
+    asked: usize,
+    tyres: usize,
+    stops: usize,
+    actuators: usize,
+}
+
+impl Validity {
+    /// Appends the rows to `sel` (a selection of `ss`'s outputs).
+    fn rows(sel: &mut StateSpace, ss: &StateSpace, mech: &Mechanics, controlled: bool) -> Self {
+        let n = mech.dofs.len();
+        let nl = &mech.nonlinear;
+        let asked = sel.c.nrows();
+        let actuators = if controlled { mech.actuators.len() } else { 0 };
+        let extra = nl.tyres.len() + nl.stops.len() + actuators;
+        let (w, nx) = (sel.d.ncols(), sel.c.ncols());
+        if extra == 0 || nx != 2 * n || w != ss.b.ncols() || ss.n_road > w {
+            return Validity {
+                asked,
+                ..Validity::default()
+            };
+        }
+        let mut c = DMatrix::zeros(asked + extra, nx);
+        let mut d = DMatrix::zeros(asked + extra, w);
+        c.view_mut((0, 0), (asked, nx)).copy_from(&sel.c);
+        d.view_mut((0, 0), (asked, w)).copy_from(&sel.d);
+        let mut row = asked;
+        for tyre in &nl.tyres {
+            for j in 0..n.min(tyre.point.len()) {
+                c[(row, j)] = -tyre.point[j];
+            }
+            if tyre.road < ss.n_road {
+                d[(row, tyre.road)] = 1.0;
+            }
+            row += 1;
+        }
+        for stop in &nl.stops {
+            for j in 0..n.min(stop.t.len()) {
+                c[(row, j)] = stop.t[j];
+            }
+            row += 1;
+        }
+        // M⁻¹C_r is B's top-left block
+        let minv_cr = ss.b.view((0, 0), (n, ss.n_road));
+        for a in 0..actuators {
+            let bu = mech.bu.column(a);
+            for j in 0..n {
+                c[(row, n + j)] = bu[j];
+            }
+            for r in 0..ss.n_road {
+                d[(row, r)] = bu.dot(&minv_cr.column(r));
+            }
+            row += 1;
+        }
+        sel.c = c;
+        sel.d = d;
+        Validity {
+            asked,
+            tyres: nl.tyres.len(),
+            stops: nl.stops.len(),
+            actuators,
+        }
+    }
+
+    /// Splits the validity rows off `y` (leaving the outputs asked for) and turns them into
+    /// the warnings of [`Warning::lift_off`] and [`Warning::stops_passed`] and the actuators'
+    /// mean power ([`mean_power`]), W. Nothing when the run diverged.
+    fn report(
+        &self,
+        y: &mut Vec<Vec<f64>>,
+        t: &[f64],
+        mech: &Mechanics,
+        forces: &[(String, Vec<f64>)],
+        diverged: bool,
+    ) -> (Vec<Warning>, Vec<(String, f64)>) {
+        if y.len() <= self.asked {
+            return (Vec::new(), Vec::new());
+        }
+        let rows = y.split_off(self.asked);
+        if diverged || rows.len() != self.tyres + self.stops + self.actuators {
+            return (Vec::new(), Vec::new());
+        }
+        let nl = &mech.nonlinear;
+        let mut warnings = Vec::new();
+        for (tyre, y) in nl.tyres.iter().zip(&rows) {
+            let rate = central_differences(t, y);
+            let contact: Vec<f64> = y
+                .iter()
+                .zip(&rate)
+                .map(|(y, v)| tyre.static_load + tyre.k * y + tyre.c * v)
+                .collect();
+            warnings.extend(Warning::lift_off(&tyre.id, t, &contact));
+        }
+        for (stop, d) in nl.stops.iter().zip(&rows[self.tyres..]) {
+            warnings.extend(Warning::stops_passed(
+                &stop.id,
+                t,
+                d,
+                stop.compression_gap,
+                stop.rebound_gap,
+            ));
+        }
+        let power = rows[self.tyres + self.stops..]
+            .iter()
+            .zip(&mech.actuators)
+            .filter_map(|(v, name)| {
+                let (_, f) = forces.iter().find(|(n, _)| n == name)?;
+                Some((name.clone(), mean_power(f, v)))
+            })
+            .collect();
+        (warnings, power)
+    }
+}
+
+/// `dy/dt` at the samples `t`: central differences inside, one-sided at the ends (0 for
+/// fewer than two samples).
+fn central_differences(t: &[f64], y: &[f64]) -> Vec<f64> {
+    let n = y.len().min(t.len());
+    (0..n)
+        .map(|k| {
+            let (a, b) = (k.saturating_sub(1), (k + 1).min(n.saturating_sub(1)));
+            let h = t[b] - t[a];
+            if h > 0.0 {
+                (y[b] - y[a]) / h
+            } else {
+                0.0
+            }
+        })
+        .collect()
+}
+
+/// The mean power `mean |F·v|` over the samples of a force `f` (N) working at the rate `v`
+/// (m/s), W: what an actuator (or a semi-active damper) exchanges with the suspension on
+/// average, whichever way. 0 for no samples.
+pub fn mean_power(f: &[f64], v: &[f64]) -> f64 {
+    let n = f.len().min(v.len());
+    if n == 0 {
+        return 0.0;
+    }
+    f.iter().zip(v).map(|(f, v)| (f * v).abs()).sum::<f64>() / n as f64
 }
 
 /// The road of one simulation as the solvers see it.
@@ -637,7 +793,7 @@ fn report(
     solution: Solution,
     road: &RoadInputs,
     s: &Simulation,
-    model: &str,
+    mech: &Mechanics,
 ) -> Series {
     let Solution {
         solved,
@@ -667,7 +823,7 @@ fn report(
             limit,
         });
     }
-    let (t_samples, y_rows, diverged_at) = match solved {
+    let (t_samples, mut y_rows, diverged_at) = match solved {
         Solved::Outputs(o) => (o.t, o.y, o.diverged_at),
         Solved::States(traj) => {
             // outputs: Y = C X + D W
@@ -684,10 +840,18 @@ fn report(
             t,
         });
     }
+    let (validity, power) = plan.validity.report(
+        &mut y_rows,
+        &t_samples,
+        mech,
+        &forces,
+        diverged_at.is_some(),
+    );
+    warnings.extend(validity);
     let dc = analysis::dc_gain(sel);
     let mut w_end = DVector::zeros(sel.inputs.len());
     (road.input)(s.t_end, &mut w_end);
-    let final_values = (0..sel.outputs.len())
+    let final_values = (0..plan.validity.asked.min(sel.outputs.len()))
         .map(|i| dc.as_ref().map(|g| (g.row(i) * &w_end)[0]))
         .collect();
     let outputs = sel
@@ -698,7 +862,7 @@ fn report(
         .map(|((n, u), y)| (n.clone(), u.clone(), y))
         .collect();
     Series {
-        model: model.to_string(),
+        model: mech.model_id.clone(),
         method: s.method,
         method_used,
         t: t_samples,
@@ -711,7 +875,7 @@ fn report(
         event: analysis::InputEvent::of(&s.roads, &s.initial),
         physics: Physics::Linear,
         nonlinear_events: Vec::new(),
-        power: Vec::new(),
+        power,
     }
 }
 

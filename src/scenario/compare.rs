@@ -18,6 +18,21 @@
 //! (central differences; exact for the shipped models, whose tyres have no damping).
 //!
 //! Models with several corners use the maximum over the corners (and over the actuators).
+//!
+//! Physics (issue 21): every run of a comparison uses one physics; a semi-active controller
+//! (`skyhook:`, `groundhook:`) runs only in nonlinear physics, so its presence makes every run
+//! nonlinear ([`Comparison::physics_note`] says so once). Each run also reports
+//! - `power`: the mean power `mean |F·v|` its actuators or semi-active dampers exchange with
+//!   the suspension, W (summed over them; `Series::power`, which a linear controlled run
+//!   fills from the actuator's force and the rate `B_uᵀ q̇` of its ends, and a nonlinear run
+//!   from the damper's force and its ends' relative velocity); `null` for passive;
+//! - `lift_off`: a tyre left the road (nonlinear: a `lift_off` event) or would have to pull
+//!   (linear: its linear contact force went below 0, so the linear answer is outside the
+//!   model's validity);
+//! - on a random road in nonlinear physics the metrics skip the first
+//!   [`RANDOM_ROAD_RUN_IN`] s (the run starts from the linear stationary state; where the
+//!   nonlinear mean differs, as with an asymmetric damper's jacking, that first second is a
+//!   transient); `Comparison::run_in` states it.
 
 use crate::analysis;
 pub use crate::control::compare::{
@@ -29,8 +44,9 @@ use crate::experiment::{
     BodeSpec, Experiment, ExperimentError, InputError, Kind, NumericsError, Outcome, Series,
     Simulation, UnstableCause,
 };
+use crate::experiment::{EventKind, Physics, Warning};
 use crate::model::Model;
-use crate::road::RoadSpec;
+use crate::road::{Profile, RoadSpec};
 use crate::scenario::{Compute, Scenario};
 use crate::solve::Method;
 use std::sync::Arc;
@@ -43,7 +59,13 @@ pub struct CompareSpec {
     pub method: Method,
     pub dt: f64,
     pub t_end: f64,
+    /// The physics of every run (nonlinear whatever this says when a controller is
+    /// semi-active).
+    pub physics: Physics,
 }
+
+/// The transient a nonlinear run on a random road skips in its metrics, s.
+pub const RANDOM_ROAD_RUN_IN: f64 = 1.0;
 
 /// The metrics of one run.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -81,6 +103,14 @@ pub struct RunMetrics {
     pub force_peak: f64,
     pub force_rms: f64,
     pub warnings: Vec<crate::experiment::Warning>,
+    /// "linear" or "nonlinear".
+    pub physics: String,
+    /// Mean power `mean |F·v|` of the run's actuators or semi-active dampers, summed, W;
+    /// `null` for a run without (passive).
+    pub power: Option<f64>,
+    /// A tyre left the road (nonlinear: a `lift_off` event) or would have had to pull
+    /// (linear: contact force below 0, outside the linear model's validity).
+    pub lift_off: bool,
 }
 
 /// A comparison: the passive run first, then one run per controller.
@@ -91,6 +121,14 @@ pub struct Comparison {
     /// What `t_peak` and settling count from.
     pub event: analysis::InputEvent,
     pub runs: Vec<RunMetrics>,
+    /// "linear" or "nonlinear": the physics of every run.
+    pub physics: String,
+    /// Why the physics is not the one asked for (a semi-active controller chose nonlinear),
+    /// said once for the whole comparison.
+    pub physics_note: Option<String>,
+    /// The start of the metrics' window, s (the random road's nonlinear run-in); `null` when
+    /// they cover the whole run.
+    pub run_in: Option<f64>,
 }
 
 fn peak_rms(s: &Series, names: &[String]) -> (f64, f64) {
@@ -159,6 +197,19 @@ pub fn run_metrics(
         force_peak = force_peak.max(m.peak);
         force_rms = force_rms.max(m.rms);
     }
+    let power = (!s.power.is_empty()).then(|| s.power.iter().map(|(_, p)| p).sum());
+    let lift_off = match s.physics {
+        Physics::Nonlinear => s
+            .nonlinear_events
+            .iter()
+            .any(|e| e.kind == EventKind::LiftOff),
+        Physics::Linear => {
+            lift_off_pct.is_some_and(|p| p > 0.0)
+                || s.warnings
+                    .iter()
+                    .any(|w| matches!(w, Warning::LiftOff { .. }))
+        }
+    };
     RunMetrics {
         label: label.to_string(),
         controller: controller.map(str::to_string),
@@ -179,7 +230,35 @@ pub fn run_metrics(
         force_peak,
         force_rms,
         warnings: s.warnings.clone(),
+        physics: s.physics.name().to_string(),
+        power,
+        lift_off,
     }
+}
+
+/// `s` from `t0` on (the samples at `t ≥ t0`, outputs and forces alike; the events, power and
+/// warnings kept whole): the window a run-in leaves to the metrics.
+pub fn after_run_in(s: &Series, t0: f64) -> Series {
+    let k = s.t.partition_point(|t| *t < t0);
+    let mut out = s.clone();
+    out.t.drain(..k.min(out.t.len()));
+    for (_, _, y) in &mut out.outputs {
+        y.drain(..k.min(y.len()));
+    }
+    for (_, f) in &mut out.forces {
+        f.drain(..k.min(f.len()));
+    }
+    out
+}
+
+/// The run-in the metrics of `s` skip ([`RANDOM_ROAD_RUN_IN`] for a nonlinear run on a
+/// random road that lasts longer than it), else `None`.
+pub fn run_in_of(s: &Series, roads: &[RoadSpec]) -> Option<f64> {
+    let random = roads
+        .iter()
+        .any(|r| matches!(r.profile, Profile::Random(_)));
+    let long = s.t.last().is_some_and(|t| *t > RANDOM_ROAD_RUN_IN);
+    (s.physics == Physics::Nonlinear && random && long).then_some(RANDOM_ROAD_RUN_IN)
 }
 
 /// One run of a comparison as the metrics see it.
@@ -199,6 +278,8 @@ pub struct Measured {
     pub outputs: MetricOutputs,
     pub event: analysis::InputEvent,
     pub runs: Vec<RunMetrics>,
+    /// The run-in the metrics skipped, s ([`run_in_of`]), when they skipped one.
+    pub run_in: Option<f64>,
 }
 
 /// The metrics of every run of a comparison, passive first: the one path behind both the
@@ -212,8 +293,14 @@ pub struct Measured {
 /// - `t_peak` and settling from each run's first input event (`Series::event`; the event
 ///   reported is the passive run's), the 2 % band the passive run's for every run;
 /// - a run that diverged is an error (no inf/NaN in a table);
-/// - labels as given (unique: the scenario's).
+/// - labels as given (unique: the scenario's);
+/// - a nonlinear run on a random road is measured after its run-in ([`run_in_of`]).
 pub fn measure(passive: &Experiment, runs: &[Run<'_>]) -> Result<Measured, ExperimentError> {
+    let roads: &[RoadSpec] = match &passive.kind {
+        Kind::Simulate(sim) => &sim.roads,
+        _ => &[],
+    };
+    let mut run_in = None;
     let (mech, ss) = passive.system()?;
     let mut outs = metric_outputs(&passive.model.id, &ss.outputs)
         .map_err(|e| ExperimentError::from(InputError::Controller(e)))?;
@@ -242,12 +329,18 @@ pub fn measure(passive: &Experiment, runs: &[Run<'_>]) -> Result<Measured, Exper
             .into());
         }
         let band = rows.first().map(|p| p.body_settling_band);
+        let trimmed = run_in_of(s, roads).map(|t0| {
+            run_in = Some(t0);
+            after_run_in(s, t0)
+        });
+        let s = trimmed.as_ref().unwrap_or(s);
         rows.push(run_metrics(run.label, run.controller, s, &outs, band));
     }
     Ok(Measured {
         outputs: outs,
         event,
         runs: rows,
+        run_in,
     })
 }
 
@@ -275,6 +368,7 @@ pub fn compare(
     // the model has what the metrics read (else the error names it, before any run)
     metric_outputs(&model.id, &ss.outputs)
         .map_err(|e| ExperimentError::from(InputError::Controller(e)))?;
+    let (physics, physics_note) = physics_of(spec);
     let sim = Simulation {
         roads: spec.roads.clone(),
         initial: Vec::new(),
@@ -283,7 +377,7 @@ pub fn compare(
         dt: spec.dt,
         t_end: spec.t_end,
         controller: None,
-        physics: Default::default(),
+        physics,
     };
     let scenario = Scenario::new(
         Compute::Simulate,
@@ -327,5 +421,29 @@ pub fn compare(
         outputs: m.outputs,
         event: m.event,
         runs: m.runs,
+        physics: physics.name().to_string(),
+        physics_note,
+        run_in: m.run_in,
     })
+}
+
+/// The physics every run of `spec` uses: nonlinear when a controller is semi-active (with
+/// the note that says so, once, when `spec` asked for linear), else `spec.physics`.
+pub fn physics_of(spec: &CompareSpec) -> (Physics, Option<String>) {
+    let semi = spec
+        .controllers
+        .iter()
+        .find(|c| matches!(c.controller, crate::control::Controller::SemiActive(_)));
+    match (spec.physics, semi) {
+        (Physics::Linear, Some(c)) => (
+            Physics::Nonlinear,
+            Some(format!(
+                "{}; every run of the comparison uses nonlinear physics",
+                Warning::NonlinearSelected {
+                    controller: c.text.clone()
+                }
+            )),
+        ),
+        (p, _) => (p, None),
+    }
 }

@@ -241,8 +241,9 @@ fn euler_warns_that_no_step_is_stable_for_an_undamped_mode() {
         .any(|w| w.as_str().unwrap().contains("no time step is stable")));
     let (code, _, err) = run(&args("rk4"));
     assert_eq!(code, 0, "{err}");
+    // (the 5 cm step lifts the undamped wheel: issue 21's validity warning, nothing else)
     assert!(
-        err.is_empty(),
+        err.lines().all(|l| l.contains("would lift off")),
         "rk4 at dt = 1 ms is inside its limit: {err}"
     );
     // rk4 above its limit 2√2/ω₂ says so with the closed-form number (3 digits)
@@ -391,4 +392,132 @@ fn cancelled_undamped_poles_are_no_peaks() {
         let got = p["f_hz"].as_f64().unwrap();
         assert!((got - want).abs() <= 1e-9 * want, "{got} vs {want}");
     }
+}
+
+/// Issue 21: what `--physics`, the semi-active controllers and `bench --physics` say when they
+/// cannot run as asked (each command's exit code, stdout and stderr).
+#[test]
+fn physics_flags_and_their_errors() {
+    let bump = "bump:height=0.05,length=0.5,speed=10,at=0.5";
+    let cases: [&[&str]; 8] = [
+        &[
+            "simulate",
+            "quarter-car",
+            "--road",
+            bump,
+            "--physics",
+            "quantum",
+        ],
+        &[
+            "simulate",
+            "quarter-car",
+            "--road",
+            bump,
+            "--physics",
+            "nonlinear",
+            "--method",
+            "exact",
+        ],
+        &[
+            "simulate",
+            "quarter-car",
+            "--road",
+            bump,
+            "--physics",
+            "linear",
+            "--controller",
+            "skyhook:damper=damper,c_sky=2500",
+        ],
+        &[
+            "simulate",
+            "quarter-car",
+            "--road",
+            bump,
+            "--controller",
+            "skyhook:damper=damper,c_sky=-1",
+        ],
+        &[
+            "simulate",
+            "quarter-car",
+            "--road",
+            bump,
+            "--controller",
+            "groundhook:damper=damper,c_sky=2500",
+        ],
+        &[
+            "compare",
+            "quarter-car",
+            "--road",
+            bump,
+            "--physics",
+            "linear",
+            "--controller",
+            "groundhook:damper=damper,c_gnd=2500",
+        ],
+        &[
+            "compare",
+            "quarter-car",
+            "--road",
+            bump,
+            "--physics",
+            "nonlinear",
+            "--method",
+            "exact",
+        ],
+        &["bench", "quarter-car", "--physics", "nonlinear"],
+    ];
+    let mut text = String::new();
+    for args in cases {
+        let (code, out, err) = run(args);
+        assert_eq!(code, 1, "{args:?}: {out}{err}");
+        text.push_str(&format!("$ {}\nexit {code}\n{out}{err}\n", args.join(" ")));
+    }
+    insta::assert_snapshot!(text);
+}
+
+/// Class H at 100 m/s: the linear tyre would lift off about half the time. The table must not
+/// show that as a plain number: the lift-off share carries a `!` and the line under the table
+/// says the linear model is out of its validity; JSON flags the runs (`lift_off`), each run's
+/// warnings say when and for how long; the PID run reports its actuator's power.
+#[test]
+fn compare_flags_linear_lift_off_on_a_class_h_road() {
+    let args = [
+        "compare",
+        "quarter-car",
+        "--road",
+        "random:class=H,speed=100,seed=1",
+        "--controller",
+        "pid:output=body_velocity,kp=3000",
+    ];
+    let (code, out, err) = run(&args);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        err.contains("warning (passive): tyre 'tyre' would lift off at t = "),
+        "{err}"
+    );
+    insta::assert_snapshot!(out);
+    let mut json_args = args.to_vec();
+    json_args.push("--json");
+    let (code, out, err) = run(&json_args);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["physics"], "linear");
+    assert!(v["run_in"].is_null());
+    for r in v["runs"].as_array().unwrap() {
+        assert_eq!(r["lift_off"], true, "{}", r["label"]);
+        assert_eq!(r["physics"], "linear");
+    }
+    assert!(v["runs"][0]["power"].is_null());
+    assert!(v["runs"][1]["power"].as_f64().unwrap() > 0.0);
+    // a 1 cm bump lifts nothing: no flag, no line
+    let (code, out, err) = run(&[
+        "compare",
+        "quarter-car",
+        "--road",
+        "bump:height=0.01,length=0.5,speed=10,at=0.5",
+        "--controller",
+        "pid:output=body_velocity,kp=3000",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(!out.contains('!') && !out.contains("validity"), "{out}");
 }

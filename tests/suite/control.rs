@@ -699,7 +699,11 @@ fn spec_errors_are_clear() {
     let e = ControllerSpec::parse("lqr:weights=travel:1000").expect_err("no r");
     assert!(e.to_string().contains("r=R"), "{e}");
     let e = ControllerSpec::parse("mpc:x=1").expect_err("kind");
-    assert!(e.to_string().contains("use pid or lqr"), "{e}");
+    assert!(
+        e.to_string()
+            .contains("use pid, lqr, skyhook or groundhook"),
+        "{e}"
+    );
     let e = ControllerSpec::parse("pid:output=travel,kp=abc").expect_err("number");
     assert!(e.to_string().contains("'abc' is not a number"), "{e}");
     let (code, _, err) = run_cli(&[
@@ -1319,6 +1323,7 @@ fn lesson_compare_tables_match_cli_compare_on_the_default_pack() {
                     method: c.methods[0],
                     dt: c.simulation.dt,
                     t_end: c.simulation.t_end,
+                    physics: c.simulation.physics,
                 };
                 let cli = compare(&c.model, &params, &spec).unwrap_or_else(|e| panic!("{at}: {e}"));
                 assert_eq!(lesson_rows.len(), c.controllers.len() + 1, "{at}");

@@ -48,6 +48,7 @@ mod lesson_pack;
 mod lesson_progress;
 mod lesson_screen;
 mod limits;
+mod linear_validity;
 mod modal_closed_loop;
 mod modal_forms;
 mod pack_new;
