@@ -51,6 +51,7 @@ mod limits;
 mod linear_validity;
 mod modal_closed_loop;
 mod modal_forms;
+mod model_laws;
 mod nonlinear_physics;
 mod nonlinear_reference;
 mod pack_new;
