@@ -11,7 +11,10 @@
 //! Each test runs the lab on the same model file (tests/models/nonlinear/), road and controller
 //! in nonlinear physics (rk45) and asks: every sample within 1e-6 m (rad for pitch) of the
 //! reference, the same tyre and stop events in the same order, each within 1e-6 s. The tests
-//! read the JSON; they never run Python.
+//! read the JSON; they never run Python. Measured (rk45 at the lab's nonlinear rtol 1e-9):
+//! samples within 1.1e-10 m, event times within 9.5e-11 s (`-- --nocapture` prints them); at
+//! rtol 1e-7 the groundhook case misses by 2.7e-6 m, and a solver whose stages cross a switch
+//! within the step reported its events up to 5e-5 s late: both fail here.
 
 use serde_json::Value;
 use std::path::{Path, PathBuf};
