@@ -80,5 +80,8 @@ fn check_answers_of_the_example_pack() {
         .output()
         .expect("runs");
     assert_eq!(o.status.code(), Some(0));
-    insta::assert_snapshot!("example_pack_answers", String::from_utf8_lossy(&o.stdout));
+    // a diagnostic names its file from the pack's absolute path: the snapshot keeps it relative
+    let prefix = format!("{}/", env!("CARGO_MANIFEST_DIR"));
+    let out = String::from_utf8_lossy(&o.stdout).replace(&prefix, "");
+    insta::assert_snapshot!("example_pack_answers", out);
 }

@@ -322,8 +322,13 @@ fn euler_blows_up_above_its_stability_limit_and_says_so() {
         )
     };
     let below = run(lim * 0.9);
+    // the 5 cm step lifts the wheel: the only warning is issue 21's linear-validity one
     assert!(
-        below.diverged_at.is_none() && below.warnings.is_empty(),
+        below.diverged_at.is_none()
+            && below
+                .warnings
+                .iter()
+                .all(|w| matches!(w, suspension_lab::experiment::Warning::LiftOff { .. })),
         "{:?}",
         below.warnings
     );

@@ -69,7 +69,8 @@ fn five_mistakes_are_all_reported_with_their_lines() {
     );
     assert_eq!(report.errors(), 5, "{:#?}", report.diagnostics);
     assert_eq!(report.exit_code(), 1);
-    assert_eq!(report.summary(), "2 lessons, 5 errors, 0 warnings");
+    // the one warning: the 5 cm step of 02-add-a-wheel.md lifts the linear tyre (issue 21)
+    assert_eq!(report.summary(), "2 lessons, 5 errors, 1 warning");
 }
 
 #[test]
@@ -175,7 +176,7 @@ fn check_command_prints_every_problem_and_exits_1() {
     assert!(
         stdout
             .trim_end()
-            .ends_with("2 lessons, 5 errors, 0 warnings"),
+            .ends_with("2 lessons, 5 errors, 1 warning"),
         "{stdout}"
     );
 }

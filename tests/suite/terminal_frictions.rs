@@ -14,7 +14,8 @@ fn a_pipe_closed_early_ends_quietly() {
             "simulate",
             "quarter-car",
             "--road",
-            "step:height=0.05",
+            // 1 cm: the tyre stays on the road, so no validity warning (issue 21) on stderr
+            "step:height=0.01",
             "--t-end",
             "100",
             "--csv",
