@@ -51,6 +51,7 @@ mod limits;
 mod linear_validity;
 mod modal_closed_loop;
 mod modal_forms;
+mod nonlinear_physics;
 mod pack_new;
 mod pack_reading;
 mod progress_limits;
