@@ -309,7 +309,7 @@ impl Experiment {
             breaks: set.breakpoints(),
         };
         let solution = solve_plan(&plan, &road, mech, ss, s, cancel)?;
-        Ok(report(&plan, solution, &road, s, mech))
+        Ok(report(&plan, solution, &road, s, &self.model.id))
     }
 
     /// The plan step: the outputs asked for (all the model's when none), the sample count
@@ -430,9 +430,10 @@ struct Plan {
 struct Validity {
     /// The outputs asked for (the rows before these).
     asked: usize,
-    tyres: usize,
-    stops: usize,
-    actuators: usize,
+    tyres: Vec<mechanics::nonlinear::TyreLaw>,
+    stops: Vec<mechanics::nonlinear::StopLaw>,
+    /// The actuators whose rate rows follow (a controlled run's), by name.
+    actuators: Vec<String>,
 }
 
 impl Validity {
@@ -443,6 +444,7 @@ impl Validity {
         let asked = sel.c.nrows();
         let actuators = if controlled { mech.actuators.len() } else { 0 };
         let extra = nl.tyres.len() + nl.stops.len() + actuators;
+        let n_bu = mech.bu.ncols().min(actuators);
         let (w, nx) = (sel.d.ncols(), sel.c.ncols());
         if extra == 0 || nx != 2 * n || w != ss.b.ncols() || ss.n_road > w {
             return Validity {
@@ -472,7 +474,7 @@ impl Validity {
         }
         // M⁻¹C_r is B's top-left block
         let minv_cr = ss.b.view((0, 0), (n, ss.n_road));
-        for a in 0..actuators {
+        for a in 0..n_bu {
             let bu = mech.bu.column(a);
             for j in 0..n {
                 c[(row, n + j)] = bu[j];
@@ -486,9 +488,9 @@ impl Validity {
         sel.d = d;
         Validity {
             asked,
-            tyres: nl.tyres.len(),
-            stops: nl.stops.len(),
-            actuators,
+            tyres: nl.tyres.clone(),
+            stops: nl.stops.clone(),
+            actuators: mech.actuators.iter().take(n_bu).cloned().collect(),
         }
     }
 
@@ -499,7 +501,6 @@ impl Validity {
         &self,
         y: &mut Vec<Vec<f64>>,
         t: &[f64],
-        mech: &Mechanics,
         forces: &[(String, Vec<f64>)],
         diverged: bool,
     ) -> (Vec<Warning>, Vec<(String, f64)>) {
@@ -507,12 +508,12 @@ impl Validity {
             return (Vec::new(), Vec::new());
         }
         let rows = y.split_off(self.asked);
-        if diverged || rows.len() != self.tyres + self.stops + self.actuators {
+        let (nt, ns) = (self.tyres.len(), self.stops.len());
+        if diverged || rows.len() != nt + ns + self.actuators.len() {
             return (Vec::new(), Vec::new());
         }
-        let nl = &mech.nonlinear;
         let mut warnings = Vec::new();
-        for (tyre, y) in nl.tyres.iter().zip(&rows) {
+        for (tyre, y) in self.tyres.iter().zip(&rows) {
             let rate = central_differences(t, y);
             let contact: Vec<f64> = y
                 .iter()
@@ -521,7 +522,7 @@ impl Validity {
                 .collect();
             warnings.extend(Warning::lift_off(&tyre.id, t, &contact));
         }
-        for (stop, d) in nl.stops.iter().zip(&rows[self.tyres..]) {
+        for (stop, d) in self.stops.iter().zip(&rows[nt..]) {
             warnings.extend(Warning::stops_passed(
                 &stop.id,
                 t,
@@ -530,9 +531,9 @@ impl Validity {
                 stop.rebound_gap,
             ));
         }
-        let power = rows[self.tyres + self.stops..]
+        let power = rows[nt + ns..]
             .iter()
-            .zip(&mech.actuators)
+            .zip(&self.actuators)
             .filter_map(|(v, name)| {
                 let (_, f) = forces.iter().find(|(n, _)| n == name)?;
                 Some((name.clone(), mean_power(f, v)))
@@ -794,7 +795,7 @@ fn report(
     solution: Solution,
     road: &RoadInputs,
     s: &Simulation,
-    mech: &Mechanics,
+    model: &str,
 ) -> Series {
     let Solution {
         solved,
@@ -841,13 +842,9 @@ fn report(
             t,
         });
     }
-    let (validity, power) = plan.validity.report(
-        &mut y_rows,
-        &t_samples,
-        mech,
-        &forces,
-        diverged_at.is_some(),
-    );
+    let (validity, power) =
+        plan.validity
+            .report(&mut y_rows, &t_samples, &forces, diverged_at.is_some());
     warnings.extend(validity);
     let dc = analysis::dc_gain(sel);
     let mut w_end = DVector::zeros(sel.inputs.len());
@@ -863,7 +860,7 @@ fn report(
         .map(|((n, u), y)| (n.clone(), u.clone(), y))
         .collect();
     Series {
-        model: mech.model_id.clone(),
+        model: model.to_string(),
         method: s.method,
         method_used,
         t: t_samples,

@@ -64,8 +64,9 @@ pub struct CompareSpec {
     pub physics: Physics,
 }
 
-/// The transient a nonlinear run on a random road skips in its metrics, s.
-pub const RANDOM_ROAD_RUN_IN: f64 = 1.0;
+/// The transient a nonlinear run on a random road skips in its metrics, s (the nonlinear
+/// physics' own run-in).
+pub const RANDOM_ROAD_RUN_IN: f64 = crate::experiment::NONLINEAR_RUN_IN_S;
 
 /// The metrics of one run.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -393,12 +394,29 @@ pub fn compare(
     .map_err(|_| NumericsError::Internal("a scenario without sliders cannot fail"))?;
     let mut experiments = scenario.experiments();
     let mut series = Vec::with_capacity(experiments.len());
+    let mut in_linear = Vec::new();
     for (label, e) in experiments.iter_mut() {
-        let Outcome::Series(s) = e.run().map_err(|err| err.labelled(label))? else {
+        let s = match e.run() {
+            // nonlinear physics that cannot run this PID or LQR: the linear loop, said once
+            Err(ExperimentError::Input(InputError::Physics(_))) if active_in_linear(e) => {
+                in_linear.push(label.clone());
+                e.run()
+            }
+            other => other,
+        };
+        let Outcome::Series(s) = s.map_err(|err| err.labelled(label))? else {
             return Err(NumericsError::Internal("compare expected a time response").into());
         };
         series.push(s);
     }
+    let physics_note = match (physics_note, in_linear.is_empty()) {
+        (note, true) => note,
+        (note, false) => Some(format!(
+            "{}{} in linear physics (nonlinear physics runs no PID or LQR loop); compare them with care",
+            note.map(|n| format!("{n}; ")).unwrap_or_default(),
+            in_linear.join(", ")
+        )),
+    };
     let controllers =
         std::iter::once(None).chain(spec.controllers.iter().map(|c| Some(c.text.as_str())));
     let runs: Vec<Run<'_>> = experiments
@@ -425,6 +443,23 @@ pub fn compare(
         physics_note,
         run_in: m.run_in,
     })
+}
+
+/// When `e` is a nonlinear PID or LQR run: switches it to linear physics (the exact method
+/// unless it asked for another one that is not rk45's default) and says true.
+fn active_in_linear(e: &mut Experiment) -> bool {
+    let Kind::Simulate(sim) = &mut e.kind else {
+        return false;
+    };
+    let active = matches!(
+        sim.controller.as_ref().map(|c| &c.controller),
+        Some(crate::control::Controller::Pid(_) | crate::control::Controller::Lqr(_))
+    );
+    if !active || sim.physics != Physics::Nonlinear {
+        return false;
+    }
+    sim.physics = Physics::Linear;
+    true
 }
 
 /// The physics every run of `spec` uses: nonlinear when a controller is semi-active (with
