@@ -468,6 +468,9 @@ pub fn comparison_text(c: &crate::scenario::compare::Comparison, road: &str) -> 
             ))
         );
     }
+    if let Some(note) = &c.physics_note {
+        let _ = writeln!(out, "({note})");
+    }
     type Metric = (&'static str, &'static str, fn(&RunMetrics) -> Option<f64>);
     let metrics: [Metric; 13] = [
         ("accel peak |y|", "m/s²", |r| Some(r.body_accel_peak)),

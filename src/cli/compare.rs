@@ -51,7 +51,12 @@ pub(super) fn run(
         check_budget(*dt, *t_end, &ss, ss.outputs.len(), runs)?;
     }
     let cmp = crate::scenario::compare::compare(&model, &params, &spec)?;
-    if let Some(n) = &cmp.physics_note {
+    // said once: in the table, or (JSON, CSV) on stderr
+    if let Some(n) = cmp
+        .physics_note
+        .as_ref()
+        .filter(|_| common.json || common.csv)
+    {
         let _ = writeln!(err, "note: {}", report::sanitize(n));
     }
     for r in &cmp.runs {

@@ -399,7 +399,17 @@ fn cancelled_undamped_poles_are_no_peaks() {
 #[test]
 fn physics_flags_and_their_errors() {
     let bump = "bump:height=0.05,length=0.5,speed=10,at=0.5";
-    let cases: [&[&str]; 8] = [
+    let cases: [&[&str]; 9] = [
+        // no --physics: nonlinear is selected (the note), and the run's own refusal reaches
+        // the user (the example pack's bus has a damper without c_min/c_max)
+        &[
+            "simulate",
+            "examples/pack/models/bus.toml",
+            "--road",
+            bump,
+            "--controller",
+            "skyhook:damper=damper,c_sky=2500",
+        ],
         &[
             "simulate",
             "quarter-car",
@@ -520,4 +530,111 @@ fn compare_flags_linear_lift_off_on_a_class_h_road() {
     ]);
     assert_eq!(code, 0, "{err}");
     assert!(!out.contains('!') && !out.contains("validity"), "{out}");
+}
+
+fn json_of(args: &[&str]) -> serde_json::Value {
+    let (code, out, err) = run(args);
+    assert_eq!(code, 0, "{args:?}: {err}");
+    serde_json::from_str(&out).unwrap()
+}
+
+/// `--physics nonlinear` on `simulate` and `compare` (issue 21). The quarter car on the 5 cm
+/// bump at 10 m/s leaves the road where the linear contact force crosses 0 (SciPy, see
+/// tests/suite/linear_validity.rs: 0.5391174520 s; the two physics are the same model until
+/// then), and the body peaks at 16.6 mm (the issue's own SciPy run with a tyre that only
+/// pushes). In `compare` the passive run is flagged by its `lift_off` event; the PID run,
+/// which nonlinear physics does not run, runs linear and the comparison says so.
+#[test]
+fn nonlinear_physics_on_simulate_and_compare() {
+    let bump = "bump:height=0.05,length=0.5,speed=10,at=0.5";
+    let v = json_of(&[
+        "simulate",
+        "quarter-car",
+        "--road",
+        bump,
+        "--physics",
+        "nonlinear",
+        "--t-end",
+        "2",
+        "--json",
+    ]);
+    assert_eq!(v["physics"], "nonlinear");
+    assert_eq!(v["method"], "rk45");
+    let ev = v["nonlinear_events"].as_array().unwrap();
+    assert_eq!(ev[0]["kind"], "lift_off");
+    assert_eq!(ev[0]["element"], "tyre");
+    let t = ev[0]["t"].as_f64().unwrap();
+    assert!((t - 0.539_117_452_018).abs() < 1e-6, "{t}");
+    assert_eq!(ev[1]["kind"], "touch_down");
+    let v = json_of(&[
+        "compare",
+        "quarter-car",
+        "--road",
+        bump,
+        "--physics",
+        "nonlinear",
+        "--controller",
+        "pid:output=body_velocity,kp=3000",
+        "--json",
+    ]);
+    assert_eq!(v["physics"], "nonlinear");
+    let runs = v["runs"].as_array().unwrap();
+    assert_eq!(runs[0]["physics"], "nonlinear");
+    assert_eq!(runs[0]["lift_off"], true);
+    let peak = runs[0]["body_peak"].as_f64().unwrap();
+    assert!((peak - 0.0166).abs() < 1e-4, "{peak}");
+    assert_eq!(runs[1]["physics"], "linear");
+    let note = v["warnings"][0].as_str().unwrap();
+    assert!(note.contains("pid in linear physics"), "{note}");
+}
+
+/// On a random road the nonlinear metrics skip the run-in: `compare`'s RMS body acceleration
+/// is the RMS of `simulate`'s samples at t ≥ 1 s (recomputed here from the series).
+#[test]
+fn nonlinear_random_road_metrics_skip_the_run_in() {
+    let road = "random:class=C,speed=20,seed=1";
+    let common = [
+        "--road",
+        road,
+        "--physics",
+        "nonlinear",
+        "--t-end",
+        "3",
+        "--json",
+    ];
+    let mut args = vec!["compare", "quarter-car"];
+    args.extend(common);
+    let v = json_of(&args);
+    assert_eq!(v["run_in"].as_f64(), Some(1.0));
+    let got = v["runs"][0]["body_accel_rms"].as_f64().unwrap();
+    let mut args = vec!["simulate", "quarter-car"];
+    args.extend(common);
+    let s = json_of(&args);
+    let t = s["t"].as_array().unwrap();
+    let a = s["series"]["body_accel"].as_array().unwrap();
+    let kept: Vec<f64> = t
+        .iter()
+        .zip(a)
+        .filter(|(t, _)| t.as_f64().unwrap() >= 1.0)
+        .map(|(_, a)| a.as_f64().unwrap())
+        .collect();
+    assert_eq!(kept.len(), 2001);
+    let want = (kept.iter().map(|x| x * x).sum::<f64>() / kept.len() as f64).sqrt();
+    assert!(((got - want) / want).abs() < 1e-12, "{got} vs {want}");
+    // the table says so
+    let (code, out, err) = run(&[
+        "compare",
+        "quarter-car",
+        "--road",
+        road,
+        "--physics",
+        "nonlinear",
+        "--t-end",
+        "3",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("(physics nonlinear; metrics from t = 1 s: the nonlinear run-in on a random road is skipped)"),
+        "{out}"
+    );
 }
