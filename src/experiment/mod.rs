@@ -280,6 +280,23 @@ impl Experiment {
         }
     }
 
+    /// A linear time response of `mech`, the mechanics of this experiment's model with its
+    /// element laws possibly edited (a stop added, as a model built in code does before the
+    /// model file gives one): the linear model is `mech`'s matrices, and the validity
+    /// warnings read its laws. `s.physics` is not read (this is linear physics).
+    pub fn simulate_linear_mechanics(
+        &mut self,
+        mech: &Mechanics,
+        s: &Simulation,
+        cancel: &Token,
+    ) -> Result<Series, ExperimentError> {
+        let ss = StateSpace::from_mechanics(mech)?;
+        if !ss.is_finite() {
+            return Err(NumericsError::NotFinite.into());
+        }
+        self.simulate(mech, &ss, s, cancel)
+    }
+
     /// A time response in three steps: [`Experiment::plan`] resolves what to solve,
     /// [`solve_plan`] integrates it, [`report`] turns the solution into the [`Series`].
     fn simulate(

@@ -256,3 +256,79 @@ fn a_controlled_run_reports_its_actuator_power() {
     // passive: no power
     assert!(run(BUMP_1CM, 1e-3, 2.0, None).power.is_empty());
 }
+
+/// The bump stop: a 0.1 m step drives the linear quarter car's suspension 136.734 mm
+/// into compression at t = 0.05151 s (SciPy 1.17.1 `solve_ivp`, DOP853 and Radau at rtol
+/// 1e-12, atol 1e-14, the minimum of z_b − z_w on a 1 µs grid: −0.1367342565357 m, both),
+/// so a stop with an 80 mm compression gap is passed by 56.734 mm. The stop is added to the
+/// assembled laws (the shipped quarter car has none); sampled at 0.1 ms the deepest sample
+/// misses the peak by at most |d''|h²/8 ≈ 5e-7 m and its time by h/2.
+#[test]
+fn a_stop_passed_by_the_0_1m_step_warns_by_how_much() {
+    use suspension_lab::cancel::Token;
+    use suspension_lab::mechanics::nonlinear::StopLaw;
+    let model = builtin("quarter-car");
+    let mut mech =
+        suspension_lab::mechanics::assemble(&model, &model.defaults()).expect("assembles");
+    let stop = |gap: f64| StopLaw {
+        id: "bump_stop".into(),
+        // T_body − T_wheel: the deflection body − wheel (negative in compression)
+        t: nalgebra::DVector::from_vec(vec![1.0, -1.0]),
+        compression_gap: gap,
+        rebound_gap: Some(0.08),
+        k: 1e5,
+        c: 0.0,
+    };
+    let sim = Simulation {
+        roads: vec![RoadSpec::parse("step:height=0.1").expect("road")],
+        method: Method::Exact,
+        dt: 1e-4,
+        t_end: 1.0,
+        outputs: vec!["body".into()],
+        ..Default::default()
+    };
+    mech.nonlinear.stops.push(stop(0.08));
+    let mut e = Experiment::new(model.clone(), Kind::Simulate(sim.clone()));
+    let s = e
+        .simulate_linear_mechanics(&mech, &sim, &Token::never())
+        .expect("runs");
+    let passed: Vec<&Warning> = s
+        .warnings
+        .iter()
+        .filter(|w| matches!(w, Warning::StopPassed { .. }))
+        .collect();
+    assert_eq!(passed.len(), 1, "{:?}", s.warnings);
+    let Warning::StopPassed {
+        stop: id,
+        compression,
+        gap,
+        by,
+        t,
+    } = passed[0]
+    else {
+        unreachable!()
+    };
+    assert_eq!(id, "bump_stop");
+    assert!(*compression && *gap == 0.08);
+    assert!((by - (0.136_734_256_535_7 - 0.08)).abs() < 1e-6, "by {by}");
+    assert!((t - 0.05151).abs() <= 5e-5 + 1e-9, "t {t}");
+    assert!(
+        passed[0]
+            .to_string()
+            .starts_with("stop 'bump_stop': the suspension passes its compression gap (80 mm) by 56.7 mm at t = 0.0515"),
+        "{}",
+        passed[0]
+    );
+    // a 150 mm gap is not reached (and the rebound side never passes 80 mm): no stop warning
+    mech.nonlinear.stops[0] = stop(0.15);
+    let s = e
+        .simulate_linear_mechanics(&mech, &sim, &Token::never())
+        .expect("runs");
+    assert!(
+        !s.warnings
+            .iter()
+            .any(|w| matches!(w, Warning::StopPassed { .. })),
+        "{:?}",
+        s.warnings
+    );
+}
