@@ -124,8 +124,9 @@ pub struct Comparison {
     pub runs: Vec<RunMetrics>,
     /// "linear" or "nonlinear": the physics of every run.
     pub physics: String,
-    /// Why the physics is not the one asked for (a semi-active controller chose nonlinear),
-    /// said once for the whole comparison.
+    /// Why the physics is not the one asked for (a semi-active controller chose nonlinear;
+    /// a PID or LQR loop ran linear in a nonlinear comparison), said once for the whole
+    /// comparison.
     pub physics_note: Option<String>,
     /// The start of the metrics' window, s (the random road's nonlinear run-in); `null` when
     /// they cover the whole run.
@@ -295,13 +296,16 @@ pub struct Measured {
 ///   reported is the passive run's), the 2 % band the passive run's for every run;
 /// - a run that diverged is an error (no inf/NaN in a table);
 /// - labels as given (unique: the scenario's);
-/// - a nonlinear run on a random road is measured after its run-in ([`run_in_of`]).
+/// - a nonlinear comparison on a random road measures every run after the passive run's
+///   run-in ([`run_in_of`]).
 pub fn measure(passive: &Experiment, runs: &[Run<'_>]) -> Result<Measured, ExperimentError> {
     let roads: &[RoadSpec] = match &passive.kind {
         Kind::Simulate(sim) => &sim.roads,
         _ => &[],
     };
-    let mut run_in = None;
+    // one window for every run: the passive run's (a PID or LQR run that nonlinear physics
+    // could not run ran linear, and is measured over the same samples)
+    let run_in = runs.first().and_then(|r| run_in_of(r.series, roads));
     let (mech, ss) = passive.system()?;
     let mut outs = metric_outputs(&passive.model.id, &ss.outputs)
         .map_err(|e| ExperimentError::from(InputError::Controller(e)))?;
@@ -330,10 +334,7 @@ pub fn measure(passive: &Experiment, runs: &[Run<'_>]) -> Result<Measured, Exper
             .into());
         }
         let band = rows.first().map(|p| p.body_settling_band);
-        let trimmed = run_in_of(s, roads).map(|t0| {
-            run_in = Some(t0);
-            after_run_in(s, t0)
-        });
+        let trimmed = run_in.map(|t0| after_run_in(s, t0));
         let s = trimmed.as_ref().unwrap_or(s);
         rows.push(run_metrics(run.label, run.controller, s, &outs, band));
     }
