@@ -570,14 +570,11 @@ fn linearisation_note(
     err: &mut dyn Write,
 ) -> Result<Option<crate::experiment::Warning>, Failure> {
     let (mech, _) = e.system()?;
-    if !mech.nonlinear.has_nonlinear_elements() {
-        return Ok(None);
+    let note = crate::experiment::Warning::linearisation(&mech.nonlinear, what);
+    if let Some(n) = &note {
+        let _ = writeln!(err, "note: {}", report::sanitize(&n.to_string()));
     }
-    let note = crate::experiment::Warning::Linearisation {
-        what: what.to_string(),
-    };
-    let _ = writeln!(err, "note: {}", report::sanitize(&note.to_string()));
-    Ok(Some(note))
+    Ok(note)
 }
 
 fn experiment(model: Arc<Model>, params: Vec<f64>, kind: Kind) -> Experiment {

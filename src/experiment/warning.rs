@@ -146,6 +146,16 @@ impl serde::Serialize for Warning {
 }
 
 impl Warning {
+    /// [`Warning::Linearisation`] of `what` (modes, a Bode plot, an LQR design) when `laws`
+    /// has nonlinear elements ([`crate::mechanics::Nonlinear::has_nonlinear_elements`]: a
+    /// spring curve, an asymmetric, curved or semi-active damper, a stop), else `None`.
+    pub fn linearisation(laws: &crate::mechanics::Nonlinear, what: &str) -> Option<Warning> {
+        laws.has_nonlinear_elements()
+            .then(|| Warning::Linearisation {
+                what: what.to_string(),
+            })
+    }
+
     /// [`Warning::LiftOff`] for `tyre` when its linear contact force `contact` (N, at the
     /// samples `t`) falls below 0, else `None`. The stretches below 0 start and end where the
     /// linear interpolation between samples crosses 0 (a run that starts below 0 starts a

@@ -332,3 +332,34 @@ fn a_stop_passed_by_the_0_1m_step_warns_by_how_much() {
         s.warnings
     );
 }
+
+/// `modes`, `bode` and `lqr` say they use the linearisation only for a model with nonlinear
+/// elements: the shipped quarter car has none (tyres that can lift off do not count: the
+/// linearisation keeps them in contact); with a stop added it has one.
+#[test]
+fn the_linearisation_note_only_for_nonlinear_elements() {
+    use suspension_lab::mechanics::nonlinear::StopLaw;
+    let model = builtin("quarter-car");
+    let mut mech =
+        suspension_lab::mechanics::assemble(&model, &model.defaults()).expect("assembles");
+    assert_eq!(Warning::linearisation(&mech.nonlinear, "modes"), None);
+    mech.nonlinear.stops.push(StopLaw {
+        id: "bump_stop".into(),
+        t: nalgebra::DVector::from_vec(vec![1.0, -1.0]),
+        compression_gap: 0.08,
+        rebound_gap: None,
+        k: 1e5,
+        c: 0.0,
+    });
+    let note = Warning::linearisation(&mech.nonlinear, "modes").expect("a note");
+    assert_eq!(
+        note.to_string(),
+        "modes: computed on the linearisation of this model's nonlinear elements (the scalar k and c, stops open, tyres in contact)"
+    );
+    // and the command line says nothing on the linear quarter car
+    let (code, out, err) = cli_run(&["modes", "quarter-car", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(err, "");
+    let v: serde_json::Value = serde_json::from_str(&out).expect("json");
+    assert!(v.get("warnings").is_none());
+}
