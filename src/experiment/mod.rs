@@ -460,8 +460,8 @@ impl Validity {
         let nl = &mech.nonlinear;
         let asked = sel.c.nrows();
         let actuators = if controlled { mech.actuators.len() } else { 0 };
-        let extra = nl.tyres.len() + nl.stops.len() + actuators;
         let n_bu = mech.bu.ncols().min(actuators);
+        let extra = nl.tyres.len() + nl.stops.len() + n_bu;
         let (w, nx) = (sel.d.ncols(), sel.c.ncols());
         if extra == 0 || nx != 2 * n || w != ss.b.ncols() || ss.n_road > w {
             return Validity {
