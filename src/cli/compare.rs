@@ -31,11 +31,18 @@ pub(super) fn run(
         .map(|c| ControllerSpec::parse(c))
         .collect();
     let controllers = controllers?;
-    let (physics, method, _) = super::simulate::physics_and_method(
+    let (physics, method, chosen) = super::simulate::physics_and_method(
         physics.as_deref(),
         method.as_deref(),
         &controllers.iter().collect::<Vec<_>>(),
     )?;
+    // no --physics and a semi-active controller: the comparison itself makes every run
+    // nonlinear and says so once (scenario::compare::physics_of)
+    let physics = if chosen.is_some() {
+        crate::experiment::Physics::Linear
+    } else {
+        physics
+    };
     let spec = crate::scenario::compare::CompareSpec {
         roads,
         controllers,

@@ -638,3 +638,35 @@ fn nonlinear_random_road_metrics_skip_the_run_in() {
         "{out}"
     );
 }
+
+/// A semi-active controller without `--physics` (the built-in quarter car's damper has
+/// c_min = 300, c_max = 4000 N s/m): every run of the comparison is nonlinear, said once
+/// (JSON `warnings`), and the semi-active run reports its damper's power.
+#[test]
+fn compare_with_skyhook_is_nonlinear_for_every_run() {
+    let v = json_of(&[
+        "compare",
+        "quarter-car",
+        "--road",
+        "bump:height=0.05,length=0.5,speed=10,at=0.5",
+        "--controller",
+        "skyhook:damper=damper,c_sky=2500",
+        "--json",
+    ]);
+    assert_eq!(v["physics"], "nonlinear");
+    let w = v["warnings"].as_array().unwrap();
+    assert_eq!(w.len(), 1);
+    let w = w[0].as_str().unwrap();
+    assert!(
+        w.starts_with("controller 'skyhook:damper=damper,c_sky=2500' is a semi-active damper law")
+            && w.ends_with("every run of the comparison uses nonlinear physics"),
+        "{w}"
+    );
+    let runs = v["runs"].as_array().unwrap();
+    assert_eq!(runs[1]["label"], "skyhook");
+    for r in runs {
+        assert_eq!(r["physics"], "nonlinear");
+        assert_eq!(r["method"], "rk45");
+    }
+    assert!(runs[1]["power"].as_f64().unwrap() > 0.0);
+}

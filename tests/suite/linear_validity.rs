@@ -334,32 +334,59 @@ fn a_stop_passed_by_the_0_1m_step_warns_by_how_much() {
 }
 
 /// `modes`, `bode` and `lqr` say they use the linearisation only for a model with nonlinear
-/// elements: the shipped quarter car has none (tyres that can lift off do not count: the
-/// linearisation keeps them in contact); with a stop added it has one.
+/// elements: the shipped half car has none (tyres that can lift off do not count: the
+/// linearisation keeps them in contact); with a stop added it has one; the shipped quarter
+/// car's damper has a semi-active range (c_min, c_max), so its modes say so.
 #[test]
 fn the_linearisation_note_only_for_nonlinear_elements() {
     use suspension_lab::mechanics::nonlinear::StopLaw;
-    let model = builtin("quarter-car");
+    let model = builtin("half-car");
     let mut mech =
         suspension_lab::mechanics::assemble(&model, &model.defaults()).expect("assembles");
     assert_eq!(Warning::linearisation(&mech.nonlinear, "modes"), None);
+    let n = mech.dofs.len();
     mech.nonlinear.stops.push(StopLaw {
         id: "bump_stop".into(),
-        t: nalgebra::DVector::from_vec(vec![1.0, -1.0]),
+        t: nalgebra::DVector::from_element(n, 0.0),
         compression_gap: 0.08,
         rebound_gap: None,
         k: 1e5,
         c: 0.0,
     });
+    let text = "modes: computed on the linearisation of this model's nonlinear elements (the scalar k and c, stops open, tyres in contact)";
     let note = Warning::linearisation(&mech.nonlinear, "modes").expect("a note");
-    assert_eq!(
-        note.to_string(),
-        "modes: computed on the linearisation of this model's nonlinear elements (the scalar k and c, stops open, tyres in contact)"
-    );
-    // and the command line says nothing on the linear quarter car
-    let (code, out, err) = cli_run(&["modes", "quarter-car", "--json"]);
+    assert_eq!(note.to_string(), text);
+    // the command line: nothing on the half car, the note once on the quarter car
+    let (code, out, err) = cli_run(&["modes", "half-car", "--json"]);
     assert_eq!(code, 0, "{err}");
     assert_eq!(err, "");
     let v: serde_json::Value = serde_json::from_str(&out).expect("json");
     assert!(v.get("warnings").is_none());
+    let (code, out, err) = cli_run(&["modes", "quarter-car", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(err, format!("note: {text}\n"));
+    let v: serde_json::Value = serde_json::from_str(&out).expect("json");
+    assert_eq!(v["warnings"], serde_json::json!([text]));
+    for cmd in [
+        &["bode", "quarter-car", "--json"][..],
+        &[
+            "lqr",
+            "quarter-car",
+            "--weight",
+            "travel=1000",
+            "--r",
+            "1e-4",
+            "--json",
+        ][..],
+    ] {
+        let (code, out, err) = cli_run(cmd);
+        assert_eq!(code, 0, "{err}");
+        assert_eq!(err.matches("note: ").count(), 1, "{err}");
+        let v: serde_json::Value = serde_json::from_str(&out).expect("json");
+        let w = v["warnings"][0].as_str().expect("the note");
+        assert!(
+            w.starts_with(&format!("{}: computed on the linearisation", cmd[0])),
+            "{w}"
+        );
+    }
 }
