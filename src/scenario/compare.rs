@@ -18,6 +18,21 @@
 //! (central differences; exact for the shipped models, whose tyres have no damping).
 //!
 //! Models with several corners use the maximum over the corners (and over the actuators).
+//!
+//! Physics (issue 21): every run of a comparison uses one physics; a semi-active controller
+//! (`skyhook:`, `groundhook:`) runs only in nonlinear physics, so its presence makes every run
+//! nonlinear ([`Comparison::physics_note`] says so once). Each run also reports
+//! - `power`: the mean power `mean |F·v|` its actuators or semi-active dampers exchange with
+//!   the suspension, W (summed over them; `Series::power`, which a linear controlled run
+//!   fills from the actuator's force and the rate `B_uᵀ q̇` of its ends, and a nonlinear run
+//!   from the damper's force and its ends' relative velocity); `null` for passive;
+//! - `lift_off`: a tyre left the road (nonlinear: a `lift_off` event) or would have to pull
+//!   (linear: its linear contact force went below 0, so the linear answer is outside the
+//!   model's validity);
+//! - on a random road in nonlinear physics the metrics skip the first
+//!   [`RANDOM_ROAD_RUN_IN`] s (the run starts from the linear stationary state; where the
+//!   nonlinear mean differs, as with an asymmetric damper's jacking, that first second is a
+//!   transient); `Comparison::run_in` states it.
 
 use crate::analysis;
 pub use crate::control::compare::{
@@ -29,8 +44,9 @@ use crate::experiment::{
     BodeSpec, Experiment, ExperimentError, InputError, Kind, NumericsError, Outcome, Series,
     Simulation, UnstableCause,
 };
+use crate::experiment::{EventKind, Physics, Warning};
 use crate::model::Model;
-use crate::road::RoadSpec;
+use crate::road::{Profile, RoadSpec};
 use crate::scenario::{Compute, Scenario};
 use crate::solve::Method;
 use std::sync::Arc;
@@ -43,7 +59,14 @@ pub struct CompareSpec {
     pub method: Method,
     pub dt: f64,
     pub t_end: f64,
+    /// The physics of every run (nonlinear whatever this says when a controller is
+    /// semi-active).
+    pub physics: Physics,
 }
+
+/// The transient a nonlinear run on a random road skips in its metrics, s (the nonlinear
+/// physics' own run-in).
+pub const RANDOM_ROAD_RUN_IN: f64 = crate::experiment::NONLINEAR_RUN_IN_S;
 
 /// The metrics of one run.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -81,6 +104,14 @@ pub struct RunMetrics {
     pub force_peak: f64,
     pub force_rms: f64,
     pub warnings: Vec<crate::experiment::Warning>,
+    /// "linear" or "nonlinear".
+    pub physics: String,
+    /// Mean power `mean |F·v|` of the run's actuators or semi-active dampers, summed, W;
+    /// `null` for a run without (passive).
+    pub power: Option<f64>,
+    /// A tyre left the road (nonlinear: a `lift_off` event) or would have had to pull
+    /// (linear: contact force below 0, outside the linear model's validity).
+    pub lift_off: bool,
 }
 
 /// A comparison: the passive run first, then one run per controller.
@@ -91,6 +122,15 @@ pub struct Comparison {
     /// What `t_peak` and settling count from.
     pub event: analysis::InputEvent,
     pub runs: Vec<RunMetrics>,
+    /// "linear" or "nonlinear": the physics of every run.
+    pub physics: String,
+    /// Why the physics is not the one asked for (a semi-active controller chose nonlinear;
+    /// a PID or LQR loop ran linear in a nonlinear comparison), said once for the whole
+    /// comparison.
+    pub physics_note: Option<String>,
+    /// The start of the metrics' window, s (the random road's nonlinear run-in); `null` when
+    /// they cover the whole run.
+    pub run_in: Option<f64>,
 }
 
 fn peak_rms(s: &Series, names: &[String]) -> (f64, f64) {
@@ -159,6 +199,19 @@ pub fn run_metrics(
         force_peak = force_peak.max(m.peak);
         force_rms = force_rms.max(m.rms);
     }
+    let power = (!s.power.is_empty()).then(|| s.power.iter().map(|(_, p)| p).sum());
+    let lift_off = match s.physics {
+        Physics::Nonlinear => s
+            .nonlinear_events
+            .iter()
+            .any(|e| e.kind == EventKind::LiftOff),
+        Physics::Linear => {
+            lift_off_pct.is_some_and(|p| p > 0.0)
+                || s.warnings
+                    .iter()
+                    .any(|w| matches!(w, Warning::LiftOff { .. }))
+        }
+    };
     RunMetrics {
         label: label.to_string(),
         controller: controller.map(str::to_string),
@@ -179,7 +232,35 @@ pub fn run_metrics(
         force_peak,
         force_rms,
         warnings: s.warnings.clone(),
+        physics: s.physics.name().to_string(),
+        power,
+        lift_off,
     }
+}
+
+/// `s` from `t0` on (the samples at `t ≥ t0`, outputs and forces alike; the events, power and
+/// warnings kept whole): the window a run-in leaves to the metrics.
+pub fn after_run_in(s: &Series, t0: f64) -> Series {
+    let k = s.t.partition_point(|t| *t < t0);
+    let mut out = s.clone();
+    out.t.drain(..k.min(out.t.len()));
+    for (_, _, y) in &mut out.outputs {
+        y.drain(..k.min(y.len()));
+    }
+    for (_, f) in &mut out.forces {
+        f.drain(..k.min(f.len()));
+    }
+    out
+}
+
+/// The run-in the metrics of `s` skip ([`RANDOM_ROAD_RUN_IN`] for a nonlinear run on a
+/// random road that lasts longer than it), else `None`.
+pub fn run_in_of(s: &Series, roads: &[RoadSpec]) -> Option<f64> {
+    let random = roads
+        .iter()
+        .any(|r| matches!(r.profile, Profile::Random(_)));
+    let long = s.t.last().is_some_and(|t| *t > RANDOM_ROAD_RUN_IN);
+    (s.physics == Physics::Nonlinear && random && long).then_some(RANDOM_ROAD_RUN_IN)
 }
 
 /// One run of a comparison as the metrics see it.
@@ -199,6 +280,8 @@ pub struct Measured {
     pub outputs: MetricOutputs,
     pub event: analysis::InputEvent,
     pub runs: Vec<RunMetrics>,
+    /// The run-in the metrics skipped, s ([`run_in_of`]), when they skipped one.
+    pub run_in: Option<f64>,
 }
 
 /// The metrics of every run of a comparison, passive first: the one path behind both the
@@ -212,8 +295,17 @@ pub struct Measured {
 /// - `t_peak` and settling from each run's first input event (`Series::event`; the event
 ///   reported is the passive run's), the 2 % band the passive run's for every run;
 /// - a run that diverged is an error (no inf/NaN in a table);
-/// - labels as given (unique: the scenario's).
+/// - labels as given (unique: the scenario's);
+/// - a nonlinear comparison on a random road measures every run after the passive run's
+///   run-in ([`run_in_of`]).
 pub fn measure(passive: &Experiment, runs: &[Run<'_>]) -> Result<Measured, ExperimentError> {
+    let roads: &[RoadSpec] = match &passive.kind {
+        Kind::Simulate(sim) => &sim.roads,
+        _ => &[],
+    };
+    // one window for every run: the passive run's (a PID or LQR run that nonlinear physics
+    // could not run ran linear, and is measured over the same samples)
+    let run_in = runs.first().and_then(|r| run_in_of(r.series, roads));
     let (mech, ss) = passive.system()?;
     let mut outs = metric_outputs(&passive.model.id, &ss.outputs)
         .map_err(|e| ExperimentError::from(InputError::Controller(e)))?;
@@ -242,12 +334,15 @@ pub fn measure(passive: &Experiment, runs: &[Run<'_>]) -> Result<Measured, Exper
             .into());
         }
         let band = rows.first().map(|p| p.body_settling_band);
+        let trimmed = run_in.map(|t0| after_run_in(s, t0));
+        let s = trimmed.as_ref().unwrap_or(s);
         rows.push(run_metrics(run.label, run.controller, s, &outs, band));
     }
     Ok(Measured {
         outputs: outs,
         event,
         runs: rows,
+        run_in,
     })
 }
 
@@ -275,6 +370,7 @@ pub fn compare(
     // the model has what the metrics read (else the error names it, before any run)
     metric_outputs(&model.id, &ss.outputs)
         .map_err(|e| ExperimentError::from(InputError::Controller(e)))?;
+    let (physics, physics_note) = physics_of(spec);
     let sim = Simulation {
         roads: spec.roads.clone(),
         initial: Vec::new(),
@@ -283,7 +379,7 @@ pub fn compare(
         dt: spec.dt,
         t_end: spec.t_end,
         controller: None,
-        physics: Default::default(),
+        physics,
     };
     let scenario = Scenario::new(
         Compute::Simulate,
@@ -299,12 +395,29 @@ pub fn compare(
     .map_err(|_| NumericsError::Internal("a scenario without sliders cannot fail"))?;
     let mut experiments = scenario.experiments();
     let mut series = Vec::with_capacity(experiments.len());
+    let mut in_linear = Vec::new();
     for (label, e) in experiments.iter_mut() {
-        let Outcome::Series(s) = e.run().map_err(|err| err.labelled(label))? else {
+        let s = match e.run() {
+            // nonlinear physics that cannot run this PID or LQR: the linear loop, said once
+            Err(ExperimentError::Input(InputError::Physics(_))) if active_in_linear(e) => {
+                in_linear.push(label.clone());
+                e.run()
+            }
+            other => other,
+        };
+        let Outcome::Series(s) = s.map_err(|err| err.labelled(label))? else {
             return Err(NumericsError::Internal("compare expected a time response").into());
         };
         series.push(s);
     }
+    let physics_note = match (physics_note, in_linear.is_empty()) {
+        (note, true) => note,
+        (note, false) => Some(format!(
+            "{}{} in linear physics (nonlinear physics runs no PID or LQR loop); compare them with care",
+            note.map(|n| format!("{n}; ")).unwrap_or_default(),
+            in_linear.join(", ")
+        )),
+    };
     let controllers =
         std::iter::once(None).chain(spec.controllers.iter().map(|c| Some(c.text.as_str())));
     let runs: Vec<Run<'_>> = experiments
@@ -327,5 +440,46 @@ pub fn compare(
         outputs: m.outputs,
         event: m.event,
         runs: m.runs,
+        physics: physics.name().to_string(),
+        physics_note,
+        run_in: m.run_in,
     })
+}
+
+/// When `e` is a nonlinear PID or LQR run: switches it to linear physics (the exact method
+/// unless it asked for another one that is not rk45's default) and says true.
+fn active_in_linear(e: &mut Experiment) -> bool {
+    let Kind::Simulate(sim) = &mut e.kind else {
+        return false;
+    };
+    let active = matches!(
+        sim.controller.as_ref().map(|c| &c.controller),
+        Some(crate::control::Controller::Pid(_) | crate::control::Controller::Lqr(_))
+    );
+    if !active || sim.physics != Physics::Nonlinear {
+        return false;
+    }
+    sim.physics = Physics::Linear;
+    true
+}
+
+/// The physics every run of `spec` uses: nonlinear when a controller is semi-active (with
+/// the note that says so, once, when `spec` asked for linear), else `spec.physics`.
+pub fn physics_of(spec: &CompareSpec) -> (Physics, Option<String>) {
+    let semi = spec
+        .controllers
+        .iter()
+        .find(|c| matches!(c.controller, crate::control::Controller::SemiActive(_)));
+    match (spec.physics, semi) {
+        (Physics::Linear, Some(c)) => (
+            Physics::Nonlinear,
+            Some(format!(
+                "{}; every run of the comparison uses nonlinear physics",
+                Warning::NonlinearSelected {
+                    controller: c.text.clone()
+                }
+            )),
+        ),
+        (p, _) => (p, None),
+    }
 }

@@ -241,8 +241,9 @@ fn euler_warns_that_no_step_is_stable_for_an_undamped_mode() {
         .any(|w| w.as_str().unwrap().contains("no time step is stable")));
     let (code, _, err) = run(&args("rk4"));
     assert_eq!(code, 0, "{err}");
+    // (the 5 cm step lifts the undamped wheel: issue 21's validity warning, nothing else)
     assert!(
-        err.is_empty(),
+        err.lines().all(|l| l.contains("would lift off")),
         "rk4 at dt = 1 ms is inside its limit: {err}"
     );
     // rk4 above its limit 2√2/ω₂ says so with the closed-form number (3 digits)
@@ -391,4 +392,281 @@ fn cancelled_undamped_poles_are_no_peaks() {
         let got = p["f_hz"].as_f64().unwrap();
         assert!((got - want).abs() <= 1e-9 * want, "{got} vs {want}");
     }
+}
+
+/// Issue 21: what `--physics`, the semi-active controllers and `bench --physics` say when they
+/// cannot run as asked (each command's exit code, stdout and stderr).
+#[test]
+fn physics_flags_and_their_errors() {
+    let bump = "bump:height=0.05,length=0.5,speed=10,at=0.5";
+    let cases: [&[&str]; 9] = [
+        // no --physics: nonlinear is selected (the note), and the run's own refusal reaches
+        // the user (the example pack's bus has a damper without c_min/c_max)
+        &[
+            "simulate",
+            "examples/pack/models/bus.toml",
+            "--road",
+            bump,
+            "--controller",
+            "skyhook:damper=damper,c_sky=2500",
+        ],
+        &[
+            "simulate",
+            "quarter-car",
+            "--road",
+            bump,
+            "--physics",
+            "quantum",
+        ],
+        &[
+            "simulate",
+            "quarter-car",
+            "--road",
+            bump,
+            "--physics",
+            "nonlinear",
+            "--method",
+            "exact",
+        ],
+        &[
+            "simulate",
+            "quarter-car",
+            "--road",
+            bump,
+            "--physics",
+            "linear",
+            "--controller",
+            "skyhook:damper=damper,c_sky=2500",
+        ],
+        &[
+            "simulate",
+            "quarter-car",
+            "--road",
+            bump,
+            "--controller",
+            "skyhook:damper=damper,c_sky=-1",
+        ],
+        &[
+            "simulate",
+            "quarter-car",
+            "--road",
+            bump,
+            "--controller",
+            "groundhook:damper=damper,c_sky=2500",
+        ],
+        &[
+            "compare",
+            "quarter-car",
+            "--road",
+            bump,
+            "--physics",
+            "linear",
+            "--controller",
+            "groundhook:damper=damper,c_gnd=2500",
+        ],
+        &[
+            "compare",
+            "quarter-car",
+            "--road",
+            bump,
+            "--physics",
+            "nonlinear",
+            "--method",
+            "exact",
+        ],
+        &["bench", "quarter-car", "--physics", "nonlinear"],
+    ];
+    let mut text = String::new();
+    for args in cases {
+        let (code, out, err) = run(args);
+        assert_eq!(code, 1, "{args:?}: {out}{err}");
+        text.push_str(&format!("$ {}\nexit {code}\n{out}{err}\n", args.join(" ")));
+    }
+    insta::assert_snapshot!(text);
+}
+
+/// Class H at 100 m/s: the linear tyre would lift off about half the time. The table must not
+/// show that as a plain number: the lift-off share carries a `!` and the line under the table
+/// says the linear model is out of its validity; JSON flags the runs (`lift_off`), each run's
+/// warnings say when and for how long; the PID run reports its actuator's power.
+#[test]
+fn compare_flags_linear_lift_off_on_a_class_h_road() {
+    let args = [
+        "compare",
+        "quarter-car",
+        "--road",
+        "random:class=H,speed=100,seed=1",
+        "--controller",
+        "pid:output=body_velocity,kp=3000",
+    ];
+    let (code, out, err) = run(&args);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        err.contains("warning (passive): tyre 'tyre' would lift off at t = "),
+        "{err}"
+    );
+    insta::assert_snapshot!(out);
+    let mut json_args = args.to_vec();
+    json_args.push("--json");
+    let (code, out, err) = run(&json_args);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["physics"], "linear");
+    assert!(v["run_in"].is_null());
+    for r in v["runs"].as_array().unwrap() {
+        assert_eq!(r["lift_off"], true, "{}", r["label"]);
+        assert_eq!(r["physics"], "linear");
+    }
+    assert!(v["runs"][0]["power"].is_null());
+    assert!(v["runs"][1]["power"].as_f64().unwrap() > 0.0);
+    // a 1 cm bump lifts nothing: no flag, no line
+    let (code, out, err) = run(&[
+        "compare",
+        "quarter-car",
+        "--road",
+        "bump:height=0.01,length=0.5,speed=10,at=0.5",
+        "--controller",
+        "pid:output=body_velocity,kp=3000",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(!out.contains('!') && !out.contains("validity"), "{out}");
+}
+
+fn json_of(args: &[&str]) -> serde_json::Value {
+    let (code, out, err) = run(args);
+    assert_eq!(code, 0, "{args:?}: {err}");
+    serde_json::from_str(&out).unwrap()
+}
+
+/// `--physics nonlinear` on `simulate` and `compare` (issue 21). The quarter car on the 5 cm
+/// bump at 10 m/s leaves the road where the linear contact force crosses 0 (SciPy, see
+/// tests/suite/linear_validity.rs: 0.5391174520 s; the two physics are the same model until
+/// then), and the body peaks at 16.6 mm (the issue's own SciPy run with a tyre that only
+/// pushes). In `compare` the passive run is flagged by its `lift_off` event; the PID run,
+/// which nonlinear physics does not run, runs linear and the comparison says so.
+#[test]
+fn nonlinear_physics_on_simulate_and_compare() {
+    let bump = "bump:height=0.05,length=0.5,speed=10,at=0.5";
+    let v = json_of(&[
+        "simulate",
+        "quarter-car",
+        "--road",
+        bump,
+        "--physics",
+        "nonlinear",
+        "--t-end",
+        "2",
+        "--json",
+    ]);
+    assert_eq!(v["physics"], "nonlinear");
+    assert_eq!(v["method"], "rk45");
+    let ev = v["nonlinear_events"].as_array().unwrap();
+    assert_eq!(ev[0]["kind"], "lift_off");
+    assert_eq!(ev[0]["element"], "tyre");
+    let t = ev[0]["t"].as_f64().unwrap();
+    assert!((t - 0.539_117_452_018).abs() < 1e-6, "{t}");
+    assert_eq!(ev[1]["kind"], "touch_down");
+    let v = json_of(&[
+        "compare",
+        "quarter-car",
+        "--road",
+        bump,
+        "--physics",
+        "nonlinear",
+        "--controller",
+        "pid:output=body_velocity,kp=3000",
+        "--json",
+    ]);
+    assert_eq!(v["physics"], "nonlinear");
+    let runs = v["runs"].as_array().unwrap();
+    assert_eq!(runs[0]["physics"], "nonlinear");
+    assert_eq!(runs[0]["lift_off"], true);
+    let peak = runs[0]["body_peak"].as_f64().unwrap();
+    assert!((peak - 0.0166).abs() < 1e-4, "{peak}");
+    assert_eq!(runs[1]["physics"], "linear");
+    let note = v["warnings"][0].as_str().unwrap();
+    assert!(note.contains("pid in linear physics"), "{note}");
+}
+
+/// On a random road the nonlinear metrics skip the run-in: `compare`'s RMS body acceleration
+/// is the RMS of `simulate`'s samples at t ≥ 1 s (recomputed here from the series).
+#[test]
+fn nonlinear_random_road_metrics_skip_the_run_in() {
+    let road = "random:class=C,speed=20,seed=1";
+    let common = [
+        "--road",
+        road,
+        "--physics",
+        "nonlinear",
+        "--t-end",
+        "3",
+        "--json",
+    ];
+    let mut args = vec!["compare", "quarter-car"];
+    args.extend(common);
+    let v = json_of(&args);
+    assert_eq!(v["run_in"].as_f64(), Some(1.0));
+    let got = v["runs"][0]["body_accel_rms"].as_f64().unwrap();
+    let mut args = vec!["simulate", "quarter-car"];
+    args.extend(common);
+    let s = json_of(&args);
+    let t = s["t"].as_array().unwrap();
+    let a = s["series"]["body_accel"].as_array().unwrap();
+    let kept: Vec<f64> = t
+        .iter()
+        .zip(a)
+        .filter(|(t, _)| t.as_f64().unwrap() >= 1.0)
+        .map(|(_, a)| a.as_f64().unwrap())
+        .collect();
+    assert_eq!(kept.len(), 2001);
+    let want = (kept.iter().map(|x| x * x).sum::<f64>() / kept.len() as f64).sqrt();
+    assert!(((got - want) / want).abs() < 1e-12, "{got} vs {want}");
+    // the table says so
+    let (code, out, err) = run(&[
+        "compare",
+        "quarter-car",
+        "--road",
+        road,
+        "--physics",
+        "nonlinear",
+        "--t-end",
+        "3",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("(physics nonlinear; metrics from t = 1 s: the nonlinear run-in on a random road is skipped)"),
+        "{out}"
+    );
+}
+
+/// A semi-active controller without `--physics` (the built-in quarter car's damper has
+/// c_min = 300, c_max = 4000 N s/m): every run of the comparison is nonlinear, said once
+/// (JSON `warnings`), and the semi-active run reports its damper's power.
+#[test]
+fn compare_with_skyhook_is_nonlinear_for_every_run() {
+    let v = json_of(&[
+        "compare",
+        "quarter-car",
+        "--road",
+        "bump:height=0.05,length=0.5,speed=10,at=0.5",
+        "--controller",
+        "skyhook:damper=damper,c_sky=2500",
+        "--json",
+    ]);
+    assert_eq!(v["physics"], "nonlinear");
+    let w = v["warnings"].as_array().unwrap();
+    assert_eq!(w.len(), 1);
+    let w = w[0].as_str().unwrap();
+    assert!(
+        w.starts_with("controller 'skyhook:damper=damper,c_sky=2500' is a semi-active damper law")
+            && w.ends_with("every run of the comparison uses nonlinear physics"),
+        "{w}"
+    );
+    let runs = v["runs"].as_array().unwrap();
+    assert_eq!(runs[1]["label"], "skyhook");
+    for r in runs {
+        assert_eq!(r["physics"], "nonlinear");
+        assert_eq!(r["method"], "rk45");
+    }
+    assert!(runs[1]["power"].as_f64().unwrap() > 0.0);
 }
