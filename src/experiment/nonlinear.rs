@@ -656,13 +656,24 @@ impl Experiment {
         }
         let traj = &out.traj;
         let samples = traj.t.len();
-        let mut y: Vec<Vec<f64>> = vec![Vec::with_capacity(samples); rows.len()];
         let mut power = 0.0;
         let mut x = DVector::zeros(2 * plant.n);
         let mut g = vec![0.0; plant.watches.len()];
-        // each row's linear part as one dense row over z = [q; q'; q''; r; ṙ; u]
-        let coefs: Vec<Vec<f64>> = rows.iter().map(|r| row_coefficients(r)).collect();
-        let mut z = vec![0.0; coefs.first().map_or(0, Vec::len)];
+        // each row's linear part as one dense row over z = [q; q'; q''; r; ṙ; u]: the samples'
+        // z as the columns of Z, then Y = C_z Z in one product (the rows that name element
+        // forces get their corrections sample by sample)
+        let nz = 3 * plant.n + 2 * plant.nr + (plant.scratch.borrow().w.len() - plant.nr);
+        let mut cz = DMatrix::zeros(rows.len(), nz);
+        for (i, r) in rows.iter().enumerate() {
+            for (j, c) in row_coefficients(r).into_iter().enumerate().take(nz) {
+                cz[(i, j)] = c;
+            }
+        }
+        let mut zs = DMatrix::zeros(nz, samples);
+        let corrected: Vec<usize> = (0..rows.len())
+            .filter(|&i| !rows[i].element_forces.is_empty())
+            .collect();
+        let mut corrections = DMatrix::zeros(corrected.len(), samples);
         for (k, &t) in traj.t.iter().enumerate() {
             if k.is_multiple_of(crate::solve::CANCEL_INTERVAL * 16) {
                 cancel.check()?;
@@ -671,21 +682,25 @@ impl Experiment {
             // each sample on the branch its own state is on
             solve::Switched::switches(&plant, t, &x, &mut g);
             solve::Switched::set_sides(&plant, &g);
-            {
-                let mut sc = plant.scratch.borrow_mut();
-                let sc = &mut *sc;
-                let ev = plant.eval(t, &x, sc);
-                power += (ev.semi_fv.0 * ev.semi_fv.1).abs();
-                sample_vector(&plant, &x, sc, &mut z);
-                for ((row, c), yr) in rows.iter().zip(&coefs).zip(y.iter_mut()) {
-                    let mut v = row.offset + dot(c, &z);
-                    if !row.element_forces.is_empty() {
-                        v += element_correction(&plant, row, &x, sc);
-                    }
-                    yr.push(v);
-                }
+            let mut sc = plant.scratch.borrow_mut();
+            let sc = &mut *sc;
+            let ev = plant.eval(t, &x, sc);
+            power += (ev.semi_fv.0 * ev.semi_fv.1).abs();
+            sample_vector(&plant, &x, sc, zs.column_mut(k).as_mut_slice());
+            for (ci, &i) in corrected.iter().enumerate() {
+                corrections[(ci, k)] = element_correction(&plant, rows[i], &x, sc);
             }
         }
+        let mut ym = &cz * &zs;
+        for (ci, &i) in corrected.iter().enumerate() {
+            let mut row = ym.row_mut(i);
+            row += corrections.row(ci);
+        }
+        let y: Vec<Vec<f64>> = rows
+            .iter()
+            .enumerate()
+            .map(|(i, r)| ym.row(i).iter().map(|v| v + r.offset).collect())
+            .collect();
         let solution = Solution {
             solved: Solved::Outputs(solve::Outputs {
                 t: traj.t.clone(),
