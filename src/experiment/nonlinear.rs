@@ -173,6 +173,8 @@ struct Plant<'a> {
     /// The road's breakpoints, sorted (the road rate is one-sided next to them).
     breaks: Vec<f64>,
     scratch: RefCell<Scratch>,
+    /// Each tyre's `δ_static = F_static / k`, m (once, not a division per evaluation).
+    static_compression: Vec<f64>,
 }
 
 /// One evaluation's element quantities, for the outputs and the power.
@@ -206,7 +208,7 @@ impl Plant<'_> {
             axpy(s.f.as_mut_slice(), -f, dl.t.as_slice());
         }
         for (i, ty) in self.laws.tyres.iter().enumerate() {
-            let (dc, dcd) = self.tyre_state(ty, q, s);
+            let (dc, dcd) = self.tyre_state(i, q, s);
             let nf = self.contact(i, dc, dcd, &sides);
             axpy(s.f.as_mut_slice(), nf - ty.static_load, ty.point.as_slice());
         }
@@ -289,14 +291,10 @@ impl Plant<'_> {
         f
     }
 
-    /// `δ_c`, `δ̇_c` of a tyre (`ṙ` only when some tyre is damped).
-    fn tyre_state(
-        &self,
-        ty: &crate::mechanics::nonlinear::TyreLaw,
-        q: &[f64],
-        s: &Scratch,
-    ) -> (f64, f64) {
-        let dc = ty.static_compression() + s.w[ty.road] - dot(ty.point.as_slice(), q);
+    /// `δ_c`, `δ̇_c` of tyre `i` (`ṙ` only when some tyre is damped).
+    fn tyre_state(&self, i: usize, q: &[f64], s: &Scratch) -> (f64, f64) {
+        let ty = &self.laws.tyres[i];
+        let dc = self.static_compression[i] + s.w[ty.road] - dot(ty.point.as_slice(), q);
         let dcd = if self.g_cr.is_some() {
             s.rd[ty.road] - dot(ty.point.as_slice(), s.qd.as_slice())
         } else {
@@ -433,10 +431,10 @@ impl solve::Switched for Plant<'_> {
         let laws = self.laws;
         for (gi, w) in g.iter_mut().zip(&self.watches) {
             *gi = match *w {
-                Watch::Contact(i) => self.tyre_state(&laws.tyres[i], q, s).0,
+                Watch::Contact(i) => self.tyre_state(i, q, s).0,
                 Watch::ContactForce(i) => {
                     let ty = &laws.tyres[i];
-                    let (dc, dcd) = self.tyre_state(ty, q, s);
+                    let (dc, dcd) = self.tyre_state(i, q, s);
                     ty.k * dc + ty.c * dcd
                 }
                 Watch::StopCompression(i) => {
@@ -674,11 +672,23 @@ impl Experiment {
             .filter(|&i| !rows[i].element_forces.is_empty())
             .collect();
         let mut corrections = DMatrix::zeros(corrected.len(), samples);
+        // the forces (q'' and the element laws) are evaluated at the samples only where a row
+        // reads them or a semi-active damper's power is wanted
+        let forces_needed = semi.is_some()
+            || !corrected.is_empty()
+            || rows.iter().any(|r| r.a.iter().any(|v| *v != 0.0));
         for (k, &t) in traj.t.iter().enumerate() {
             if k.is_multiple_of(crate::solve::CANCEL_INTERVAL * 16) {
                 cancel.check()?;
             }
             x.copy_from(&traj.x.column(k));
+            if !forces_needed {
+                // no row reads q'' or an element's force: q' and the inputs are enough
+                let mut sc = plant.scratch.borrow_mut();
+                plant.velocities(t, &x, &mut sc);
+                sample_vector(&plant, &x, &sc, zs.column_mut(k).as_mut_slice());
+                continue;
+            }
             // each sample on the branch its own state is on
             solve::Switched::switches(&plant, t, &x, &mut g);
             solve::Switched::set_sides(&plant, &g);
@@ -691,15 +701,16 @@ impl Experiment {
                 corrections[(ci, k)] = element_correction(&plant, rows[i], &x, sc);
             }
         }
-        let mut ym = &cz * &zs;
+        // Yᵀ = Zᵀ C_zᵀ: one output a column, contiguous
+        let mut yt = zs.tr_mul(&cz.transpose());
         for (ci, &i) in corrected.iter().enumerate() {
-            let mut row = ym.row_mut(i);
-            row += corrections.row(ci);
+            let mut col = yt.column_mut(i);
+            col += corrections.row(ci).transpose();
         }
         let y: Vec<Vec<f64>> = rows
             .iter()
             .enumerate()
-            .map(|(i, r)| ym.row(i).iter().map(|v| v + r.offset).collect())
+            .map(|(i, r)| yt.column(i).iter().map(|v| v + r.offset).collect())
             .collect();
         let solution = Solution {
             solved: Solved::Outputs(solve::Outputs {
@@ -829,6 +840,7 @@ fn plant<'a>(
     let (watches, branches) = watches(laws, semi);
     let sides = RefCell::new(vec![false; watches.len()]);
     Ok(Plant {
+        static_compression: laws.tyres.iter().map(|t| t.static_compression()).collect(),
         n,
         nr,
         laws,
@@ -910,7 +922,7 @@ fn element_correction(plant: &Plant, row: &OutputRow, x: &DVector<f64>, s: &Scra
             }),
             ElementForce::Tyre(i) => laws.tyres.get(i).map(|ty| {
                 // force(T) = F_static − N (nonlinear), F_static − (k δ_c + c δ̇_c) (linear)
-                let (dc, dcd) = plant.tyre_state(ty, q, s);
+                let (dc, dcd) = plant.tyre_state(i, q, s);
                 (ty.k * dc + ty.c * dcd) - plant.contact(i, dc, dcd, &sides)
             }),
             ElementForce::Stop(i) => laws.stops.get(i).map(|st| {
