@@ -591,8 +591,12 @@ pub fn answer_unit(q: &super::Question) -> Option<String> {
         Expr::Call(f, args) => match f.as_str() {
             "mode_freq" | "natural_freq" | "damped_freq" | "bode_peak_freq" => Some("Hz".into()),
             "damping_ratio" | "overshoot" | "lift_off" => Some(String::new()),
-            "settling_time" | "stability_limit_euler" | "stability_limit_rk4" => Some("s".into()),
-            "peak_force" | "rms_force" | "tyre_load_rms" => Some("N".into()),
+            "settling_time"
+            | "stability_limit_euler"
+            | "stability_limit_rk4"
+            | "lift_off_time"
+            | "airborne_time" => Some("s".into()),
+            "peak_force" | "rms_force" | "tyre_load_rms" | "min_contact" => Some("N".into()),
             "bode_peak_db" => Some("dB".into()),
             "peak" | "rms" | "final" | "static_value" | "at_t_end" | "max_error" => {
                 let [Expr::Name(out)] = args.as_slice() else {

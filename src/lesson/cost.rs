@@ -33,6 +33,9 @@ const SERIES: &[&str] = &[
     "tyre_load_rms",
     "lift_off",
     "overshoot",
+    "lift_off_time",
+    "airborne_time",
+    "min_contact",
 ];
 
 /// The work an expression asks for on a spec.

@@ -166,6 +166,17 @@ fn plan(inner: &str, spec: Option<&ChartSpec>) -> Result<Plan, String> {
             return Err(format!("`with {item}`: write NAME = VALUE"));
         };
         let name = name.trim();
+        if name == "physics" {
+            let p = crate::experiment::Physics::parse(v.trim()).ok_or_else(|| {
+                format!(
+                    "`with physics = {}`: linear or nonlinear (a number has one value)",
+                    v.trim()
+                )
+            })?;
+            spec.simulation.physics = p;
+            spec.physics = vec![p];
+            continue;
+        }
         if name == "method" {
             let m = crate::solve::Method::parse(v.trim()).ok_or_else(|| {
                 format!("`with method = {}`: exact, rk45, rk4 or euler", v.trim())

@@ -30,7 +30,7 @@ pub use pack::{LoadError, PACK_FORMAT_VERSION};
 
 use crate::catalog::Catalog;
 use crate::control::ControllerSpec;
-use crate::experiment::{BodeSpec, Experiment, Simulation};
+use crate::experiment::{BodeSpec, Experiment, Physics, Simulation};
 use crate::expr::Expr;
 use crate::model::Model;
 use crate::solve::Method;
@@ -273,6 +273,9 @@ pub struct ChartSpec {
     /// The frequency response of a bode chart (and of a question's `bode_peak_*`).
     pub bode: BodeSpec,
     pub sliders: Vec<Slider>,
+    /// The physics of its time responses (`physics = "linear" | "nonlinear" | "both"`): one,
+    /// or linear then nonlinear overlaid; `simulation.physics` is the first.
+    pub physics: Vec<Physics>,
 }
 
 impl ChartSpec {
@@ -289,6 +292,7 @@ impl ChartSpec {
             controllers: Vec::new(),
             bode: BodeSpec::default(),
             sliders: Vec::new(),
+            physics: vec![Physics::Linear],
         }
     }
 }
@@ -313,6 +317,7 @@ impl ChartSpec {
             self.bode.clone(),
             self.sliders.clone(),
         )
+        .map(|s| s.with_physics(self.physics.clone()))
     }
 
     /// The experiments of [`ChartSpec::scenario`] at the given slider values (aligned with
@@ -467,6 +472,7 @@ mod tests {
                     value: 1e-3,
                 },
             ],
+            physics: vec![Physics::Linear],
         }
     }
 

@@ -13,10 +13,26 @@
 pub mod compare;
 
 use crate::control::{ControlError, ControllerSpec};
-use crate::experiment::{BodeSpec, Experiment, Kind, Simulation};
+use crate::experiment::{BodeSpec, Experiment, Kind, Physics, Simulation};
 use crate::model::{Model, ValueError};
 use crate::solve::Method;
 use std::sync::Arc;
+
+/// The simulation as it runs: a semi-active controller (Karnopp's clipped laws act on a
+/// damper's law, which only nonlinear physics has) selects nonlinear physics, and nonlinear
+/// physics solves `exact` (a matrix exponential, linear models only) by rk45, its default.
+pub fn effective(mut s: Simulation) -> Simulation {
+    if s.controller
+        .as_ref()
+        .is_some_and(|c| matches!(c.controller, crate::control::Controller::SemiActive(_)))
+    {
+        s.physics = Physics::Nonlinear;
+    }
+    if s.physics == Physics::Nonlinear && s.method == Method::Exact {
+        s.method = Method::Rk45;
+    }
+    s
+}
 
 /// What a scenario computes. A comparison of controllers is a [`Compute::Simulate`] with
 /// controllers, measured by [`compare`].
@@ -88,6 +104,9 @@ pub struct Scenario {
     pub controllers: Vec<ControllerSpec>,
     pub bode: BodeSpec,
     pub sliders: Vec<Slider>,
+    /// The physics to overlay, each run of a time response once per entry (at least one;
+    /// `simulation.physics` when built by [`Scenario::new`]; see [`Scenario::with_physics`]).
+    pub physics: Vec<Physics>,
     /// The parameter index of each `SliderTarget::Param` slider, resolved once.
     param_of: Vec<Option<usize>>,
 }
@@ -116,11 +135,13 @@ impl Scenario {
                 _ => Ok(None),
             })
             .collect::<Result<Vec<_>, _>>()?;
+        let physics = vec![simulation.physics];
         Ok(Scenario {
             compute,
             title,
             model,
             params,
+            physics,
             simulation,
             methods,
             controllers,
@@ -172,14 +193,54 @@ impl Scenario {
         Ok(s)
     }
 
+    /// This scenario with its time responses run in each of `physics` (linear and
+    /// nonlinear side by side; the first is also `simulation.physics`). An empty list keeps
+    /// the scenario as it is.
+    pub fn with_physics(mut self, physics: Vec<Physics>) -> Scenario {
+        if let Some(first) = physics.first() {
+            self.simulation.physics = *first;
+            self.physics = physics;
+        }
+        self
+    }
+
     /// The experiments to run, each with a legend label: one per method for a method
-    /// comparison, or the passive car then one per controller.
+    /// comparison, or the passive car then one per controller; with several physics
+    /// ([`Scenario::with_physics`]) that list once per physics, labelled by it (`linear`,
+    /// `nonlinear`; `passive linear`, ... when the list has several runs). A semi-active
+    /// controller always runs in nonlinear physics (once), and a nonlinear run asked for the
+    /// `exact` method (which solves only linear models) uses rk45 ([`effective`]).
     pub fn experiments(&self) -> Vec<(String, Experiment)> {
+        let overlay = self.physics.len() > 1 && self.compute == Compute::Simulate;
+        if !overlay {
+            return self.runs_in(self.simulation.physics, false);
+        }
+        let one = self.controllers.is_empty() && self.methods.len() <= 1;
+        let mut out = Vec::new();
+        for p in &self.physics {
+            for (label, e) in self.runs_in(*p, true) {
+                let label = if one {
+                    p.name().to_string()
+                } else {
+                    format!("{label} {}", p.name())
+                };
+                out.push((label, e));
+            }
+        }
+        out
+    }
+
+    /// The runs of [`Scenario::experiments`] in one physics; `overlay`: several physics are
+    /// overlaid, so a semi-active run (nonlinear whatever is asked) is left out of the linear
+    /// list.
+    fn runs_in(&self, physics: Physics, overlay: bool) -> Vec<(String, Experiment)> {
         let make = |kind: Kind| {
             let mut e = Experiment::new(self.model.clone(), kind);
             e.params = self.params.clone();
             e
         };
+        let mut base = self.simulation.clone();
+        base.physics = physics;
         let id = || self.model.id.clone();
         match self.compute {
             Compute::Modes => vec![(id(), make(Kind::Modes))],
@@ -188,18 +249,22 @@ impl Scenario {
                 .methods
                 .iter()
                 .map(|m| {
-                    let mut s = self.simulation.clone();
+                    let mut s = base.clone();
                     s.method = *m;
-                    (m.name().to_string(), make(Kind::Simulate(s)))
+                    (m.name().to_string(), make(Kind::Simulate(effective(s))))
                 })
                 .collect(),
             Compute::Simulate => {
-                let passive = make(Kind::Simulate(self.simulation.clone()));
+                let passive = make(Kind::Simulate(effective(base.clone())));
                 let mut out = vec![("passive".to_string(), passive)];
                 for (i, c) in self.controllers.iter().enumerate() {
-                    let mut s = self.simulation.clone();
+                    let semi = matches!(c.controller, crate::control::Controller::SemiActive(_));
+                    if semi && overlay && physics == Physics::Linear {
+                        continue;
+                    }
+                    let mut s = base.clone();
                     s.controller = Some(c.clone());
-                    out.push((self.controller_label(i), make(Kind::Simulate(s))));
+                    out.push((self.controller_label(i), make(Kind::Simulate(effective(s)))));
                 }
                 out
             }

@@ -20,7 +20,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::mpsc::Receiver;
 
 use crate::cancel::{Cancelled, Token};
-use crate::experiment::{Experiment, Outcome, Series, Warning};
+use crate::experiment::{Experiment, NonlinearEvent, Outcome, Series, Warning};
 use crate::jobs::{self, Finished, Priority, Report};
 use crate::scenario::compare::RunMetrics;
 
@@ -231,8 +231,19 @@ fn merge_runs(runs: Vec<(String, Result<Outcome, ChartError>)>) -> Result<Series
                     forces: Vec::new(),
                     warnings: Vec::new(),
                     final_values: Vec::new(),
+                    nonlinear_events: Vec::new(),
+                    power: Vec::new(),
                     ..s.clone()
                 });
+                // a nonlinear run's lift-offs and stop contacts, its element named with the
+                // run's label ("tyre (nonlinear)"), so the chart can say whose they are
+                m.nonlinear_events
+                    .extend(s.nonlinear_events.iter().map(|e| NonlinearEvent {
+                        element: format!("{} ({label})", e.element),
+                        ..e.clone()
+                    }));
+                m.power
+                    .extend(s.power.iter().map(|(n, w)| (format!("{n} ({label})"), *w)));
                 // one time axis for all: the first run's; a run sampled at other times (an
                 // adaptive rk45 fallback) is interpolated onto it
                 let same = s.t == m.t;

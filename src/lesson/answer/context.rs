@@ -76,6 +76,8 @@ impl AnswerContext<'_> {
         if let Some(c) = self.spec.controllers.first().filter(|_| controlled) {
             sim.controller = Some(c.clone());
         }
+        // nonlinear physics solves `exact` by rk45; a semi-active law runs nonlinear
+        let sim = crate::scenario::effective(sim);
         let Outcome::Series(s) = self
             .experiment(Kind::Simulate(sim))
             .run_cancellable(self.token)
@@ -136,6 +138,67 @@ impl AnswerContext<'_> {
         })
     }
 
+    /// `lift_off_time`, `airborne_time`, `min_contact` ([`super::contact`]): the optional
+    /// argument is a tyre's id (default: the worst tyre).
+    fn contact(&self, name: &str, args: &[Expr]) -> Result<f64, String> {
+        let model = &self.spec.model;
+        let tyres: Vec<String> = model.tyres.iter().map(|t| t.id.clone()).collect();
+        let which = match args {
+            [] => None,
+            [Expr::Name(t)] if tyres.contains(t) => Some(t.as_str()),
+            [Expr::Name(t)] => {
+                return Err(format!(
+                    "{name}({t}): {}",
+                    crate::diag::unknown("tyre", t, &tyres, &model.id)
+                ))
+            }
+            _ => return Err(format!(
+                "{name}([TYRE]) takes no argument (the worst tyre) or a tyre's id, e.g. {name}({})",
+                tyres.first().map_or("tyre", String::as_str)
+            )),
+        };
+        let s = self.series()?;
+        let contacts = self.contact_outputs()?;
+        let lowest = || super::contact::min_contact(&s, &contacts, which);
+        match name {
+            "lift_off_time" => super::contact::lift_off_time(&s, &tyres, which, lowest),
+            "airborne_time" => super::contact::airborne_time(&s, &tyres, which),
+            _ => lowest().map(|(_, n)| n).ok_or_else(|| {
+                let t = which.or(tyres.first().map(String::as_str)).unwrap_or("tyre");
+                format!(
+                    "{name}(): model '{}' has no contact output{}; add one under [outputs], e.g. contact = \"contact({t})\"",
+                    model.id,
+                    which.map_or(String::new(), |t| format!(" of tyre '{t}'"))
+                )
+            }),
+        }
+    }
+
+    /// The outputs that are a tyre's contact force `contact(T)` (rows `F_static − force(T)`:
+    /// the one element force −1 × tyre T's, the static load as offset).
+    fn contact_outputs(&self) -> Result<Vec<super::contact::ContactOutput>, String> {
+        use crate::model::ElementForce;
+        let (mech, _) = self
+            .experiment(Kind::Modes)
+            .system()
+            .map_err(|e| e.to_string())?;
+        Ok(mech
+            .outputs
+            .iter()
+            .filter_map(|o| match o.element_forces.as_slice() {
+                [(ElementForce::Tyre(i), w)] if *w == -1.0 && o.offset != 0.0 => mech
+                    .nonlinear
+                    .tyres
+                    .get(*i)
+                    .map(|t| super::contact::ContactOutput {
+                        tyre: t.id.clone(),
+                        output: o.name.clone(),
+                    }),
+                _ => None,
+            })
+            .collect())
+    }
+
     fn limit(&self, name: &str, args: &[Expr], method: Method) -> Result<f64, String> {
         if !args.is_empty() {
             return Err(format!("{name}() takes no arguments"));
@@ -172,6 +235,9 @@ pub const FUNCTIONS: &[&str] = &[
     "bode_peak_db",
     "stability_limit_euler",
     "stability_limit_rk4",
+    "lift_off_time",
+    "airborne_time",
+    "min_contact",
 ];
 
 impl Context for AnswerContext<'_> {
@@ -351,6 +417,7 @@ impl Context for AnswerContext<'_> {
                     Ok(p.magnitude_db)
                 }
             }
+            "lift_off_time" | "airborne_time" | "min_contact" => self.contact(name, args),
             "stability_limit_euler" => self.limit(name, args, Method::Euler),
             "stability_limit_rk4" => self.limit(name, args, Method::Rk4),
             _ => {

@@ -8,6 +8,7 @@ use super::{ChartSpec, Pack, Question, Tolerance};
 use crate::cancel::Token;
 use crate::expr::{self, Expr};
 
+pub mod contact;
 mod context;
 mod values;
 

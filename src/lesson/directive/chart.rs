@@ -5,7 +5,7 @@ use super::slider::slider;
 use super::{body_find, positive, unknown_name, Diags, RawDirective};
 use crate::control::ControllerSpec;
 use crate::diag::did_you_mean;
-use crate::experiment::{BodeSpec, Simulation};
+use crate::experiment::{BodeSpec, Physics, Simulation};
 use crate::model::Model;
 use crate::road::RoadSpec;
 use crate::solve::Method;
@@ -130,6 +130,7 @@ pub(super) fn chart_spec(
             );
         }
     }
+    let physics = physics(name, kind, raw, &methods, &controllers, base, d);
     let inputs = model.input_names();
     let from = raw.from.as_ref().and_then(|f| {
         if inputs.contains(f.get_ref()) {
@@ -220,7 +221,7 @@ pub(super) fn chart_spec(
             dt,
             t_end,
             controller: None,
-            physics: Default::default(),
+            physics: physics[0],
         },
         methods,
         controllers,
@@ -232,6 +233,7 @@ pub(super) fn chart_spec(
             points,
         },
         sliders: Vec::new(),
+        physics,
     };
     for s in raw.sliders.as_deref().unwrap_or(&[]) {
         if let Some(sl) = slider(name, s, &spec, broken, base, d) {
@@ -243,4 +245,75 @@ pub(super) fn chart_spec(
         }
     }
     spec
+}
+
+/// `physics = "linear" | "nonlinear" | "both"` (default linear): the physics of the time
+/// responses, one or both overlaid (linear first); a question has one answer, so one physics.
+/// Errors: an unknown name; `both` on a question; a nonlinear Bode chart (a frequency
+/// response is the linear model's); `exact` with nonlinear physics alone (a matrix
+/// exponential solves only the linear model); linear physics with a semi-active controller
+/// (it acts on a damper's law, which only nonlinear physics has).
+fn physics(
+    name: &str,
+    kind: ChartKind,
+    raw: &RawDirective,
+    methods: &[Method],
+    controllers: &[ControllerSpec],
+    base: usize,
+    d: &mut Diags,
+) -> Vec<Physics> {
+    let Some(p) = &raw.physics else {
+        return vec![Physics::Linear];
+    };
+    let at = base + p.span().start;
+    let chosen = match p.get_ref().as_str() {
+        "linear" => vec![Physics::Linear],
+        "nonlinear" => vec![Physics::Nonlinear],
+        "both" if name == "question" => {
+            d.error(
+                at,
+                "physics = 'both': a question has one answer; write physics = \"linear\" or \"nonlinear\" (a chart can overlay both)",
+            );
+            return vec![Physics::Linear];
+        }
+        "both" => vec![Physics::Linear, Physics::Nonlinear],
+        other => {
+            let hint = did_you_mean(other, &["linear", "nonlinear", "both"])
+                .map_or(String::new(), |b| format!(", did you mean '{b}'?"));
+            d.error(
+                at,
+                format!("unknown physics '{other}'{hint} (physics: linear, nonlinear, both)"),
+            );
+            return vec![Physics::Linear];
+        }
+    };
+    if kind == ChartKind::Bode && chosen != [Physics::Linear] {
+        d.error(
+            at,
+            "a Bode chart is the linear model's frequency response: it has no nonlinear physics (use a time chart with physics = \"both\")",
+        );
+        return vec![Physics::Linear];
+    }
+    let written_exact = raw.method.is_some() && methods.contains(&Method::Exact);
+    if chosen == [Physics::Nonlinear] && written_exact {
+        d.error(
+            at,
+            "method 'exact' solves only the linear model; nonlinear physics runs rk45 (the default when no method is given), rk4 or euler",
+        );
+    }
+    if chosen == [Physics::Linear] {
+        if let Some(c) = controllers
+            .iter()
+            .find(|c| matches!(c.controller, crate::control::Controller::SemiActive(_)))
+        {
+            d.error(
+                at,
+                format!(
+                    "controller '{}' drives a damper's law, which only nonlinear physics has: write physics = \"nonlinear\" or \"both\", or leave physics out (it then runs nonlinear)",
+                    c.text
+                ),
+            );
+        }
+    }
+    chosen
 }

@@ -117,6 +117,7 @@ const RUN: &[&str] = &[
     "dt",
     "t_end",
     "controller",
+    "physics",
 ];
 /// Keys of a frequency response (bode; also allowed on charts and questions).
 const FREQUENCY: &[&str] = &["from", "to", "f_min", "f_max", "points"];
@@ -172,6 +173,7 @@ struct RawDirective {
     dt: Option<Spanned<f64>>,
     t_end: Option<Spanned<f64>>,
     controller: Option<Vec<Spanned<String>>>,
+    physics: Option<Spanned<String>>,
     from: Option<Spanned<String>>,
     to: Option<Spanned<String>>,
     f_min: Option<Spanned<f64>>,

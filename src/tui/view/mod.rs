@@ -346,11 +346,24 @@ pub fn live_panel(
                 Some(Outcome::Series(g)) => Some(g),
                 _ => None,
             };
-            let warn: Vec<Line> = s
+            let mut warn: Vec<Line> = s
                 .warnings
                 .iter()
                 .map(|w| Line::from(Span::styled(format!("⚠ {w}"), theme.warning())))
                 .collect();
+            // what the nonlinear run did: "lift-off 0.512–0.561 s · stop bump 0.61–0.7 s"
+            let t_end = s.t.last().copied().unwrap_or(0.0);
+            let events =
+                crate::lesson::answer::contact::describe_events(&s.nonlinear_events, t_end);
+            if !events.is_empty() {
+                warn.insert(
+                    0,
+                    Line::from(Span::styled(
+                        format!("● {}", events.join(" · ")),
+                        theme.accent(),
+                    )),
+                );
+            }
             let chart_area = with_messages(warn, inner, buf);
             let z = ZOOMS.get(live.zoom).copied().unwrap_or(1.0);
             let pins: Vec<(String, &crate::experiment::Series)> = live
