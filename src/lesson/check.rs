@@ -597,8 +597,9 @@ pub fn answer_unit(q: &super::Question) -> Option<String> {
             | "lift_off_time"
             | "airborne_time" => Some("s".into()),
             "peak_force" | "rms_force" | "tyre_load_rms" | "min_contact" => Some("N".into()),
+            "power" => Some("W".into()),
             "bode_peak_db" => Some("dB".into()),
-            "peak" | "rms" | "final" | "static_value" | "at_t_end" | "max_error" => {
+            "peak" | "rms" | "mean" | "final" | "static_value" | "at_t_end" | "max_error" => {
                 let [Expr::Name(out)] = args.as_slice() else {
                     return None;
                 };

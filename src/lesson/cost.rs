@@ -23,6 +23,7 @@ pub const LIMIT: f64 = 1_000_000.0;
 const SERIES: &[&str] = &[
     "peak",
     "rms",
+    "mean",
     "final",
     "static_value",
     "at_t_end",
@@ -36,6 +37,7 @@ const SERIES: &[&str] = &[
     "lift_off_time",
     "airborne_time",
     "min_contact",
+    "power",
 ];
 
 /// The work an expression asks for on a spec.

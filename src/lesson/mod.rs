@@ -72,6 +72,27 @@ pub const BUILTIN: &[(&str, &str)] = &[
         include_str!("../../lessons/09-random-roads.md"),
     ),
     ("10-sources.md", include_str!("../../lessons/10-sources.md")),
+    (
+        "11-linear-limits.md",
+        include_str!("../../lessons/11-linear-limits.md"),
+    ),
+    (
+        "12-semi-active.md",
+        include_str!("../../lessons/12-semi-active.md"),
+    ),
+];
+
+/// The built-in pack's own models (`lessons/models/`, compiled in like the lessons; loading
+/// the directory `lessons/` reads the same files from disk): `(file name, text)`.
+pub const BUILTIN_MODELS: &[(&str, &str)] = &[
+    (
+        "models/quarter-car-limits.toml",
+        include_str!("../../lessons/models/quarter-car-limits.toml"),
+    ),
+    (
+        "models/quarter-car-sky-damper.toml",
+        include_str!("../../lessons/models/quarter-car-sky-damper.toml"),
+    ),
 ];
 
 /// A lesson pack: the manifest, its lessons in order, and the models its lessons may use.

@@ -233,11 +233,20 @@ pub(super) fn load_manifest(
                 }
             }
         }
-    } else if let Some(m) = &raw.models {
-        d.error(
-            m.span().start,
-            "the built-in pack cannot have a models directory",
-        );
+    } else {
+        if let Some(m) = &raw.models {
+            d.error(
+                m.span().start,
+                "the built-in pack cannot have a models directory",
+            );
+        }
+        // the built-in pack's own models (lessons/models/, compiled in)
+        for (file, text) in super::BUILTIN_MODELS {
+            match crate::model::Model::parse(text, &format!("lessons/{file}")) {
+                Ok(m) => catalog.insert(std::sync::Arc::new(m)),
+                Err(e) => d.out.extend(e.0),
+            }
+        }
     }
     // per-student variants: validated against the models, then applied before the lessons
     // are read (so everything computed from the models is the variant's)

@@ -152,10 +152,12 @@ impl AnswerContext<'_> {
                     crate::diag::unknown("tyre", t, &tyres, &model.id)
                 ))
             }
-            _ => return Err(format!(
+            _ => {
+                return Err(format!(
                 "{name}([TYRE]) takes no argument (the worst tyre) or a tyre's id, e.g. {name}({})",
                 tyres.first().map_or("tyre", String::as_str)
-            )),
+            ))
+            }
         };
         let s = self.series()?;
         let contacts = self.contact_outputs()?;
@@ -221,6 +223,7 @@ pub const FUNCTIONS: &[&str] = &[
     "damping_ratio",
     "peak",
     "rms",
+    "mean",
     "final",
     "overshoot",
     "settling_time",
@@ -238,6 +241,7 @@ pub const FUNCTIONS: &[&str] = &[
     "lift_off_time",
     "airborne_time",
     "min_contact",
+    "power",
 ];
 
 impl Context for AnswerContext<'_> {
@@ -270,10 +274,13 @@ impl Context for AnswerContext<'_> {
                 let m = self.modes()?;
                 Ok(m.damped[self.index(name, args, m.damped.len(), "damped mode")?].damping_ratio)
             }
-            "peak" | "rms" | "final" | "static_value" | "at_t_end" => {
+            "peak" | "rms" | "mean" | "final" | "static_value" | "at_t_end" => {
                 let s = self.series()?;
                 let y = self.output(name, args, &s)?;
                 Ok(match name {
+                    // the mean over the run's samples: where an asymmetric damper jacks the
+                    // car, the nonlinear mean moves away from the linear one
+                    "mean" => y.iter().sum::<f64>() / y.len().max(1) as f64,
                     // peak |y|: the largest excursion either way, not the highest point
                     "peak" => y.iter().fold(0.0f64, |a, v| a.max(v.abs())),
                     "rms" => (y.iter().map(|v| v * v).sum::<f64>() / y.len().max(1) as f64).sqrt(),
@@ -418,6 +425,19 @@ impl Context for AnswerContext<'_> {
                 }
             }
             "lift_off_time" | "airborne_time" | "min_contact" => self.contact(name, args),
+            "power" => {
+                // mean |F·v| of the dampers a semi-active law drives and of the actuators,
+                // summed, W (as `compare`'s power row)
+                if !args.is_empty() {
+                    return Err(format!("{name}() takes no arguments"));
+                }
+                let s = self.series()?;
+                (!s.power.is_empty())
+                    .then(|| s.power.iter().map(|(_, w)| *w).sum::<f64>())
+                    .ok_or_else(|| {
+                        format!("{name}(): the run has no controller (a semi-active damper or an actuator) whose power to give")
+                    })
+            }
             "stability_limit_euler" => self.limit(name, args, Method::Euler),
             "stability_limit_rk4" => self.limit(name, args, Method::Rk4),
             _ => {

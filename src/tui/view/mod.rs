@@ -443,7 +443,7 @@ fn comparison_lines(
     };
     type Get = fn(&crate::scenario::compare::RunMetrics) -> Option<f64>;
     // (name, value, scale to the unit in the name)
-    let metrics: [(&str, Get, f64); 10] = [
+    let metrics: [(&str, Get, f64); 11] = [
         ("accel pk|y| m/s²", |r| Some(r.body_accel_peak), 1.0),
         ("accel RMS m/s²", |r| Some(r.body_accel_rms), 1.0),
         ("body pk|y| mm", |r| Some(r.body_peak), 1e3),
@@ -454,6 +454,8 @@ fn comparison_lines(
         ("tyre load RMS N", |r| r.tire_load_rms, 1.0),
         ("tyre lift-off %t", |r| r.lift_off_pct, 1.0),
         ("force pk|y| N", |r| Some(r.force_peak), 1.0),
+        // mean |F·v| of the actuators or semi-active dampers (none for the passive car)
+        ("power W", |r| r.power, 1.0),
     ];
     let cell = |s: String| format!(" {s:>12}");
     let mut lines = vec![Line::from(Span::styled(
