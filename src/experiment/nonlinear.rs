@@ -478,7 +478,7 @@ impl Experiment {
             method_used: s.method,
             warnings: Vec::new(),
         };
-        let mut series = report(&plan, solution, &road, s, &self.model.id);
+        let mut series = report(&plan, solution, &road, s, mech);
         series.physics = Physics::Nonlinear;
         series.nonlinear_events = events(&plant, &out.crossings);
         if let Some(sa) = semi {
