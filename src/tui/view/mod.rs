@@ -513,11 +513,44 @@ fn comparison_lines(
 }
 
 /// Draws message lines at the top of `area` (at most half of it) and returns the rest.
+/// The chart panel height from which its messages wrap (below it each takes one row).
+const MESSAGES_WRAP_FROM: u16 = 16;
+
 fn with_messages(lines: Vec<Line>, area: Rect, buf: &mut Buffer) -> Rect {
     if lines.is_empty() || area.height < 2 {
         return area;
     }
     let w = area.width.max(1) as usize;
+    // a short panel (80x24) keeps its rows for the curves: one row a message, cut to the
+    // width, at most two rows (the second then says how many more there are)
+    if area.height < MESSAGES_WRAP_FROM {
+        let n = lines.len();
+        let cut = |l: &Line, room: usize| -> Line<'static> {
+            let text: String = l.spans.iter().map(|s| s.content.as_ref()).collect();
+            let style = l.spans.first().map(|s| s.style).unwrap_or_default();
+            let shown = if text.chars().count() > room {
+                let mut t: String = text.chars().take(room.saturating_sub(1)).collect();
+                t.push('…');
+                t
+            } else {
+                text
+            };
+            Line::from(Span::styled(shown, style))
+        };
+        let mut rows: Vec<Line> = lines.iter().take(2).map(|l| cut(l, w)).collect();
+        if n > 2 {
+            let more = format!(" (+{} more: a taller terminal shows them)", n - 2);
+            let room = w.saturating_sub(more.chars().count());
+            let mut last = cut(&lines[1], room);
+            last.spans.push(Span::raw(more));
+            rows[1] = last;
+        }
+        let h = (rows.len() as u16).min(area.height / 2);
+        let [top, rest] =
+            Layout::vertical([Constraint::Length(h), Constraint::Fill(1)]).areas(area);
+        Paragraph::new(rows).render(top, buf);
+        return rest;
+    }
     let needed: usize = lines.iter().map(|l| l.width().div_ceil(w).max(1)).sum();
     let h = (needed as u16).min(area.height / 2);
     let [top, rest] = Layout::vertical([Constraint::Length(h), Constraint::Fill(1)]).areas(area);
