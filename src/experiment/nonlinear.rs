@@ -204,7 +204,11 @@ impl Plant<'_> {
     /// difference on the side of `t` next to a breakpoint within ε.
     fn road_rate(&self, t: f64, s: &mut Scratch) {
         let e = ROAD_RATE_STEP;
-        let near = self.breaks.iter().find(|&&b| (b - t).abs() < 2.0 * e).copied();
+        let near = self
+            .breaks
+            .iter()
+            .find(|&&b| (b - t).abs() < 2.0 * e)
+            .copied();
         match near {
             Some(b) if t < b => {
                 // backward: (3 r(t) − 4 r(t − ε) + r(t − 2ε)) / 2ε
@@ -420,10 +424,17 @@ impl Experiment {
             jumps: set.jumps(),
             breaks: set.breakpoints(),
         };
-        let plant = plant(mech, semi, &input, road.stops(s.method), road.breaks.clone())?;
+        let plant = plant(
+            mech,
+            semi,
+            &input,
+            road.stops(s.method),
+            road.breaks.clone(),
+        )?;
         // a random road: the linear model's stationary state (as the linear path)
         let modal = modal_form(!road.sines.is_empty(), &ss.a, cancel)?;
-        let x0 = &plan.x0 + stationary_state_with(&ss.a, &ss.b, modal.as_ref(), &road.sines, cancel)?;
+        let x0 =
+            &plan.x0 + stationary_state_with(&ss.a, &ss.b, modal.as_ref(), &road.sines, cancel)?;
         let solver = EventSolver {
             method: s.method,
             rtol: NONLINEAR_RTOL,
@@ -521,8 +532,7 @@ fn semi_active(mech: &Mechanics, s: &Simulation) -> Result<Option<Semi>, Experim
                 SemiActiveLaw::Skyhook { c_sky } => c_sky,
                 SemiActiveLaw::Groundhook { c_gnd } => c_gnd,
             };
-            if !(gain.is_finite() && c_min.is_finite() && c_max.is_finite() && c_min <= c_max)
-            {
+            if !(gain.is_finite() && c_min.is_finite() && c_max.is_finite() && c_min <= c_max) {
                 return Err(InputError::Physics(format!(
                     "controller '{}': the gain and the range c_min..c_max must be finite with \
                      c_min <= c_max",
@@ -568,7 +578,10 @@ fn plant<'a>(
             .tyres
             .iter()
             .all(|t| finite(&t.point) && t.k > 0.0 && t.k.is_finite() && t.static_load.is_finite())
-        && laws.stops.iter().all(|s| finite(&s.t) && s.k.is_finite() && s.c.is_finite());
+        && laws
+            .stops
+            .iter()
+            .all(|s| finite(&s.t) && s.k.is_finite() && s.c.is_finite());
     if !ok {
         return Err(NumericsError::NotFinite.into());
     }

@@ -253,7 +253,13 @@ impl Solver for DormandPrince {
 }
 
 /// `xs = x + h Σ_j k_j Σ_m P_jm θ^m`, the dense output of [`DormandPrince`] at `t + θh`.
-pub(super) fn dense(xs: &mut DVector<f64>, x: &DVector<f64>, k: &[DVector<f64>; 7], h: f64, theta: f64) {
+pub(super) fn dense(
+    xs: &mut DVector<f64>,
+    x: &DVector<f64>,
+    k: &[DVector<f64>; 7],
+    h: f64,
+    theta: f64,
+) {
     xs.copy_from(x);
     for (kj, p) in k.iter().zip(&DP_P) {
         let b = theta * (p[0] + theta * (p[1] + theta * (p[2] + theta * p[3])));

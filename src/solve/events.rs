@@ -28,8 +28,7 @@
 use super::dopri::{dense, DP_A, DP_C, DP_E};
 use super::exact::{side, Jumps};
 use super::{
-    samples, Dynamics, Method, Recorder, SolveError, Trajectory, CANCEL_INTERVAL,
-    RK45_STEP_BUDGET,
+    samples, Dynamics, Method, Recorder, SolveError, Trajectory, CANCEL_INTERVAL, RK45_STEP_BUDGET,
 };
 use crate::cancel::Token;
 use nalgebra::DVector;
@@ -182,9 +181,9 @@ impl EventSolver {
                 let mut t_new = if landing { stop } else { t + hh };
                 let mut h_used = hh;
                 sys.switches(t_end_stage, &tmp, &mut g_new);
-                if let Some(first) = earliest_dense(
-                    sys, t, &x, &k, hh, &g_prev, &g_new, &mut xs, &mut g_try,
-                ) {
+                if let Some(first) =
+                    earliest_dense(sys, t, &x, &k, hh, &g_prev, &g_new, &mut xs, &mut g_try)
+                {
                     if crossings.len() >= MAX_CROSSINGS {
                         return Err(SolveError::TooManyEvents {
                             t,

@@ -44,6 +44,7 @@ mod hostile_model;
 mod invalid_models;
 mod lesson_check;
 mod lesson_jobs;
+mod lesson_nonlinear;
 mod lesson_pack;
 mod lesson_progress;
 mod lesson_screen;

@@ -18,8 +18,7 @@ use std::sync::Arc;
 use suspension_lab::cancel::Token;
 use suspension_lab::catalog::{self, Catalog};
 use suspension_lab::experiment::{
-    EventKind, Experiment, ExperimentError, InputError, Kind, Outcome, Physics, Series,
-    Simulation,
+    EventKind, Experiment, ExperimentError, InputError, Kind, Outcome, Physics, Series, Simulation,
 };
 use suspension_lab::mechanics::nonlinear::{Curve, StopLaw};
 use suspension_lab::mechanics::{self, Mechanics};
@@ -33,7 +32,10 @@ fn builtin(id: &str) -> Arc<Model> {
 
 fn sim(roads: &[&str], initial: &[(&str, f64)], method: Method, dt: f64, t_end: f64) -> Simulation {
     Simulation {
-        roads: roads.iter().map(|r| RoadSpec::parse(r).expect("road")).collect(),
+        roads: roads
+            .iter()
+            .map(|r| RoadSpec::parse(r).expect("road"))
+            .collect(),
         initial: initial.iter().map(|(n, v)| (n.to_string(), *v)).collect(),
         method,
         dt,
@@ -43,10 +45,7 @@ fn sim(roads: &[&str], initial: &[(&str, f64)], method: Method, dt: f64, t_end: 
 }
 
 fn run(model: &Arc<Model>, s: Simulation, physics: Physics) -> Series {
-    let mut e = Experiment::new(
-        model.clone(),
-        Kind::Simulate(Simulation { physics, ..s }),
-    );
+    let mut e = Experiment::new(model.clone(), Kind::Simulate(Simulation { physics, ..s }));
     match e.run().expect("run") {
         Outcome::Series(s) => s,
         _ => panic!("not a series"),
@@ -92,7 +91,13 @@ fn small_inputs_equal_the_exact_linear_solution_on_every_builtin_model() {
             ),
             (
                 "free",
-                sim(&[], &[(first_dof.as_str(), 0.001)], Method::Exact, 1e-3, 3.0),
+                sim(
+                    &[],
+                    &[(first_dof.as_str(), 0.001)],
+                    Method::Exact,
+                    1e-3,
+                    3.0,
+                ),
             ),
             (
                 "bump",
@@ -116,7 +121,12 @@ fn small_inputs_equal_the_exact_linear_solution_on_every_builtin_model() {
                 Physics::Nonlinear,
             );
             assert_eq!(nl.physics, Physics::Nonlinear);
-            assert!(nl.nonlinear_events.is_empty(), "{}: {what}: {:?}", model.id, nl.nonlinear_events);
+            assert!(
+                nl.nonlinear_events.is_empty(),
+                "{}: {what}: {:?}",
+                model.id,
+                nl.nonlinear_events
+            );
             let d = max_diff_m(&lin, &nl);
             eprintln!("{} {what}: max |nonlinear − exact| = {d:.3e} m", model.id);
             assert!(d < 1e-8, "{} {what}: {d:e} m", model.id);
@@ -166,7 +176,11 @@ fn first_crossing(t: &[f64], y: &[f64], level: f64) -> f64 {
 fn quarter_car_lifts_off_on_the_5_cm_bump() {
     let model = builtin("quarter-car");
     let road = "bump:height=0.05,length=0.5,speed=10,at=0.5";
-    let nl = run(&model, sim(&[road], &[], Method::Rk45, 1e-3, 3.0), Physics::Nonlinear);
+    let nl = run(
+        &model,
+        sim(&[road], &[], Method::Rk45, 1e-3, 3.0),
+        Physics::Nonlinear,
+    );
     let kinds: Vec<(EventKind, &str)> = nl
         .nonlinear_events
         .iter()
@@ -182,8 +196,16 @@ fn quarter_car_lifts_off_on_the_5_cm_bump() {
     let airborne = t_on - t_off;
     let body = nl.output("body").expect("body");
     let peak = body.iter().fold(0.0f64, |m, v| m.max(*v));
-    let lin = run(&model, sim(&[road], &[], Method::Exact, 1e-3, 3.0), Physics::Linear);
-    let lin_peak = lin.output("body").expect("body").iter().fold(0.0f64, |m, v| m.max(*v));
+    let lin = run(
+        &model,
+        sim(&[road], &[], Method::Exact, 1e-3, 3.0),
+        Physics::Linear,
+    );
+    let lin_peak = lin
+        .output("body")
+        .expect("body")
+        .iter()
+        .fold(0.0f64, |m, v| m.max(*v));
     eprintln!(
         "lift-off {t_off:.6} s, touch-down {t_on:.6} s, airborne {:.2} ms, body peak {:.2} mm \
          (linear {:.2} mm)",
@@ -212,12 +234,28 @@ fn quarter_car_lifts_off_on_the_5_cm_bump() {
 fn event_times_are_reproducible_and_located_by_every_method() {
     let model = builtin("quarter-car");
     let road = "bump:height=0.05,length=0.5,speed=10,at=0.5";
-    let a = run(&model, sim(&[road], &[], Method::Rk45, 1e-3, 1.5), Physics::Nonlinear);
-    let b = run(&model, sim(&[road], &[], Method::Rk45, 1e-3, 1.5), Physics::Nonlinear);
+    let a = run(
+        &model,
+        sim(&[road], &[], Method::Rk45, 1e-3, 1.5),
+        Physics::Nonlinear,
+    );
+    let b = run(
+        &model,
+        sim(&[road], &[], Method::Rk45, 1e-3, 1.5),
+        Physics::Nonlinear,
+    );
     assert_eq!(a.nonlinear_events, b.nonlinear_events);
     for (method, dt, tol) in [(Method::Rk4, 1e-4, 1e-6), (Method::Euler, 1e-5, 1e-3)] {
-        let f = run(&model, sim(&[road], &[], method, dt, 1.5), Physics::Nonlinear);
-        assert_eq!(f.nonlinear_events.len(), a.nonlinear_events.len(), "{method:?}");
+        let f = run(
+            &model,
+            sim(&[road], &[], method, dt, 1.5),
+            Physics::Nonlinear,
+        );
+        assert_eq!(
+            f.nonlinear_events.len(),
+            a.nonlinear_events.len(),
+            "{method:?}"
+        );
         for (p, q) in f.nonlinear_events.iter().zip(&a.nonlinear_events) {
             assert_eq!(p.kind, q.kind);
             assert!((p.t - q.t).abs() < tol, "{method:?}: {} vs {}", p.t, q.t);
@@ -255,12 +293,21 @@ fn cancel_stops_a_nonlinear_run() {
         model,
         Kind::Simulate(Simulation {
             physics: Physics::Nonlinear,
-            ..sim(&["random:class=C,speed=20,seed=1"], &[], Method::Rk45, 1e-3, 5.0)
+            ..sim(
+                &["random:class=C,speed=20,seed=1"],
+                &[],
+                Method::Rk45,
+                1e-3,
+                5.0,
+            )
         }),
     );
     let token = Token::new();
     token.cancel();
-    assert!(e.run_cancellable(&token).err().is_some_and(|e| e.is_cancelled()));
+    assert!(e
+        .run_cancellable(&token)
+        .err()
+        .is_some_and(|e| e.is_cancelled()));
 }
 
 /// NaN and huge inputs give errors or a divergence, never a panic.
@@ -344,9 +391,18 @@ fn undamped_progressive_spring_keeps_its_energy() {
     let out = e
         .simulate_nonlinear_mechanics(&mech, &s, &Token::never())
         .expect("run");
-    assert!(out.nonlinear_events.is_empty(), "{:?}", out.nonlinear_events);
+    assert!(
+        out.nonlinear_events.is_empty(),
+        "{:?}",
+        out.nonlinear_events
+    );
     let y = |n: &str| out.output(n).expect("output");
-    let (zb, zw, vb, vw) = (y("body"), y("wheel"), y("body_velocity"), y("wheel_velocity"));
+    let (zb, zw, vb, vw) = (
+        y("body"),
+        y("wheel"),
+        y("body_velocity"),
+        y("wheel_velocity"),
+    );
     let (ms, mu, kt) = (290.0, 60.0, 190000.0);
     let energy = |i: usize| {
         0.5 * ms * vb[i] * vb[i]
@@ -392,7 +448,11 @@ fn bump_stop_on_a_step() {
     assert_eq!(stop_events[1].kind, EventKind::StopRelease);
     let travel = nl.output("travel").expect("travel");
     let min_nl = travel.iter().fold(0.0f64, |m, v| m.min(*v));
-    let fine = run(&model, sim(&[road], &[], Method::Exact, 1e-5, 0.3), Physics::Linear);
+    let fine = run(
+        &model,
+        sim(&[road], &[], Method::Exact, 1e-5, 0.3),
+        Physics::Linear,
+    );
     let lin_travel = fine.output("travel").expect("travel");
     let min_lin = lin_travel.iter().fold(0.0f64, |m, v| m.min(*v));
     let t_lin = first_crossing(&fine.t, lin_travel, -0.08);

@@ -562,6 +562,7 @@ fn unstable_controller_message_in_the_chart_panel() {
         .expect("parses")],
         bode: Default::default(),
         sliders: vec![],
+        physics: vec![Default::default()],
     };
     let live = Live::from_spec(&spec).expect("builds");
     let theme = Theme::default();

@@ -179,6 +179,7 @@ fn a_chart_of_two_full_car_outputs_with_two_methods_computes_one_output_per_run_
         controllers: vec![],
         bode: Default::default(),
         sliders: vec![],
+        physics: vec![Default::default()],
     };
     let mut live = Live::from_spec(&spec).expect("builds");
     // overlaid runs: a page is one output of every run
