@@ -283,3 +283,65 @@ fn equations_scroll_sideways_instead_of_wrapping() {
         "{text}"
     );
 }
+
+/// Lesson 11's pages overlay the linear and the nonlinear run (`physics = "both"`): the legend
+/// names each, the line under the title lists the nonlinear run's flight (SciPy: lift-off
+/// 0.5391 s, touch-down 0.5969 s, tests/suite/lesson_nonlinear.rs) and the stop's contact, and
+/// the linear run's validity warning shows under the chart, at 80x24 and 120x40.
+#[test]
+fn linear_and_nonlinear_overlaid_with_their_events() {
+    let pack = Pack::builtin().expect("pack");
+    let li = pack
+        .lessons
+        .iter()
+        .position(|l| l.id == "linear-limits")
+        .expect("lesson 11");
+    let mut app = home();
+    press(&mut app, &format!("{}<Enter>", "<Down>".repeat(li)));
+    for (page, name) in [(1, "contact"), (3, "travel")] {
+        let text = screen_text(&app, 120, 40);
+        assert!(
+            text.contains(&format!("{name} (linear)"))
+                && text.contains(&format!("{name} (nonlinear)")),
+            "{text}"
+        );
+        if page == 1 {
+            assert!(text.contains("● lift-off 0.539–0.597 s"), "{text}");
+        } else {
+            assert!(
+                text.contains("● stop bump_stop (nonlinear) 0.527–0.575 s"),
+                "{text}"
+            );
+        }
+        assert!(
+            text.contains("⚠ linear: tyre 'tyre' would lift off"),
+            "{text}"
+        );
+        let small = screen_text(&app, 80, 24);
+        assert!(small.contains("● "), "{small}");
+        insta::assert_snapshot!(format!("linear_limits_page{page}_120x40"), text);
+        insta::assert_snapshot!(format!("linear_limits_page{page}_80x24"), small);
+        press(&mut app, "nn");
+    }
+}
+
+/// Lesson 12's comparison on the bump: passive, clipped skyhook and LQR with the power row
+/// (the semi-active damper's and the actuator's mean |F·v|), at 120x40.
+#[test]
+fn the_semi_active_comparison_has_a_power_row() {
+    let pack = Pack::builtin().expect("pack");
+    let li = pack
+        .lessons
+        .iter()
+        .position(|l| l.id == "semi-active")
+        .expect("lesson 12");
+    let mut app = home();
+    press(&mut app, &format!("{}<Enter>nn", "<Down>".repeat(li)));
+    let text = screen_text(&app, 120, 40);
+    assert!(
+        text.contains("skyhook") && text.contains("power W"),
+        "{text}"
+    );
+    insta::assert_snapshot!("semi_active_compare_120x40", text);
+    insta::assert_snapshot!("semi_active_compare_80x24", screen_text(&app, 80, 24));
+}
