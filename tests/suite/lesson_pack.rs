@@ -18,10 +18,35 @@ fn embedded_files_equal_the_pack_toml_list() {
     assert_eq!(listed, embedded);
 }
 
+/// The built-in pack's compiled-in models are the files of lessons/models/ (loading the
+/// directory `lessons/` reads those), each of which parses.
+#[test]
+fn embedded_models_equal_the_models_directory() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("lessons/models");
+    let mut on_disk: Vec<String> = std::fs::read_dir(&dir)
+        .expect("lessons/models")
+        .filter_map(|e| e.ok())
+        .map(|e| format!("models/{}", e.file_name().to_string_lossy()))
+        .filter(|n| n.ends_with(".toml"))
+        .collect();
+    on_disk.sort();
+    let mut embedded: Vec<String> = lesson::BUILTIN_MODELS
+        .iter()
+        .map(|(n, _)| n.to_string())
+        .collect();
+    embedded.sort();
+    assert_eq!(on_disk, embedded);
+    for (name, text) in lesson::BUILTIN_MODELS {
+        let disk = std::fs::read_to_string(dir.join(name.trim_start_matches("models/")))
+            .expect("model file");
+        assert_eq!(&disk, text, "{name}");
+    }
+}
+
 #[test]
 fn default_pack_passes_check() {
     let report = lesson::check::check_builtin();
-    assert_eq!(report.lessons, 10, "{:#?}", report.diagnostics);
+    assert_eq!(report.lessons, 12, "{:#?}", report.diagnostics);
     let errors: Vec<String> = report
         .diagnostics
         .iter()
