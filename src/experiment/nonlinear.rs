@@ -627,7 +627,7 @@ impl Experiment {
             method_used: s.method,
             warnings: Vec::new(),
         };
-        let mut series = report(&plan, solution, &road, s, mech);
+        let mut series = report(&plan, solution, &road, s, &self.model.id);
         series.physics = Physics::Nonlinear;
         series.nonlinear_events = events(&plant, &out.crossings);
         if let Some(sa) = semi {
