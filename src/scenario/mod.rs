@@ -19,14 +19,15 @@ use crate::solve::Method;
 use std::sync::Arc;
 
 /// The simulation as it runs: a semi-active controller (Karnopp's clipped laws act on a
-/// damper's law, which only nonlinear physics has) selects nonlinear physics, and nonlinear
+/// damper's law, which only nonlinear physics has) selects nonlinear physics, a PID or LQR
+/// controller linear physics (their closed loops are linear only), and nonlinear
 /// physics solves `exact` (a matrix exponential, linear models only) by rk45, its default.
 pub fn effective(mut s: Simulation) -> Simulation {
-    if s.controller
-        .as_ref()
-        .is_some_and(|c| matches!(c.controller, crate::control::Controller::SemiActive(_)))
-    {
-        s.physics = Physics::Nonlinear;
+    match s.controller.as_ref().map(|c| &c.controller) {
+        Some(crate::control::Controller::SemiActive(_)) => s.physics = Physics::Nonlinear,
+        // the closed loops of PID and LQR are linear only (as in a nonlinear `compare`)
+        Some(_) => s.physics = Physics::Linear,
+        None => {}
     }
     if s.physics == Physics::Nonlinear && s.method == Method::Exact {
         s.method = Method::Rk45;
@@ -208,8 +209,9 @@ impl Scenario {
     /// comparison, or the passive car then one per controller; with several physics
     /// ([`Scenario::with_physics`]) that list once per physics, labelled by it (`linear`,
     /// `nonlinear`; `passive linear`, ... when the list has several runs). A semi-active
-    /// controller always runs in nonlinear physics (once), and a nonlinear run asked for the
-    /// `exact` method (which solves only linear models) uses rk45 ([`effective`]).
+    /// controller always runs in nonlinear physics, PID and LQR in linear physics (once
+    /// each), and a nonlinear run asked for the `exact` method (which solves only linear
+    /// models) uses rk45 ([`effective`]).
     pub fn experiments(&self) -> Vec<(String, Experiment)> {
         let overlay = self.physics.len() > 1 && self.compute == Compute::Simulate;
         if !overlay {
@@ -231,8 +233,8 @@ impl Scenario {
     }
 
     /// The runs of [`Scenario::experiments`] in one physics; `overlay`: several physics are
-    /// overlaid, so a semi-active run (nonlinear whatever is asked) is left out of the linear
-    /// list.
+    /// overlaid, so a controlled run is listed once, with the physics it runs in (a
+    /// semi-active law nonlinear, PID and LQR linear).
     fn runs_in(&self, physics: Physics, overlay: bool) -> Vec<(String, Experiment)> {
         let make = |kind: Kind| {
             let mut e = Experiment::new(self.model.clone(), kind);
@@ -258,8 +260,9 @@ impl Scenario {
                 let passive = make(Kind::Simulate(effective(base.clone())));
                 let mut out = vec![("passive".to_string(), passive)];
                 for (i, c) in self.controllers.iter().enumerate() {
+                    // overlaid, each controlled run appears once, in the physics it runs in
                     let semi = matches!(c.controller, crate::control::Controller::SemiActive(_));
-                    if semi && overlay && physics == Physics::Linear {
+                    if overlay && semi != (physics == Physics::Nonlinear) {
                         continue;
                     }
                     let mut s = base.clone();

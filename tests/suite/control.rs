@@ -1377,8 +1377,9 @@ fn lesson_compare_tables_match_cli_compare_on_the_default_pack() {
             }
         }
     }
-    // lessons/07-pid.md (bump, two PIDs) and lessons/08-lqr.md (random road, two LQRs, a PID)
-    assert_eq!(seen, 2, "the default pack's compare directives");
+    // lessons/07-pid.md (bump, two PIDs), lessons/08-lqr.md (random road, two LQRs, a PID)
+    // and lessons/12-semi-active.md (bump and random road: clipped skyhook and LQR)
+    assert_eq!(seen, 4, "the default pack's compare directives");
 }
 
 /// A `compare` directive whose `outputs` leave out what the metrics read: before, the lesson's

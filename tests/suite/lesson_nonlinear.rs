@@ -114,7 +114,7 @@ fn clear_errors_for_linear_runs_and_runs_without_lift_off() {
 
 /// The chart key: `both` runs each curve in linear then nonlinear physics, labelled by it;
 /// with a controller the labels name the run and the physics; a semi-active controller runs
-/// once, nonlinear; a nonlinear run of `exact` is solved by rk45.
+/// once, nonlinear, and a PID once, linear; a nonlinear run of `exact` is solved by rk45.
 #[test]
 fn both_overlays_every_run_in_each_physics() {
     let pack = Pack::builtin().expect("pack");
@@ -171,8 +171,7 @@ fn both_overlays_every_run_in_each_physics() {
             "passive linear",
             "pid linear",
             "passive nonlinear",
-            "skyhook nonlinear",
-            "pid nonlinear"
+            "skyhook nonlinear"
         ]
     );
 }

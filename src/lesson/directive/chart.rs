@@ -262,8 +262,17 @@ fn physics(
     base: usize,
     d: &mut Diags,
 ) -> Vec<Physics> {
+    let semi = controllers
+        .iter()
+        .any(|c| matches!(c.controller, crate::control::Controller::SemiActive(_)));
     let Some(p) = &raw.physics else {
-        return vec![Physics::Linear];
+        // a semi-active law selects nonlinear physics for the whole chart, as on the
+        // command line (the passive car then runs nonlinear too)
+        return vec![if semi && kind == ChartKind::Simulate {
+            Physics::Nonlinear
+        } else {
+            Physics::Linear
+        }];
     };
     let at = base + p.span().start;
     let chosen = match p.get_ref().as_str() {
