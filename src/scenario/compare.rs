@@ -397,6 +397,15 @@ pub fn compare(
     let mut series = Vec::with_capacity(experiments.len());
     let mut in_linear = Vec::new();
     for (label, e) in experiments.iter_mut() {
+        // a PID or LQR loop that the scenario already runs linear (`scenario::effective`)
+        let linear_loop = matches!(&e.kind, Kind::Simulate(sim) if sim.physics == Physics::Linear
+        && matches!(
+            sim.controller.as_ref().map(|c| &c.controller),
+            Some(crate::control::Controller::Pid(_) | crate::control::Controller::Lqr(_))
+        ));
+        if physics == Physics::Nonlinear && linear_loop {
+            in_linear.push(label.clone());
+        }
         let s = match e.run() {
             // nonlinear physics that cannot run this PID or LQR: the linear loop, said once
             Err(ExperimentError::Input(InputError::Physics(_))) if active_in_linear(e) => {
