@@ -30,7 +30,7 @@ pub use pack::{LoadError, PACK_FORMAT_VERSION};
 
 use crate::catalog::Catalog;
 use crate::control::ControllerSpec;
-use crate::experiment::{BodeSpec, Experiment, Simulation};
+use crate::experiment::{BodeSpec, Experiment, Physics, Simulation};
 use crate::expr::Expr;
 use crate::model::Model;
 use crate::solve::Method;
@@ -72,6 +72,27 @@ pub const BUILTIN: &[(&str, &str)] = &[
         include_str!("../../lessons/09-random-roads.md"),
     ),
     ("10-sources.md", include_str!("../../lessons/10-sources.md")),
+    (
+        "11-linear-limits.md",
+        include_str!("../../lessons/11-linear-limits.md"),
+    ),
+    (
+        "12-semi-active.md",
+        include_str!("../../lessons/12-semi-active.md"),
+    ),
+];
+
+/// The built-in pack's own models (`lessons/models/`, compiled in like the lessons; loading
+/// the directory `lessons/` reads the same files from disk): `(file name, text)`.
+pub const BUILTIN_MODELS: &[(&str, &str)] = &[
+    (
+        "models/quarter-car-limits.toml",
+        include_str!("../../lessons/models/quarter-car-limits.toml"),
+    ),
+    (
+        "models/quarter-car-sky-damper.toml",
+        include_str!("../../lessons/models/quarter-car-sky-damper.toml"),
+    ),
 ];
 
 /// A lesson pack: the manifest, its lessons in order, and the models its lessons may use.
@@ -273,6 +294,9 @@ pub struct ChartSpec {
     /// The frequency response of a bode chart (and of a question's `bode_peak_*`).
     pub bode: BodeSpec,
     pub sliders: Vec<Slider>,
+    /// The physics of its time responses (`physics = "linear" | "nonlinear" | "both"`): one,
+    /// or linear then nonlinear overlaid; `simulation.physics` is the first.
+    pub physics: Vec<Physics>,
 }
 
 impl ChartSpec {
@@ -289,6 +313,7 @@ impl ChartSpec {
             controllers: Vec::new(),
             bode: BodeSpec::default(),
             sliders: Vec::new(),
+            physics: vec![Physics::Linear],
         }
     }
 }
@@ -313,6 +338,7 @@ impl ChartSpec {
             self.bode.clone(),
             self.sliders.clone(),
         )
+        .map(|s| s.with_physics(self.physics.clone()))
     }
 
     /// The experiments of [`ChartSpec::scenario`] at the given slider values (aligned with
@@ -467,6 +493,7 @@ mod tests {
                     value: 1e-3,
                 },
             ],
+            physics: vec![Physics::Linear],
         }
     }
 

@@ -346,11 +346,24 @@ pub fn live_panel(
                 Some(Outcome::Series(g)) => Some(g),
                 _ => None,
             };
-            let warn: Vec<Line> = s
+            let mut warn: Vec<Line> = s
                 .warnings
                 .iter()
                 .map(|w| Line::from(Span::styled(format!("⚠ {w}"), theme.warning())))
                 .collect();
+            // what the nonlinear run did: "lift-off 0.512–0.561 s · stop bump 0.61–0.7 s"
+            let t_end = s.t.last().copied().unwrap_or(0.0);
+            let events =
+                crate::lesson::answer::contact::describe_events(&s.nonlinear_events, t_end);
+            if !events.is_empty() {
+                warn.insert(
+                    0,
+                    Line::from(Span::styled(
+                        format!("● {}", events.join(" · ")),
+                        theme.accent(),
+                    )),
+                );
+            }
             let chart_area = with_messages(warn, inner, buf);
             let z = ZOOMS.get(live.zoom).copied().unwrap_or(1.0);
             let pins: Vec<(String, &crate::experiment::Series)> = live
@@ -430,7 +443,7 @@ fn comparison_lines(
     };
     type Get = fn(&crate::scenario::compare::RunMetrics) -> Option<f64>;
     // (name, value, scale to the unit in the name)
-    let metrics: [(&str, Get, f64); 10] = [
+    let metrics: [(&str, Get, f64); 11] = [
         ("accel pk|y| m/s²", |r| Some(r.body_accel_peak), 1.0),
         ("accel RMS m/s²", |r| Some(r.body_accel_rms), 1.0),
         ("body pk|y| mm", |r| Some(r.body_peak), 1e3),
@@ -441,6 +454,8 @@ fn comparison_lines(
         ("tyre load RMS N", |r| r.tire_load_rms, 1.0),
         ("tyre lift-off %t", |r| r.lift_off_pct, 1.0),
         ("force pk|y| N", |r| Some(r.force_peak), 1.0),
+        // mean |F·v| of the actuators or semi-active dampers (none for the passive car)
+        ("power W", |r| r.power, 1.0),
     ];
     let cell = |s: String| format!(" {s:>12}");
     let mut lines = vec![Line::from(Span::styled(
@@ -498,11 +513,44 @@ fn comparison_lines(
 }
 
 /// Draws message lines at the top of `area` (at most half of it) and returns the rest.
+/// The chart panel height from which its messages wrap (below it each takes one row).
+const MESSAGES_WRAP_FROM: u16 = 16;
+
 fn with_messages(lines: Vec<Line>, area: Rect, buf: &mut Buffer) -> Rect {
     if lines.is_empty() || area.height < 2 {
         return area;
     }
     let w = area.width.max(1) as usize;
+    // a short panel (80x24) keeps its rows for the curves: one row a message, cut to the
+    // width, at most two rows (the second then says how many more there are)
+    if area.height < MESSAGES_WRAP_FROM {
+        let n = lines.len();
+        let cut = |l: &Line, room: usize| -> Line<'static> {
+            let text: String = l.spans.iter().map(|s| s.content.as_ref()).collect();
+            let style = l.spans.first().map(|s| s.style).unwrap_or_default();
+            let shown = if text.chars().count() > room {
+                let mut t: String = text.chars().take(room.saturating_sub(1)).collect();
+                t.push('…');
+                t
+            } else {
+                text
+            };
+            Line::from(Span::styled(shown, style))
+        };
+        let mut rows: Vec<Line> = lines.iter().take(2).map(|l| cut(l, w)).collect();
+        if n > 2 {
+            let more = format!(" (+{} more: a taller terminal shows them)", n - 2);
+            let room = w.saturating_sub(more.chars().count());
+            let mut last = cut(&lines[1], room);
+            last.spans.push(Span::raw(more));
+            rows[1] = last;
+        }
+        let h = (rows.len() as u16).min(area.height / 2);
+        let [top, rest] =
+            Layout::vertical([Constraint::Length(h), Constraint::Fill(1)]).areas(area);
+        Paragraph::new(rows).render(top, buf);
+        return rest;
+    }
     let needed: usize = lines.iter().map(|l| l.width().div_ceil(w).max(1)).sum();
     let h = (needed as u16).min(area.height / 2);
     let [top, rest] = Layout::vertical([Constraint::Length(h), Constraint::Fill(1)]).areas(area);
