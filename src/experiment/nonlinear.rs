@@ -701,8 +701,9 @@ impl Experiment {
                 corrections[(ci, k)] = element_correction(&plant, rows[i], &x, sc);
             }
         }
-        // Yᵀ = Zᵀ C_zᵀ: one output a column, contiguous
-        let mut yt = zs.tr_mul(&cz.transpose());
+        // Y = C_z Z (one matrix product), transposed so that each output is one contiguous
+        // column
+        let mut yt = (&cz * &zs).transpose();
         for (ci, &i) in corrected.iter().enumerate() {
             let mut col = yt.column_mut(i);
             col += corrections.row(ci).transpose();
