@@ -287,7 +287,8 @@ fn equations_scroll_sideways_instead_of_wrapping() {
 /// Lesson 11's pages overlay the linear and the nonlinear run (`physics = "both"`): the legend
 /// names each, the line under the title lists the nonlinear run's flight (SciPy: lift-off
 /// 0.5391 s, touch-down 0.5969 s, tests/suite/lesson_nonlinear.rs) and the stop's contact, and
-/// the linear run's validity warning shows under the chart, at 80x24 and 120x40.
+/// the linear run's validity warning shows under the chart, at 80x24 and 120x40; on a page
+/// whose question hides the metrics, the warnings and events wait until it is answered.
 #[test]
 fn linear_and_nonlinear_overlaid_with_their_events() {
     let pack = Pack::builtin().expect("pack");
@@ -305,22 +306,36 @@ fn linear_and_nonlinear_overlaid_with_their_events() {
                 && text.contains(&format!("{name} (nonlinear)")),
             "{text}"
         );
-        if page == 1 {
+        let small = screen_text(&app, 80, 24);
+        insta::assert_snapshot!(format!("linear_limits_page{page}_120x40"), text);
+        insta::assert_snapshot!(format!("linear_limits_page{page}_80x24"), small);
+        let text = if page == 1 {
             assert!(text.contains("● lift-off 0.539–0.597 s"), "{text}");
+            assert!(small.contains("● "), "{small}");
+            text
         } else {
+            // page 3 asks by how much the linear suspension passes the stop's gap: the
+            // warning that says it (56.7 mm) and the events wait, with the metrics, until the
+            // question is answered or revealed
+            for t in [&text, &small] {
+                assert!(
+                    t.contains("3 notes on this run: hidden until you answer"),
+                    "{t}"
+                );
+                assert!(!t.contains("56.7") && !t.contains("● "), "{t}");
+            }
+            press(&mut app, "x");
+            let revealed = screen_text(&app, 120, 40);
             assert!(
-                text.contains("● stop bump_stop (nonlinear) 0.527–0.575 s"),
-                "{text}"
+                revealed.contains("● stop bump_stop (nonlinear) 0.527–0.575 s"),
+                "{revealed}"
             );
-        }
+            revealed
+        };
         assert!(
             text.contains("⚠ linear: tyre 'tyre' would lift off"),
             "{text}"
         );
-        let small = screen_text(&app, 80, 24);
-        assert!(small.contains("● "), "{small}");
-        insta::assert_snapshot!(format!("linear_limits_page{page}_120x40"), text);
-        insta::assert_snapshot!(format!("linear_limits_page{page}_80x24"), small);
         press(&mut app, "nn");
     }
 }

@@ -346,15 +346,37 @@ pub fn live_panel(
                 Some(Outcome::Series(g)) => Some(g),
                 _ => None,
             };
-            let mut warn: Vec<Line> = s
-                .warnings
-                .iter()
-                .map(|w| Line::from(Span::styled(format!("⚠ {w}"), theme.warning())))
-                .collect();
+            // the run's warnings and events carry numbers (how long a tyre is off the road, by
+            // how much a stop's gap is passed) that a question of the page may ask for: hidden
+            // with the metrics until it is answered
+            let hide_notes = live.hides("metrics") || live.hides("compare");
+            let mut warn: Vec<Line> = if hide_notes {
+                let n = s.warnings.len() + usize::from(!s.nonlinear_events.is_empty());
+                (n > 0)
+                    .then(|| {
+                        Line::from(Span::styled(
+                            format!(
+                                "⚠ {n} note{} on this run: hidden until you answer (a: answer, x: reveal)",
+                                if n == 1 { "" } else { "s" }
+                            ),
+                            theme.dim(),
+                        ))
+                    })
+                    .into_iter()
+                    .collect()
+            } else {
+                s.warnings
+                    .iter()
+                    .map(|w| Line::from(Span::styled(format!("⚠ {w}"), theme.warning())))
+                    .collect()
+            };
             // what the nonlinear run did: "lift-off 0.512–0.561 s · stop bump 0.61–0.7 s"
             let t_end = s.t.last().copied().unwrap_or(0.0);
-            let events =
-                crate::lesson::answer::contact::describe_events(&s.nonlinear_events, t_end);
+            let events = if hide_notes {
+                Vec::new()
+            } else {
+                crate::lesson::answer::contact::describe_events(&s.nonlinear_events, t_end)
+            };
             if !events.is_empty() {
                 warn.insert(
                     0,
